@@ -1,0 +1,56 @@
+"""The ``pushsafe`` command line: a thin layer over the library.
+
+Angles are degrees here and radians inside. Every error is one line on
+stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import click
+
+from . import __version__, cli_logs, cli_sim
+from .errors import PushsafeError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="pushsafe")
+def cli() -> None:
+    """Will every rotor stay within its limit when this multirotor pushes on a tilted surface?
+
+    Start with `pushsafe assess` (the paper's platform unless --platform is given).
+    """
+
+
+from . import cli_assess  # noqa: E402  (commands attach themselves to `cli`)
+
+cli_assess.register(cli)
+cli_sim.register(cli)
+cli_logs.register(cli)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 2 for any user error).
+
+    Parameters
+    ----------
+    argv
+        Arguments without the program name; ``None`` reads ``sys.argv``.
+    """
+    try:
+        rv = cli.main(args=argv, prog_name="pushsafe", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.exceptions.Abort:
+        click.echo("pushsafe: aborted", err=True)
+        return 130
+    except click.ClickException as exc:
+        ctx = getattr(exc, "ctx", None)
+        where = ctx.command_path if ctx is not None else "pushsafe"
+        click.echo(f"{where}: error: {exc.format_message()}", err=True)
+        return 2
+    except PushsafeError as exc:
+        click.echo(f"pushsafe: error: {exc}", err=True)
+        return 2
+    except BrokenPipeError:  # pragma: no cover - `pushsafe ... | head`
+        return 0
+    return rv if isinstance(rv, int) else 0

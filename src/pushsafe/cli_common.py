@@ -1,0 +1,107 @@
+"""Pieces shared by every CLI command: options, output, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .errors import PushsafeError
+from .platform import PRESETS, Platform, load_platform
+from .statics import MODELS
+from .zones import CRITERIA
+
+
+def platform_option(f):
+    """``--platform P``: a preset name or a TOML path (default ``x500-paper``)."""
+    return click.option(
+        "--platform",
+        "platform_spec",
+        default="x500-paper",
+        show_default=True,
+        metavar="P",
+        help=f"Preset ({', '.join(PRESETS)}) or path of a platform TOML file.",
+    )(f)
+
+
+def model_options(f):
+    """``--eta``, ``--model`` and ``--rotors``."""
+    f = click.option(
+        "--rotors",
+        "criterion",
+        type=click.Choice(CRITERIA),
+        default="all",
+        show_default=True,
+        help="Rotors checked against the limits: every rotor, or the paper's T_out only.",
+    )(f)
+    f = click.option(
+        "--model",
+        type=click.Choice(MODELS),
+        default="consistent",
+        show_default=True,
+        help="Per-rotor model: 'consistent' (rigid-body allocation) or the printed 'paper' one.",
+    )(f)
+    f = click.option(
+        "--eta",
+        type=float,
+        default=0.7,
+        show_default=True,
+        help="Safety factor, in (0, 0.9].",
+    )(f)
+    return f
+
+
+def format_option(choices=("table", "json", "csv"), default="table"):
+    """``--format``."""
+    return click.option(
+        "--format", "fmt", type=click.Choice(choices), default=default, show_default=True
+    )
+
+
+def get_platform(spec: str) -> Platform:
+    """Load the platform named on the command line."""
+    return load_platform(spec)
+
+
+def parse_float_list(text: str, name: str) -> list[float]:
+    """``"10,30,60"`` -> ``[10.0, 30.0, 60.0]``; raise a one-line error naming ``name``."""
+    out = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            v = float(part)
+        except ValueError:
+            raise PushsafeError(f"{name} = {text!r}: {part!r} is not a number") from None
+        if not math.isfinite(v):
+            raise PushsafeError(f"{name} = {text!r}: {part!r} is not a finite number")
+        out.append(v)
+    if not out:
+        raise PushsafeError(f"{name} is empty")
+    return out
+
+
+def echo_json(obj: Any) -> None:
+    """Print ``obj`` as indented JSON."""
+    click.echo(json.dumps(obj, indent=2, allow_nan=False))
+
+
+def prepare_out_dir(path: str | Path) -> Path:
+    """Create the output folder (and parents) or raise one clear line."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PushsafeError(f"--out {path}: cannot create the folder ({exc.strerror})") from None
+    if not p.is_dir():
+        raise PushsafeError(f"--out {path}: is not a folder")
+    return p
+
+
+def fail(message: str) -> None:
+    """Print one error line and exit with code 2."""
+    click.echo(f"pushsafe: error: {message}", err=True)
+    sys.exit(2)

@@ -1,0 +1,52 @@
+"""Exceptions raised by pushsafe.
+
+Every error a user can cause derives from :class:`PushsafeError`, itself a
+``ValueError``, so callers can catch the built-in and the CLI turns each into
+one line on stderr with exit code 2.
+"""
+
+from __future__ import annotations
+
+
+class PushsafeError(ValueError):
+    """Base class of every input or domain error pushsafe raises."""
+
+
+class PlatformError(PushsafeError):
+    """A platform description (TOML file or arguments) is invalid."""
+
+
+class DomainError(PushsafeError):
+    """An operating point lies outside the model's domain.
+
+    The domain is ``0 < beta0 <= 90 deg`` and ``0 <= phi0 < beta0``, with
+    ``beta``, ``phi`` and ``alpha = beta - phi`` of one sign.
+    """
+
+
+class InputFileError(PushsafeError):
+    """An input file (cases, zone table, outcomes, log) cannot be used."""
+
+
+class MissingExtraError(PushsafeError, ImportError):
+    """An optional dependency is not installed; the message names the extra."""
+
+
+def require(module: str, extra: str):
+    """Import an optional dependency or raise a clear :class:`MissingExtraError`.
+
+    Parameters
+    ----------
+    module
+        Name of the module to import (``"mujoco"``).
+    extra
+        The pushsafe extra that installs it (``"sim"``).
+    """
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise MissingExtraError(
+            f"{module} is not installed: install it with pip install 'pushsafe[{extra}]'"
+        ) from exc

@@ -1,0 +1,484 @@
+"""Risk-ordered experiment planning and campaign execution (paper Sec. VI).
+
+A plan classifies each case ``(beta0, phi0)`` (degrees, magnitudes) with a
+:class:`~pushsafe.zones.ZoneSource` (the model, or a table such as Table 1),
+then orders it:
+
+1. safe cases first, least loaded first (``phi0`` over the upper end of the
+   safe interval holding it), ties in input order;
+2. critical cases next, by increasing risk ``lambda = phi0 / phi_u``;
+3. failure and out-of-domain cases are not run.
+
+The campaign stops at the first failed case: every case after it in the
+order is marked *not run*. A campaign is run case by case through an
+:class:`Executor`: the simulator is one, a person at a real rig recording
+outcomes another.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+from .errors import InputFileError
+from .zones import Zone, ZoneSource
+
+
+class Outcome(StrEnum):
+    """What happened when a case was flown."""
+
+    SUCCESS = "success"
+    FAILED = "failed"
+
+
+class Status(StrEnum):
+    """Where a case stands in the campaign."""
+
+    DONE = "done"
+    TO_RUN = "to run"
+    NOT_RUN_FAILURE_ZONE = "not run: failure zone"
+    NOT_RUN_DOMAIN = "not run: outside the model's domain"
+    NOT_RUN_STOPPED = "not run: campaign stopped"
+
+    @property
+    def token(self) -> str:
+        """Short machine-readable form, as in ``experiments.csv``'s outcome column."""
+        return {
+            Status.DONE: "done",
+            Status.TO_RUN: "to_run",
+            Status.NOT_RUN_FAILURE_ZONE: "not_run_failure_zone",
+            Status.NOT_RUN_DOMAIN: "not_run_out_of_domain",
+            Status.NOT_RUN_STOPPED: "not_run_stopped",
+        }[self]
+
+
+@dataclass(frozen=True)
+class Case:
+    """A planned operating point, degrees (magnitudes)."""
+
+    beta_deg: float
+    phi_deg: float
+
+    def label(self) -> str:
+        return f"({self.beta_deg:g}, {self.phi_deg:g})"
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """What an executor reports for one case.
+
+    Attributes
+    ----------
+    outcome : Outcome
+        Success or failure.
+    reason : str
+        A short reason (``"rotor saturation"``, ``"recorded"``, ...).
+    details : dict
+        Anything else worth keeping (forces, paths of files written).
+    """
+
+    outcome: Outcome
+    reason: str = ""
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlannedCase:
+    """One row of a plan.
+
+    Attributes
+    ----------
+    case : Case
+        The operating point.
+    zone : Zone
+        Its zone.
+    risk : float or None
+        ``lambda`` for critical cases.
+    order : int or None
+        Execution order (1-based); ``None`` for cases not to be run.
+    status : Status
+        Done / to run / not run and why.
+    outcome : Outcome or None
+        For done cases.
+    note : str
+        Human-readable remark (why not run, the reason of a failure, ...).
+    """
+
+    case: Case
+    zone: Zone
+    risk: float | None
+    order: int | None
+    status: Status
+    outcome: Outcome | None = None
+    note: str = ""
+    result: CaseResult | None = None
+
+    @property
+    def status_text(self) -> str:
+        if self.status is Status.DONE and self.outcome is not None:
+            return f"done: {self.outcome.value}"
+        return self.status.value
+
+    @property
+    def outcome_token(self) -> str:
+        """``success`` / ``failed`` for done cases, else the status token."""
+        if self.status is Status.DONE and self.outcome is not None:
+            return self.outcome.value
+        return self.status.token
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "beta_deg": self.case.beta_deg,
+            "phi_deg": self.case.phi_deg,
+            "zone": self.zone.value,
+            "risk": None if self.risk is None else round(self.risk, 6),
+            "order": self.order,
+            "status": self.status_text,
+            "outcome": self.outcome_token,
+            "note": self.note,
+        }
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A campaign plan: cases in their execution order, then those not to run."""
+
+    cases: tuple[PlannedCase, ...]
+    zones_description: str = ""
+
+    def to_run(self) -> list[PlannedCase]:
+        """Cases still to run, in order."""
+        return sorted(
+            (c for c in self.cases if c.status is Status.TO_RUN), key=lambda c: c.order or 0
+        )
+
+    def find(self, beta_deg: float, phi_deg: float) -> PlannedCase:
+        for c in self.cases:
+            if _same(c.case, Case(beta_deg, phi_deg)):
+                return c
+        raise KeyError((beta_deg, phi_deg))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"zones": self.zones_description, "cases": [c.to_dict() for c in self.cases]}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    def to_csv(self) -> str:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        cols = ["beta_deg", "phi_deg", "zone", "risk", "order", "status", "outcome", "note"]
+        w.writerow(cols)
+        for c in self.cases:
+            d = c.to_dict()
+            d["risk"] = "" if c.risk is None else f"{c.risk:.3f}"
+            d["order"] = "" if c.order is None else c.order
+            w.writerow([_fmt(d[k]) for k in cols])
+        return buf.getvalue()
+
+    def to_table(self) -> str:
+        rows = [("beta", "phi", "zone", "risk", "order", "status", "note")]
+        for c in self.cases:
+            rows.append(
+                (
+                    f"{c.case.beta_deg:g}",
+                    f"{c.case.phi_deg:g}",
+                    c.zone.value,
+                    "" if c.risk is None else f"{c.risk:.3f}",
+                    "" if c.order is None else str(c.order),
+                    c.status_text,
+                    c.note,
+                )
+            )
+        widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+        lines = [
+            "  ".join(v.ljust(w) for v, w in zip(r, widths, strict=True)).rstrip() for r in rows
+        ]
+        lines.insert(1, "  ".join("-" * w for w in widths))
+        return "\n".join(lines)
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    return "" if v is None else str(v)
+
+
+def _same(a: Case, b: Case) -> bool:
+    return abs(a.beta_deg - b.beta_deg) < 1e-9 and abs(a.phi_deg - b.phi_deg) < 1e-9
+
+
+# -- cases and outcomes -------------------------------------------------------
+def paper_cases() -> list[Case]:
+    """The paper's 15 planned cases: beta0 in 10, 30, 60, 80, 90 x phi0 in 5, 10, 15."""
+    return [Case(b, f) for b in (10, 30, 60, 80, 90) for f in (5, 10, 15)]
+
+
+def _csv_records(path: Path, what: str, required: Sequence[str]) -> list[dict[str, str]]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{what} {path}: cannot be read ({exc})") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    missing = set(required) - set(reader.fieldnames or [])
+    if missing:
+        raise InputFileError(
+            f"{what} {path}: needs the columns {','.join(required)}; "
+            f"found {','.join(reader.fieldnames or []) or 'none'}"
+        )
+    recs = list(reader)
+    if not recs:
+        raise InputFileError(f"{what} {path}: has no data rows")
+    return recs
+
+
+def _angle(rec: dict[str, str], key: str, path: Path, what: str, n: int) -> float:
+    try:
+        v = float(rec[key])
+    except (TypeError, ValueError):
+        raise InputFileError(
+            f"{what} {path}: row {n}: {key} = {rec.get(key)!r} is not a number (degrees)"
+        ) from None
+    if not math.isfinite(v):
+        raise InputFileError(f"{what} {path}: row {n}: {key} = {v} is not finite")
+    return abs(v)  # signed (mirrored) angles are planned by magnitude
+
+
+def read_cases(path: str | Path) -> list[Case]:
+    """Read cases from a CSV with columns ``beta_deg,phi_deg`` (others ignored)."""
+    path = Path(path)
+    recs = _csv_records(path, "cases file", ("beta_deg", "phi_deg"))
+    return [
+        Case(
+            _angle(r, "beta_deg", path, "cases file", n),
+            _angle(r, "phi_deg", path, "cases file", n),
+        )
+        for n, r in enumerate(recs, start=1)
+    ]
+
+
+def read_outcomes(path: str | Path) -> dict[Case, Outcome]:
+    """Read recorded outcomes: CSV ``beta_deg,phi_deg,outcome`` (success | failed)."""
+    path = Path(path)
+    recs = _csv_records(path, "outcomes file", ("beta_deg", "phi_deg", "outcome"))
+    out: dict[Case, Outcome] = {}
+    for n, r in enumerate(recs, start=1):
+        case = Case(
+            _angle(r, "beta_deg", path, "outcomes file", n),
+            _angle(r, "phi_deg", path, "outcomes file", n),
+        )
+        word = (r["outcome"] or "").strip().lower()
+        if word not in ("success", "failed"):
+            raise InputFileError(
+                f"outcomes file {path}: row {n}: outcome = {r['outcome']!r}; "
+                "allowed: success, failed"
+            )
+        out[case] = Outcome(word)
+    return out
+
+
+# -- planning -----------------------------------------------------------------
+def make_plan(
+    cases: Iterable[Case],
+    zones: ZoneSource,
+    outcomes: dict[Case, Outcome] | None = None,
+) -> Plan:
+    """Classify, order and (with recorded outcomes) apply the stop rule.
+
+    Parameters
+    ----------
+    cases
+        The planned cases (duplicates are dropped).
+    zones
+        Where the zones come from (:class:`~pushsafe.zones.ModelZones` or
+        :class:`~pushsafe.zones.TableZones`).
+    outcomes
+        Outcomes recorded so far; cases not in the plan raise an error.
+
+    Raises
+    ------
+    InputFileError
+        If an outcome names a case that is not planned or not to be run.
+    """
+    uniq: list[Case] = []
+    for c in cases:
+        if not any(_same(c, u) for u in uniq):
+            uniq.append(c)
+
+    rows = []
+    for i, c in enumerate(uniq):
+        zone = zones.zone_of(c.beta_deg, c.phi_deg)
+        note = zones.note(c.beta_deg, c.phi_deg)
+        risk = None
+        key: tuple = (9, 0.0, i)
+        if zone is Zone.CRITICAL:
+            risk = c.phi_deg / zones.phi_upper_deg(c.beta_deg, c.phi_deg)
+            key = (1, risk, i)
+        elif zone is Zone.SAFE:
+            key = (0, _safe_load(zones, c), i)
+        rows.append((key, c, zone, risk, note))
+
+    rows.sort(key=lambda r: r[0])
+    planned = []
+    order = 0
+    for _key, c, zone, risk, note in rows:
+        if zone in (Zone.SAFE, Zone.CRITICAL):
+            order += 1
+            planned.append(PlannedCase(c, zone, risk, order, Status.TO_RUN, note=note))
+        elif zone is Zone.FAILURE:
+            planned.append(PlannedCase(c, zone, risk, None, Status.NOT_RUN_FAILURE_ZONE, note=note))
+        else:
+            planned.append(PlannedCase(c, zone, risk, None, Status.NOT_RUN_DOMAIN, note=note))
+    plan = Plan(tuple(planned), zones_description=zones.description)
+
+    for case, outcome in (outcomes or {}).items():
+        try:
+            pc = plan.find(case.beta_deg, case.phi_deg)
+        except KeyError:
+            raise InputFileError(
+                f"outcome for {case.label()}: that case is not in the plan"
+            ) from None
+        if pc.status is not Status.TO_RUN:
+            raise InputFileError(
+                f"outcome for {case.label()}: that case is {pc.status.value} ({pc.zone.value} zone)"
+            )
+        plan = record(plan, case, CaseResult(outcome, reason="recorded"))
+    return plan
+
+
+def _safe_load(zones: ZoneSource, c: Case) -> float:
+    """Share of the safe interval used: phi0 over the upper end of the safe range."""
+    intervals = getattr(zones, "intervals", None)
+    if intervals is not None:
+        zi = intervals(c.beta_deg)
+        phi = math.radians(c.phi_deg)
+        for lo, hi in zi.safe:
+            if lo <= phi < hi:
+                return phi / hi if hi > 0 else 0.0
+        return 0.0
+    row = zones.row(c.beta_deg)  # TableZones
+    return c.phi_deg / row.safe_to_deg if row.safe_to_deg > 0 else 0.0
+
+
+def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
+    """A new plan with ``result`` recorded for ``case`` and the stop rule applied.
+
+    A failure stops the campaign: every case still to run after it in the
+    order becomes *not run: campaign stopped*.
+    """
+    pc = plan.find(case.beta_deg, case.phi_deg)
+    new = []
+    for c in plan.cases:
+        if c is pc:
+            note = c.note
+            if result.outcome is Outcome.FAILED and result.reason:
+                note = "; ".join(x for x in (c.note, result.reason) if x)
+            c = replace(c, status=Status.DONE, outcome=result.outcome, result=result, note=note)
+        new.append(c)
+    plan = replace(plan, cases=tuple(new))
+    if result.outcome is Outcome.FAILED:
+        stopped = []
+        for c in plan.cases:
+            if c.status is Status.TO_RUN and (c.order or 0) > (pc.order or 0):
+                c = replace(
+                    c,
+                    status=Status.NOT_RUN_STOPPED,
+                    order=None,
+                    note=f"stopped after the failure of {case.label()}",
+                )
+            stopped.append(c)
+        plan = replace(plan, cases=tuple(stopped))
+    return plan
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """Runs one planned case and reports its outcome.
+
+    The simulator is one executor; a person at a real rig entering outcomes
+    is another (:class:`RecordedExecutor`, :class:`PromptExecutor`).
+    """
+
+    def execute(self, case: PlannedCase) -> CaseResult:
+        """Fly ``case`` and say what happened."""
+        ...
+
+
+@dataclass
+class RecordedExecutor:
+    """Replays outcomes recorded elsewhere (a rig log, a spreadsheet)."""
+
+    outcomes: dict[Case, Outcome]
+
+    def execute(self, case: PlannedCase) -> CaseResult:
+        for c, o in self.outcomes.items():
+            if _same(c, case.case):
+                return CaseResult(o, reason="recorded")
+        raise InputFileError(f"no recorded outcome for case {case.case.label()}")
+
+
+@dataclass
+class PromptExecutor:
+    """Asks the person at the rig for each outcome (``s``uccess / ``f``ailed)."""
+
+    ask: Callable[[str], str] = input
+
+    def execute(self, case: PlannedCase) -> CaseResult:
+        risk = "" if case.risk is None else f", risk {case.risk:.2f}"
+        while True:
+            answer = (
+                self.ask(
+                    f"Fly case {case.order}: beta0 = {case.case.beta_deg:g} deg, "
+                    f"phi0 = {case.case.phi_deg:g} deg ({case.zone.value}{risk}). "
+                    "Outcome [s]uccess/[f]ailed? "
+                )
+                .strip()
+                .lower()
+            )
+            if answer in ("s", "success"):
+                return CaseResult(Outcome.SUCCESS, reason="recorded at the rig")
+            if answer in ("f", "failed", "fail"):
+                return CaseResult(Outcome.FAILED, reason="recorded at the rig")
+
+
+def run_campaign(
+    plan: Plan,
+    executor: Executor,
+    on_result: Callable[[PlannedCase, Plan], None] | None = None,
+) -> Plan:
+    """Execute the cases still to run, in order, until done or stopped.
+
+    Parameters
+    ----------
+    plan
+        The plan (recorded outcomes already applied).
+    executor
+        Runs each case.
+    on_result
+        Called after each case with the case as recorded and the updated plan
+        (for progress bars and incremental files).
+    """
+    while True:
+        todo = plan.to_run()
+        if not todo:
+            return plan
+        pc = todo[0]
+        result = executor.execute(pc)
+        plan = record(plan, pc.case, result)
+        if on_result is not None:
+            on_result(plan.find(pc.case.beta_deg, pc.case.phi_deg), plan)
+
+
+def write_plan(plan: Plan, path: str | Path) -> None:
+    """Write a plan as CSV or JSON, by the file's suffix."""
+    path = Path(path)
+    text = plan.to_json() if path.suffix.lower() == ".json" else plan.to_csv()
+    path.write_text(text)

@@ -1,0 +1,487 @@
+"""Platform description: the vehicle, its rigid link and its thrust limits.
+
+A platform is loaded from a small TOML file (SI units) or from a shipped
+preset (``x500-paper``, the paper's platform). Every value is checked at the
+boundary; a bad file is refused with one line naming the key, the value, the
+unit and the allowed range.
+
+Body frame (see ``MODEL.md``): right-handed, ``x`` along the contact line,
+``y`` towards the surface, ``z`` up (FLU with the link on the vehicle's left
+side). Rotor ``i`` sits at ``(px_i, py_i)`` in that frame, thrusts along
+``z_B`` and makes a yaw moment ``km_i * t_i`` (sign = spin direction).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import PlatformError
+
+#: Names of the presets shipped with the package.
+PRESETS = ("x500-paper",)
+
+#: Default yaw-moment coefficient for layouts derived from ``lever_arm`` (N*m/N).
+DEFAULT_KM = 0.016
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """One rotor: position in the body frame and yaw-moment coefficient.
+
+    Attributes
+    ----------
+    px, py : float
+        Position of the rotor hub relative to the vehicle CoM, m (body x, y).
+    km : float
+        Yaw moment per newton of thrust, N*m/N; its sign is the spin direction.
+    """
+
+    px: float
+    py: float
+    km: float
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    """Values a physics simulation needs that the paper does not give.
+
+    The defaults are documented choices, not measurements: the inertia is the
+    one of PX4's own SITL model of the x500 (``model.sdf`` of the ``x500``
+    Gazebo model: 0.0217, 0.0217, 0.040 kg*m^2 at 2.0 kg), the link is taken
+    as a uniform rod so its tip is at twice ``b2`` from the joint, and the
+    motor time constant is a typical value for 2212-class motors with 10"
+    propellers (about 30 ms).
+
+    Attributes
+    ----------
+    inertia : tuple of float
+        Principal moments of inertia of the vehicle body about its CoM,
+        ``(Ixx, Iyy, Izz)``, kg*m^2.
+    tip_distance : float or None
+        Distance from the joint to the end-effector tip along the link, m.
+        ``None`` means ``2 * b2`` (uniform rod).
+    motor_time_constant : float
+        First-order lag of each rotor's thrust, s.
+    """
+
+    inertia: tuple[float, float, float] = (0.0217, 0.0217, 0.040)
+    tip_distance: float | None = None
+    motor_time_constant: float = 0.03
+
+
+@dataclass(frozen=True)
+class Platform:
+    """An underactuated multirotor with a rigid (locked) link.
+
+    Attributes
+    ----------
+    name : str
+        Human-readable name.
+    g : float
+        Gravity, m/s^2.
+    mass : float
+        Vehicle mass ``m_b``, kg.
+    rotors : tuple of Rotor
+        Rotor layout in the body frame (at least four).
+    m_e : float
+        Link (manipulator) mass, kg.
+    b1 : float
+        Distance from the vehicle CoM to the joint along ``z_B``, m.
+    b2 : float
+        Distance from the joint to the link CoM along the link, m.
+    t_max : float
+        Largest thrust of one rotor, N.
+    t_min : float
+        Smallest thrust of one rotor, N (a rotor cannot pull: usually 0).
+    lever_arm : float or None
+        ``|r^B|`` if the layout was derived from it (symmetric quadrotor).
+    source : str
+        Where the platform came from (preset name or file path).
+    simulation : SimulationParams
+        Values only a simulation needs.
+    """
+
+    name: str
+    g: float
+    mass: float
+    rotors: tuple[Rotor, ...]
+    m_e: float
+    b1: float
+    b2: float
+    t_max: float
+    t_min: float = 0.0
+    lever_arm: float | None = None
+    source: str = "<memory>"
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+
+    def __post_init__(self) -> None:
+        _check_layout(self.rotors, "vehicle.rotors")
+        if self.t_max * self.n_rotors <= self.total_weight:
+            raise PlatformError(
+                f"thrust.max_per_rotor = {self.t_max:g} N is too small to hover: "
+                f"{self.n_rotors} rotors give {self.t_max * self.n_rotors:.3g} N, the weight is "
+                f"{self.total_weight:.3g} N; allowed range > "
+                f"{self.total_weight / self.n_rotors:.4g} N"
+            )
+        if not self.t_min < self.t_max:
+            raise PlatformError(
+                f"thrust.min_per_rotor = {self.t_min:g} N must be below "
+                f"thrust.max_per_rotor = {self.t_max:g} N"
+            )
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def n_rotors(self) -> int:
+        """Number of rotors."""
+        return len(self.rotors)
+
+    @property
+    def total_weight(self) -> float:
+        """``G_t = (m_b + m_e) g``, N."""
+        return (self.mass + self.m_e) * self.g
+
+    @property
+    def hover_ratio(self) -> float:
+        """``C_h = G_t / (n T_max)``: the share of full thrust needed to hover."""
+        return self.total_weight / (self.n_rotors * self.t_max)
+
+    @property
+    def px(self) -> np.ndarray:
+        """Rotor x positions, m, shape ``(n,)``."""
+        return np.array([r.px for r in self.rotors])
+
+    @property
+    def py(self) -> np.ndarray:
+        """Rotor y positions, m, shape ``(n,)``."""
+        return np.array([r.py for r in self.rotors])
+
+    @property
+    def km(self) -> np.ndarray:
+        """Rotor yaw-moment coefficients, N*m/N, shape ``(n,)``."""
+        return np.array([r.km for r in self.rotors])
+
+    @property
+    def outer_rotors(self) -> np.ndarray:
+        """Indices of the rotors on the far side from the surface (``py < 0``)."""
+        return np.flatnonzero(self.py < 0)
+
+    @property
+    def tip_distance(self) -> float:
+        """Joint-to-tip distance along the link, m."""
+        td = self.simulation.tip_distance
+        return 2.0 * self.b2 if td is None else td
+
+    def rotor_labels(self) -> list[str]:
+        """Short labels, ``"1 (in)"`` / ``"2 (out)"``, by side of the push plane."""
+        out = []
+        for i, r in enumerate(self.rotors, start=1):
+            side = "in" if r.py > 0 else ("out" if r.py < 0 else "mid")
+            out.append(f"{i} ({side})")
+        return out
+
+    def mirrored(self) -> Platform:
+        """The platform mirrored in the body ``x-z`` plane (``py -> -py``).
+
+        A mirror image spins the other way, so ``km`` changes sign too. Used
+        for negative (mirrored) surface and roll angles.
+        """
+        rotors = tuple(Rotor(r.px, -r.py, -r.km) for r in self.rotors)
+        return replace(self, rotors=rotors)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready description (SI units, keys as in the TOML file)."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "g": self.g,
+            "vehicle": {
+                "mass": self.mass,
+                "lever_arm": self.lever_arm,
+                "rotors": [asdict(r) for r in self.rotors],
+            },
+            "manipulator": {"mass": self.m_e, "b1": self.b1, "b2": self.b2},
+            "thrust": {
+                "max_per_rotor": self.t_max,
+                "min_per_rotor": self.t_min,
+                "hover_ratio": self.hover_ratio,
+            },
+        }
+
+
+# -- layout checks ----------------------------------------------------------
+def allocation_rows(px: np.ndarray, py: np.ndarray, km: np.ndarray) -> np.ndarray:
+    """The allocation matrix ``A`` with ``[T, tau_x, tau_y, tau_z] = A t``.
+
+    The yaw row is left out when every ``km`` is zero (it carries no
+    information). A rotor at ``(px, py)`` thrusting ``t`` along ``z_B`` makes
+    the moment ``(py t, -px t, km t)`` about the CoM.
+    """
+    rows = [np.ones_like(px), py, -px]
+    if np.any(km != 0):
+        rows.append(km)
+    return np.vstack(rows)
+
+
+def _check_layout(rotors: tuple[Rotor, ...], key: str) -> None:
+    if len(rotors) < 4:
+        raise PlatformError(f"{key}: {len(rotors)} rotors given; allowed range >= 4 rotors")
+    px = np.array([r.px for r in rotors])
+    py = np.array([r.py for r in rotors])
+    km = np.array([r.km for r in rotors])
+    scale = max(float(np.max(np.abs(np.concatenate([px, py])))), 1e-12)
+    roll = np.vstack([np.ones_like(py), py / scale])
+    if np.linalg.matrix_rank(roll, tol=1e-9) < 2:
+        raise PlatformError(
+            f"{key}: every rotor has py = {py[0]:g} m, so the layout cannot produce roll "
+            "torque; allowed: rotors on both sides of the push plane (py of both signs)"
+        )
+    a = allocation_rows(px / scale, py / scale, km / scale)
+    if np.linalg.matrix_rank(a, tol=1e-9) < a.shape[0]:
+        names = ["thrust", "roll", "pitch", "yaw"][: a.shape[0]]
+        raise PlatformError(
+            f"{key}: the layout cannot produce {', '.join(names)} independently "
+            "(allocation matrix is rank deficient); check px, py and km"
+        )
+
+
+def symmetric_quad(lever_arm: float, km: float = DEFAULT_KM) -> tuple[Rotor, ...]:
+    """The paper's layout: rotor pairs at ``py = +-lever_arm`` (and ``px = +-lever_arm``).
+
+    Order: 1 front-in, 2 back-out, 3 front-out, 4 back-in; diagonal rotors spin
+    the same way, as on a quad-X.
+    """
+    a = lever_arm
+    return (
+        Rotor(a, a, km),
+        Rotor(-a, -a, km),
+        Rotor(a, -a, -km),
+        Rotor(-a, a, -km),
+    )
+
+
+# -- TOML loading -----------------------------------------------------------
+_TOP_KEYS = {"name", "g", "vehicle", "manipulator", "thrust", "simulation"}
+_SECTION_KEYS = {
+    "vehicle": {"mass", "lever_arm", "rotors"},
+    "manipulator": {"mass", "b1", "b2"},
+    "thrust": {"max_per_rotor", "hover_ratio", "min_per_rotor"},
+    "simulation": {"inertia", "tip_distance", "motor_time_constant"},
+}
+_ROTOR_KEYS = {"px", "py", "km"}
+
+
+def _num(
+    table: dict,
+    key: str,
+    path: str,
+    unit: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    required: bool = True,
+    default: float | None = None,
+) -> float | None:
+    if key not in table:
+        if required:
+            raise PlatformError(f"missing key {path}{key} ({unit})")
+        return default
+    v = table[key]
+    rng = _range_text(unit, lo, hi, lo_open, hi_open)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise PlatformError(f"{path}{key} = {v!r} is not a number; expected {unit}, {rng}")
+    v = float(v)
+    bad = not math.isfinite(v)
+    if lo is not None:
+        bad |= v <= lo if lo_open else v < lo
+    if hi is not None:
+        bad |= v >= hi if hi_open else v > hi
+    if bad:
+        raise PlatformError(f"{path}{key} = {v:g} {unit} is out of range; allowed {rng}")
+    return v
+
+
+def _range_text(unit, lo, hi, lo_open, hi_open) -> str:
+    if lo is not None and hi is not None:
+        return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'} {unit}"
+    if lo is not None:
+        return f"{'>' if lo_open else '>='} {lo:g} {unit}"
+    if hi is not None:
+        return f"{'<' if hi_open else '<='} {hi:g} {unit}"
+    return f"any finite value in {unit}"
+
+
+def _unknown(table: dict, allowed: set[str], path: str) -> None:
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise PlatformError(
+            f"unknown key {path}{extra[0]}; allowed keys here: {', '.join(sorted(allowed))}"
+        )
+
+
+def _table(data: dict, key: str, required: bool = True) -> dict:
+    if key not in data:
+        if required:
+            raise PlatformError(f"missing table [{key}]")
+        return {}
+    t = data[key]
+    if not isinstance(t, dict):
+        raise PlatformError(f"{key} = {t!r} must be a table [{key}]")
+    return t
+
+
+def platform_from_dict(data: dict[str, Any], source: str = "<dict>") -> Platform:
+    """Build and check a :class:`Platform` from the parsed TOML structure.
+
+    Raises
+    ------
+    PlatformError
+        For an unknown or missing key, a non-numeric or out-of-range value,
+        both ``lever_arm`` and ``rotors``, or a layout without roll authority.
+    """
+    _unknown(data, _TOP_KEYS, "")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise PlatformError(f"name = {name!r} must be a string")
+    g = _num(data, "g", "", "m/s^2", 0, 100, lo_open=True, required=False, default=9.81)
+
+    veh = _table(data, "vehicle")
+    _unknown(veh, _SECTION_KEYS["vehicle"], "vehicle.")
+    mass = _num(veh, "mass", "vehicle.", "kg", 0, None, lo_open=True)
+    if "lever_arm" in veh and "rotors" in veh:
+        raise PlatformError("vehicle.lever_arm and vehicle.rotors are both given; give one of them")
+    if "rotors" in veh:
+        raw = veh["rotors"]
+        if not isinstance(raw, list) or not all(isinstance(r, dict) for r in raw):
+            raise PlatformError("vehicle.rotors must be an array of tables [[vehicle.rotors]]")
+        rotors = []
+        for i, r in enumerate(raw):
+            p = f"vehicle.rotors[{i}]."
+            _unknown(r, _ROTOR_KEYS, p)
+            rotors.append(
+                Rotor(
+                    _num(r, "px", p, "m", -10, 10),
+                    _num(r, "py", p, "m", -10, 10),
+                    _num(r, "km", p, "N*m/N", -1, 1),
+                )
+            )
+        rotors_t = tuple(rotors)
+        lever_arm = None
+    else:
+        lever_arm = _num(veh, "lever_arm", "vehicle.", "m", 0, 10, lo_open=True)
+        rotors_t = symmetric_quad(lever_arm)
+
+    man = _table(data, "manipulator")
+    _unknown(man, _SECTION_KEYS["manipulator"], "manipulator.")
+    m_e = _num(man, "mass", "manipulator.", "kg", 0, None)
+    b1 = _num(man, "b1", "manipulator.", "m", 0, 10)
+    b2 = _num(man, "b2", "manipulator.", "m", 0, 10)
+
+    thr = _table(data, "thrust")
+    _unknown(thr, _SECTION_KEYS["thrust"], "thrust.")
+    n = len(rotors_t)
+    weight = (mass + m_e) * g
+    t_max = _num(thr, "max_per_rotor", "thrust.", "N", 0, None, lo_open=True, required=False)
+    c_h = _num(thr, "hover_ratio", "thrust.", "(ratio)", 0, 1, True, True, required=False)
+    if t_max is None and c_h is None:
+        raise PlatformError("missing key thrust.max_per_rotor (N) or thrust.hover_ratio")
+    if c_h is not None:
+        derived = weight / c_h / n
+        if t_max is None:
+            t_max = derived
+        elif abs(derived - t_max) > 0.01 * t_max:
+            raise PlatformError(
+                f"thrust.hover_ratio = {c_h:g} gives max_per_rotor = {derived:.4g} N, "
+                f"but thrust.max_per_rotor = {t_max:g} N; they must agree within 1 %"
+            )
+    t_min = _num(thr, "min_per_rotor", "thrust.", "N", 0, None, required=False, default=0.0)
+
+    sim_t = _table(data, "simulation", required=False)
+    _unknown(sim_t, _SECTION_KEYS["simulation"], "simulation.")
+    sim = SimulationParams()
+    kw: dict[str, Any] = {}
+    if "inertia" in sim_t:
+        iv = sim_t["inertia"]
+        if (
+            not isinstance(iv, list)
+            or len(iv) != 3
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in iv)
+            or not all(x > 0 for x in iv)
+        ):
+            raise PlatformError(
+                f"simulation.inertia = {iv!r} must be three positive numbers "
+                "[Ixx, Iyy, Izz] in kg*m^2"
+            )
+        kw["inertia"] = tuple(float(x) for x in iv)
+    if "tip_distance" in sim_t:
+        kw["tip_distance"] = _num(sim_t, "tip_distance", "simulation.", "m", b2, 10)
+    if "motor_time_constant" in sim_t:
+        kw["motor_time_constant"] = _num(
+            sim_t, "motor_time_constant", "simulation.", "s", 0, 1, lo_open=True
+        )
+    sim = replace(sim, **kw)
+
+    return Platform(
+        name=name,
+        g=g,
+        mass=mass,
+        rotors=rotors_t,
+        m_e=m_e,
+        b1=b1,
+        b2=b2,
+        t_max=t_max,
+        t_min=t_min,
+        lever_arm=lever_arm,
+        source=source,
+        simulation=sim,
+    )
+
+
+def load_platform(spec: str | Path = "x500-paper") -> Platform:
+    """Load a platform from a preset name or a TOML file path.
+
+    Parameters
+    ----------
+    spec
+        A preset name from :data:`PRESETS` or the path of a TOML file.
+
+    Raises
+    ------
+    PlatformError
+        If the file is missing, not TOML, or fails a check.
+    """
+    spec_s = str(spec)
+    if spec_s in PRESETS:
+        text = resources.files("pushsafe.presets").joinpath(f"{spec_s}.toml").read_text()
+        source = spec_s
+    else:
+        path = Path(spec_s)
+        if not path.is_file():
+            raise PlatformError(
+                f"platform {spec_s!r} is neither a preset ({', '.join(PRESETS)}) nor a file"
+            )
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise PlatformError(f"platform file {spec_s}: cannot be read ({exc})") from None
+        source = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise PlatformError(f"platform file {source}: not valid TOML ({exc})") from None
+    try:
+        return platform_from_dict(data, source=source)
+    except PlatformError as exc:
+        raise PlatformError(f"platform file {source}: {exc}") from None
+
+
+def paper_platform() -> Platform:
+    """The paper's platform (preset ``x500-paper``)."""
+    return load_platform("x500-paper")

@@ -1,0 +1,290 @@
+"""Figures: the paper's Fig. "fe", Fig. "zones", Fig. "evaluation", and the envelope map.
+
+Every function takes the model's objects, computes nothing new beyond
+calling the pure model, and writes PNG (and SVG when the path list asks for
+it). matplotlib runs with the non-interactive Agg backend.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .planning import Outcome, Plan, Status
+from .platform import Platform
+from .statics import equilibrium
+from .zones import (
+    CODE_CRITICAL,
+    CODE_FAILURE,
+    CODE_SAFE,
+    TableZones,
+    Zone,
+    checked_rotors,
+    classify,
+    zone_intervals,
+)
+
+ZONE_COLORS = {
+    Zone.SAFE: "#4caf50",
+    Zone.CRITICAL: "#ff9800",
+    Zone.FAILURE: "#e53935",
+    Zone.OUT_OF_DOMAIN: "#9e9e9e",
+}
+DEFAULT_BETAS_DEG = (10, 30, 60, 80, 90)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: str | Path, svg: bool) -> list[Path]:
+    path = Path(path)
+    out = [path.with_suffix(".png")]
+    fig.savefig(out[0], dpi=130, bbox_inches="tight")
+    if svg:
+        out.append(path.with_suffix(".svg"))
+        fig.savefig(out[1], bbox_inches="tight")
+    _plt().close(fig)
+    return out
+
+
+def _title(platform: Platform, model: str, eta: float | None = None, criterion: str | None = None):
+    bits = [platform.name, f"model = {model}"]
+    if eta is not None:
+        bits.append(f"eta = {eta:g}")
+    if criterion is not None:
+        bits.append(f"rotors = {criterion}")
+    return ", ".join(bits)
+
+
+def fe_figure(
+    platform: Platform,
+    path: str | Path,
+    betas_deg: Sequence[float] = DEFAULT_BETAS_DEG,
+    svg: bool = True,
+) -> list[Path]:
+    """Fig. "fe": ``f_e`` and ``T_sum`` against ``phi0`` for several ``beta0``."""
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for b in betas_deg:
+        phi = np.linspace(0, math.radians(b), 400, endpoint=False)
+        eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi)
+        keep = eq.t_sum < 4 * platform.n_rotors * platform.t_max
+        ax1.plot(np.degrees(phi[keep]), eq.f_e[keep], label=f"beta0 = {b:g} deg")
+        ax2.plot(np.degrees(phi[keep]), eq.t_sum[keep], label=f"beta0 = {b:g} deg")
+    ax2.axhline(platform.n_rotors * platform.t_max, ls="--", c="k", lw=1, label="n * T_max")
+    ax1.set(xlabel="phi0 (deg)", ylabel="f_e (N)", title="Contact force f_e")
+    ax2.set(xlabel="phi0 (deg)", ylabel="T_sum (N)", title="Total thrust T_sum")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.set_ylim(bottom=0)
+    ax1.set_ylim(top=4 * platform.total_weight)
+    ax2.set_ylim(top=2.5 * platform.n_rotors * platform.t_max)
+    ax2.legend(fontsize=8)
+    fig.suptitle(platform.name, fontsize=10)
+    return _save(fig, path, svg)
+
+
+def zones_figure(
+    platform: Platform,
+    path: str | Path,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+    betas_deg: Sequence[float] = DEFAULT_BETAS_DEG,
+    svg: bool = True,
+) -> list[Path]:
+    """Fig. "zones": every rotor's thrust against ``phi0`` with the zones shaded."""
+    plt = _plt()
+    n = len(betas_deg)
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.6), sharey=True, squeeze=False)
+    idx = set(checked_rotors(platform, criterion).tolist())
+    labels = platform.rotor_labels()
+    for ax, b in zip(axes[0], betas_deg, strict=True):
+        zi = zone_intervals(platform, math.radians(b), eta, model, criterion)
+        for lo, hi, z in zi.pieces():
+            ax.axvspan(math.degrees(lo), math.degrees(hi), color=ZONE_COLORS[z], alpha=0.18, lw=0)
+        phi = np.linspace(0, math.radians(b), 500, endpoint=False)
+        eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi, model)
+        seen: list[np.ndarray] = []
+        for i in range(platform.n_rotors):
+            t = eq.thrust[:, i]
+            if any(np.allclose(t, s, equal_nan=True) for s in seen):
+                continue  # symmetric pair: same curve
+            seen.append(t)
+            style = "-" if i in idx else ":"
+            ax.plot(np.degrees(phi), t, style, lw=1.6, label=f"rotor {labels[i]}")
+        ax.axhline(eta * platform.t_max, ls="--", c="k", lw=1)
+        ax.axhline(platform.t_max, ls="--", c="r", lw=1)
+        ax.set(title=f"beta0 = {b:g} deg", xlabel="phi0 (deg)", xlim=(0, b))
+        ax.set_ylim(0, 1.35 * platform.t_max)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("rotor thrust (N)")
+    axes[0][0].text(0.02, eta * platform.t_max, " eta T_max", va="bottom", fontsize=8)
+    axes[0][0].text(0.02, platform.t_max, " T_max", va="bottom", fontsize=8, color="r")
+    handles, lbls = axes[0][-1].get_legend_handles_labels()
+    from matplotlib.patches import Patch
+
+    handles += [
+        Patch(color=ZONE_COLORS[z], alpha=0.4) for z in (Zone.SAFE, Zone.CRITICAL, Zone.FAILURE)
+    ]
+    lbls += ["safe", "critical", "failure"]
+    fig.legend(handles, lbls, loc="lower center", ncol=len(lbls), fontsize=8, frameon=False)
+    fig.suptitle(
+        _title(platform, model, eta, criterion) + " (dotted: rotors not checked)", fontsize=10
+    )
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
+    return _save(fig, path, svg)
+
+
+def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Path]:
+    """Fig. "evaluation": (a) planned cases coloured by zone, (b) risk of the critical cases.
+
+    Done cases are marked by outcome (circle success, cross failed), cases not
+    run are hollow.
+    """
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    for pc in plan.cases:
+        color = ZONE_COLORS[pc.zone]
+        b, f = pc.case.beta_deg, pc.case.phi_deg
+        if pc.status is Status.DONE:
+            marker = "o" if pc.outcome is Outcome.SUCCESS else "X"
+            ax1.scatter(b, f, s=110, c=color, marker=marker, edgecolors="k", zorder=3)
+        elif pc.status is Status.TO_RUN:
+            ax1.scatter(b, f, s=90, c=color, marker="s", edgecolors="k", zorder=3)
+        else:
+            ax1.scatter(b, f, s=90, facecolors="none", edgecolors=color, lw=2, zorder=3)
+        if pc.order is not None:
+            ax1.annotate(
+                str(pc.order), (b, f), xytext=(6, 6), textcoords="offset points", fontsize=8
+            )
+    from matplotlib.lines import Line2D
+
+    legend = [
+        Line2D([], [], ls="", marker="s", color=ZONE_COLORS[z], markeredgecolor="k", label=z.value)
+        for z in (Zone.SAFE, Zone.CRITICAL, Zone.FAILURE, Zone.OUT_OF_DOMAIN)
+    ] + [
+        Line2D([], [], ls="", marker="o", color="w", markeredgecolor="k", label="done: success"),
+        Line2D([], [], ls="", marker="X", color="w", markeredgecolor="k", label="done: failed"),
+        Line2D([], [], ls="", marker="o", color="w", markeredgecolor="grey", label="not run"),
+    ]
+    ax1.legend(handles=legend, fontsize=7, loc="upper left")
+    ax1.set(xlabel="beta0 (deg)", ylabel="phi0 (deg)", title="(a) planned cases (number = order)")
+    ax1.grid(alpha=0.3)
+    crit = sorted((pc for pc in plan.cases if pc.risk is not None), key=lambda c: c.risk)
+    ys = np.arange(len(crit))
+    colors = []
+    for pc in crit:
+        if pc.status is Status.DONE:
+            colors.append("#e53935" if pc.outcome is Outcome.FAILED else "#4caf50")
+        elif pc.status is Status.TO_RUN:
+            colors.append("#ff9800")
+        else:
+            colors.append("#bdbdbd")
+    ax2.barh(ys, [pc.risk for pc in crit], color=colors, edgecolor="k")
+    ax2.set_yticks(ys, [pc.case.label() for pc in crit], fontsize=8)
+    for y, pc in zip(ys, crit, strict=True):
+        ax2.text(pc.risk + 0.01, y, f"{pc.risk:.2f}", va="center", fontsize=8)
+    ax2.axvline(0.5, ls="--", c="k", lw=1)
+    ax2.text(0.5, len(crit) - 0.4, " lambda = 0.5", fontsize=7)
+    ax2.set(xlim=(0, 1.15), xlabel="risk lambda", title="(b) critical cases, bottom to top")
+    fig.suptitle(plan.zones_description, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path, svg)
+
+
+def envelope_figure(
+    platform: Platform,
+    path: str | Path,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+    table: TableZones | None = None,
+    n: int = 400,
+    svg: bool = True,
+) -> list[Path]:
+    """The whole ``(beta0, phi0)`` envelope: zone map and exact boundary curves.
+
+    Table 1's points are overlaid when ``table`` is given.
+    """
+    plt = _plt()
+    from matplotlib.colors import ListedColormap
+
+    betas = np.linspace(0.5, 90, n)
+    phis = np.linspace(0, 90, n)
+    bb, ff = np.meshgrid(np.radians(betas), np.radians(phis))
+    codes = classify(platform, bb, ff, eta, model, criterion).astype(float)
+    codes[codes < 0] = np.nan
+    cmap = ListedColormap(
+        [ZONE_COLORS[Zone.SAFE], ZONE_COLORS[Zone.CRITICAL], ZONE_COLORS[Zone.FAILURE]]
+    )
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    ax.imshow(
+        codes,
+        origin="lower",
+        extent=(betas[0], betas[-1], phis[0], phis[-1]),
+        aspect="auto",
+        cmap=cmap,
+        vmin=-0.5,
+        vmax=2.5,
+        alpha=0.35,
+        interpolation="nearest",
+    )
+    zis = zone_intervals(platform, np.radians(betas), eta, model, criterion)
+    pts = {CODE_SAFE: [], CODE_CRITICAL: [], CODE_FAILURE: []}
+    for b, zi in zip(betas, zis, strict=True):
+        for _lo, hi, z in zi.pieces()[:-1]:
+            code = {Zone.SAFE: CODE_SAFE, Zone.CRITICAL: CODE_CRITICAL, Zone.FAILURE: CODE_FAILURE}[
+                z
+            ]
+            pts[code].append((b, math.degrees(hi)))
+    for code, c, lab in (
+        (CODE_SAFE, "#1b5e20", "end of a safe interval"),
+        (CODE_CRITICAL, "#b71c1c", "end of a critical interval"),
+        (CODE_FAILURE, "#4a148c", "end of a failure interval"),
+    ):
+        if pts[code]:
+            arr = np.array(pts[code])
+            ax.scatter(arr[:, 0], arr[:, 1], s=2, c=c)
+            ax.plot([], [], "o", ms=5, c=c, label=lab)  # legend proxy: the real dots are tiny
+    ax.plot([0, 90], [0, 90], "k-", lw=1, label="phi0 = beta0 (domain edge)")
+    if table is not None:
+        tb = np.array([r.beta_deg for r in table.rows])
+        ax.scatter(
+            tb,
+            [r.safe_to_deg for r in table.rows],
+            marker="^",
+            s=60,
+            c="#1b5e20",
+            edgecolors="k",
+            zorder=4,
+            label="Table 1: last safe degree",
+        )
+        ax.scatter(
+            tb,
+            [r.critical_to_deg for r in table.rows],
+            marker="v",
+            s=60,
+            c="#b71c1c",
+            edgecolors="k",
+            zorder=4,
+            label="Table 1: last critical degree",
+        )
+    ax.set(xlim=(0, 90), ylim=(0, 90), xlabel="beta0 (deg)", ylabel="phi0 (deg)")
+    ax.set_title(
+        "Envelope (green safe, orange critical, red failure)\n"
+        + _title(platform, model, eta, criterion),
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path, svg)

@@ -1,0 +1,646 @@
+"""Safe, critical and failure zones over the roll angle, and the risk indicator.
+
+For a surface orientation ``beta0`` a roll ``phi0`` in ``[0, beta0)`` is
+
+* **safe** if every checked rotor's thrust lies in ``[T_min, eta T_max]``,
+* **critical** if every checked rotor lies in ``[T_min, T_max]`` and one is
+  above ``eta T_max``,
+* **failure** otherwise (a rotor would have to exceed ``T_max`` or pull).
+
+The checked rotors are every rotor (criterion ``"all"``, the default) or the
+rotors on the far side of the push plane (``"outer"``, the paper's ``T_out``
+criterion). A zone is a union of intervals of ``phi0``, not always
+``[0, phi_s]``: the boundaries are the roots of ``t_i(phi0) = level`` for the
+levels ``T_min``, ``eta T_max`` and ``T_max``.
+
+For a linear allocation (every quadrotor) each ``t_i(phi0) sin(beta0 - phi0)``
+is a trigonometric polynomial of degree two in ``phi0``, so every root is an
+eigenvalue of a 4x4 companion matrix on the unit circle: all roots are found,
+none missed, then polished by Newton's method to machine precision. For the
+min-max allocation of more rotors, a bracketing bisection on a fine scan is
+used instead.
+
+Risk in the critical zone (paper Sec. V-B): ``lambda = phi0 / phi_u`` with
+``phi_u`` the upper end of the critical interval that holds ``phi0``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from .errors import DomainError, InputFileError, PushsafeError
+from .platform import Platform
+from .statics import Allocator, check_model, domain, domain_message, equilibrium
+
+CRITERIA = ("all", "outer")
+
+#: Integer codes used by :func:`classify` maps.
+CODE_OUT_OF_DOMAIN, CODE_SAFE, CODE_CRITICAL, CODE_FAILURE = -1, 0, 1, 2
+
+
+class Zone(StrEnum):
+    """Classification of an operating point."""
+
+    SAFE = "safe"
+    CRITICAL = "critical"
+    FAILURE = "failure"
+    OUT_OF_DOMAIN = "out_of_domain"
+
+    @property
+    def message(self) -> str:
+        """A sentence for the user."""
+        return _ZONE_MESSAGES[self]
+
+    @classmethod
+    def from_code(cls, code: int) -> Zone:
+        """The zone of an integer code from :func:`classify`."""
+        return _FROM_CODE[int(code)]
+
+
+_ZONE_MESSAGES = {
+    Zone.SAFE: "every checked rotor stays within eta * T_max",
+    Zone.CRITICAL: "a rotor works above eta * T_max but within T_max",
+    Zone.FAILURE: "a rotor would have to exceed T_max (or pull below T_min)",
+    Zone.OUT_OF_DOMAIN: "outside the model's domain (0 <= phi0 < beta0 <= 90 deg)",
+}
+_FROM_CODE = {
+    CODE_OUT_OF_DOMAIN: Zone.OUT_OF_DOMAIN,
+    CODE_SAFE: Zone.SAFE,
+    CODE_CRITICAL: Zone.CRITICAL,
+    CODE_FAILURE: Zone.FAILURE,
+}
+
+
+def check_eta(eta: float) -> float:
+    """Return ``eta`` if it lies in ``(0, 0.9]``, else raise."""
+    if not (isinstance(eta, (int, float)) and 0 < eta <= 0.9):
+        raise PushsafeError(f"eta = {eta!r} is out of range; allowed (0, 0.9]")
+    return float(eta)
+
+
+def check_criterion(criterion: str) -> str:
+    """Return ``criterion`` if it is one of :data:`CRITERIA`, else raise."""
+    if criterion not in CRITERIA:
+        raise PushsafeError(f"rotors {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}")
+    return criterion
+
+
+def checked_rotors(platform: Platform, criterion: str) -> np.ndarray:
+    """Indices of the rotors a criterion looks at."""
+    check_criterion(criterion)
+    if criterion == "all":
+        return np.arange(platform.n_rotors)
+    idx = platform.outer_rotors
+    if idx.size == 0:
+        raise PushsafeError("rotors 'outer': this layout has no rotor with py < 0")
+    return idx
+
+
+def classify_thrust(thrust: np.ndarray, platform: Platform, eta: float) -> np.ndarray:
+    """Integer zone codes from rotor thrusts of the checked rotors.
+
+    Parameters
+    ----------
+    thrust : ndarray, shape ``(..., k)``
+        Thrusts of the checked rotors, N; NaN marks out-of-domain points.
+
+    Returns
+    -------
+    ndarray of int8
+        :data:`CODE_SAFE`, :data:`CODE_CRITICAL`, :data:`CODE_FAILURE` or
+        :data:`CODE_OUT_OF_DOMAIN`.
+    """
+    with np.errstate(invalid="ignore"):
+        hi = np.max(thrust, axis=-1)
+        lo = np.min(thrust, axis=-1)
+        code = np.where(
+            (lo < platform.t_min) | (hi > platform.t_max),
+            CODE_FAILURE,
+            np.where(hi > eta * platform.t_max, CODE_CRITICAL, CODE_SAFE),
+        )
+    return np.where(np.isnan(hi), CODE_OUT_OF_DOMAIN, code).astype(np.int8)
+
+
+def classify(
+    platform: Platform,
+    beta,
+    phi,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+) -> np.ndarray:
+    """Zone codes over arrays of (signed) ``beta`` and ``phi``, rad.
+
+    Out-of-domain points get :data:`CODE_OUT_OF_DOMAIN`; use
+    :meth:`Zone.from_code` to turn a code into a :class:`Zone`.
+    """
+    check_eta(eta)
+    check_model(model)
+    idx = checked_rotors(platform, criterion)
+    alloc = Allocator(platform)
+    if not alloc.is_linear:
+        eq = equilibrium(platform, np.atleast_1d(beta), np.atleast_1d(phi), model, alloc)
+        codes = classify_thrust(eq.thrust[..., idx], platform, eta)
+        return codes if (np.ndim(beta) or np.ndim(phi)) else codes[0]
+    # Linear allocation: t_i = P_i0 T_sum + P_i1 tau_x, one pass per distinct
+    # checked rotor row (a symmetric quadrotor has two), no (..., n) temporaries.
+    scalar = np.ndim(beta) == 0 and np.ndim(phi) == 0
+    beta0, phi0, sign, valid = domain(np.atleast_1d(beta), np.atleast_1d(phi))
+    p = platform
+    k = 2.0 if model == "paper" else 1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sb = np.sin(beta0)
+        sf = np.sin(phi0)
+        t_sum = (p.total_weight * sb) / np.sin(beta0 - phi0)
+        tau = (k * p.m_e * p.g * p.b2) * sb
+        tau -= (k * p.mass * p.g * p.b1) * sf
+        tau *= sign
+        rows = np.unique(alloc.pinv[idx, :2], axis=0)
+        hi = lo = None
+        for p0, p1 in rows:
+            t = p0 * t_sum
+            t += p1 * tau
+            hi = t if hi is None else np.maximum(hi, t, out=hi)
+            lo = t.copy() if lo is None else np.minimum(lo, t, out=lo)
+        crit = hi > eta * p.t_max
+        fail = (hi > p.t_max) | (lo < p.t_min)
+    code = crit.astype(np.int8)
+    code[fail] = CODE_FAILURE
+    code[~valid] = CODE_OUT_OF_DOMAIN
+    return code[0] if scalar else code
+
+
+def zone_at(
+    platform: Platform,
+    beta: float,
+    phi: float,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+) -> Zone:
+    """The zone of one operating point (signed angles, rad); raises outside the domain."""
+    _, _, _, valid = domain(beta, phi)
+    if not bool(valid):
+        raise DomainError(domain_message(beta, phi))
+    return Zone.from_code(classify(platform, beta, phi, eta, model, criterion))
+
+
+# -- exact intervals ----------------------------------------------------------
+Interval = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ZoneIntervals:
+    """Exact zones of ``phi0`` in ``[0, beta0)`` at one ``beta0``.
+
+    Intervals are in radians, sorted, and together tile ``[0, beta0)`` with
+    no gaps or overlaps; each end point other than 0 and ``beta0`` is a root of
+    some checked rotor's ``t_i(phi0) = level``.
+
+    Attributes
+    ----------
+    beta0 : float
+        Surface orientation, rad.
+    safe, critical, failure : tuple of (lo, hi)
+        Intervals of ``phi0``, rad.
+    """
+
+    beta0: float
+    safe: tuple[Interval, ...]
+    critical: tuple[Interval, ...]
+    failure: tuple[Interval, ...]
+    eta: float = 0.7
+    model: str = "consistent"
+    criterion: str = "all"
+
+    def pieces(self) -> list[tuple[float, float, Zone]]:
+        """All intervals with their zone, sorted by ``lo``."""
+        out = [(lo, hi, Zone.SAFE) for lo, hi in self.safe]
+        out += [(lo, hi, Zone.CRITICAL) for lo, hi in self.critical]
+        out += [(lo, hi, Zone.FAILURE) for lo, hi in self.failure]
+        return sorted(out)
+
+    def zone_of(self, phi0: float) -> Zone:
+        """Zone of ``phi0`` (rad, magnitude), by the intervals."""
+        if not 0 <= phi0 < self.beta0:
+            return Zone.OUT_OF_DOMAIN
+        for lo, hi, z in self.pieces():
+            if lo <= phi0 < hi:
+                return z
+        return self.pieces()[-1][2]  # pragma: no cover - phi0 == last hi by rounding
+
+    def phi_upper(self, phi0: float) -> float | None:
+        """Upper end ``phi_u`` of the critical interval holding ``phi0``, rad."""
+        for lo, hi in self.critical:
+            if lo <= phi0 <= hi:
+                return hi
+        return None
+
+    def risk(self, phi0: float) -> float | None:
+        """``lambda = phi0 / phi_u`` in the critical zone; ``None`` elsewhere."""
+        if self.zone_of(phi0) is not Zone.CRITICAL:
+            return None
+        return phi0 / self.phi_upper(phi0)
+
+    def to_dict(self) -> dict:
+        """The JSON form: degrees of ``phi0``."""
+
+        def deg(ivs):
+            return [[_deg(lo), _deg(hi)] for lo, hi in ivs]
+
+        return {
+            "beta_deg": _deg(self.beta0),
+            "safe": deg(self.safe),
+            "critical": deg(self.critical),
+            "failure": deg(self.failure),
+        }
+
+
+def _deg(rad: float) -> float:
+    """Degrees rounded to 1e-10 deg (2e-12 rad), so 30 deg prints as 30, not 29.999999999999996."""
+    return round(math.degrees(rad), 10)
+
+
+def _trig_coefficients(platform: Platform, alloc: Allocator, beta0, rotor, level, k_model):
+    """Coefficients of ``H = t_i(phi) sin(beta0 - phi) - level sin(beta0 - phi)``.
+
+    ``H = a0 + a1 cos(phi) + b1 sin(phi) + a2 cos(2 phi) + b2 sin(2 phi)``.
+    """
+    p = platform
+    pinv = alloc.pinv
+    p0 = pinv[rotor, 0]
+    p1 = pinv[rotor, 1] * k_model
+    sb, cb = np.sin(beta0), np.cos(beta0)
+    a0_ = p0 * p.total_weight * sb
+    b_ = p1 * p.m_e * p.g * p.b2 * sb - level
+    c_ = -p1 * p.mass * p.g * p.b1
+    return (a0_ - c_ * cb / 2, b_ * sb, -b_ * cb, c_ * cb / 2, c_ * sb / 2)
+
+
+def _trig_roots(coef: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Real roots in ``(-pi, pi]`` of trigonometric quadratics, vectorised.
+
+    Returns an array of shape ``(M, 4)``, NaN where there is no real root.
+    """
+    a0, a1, b1, a2, b2 = (np.asarray(c, float)[:, None] for c in coef)
+    # z^2 H(z) with z = exp(i phi), highest power first
+    poly = np.concatenate(
+        [(a2 - 1j * b2) / 2, (a1 - 1j * b1) / 2, a0 + 0j, (a1 + 1j * b1) / 2, (a2 + 1j * b2) / 2],
+        axis=-1,
+    )
+    scale = np.max(np.abs(poly), axis=-1, keepdims=True)
+    poly = poly / np.where(scale > 0, scale, 1.0)
+    lead_ok = np.abs(poly[:, 0]) > 1e-12
+    z = np.full((poly.shape[0], 4), np.nan + 0j)
+    if np.any(lead_ok):
+        p = poly[lead_ok]
+        comp = np.zeros((p.shape[0], 4, 4), complex)
+        comp[:, 0, :] = -p[:, 1:] / p[:, :1]
+        comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1.0
+        z[lead_ok] = np.linalg.eigvals(comp)
+    for j in np.flatnonzero(~lead_ok):  # (nearly) lower-degree rows: rare
+        # a negligible leading coefficient only carries roots far off the unit circle
+        row = np.where(np.abs(poly[j]) > 1e-12, poly[j], 0.0)
+        r = np.roots(row) if np.any(row != 0) else np.empty(0)
+        z[j, : r.size] = r
+    with np.errstate(invalid="ignore"):
+        on_circle = np.abs(np.abs(z) - 1) < 1e-5
+    phi = np.where(on_circle, np.angle(z), np.nan)
+    for _ in range(3):  # Newton polish on the real function
+        c1, s1, c2, s2 = np.cos(phi), np.sin(phi), np.cos(2 * phi), np.sin(2 * phi)
+        h = a0 + a1 * c1 + b1 * s1 + a2 * c2 + b2 * s2
+        dh = -a1 * s1 + b1 * c1 - 2 * a2 * s2 + 2 * b2 * c2
+        step = np.divide(h, dh, out=np.zeros_like(h), where=np.abs(dh) > 1e-300)
+        phi = phi - step
+    return phi
+
+
+def _levels(platform: Platform, eta: float) -> tuple[float, float, float]:
+    return (platform.t_min, eta * platform.t_max, platform.t_max)
+
+
+def _breakpoints_linear(platform, alloc, betas, idx, eta, model) -> list[np.ndarray]:
+    k_model = 2.0 if model == "paper" else 1.0
+    levels = _levels(platform, eta)
+    nb = betas.size
+    b_rep = np.repeat(betas, len(idx) * len(levels))
+    r_rep = np.tile(np.repeat(idx, len(levels)), nb)
+    l_rep = np.tile(np.array(levels * len(idx)), nb)
+    coef = _trig_coefficients(platform, alloc, b_rep, r_rep, l_rep, k_model)
+    roots = _trig_roots(coef).reshape(nb, -1)
+    with np.errstate(invalid="ignore"):
+        inside = (roots > 0) & (roots < betas[:, None])
+    return [np.unique(r[m]) for r, m in zip(roots, inside, strict=True)]
+
+
+def _breakpoints_scan(platform, alloc, betas, idx, eta, model, n_scan=400) -> list[np.ndarray]:
+    out = []
+    for b in betas:
+        grid = np.linspace(0.0, b, n_scan + 1)[:-1]
+
+        def code(phi, b=b):
+            eq = equilibrium(platform, np.full(np.shape(phi), b), phi, model, alloc)
+            return classify_thrust(eq.thrust[..., idx], platform, eta)
+
+        c = code(grid)
+        pts = []
+        for j in np.flatnonzero(c[1:] != c[:-1]):
+            lo, hi, clo = grid[j], grid[j + 1], c[j]
+            while hi - lo > 1e-13:
+                mid = 0.5 * (lo + hi)
+                if code(np.array([mid]))[0] == clo:
+                    lo = mid
+                else:
+                    hi = mid
+            pts.append(0.5 * (lo + hi))
+        out.append(np.array(pts))
+    return out
+
+
+def zone_intervals(
+    platform: Platform,
+    beta0,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+) -> ZoneIntervals | list[ZoneIntervals]:
+    """Exact safe / critical / failure intervals of ``phi0`` at ``beta0`` (rad).
+
+    Parameters
+    ----------
+    beta0 : float or array_like
+        Surface orientation magnitude(s), rad, in ``(0, pi/2]``.
+
+    Returns
+    -------
+    ZoneIntervals, or a list of them for array input.
+
+    Raises
+    ------
+    DomainError
+        If a ``beta0`` lies outside ``(0, 90 deg]``.
+    """
+    check_eta(eta)
+    check_model(model)
+    idx = checked_rotors(platform, criterion)
+    scalar = np.ndim(beta0) == 0
+    betas = np.atleast_1d(np.asarray(beta0, float)).ravel()
+    bad = ~((betas > 0) & (betas <= np.pi / 2 * (1 + 1e-12)))
+    if np.any(bad):
+        b = betas[bad][0]
+        raise DomainError(f"beta0 = {np.degrees(b):g} deg is out of range; allowed (0, 90] deg")
+    alloc = Allocator(platform)
+    if alloc.is_linear:
+        bps = _breakpoints_linear(platform, alloc, betas, idx, eta, model)
+    else:
+        bps = _breakpoints_scan(platform, alloc, betas, idx, eta, model)
+
+    edges = [np.concatenate([[0.0], bp, [b]]) for bp, b in zip(bps, betas, strict=True)]
+    mids = np.concatenate([0.5 * (e[1:] + e[:-1]) for e in edges])
+    bmid = np.concatenate([np.full(e.size - 1, b) for e, b in zip(edges, betas, strict=True)])
+    eq = equilibrium(platform, bmid, mids, model, alloc)
+    codes = classify_thrust(eq.thrust[..., idx], platform, eta)
+
+    results = []
+    pos = 0
+    for b, e in zip(betas, edges, strict=True):
+        c = codes[pos : pos + e.size - 1]
+        pos += e.size - 1
+        groups: dict[int, list[Interval]] = {CODE_SAFE: [], CODE_CRITICAL: [], CODE_FAILURE: []}
+        start = 0
+        for j in range(1, c.size + 1):
+            if j == c.size or c[j] != c[start]:
+                groups[int(c[start])].append((float(e[start]), float(e[j])))
+                start = j
+        results.append(
+            ZoneIntervals(
+                beta0=float(b),
+                safe=tuple(groups[CODE_SAFE]),
+                critical=tuple(groups[CODE_CRITICAL]),
+                failure=tuple(groups[CODE_FAILURE]),
+                eta=eta,
+                model=model,
+                criterion=criterion,
+            )
+        )
+    return results[0] if scalar else results
+
+
+def integer_ranges(values: list[int]) -> list[tuple[int, int]]:
+    """Group sorted integers into ``(first, last)`` runs of consecutive values."""
+    runs: list[tuple[int, int]] = []
+    for v in values:
+        if runs and v == runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], v)
+        else:
+            runs.append((v, v))
+    return runs
+
+
+def integer_degree_zones(zi: ZoneIntervals) -> dict[Zone, list[tuple[int, int]]]:
+    """The integer ``phi0`` (deg) in each zone, as runs like the paper's Table 1."""
+    beta_deg = math.degrees(zi.beta0)
+    ints = [d for d in range(0, math.ceil(beta_deg)) if d < beta_deg - 1e-9]
+    by_zone: dict[Zone, list[int]] = {Zone.SAFE: [], Zone.CRITICAL: [], Zone.FAILURE: []}
+    for d in ints:
+        by_zone[zi.zone_of(math.radians(d))].append(d)
+    return {z: integer_ranges(v) for z, v in by_zone.items()}
+
+
+def format_runs(runs: list[tuple[int, int]]) -> str:
+    """``"0 -> 7, 12 -> 14"``; ``"-"`` when empty."""
+    if not runs:
+        return "-"
+    return ", ".join(f"{a} -> {b}" if a != b else f"{a}" for a, b in runs)
+
+
+# -- zone sources for planning -----------------------------------------------
+class ZoneSource(Protocol):
+    """Anything that classifies a case and gives the critical upper bound."""
+
+    description: str
+
+    def zone_of(self, beta_deg: float, phi_deg: float) -> Zone:
+        """Zone of the case (magnitudes, degrees)."""
+
+    def phi_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        """``phi_u`` (deg) of the critical interval holding the case, or None."""
+
+    def note(self, beta_deg: float, phi_deg: float) -> str:
+        """An extra remark on the case ('' if none)."""
+
+
+@dataclass
+class ModelZones:
+    """Zones computed from the model (exact intervals), cached per ``beta0``."""
+
+    platform: Platform
+    eta: float = 0.7
+    model: str = "consistent"
+    criterion: str = "all"
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def description(self) -> str:
+        return (
+            f"model zones ({self.platform.name}; eta = {self.eta:g}, "
+            f"model = {self.model}, rotors = {self.criterion})"
+        )
+
+    def intervals(self, beta_deg: float) -> ZoneIntervals:
+        if beta_deg not in self._cache:
+            self._cache[beta_deg] = zone_intervals(
+                self.platform, math.radians(beta_deg), self.eta, self.model, self.criterion
+            )
+        return self._cache[beta_deg]
+
+    def zone_of(self, beta_deg: float, phi_deg: float) -> Zone:
+        if not (0 < beta_deg <= 90 and 0 <= phi_deg < beta_deg):
+            return Zone.OUT_OF_DOMAIN
+        return self.intervals(beta_deg).zone_of(math.radians(phi_deg))
+
+    def phi_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        if self.zone_of(beta_deg, phi_deg) is not Zone.CRITICAL:
+            return None
+        return math.degrees(self.intervals(beta_deg).phi_upper(math.radians(phi_deg)))
+
+    def note(self, beta_deg: float, phi_deg: float) -> str:
+        return ""
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One row of a zone table, integer degrees of ``phi0`` (inclusive)."""
+
+    beta_deg: float
+    safe_from_deg: float
+    safe_to_deg: float
+    critical_from_deg: float
+    critical_to_deg: float
+
+
+TABLE_COLUMNS = ("beta_deg", "safe_from_deg", "safe_to_deg", "critical_from_deg", "critical_to_deg")
+
+
+@dataclass(frozen=True)
+class TableZones:
+    """Zones read from a table such as the paper's Table 1.
+
+    ``phi0`` in ``[safe_from, safe_to]`` is safe, in ``(safe_to, critical_to]``
+    critical and above ``critical_to`` failure. A case with ``phi0 >= beta0``
+    is classified by the table too, with a note that it lies outside the model's
+    domain.
+    """
+
+    rows: tuple[TableRow, ...]
+    source: str = "<table>"
+
+    @property
+    def description(self) -> str:
+        return f"zone table {self.source}"
+
+    def row(self, beta_deg: float) -> TableRow:
+        for r in self.rows:
+            if abs(r.beta_deg - beta_deg) < 1e-9:
+                return r
+        have = ", ".join(f"{r.beta_deg:g}" for r in self.rows)
+        raise InputFileError(
+            f"zone table {self.source} has no row for beta = {beta_deg:g} deg (rows: {have})"
+        )
+
+    def zone_of(self, beta_deg: float, phi_deg: float) -> Zone:
+        r = self.row(beta_deg)
+        if r.safe_from_deg <= phi_deg <= r.safe_to_deg:
+            return Zone.SAFE
+        if r.safe_to_deg < phi_deg <= r.critical_to_deg:
+            return Zone.CRITICAL
+        if phi_deg > r.critical_to_deg:
+            return Zone.FAILURE
+        return Zone.OUT_OF_DOMAIN
+
+    def phi_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        if self.zone_of(beta_deg, phi_deg) is not Zone.CRITICAL:
+            return None
+        return self.row(beta_deg).critical_to_deg
+
+    def note(self, beta_deg: float, phi_deg: float) -> str:
+        if phi_deg >= beta_deg:
+            return "phi0 >= beta0 is also outside the model's domain"
+        return ""
+
+
+#: Name that selects the paper's Table 1 (shipped with the package) for ``--zones``.
+PAPER_TABLE = "paper"
+
+
+def read_zone_table(path: str | Path) -> TableZones:
+    """Read a zone table CSV (``#`` comment lines allowed), columns :data:`TABLE_COLUMNS`.
+
+    ``path == "paper"`` reads the paper's Table 1 shipped with pushsafe.
+    """
+    if str(path) == PAPER_TABLE:
+        from importlib import resources
+
+        text = resources.files("pushsafe.data").joinpath("paper_table1.csv").read_text()
+        return _parse_zone_table(text, "paper Table 1")
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"zone table {path}: cannot be read ({exc})") from None
+    return _parse_zone_table(text, str(path))
+
+
+def _parse_zone_table(text: str, source: str) -> TableZones:
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    if reader.fieldnames is None or set(TABLE_COLUMNS) - set(reader.fieldnames):
+        raise InputFileError(
+            f"zone table {source}: needs the columns {','.join(TABLE_COLUMNS)}; "
+            f"found {','.join(reader.fieldnames or []) or 'none'}"
+        )
+    rows = []
+    for n, rec in enumerate(reader, start=1):
+        try:
+            vals = [float(rec[c]) for c in TABLE_COLUMNS]
+        except (TypeError, ValueError):
+            raise InputFileError(
+                f"zone table {source}: data row {n} has a non-numeric value"
+            ) from None
+        row = TableRow(*vals)
+        if not (
+            0 < row.beta_deg <= 90
+            and row.safe_from_deg <= row.safe_to_deg < row.critical_from_deg <= row.critical_to_deg
+        ):
+            raise InputFileError(
+                f"zone table {source}: row for beta = {row.beta_deg:g} deg is inconsistent "
+                "(need 0 < beta <= 90 and safe_from <= safe_to < critical_from <= critical_to)"
+            )
+        rows.append(row)
+    if not rows:
+        raise InputFileError(f"zone table {source}: has no data rows")
+    return TableZones(rows=tuple(rows), source=source)
+
+
+def write_zone_table_csv(zones: list[ZoneIntervals], path: str | Path) -> None:
+    """Write exact zone intervals as CSV: one row per interval (degrees)."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["beta_deg", "zone", "phi_from_deg", "phi_to_deg"])
+        for zi in zones:
+            for lo, hi, z in zi.pieces():
+                w.writerow(
+                    [
+                        f"{math.degrees(zi.beta0):.10g}",
+                        z.value,
+                        f"{math.degrees(lo):.10f}",
+                        f"{math.degrees(hi):.10f}",
+                    ]
+                )

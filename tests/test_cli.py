@@ -1,0 +1,202 @@
+"""The CLI: every command, its JSON shape, bad input, and the README's commands."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import shlex
+
+import pytest
+from conftest import REPO
+
+from pushsafe.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_assess_writes_everything(tmp_path, capsys):
+    out_dir = tmp_path / "res"
+    code, out, err = run(capsys, "assess", "--out", str(out_dir))
+    assert code == 0, err
+    assert "Table 1" in out and "does not follow" in out
+    assert "Plan of the paper's cases" in out
+    names = {p.name for p in out_dir.iterdir()}
+    for stem in ("fig_fe", "fig_zones", "fig_evaluation", "fig_envelope"):
+        assert {f"{stem}.png", f"{stem}.svg"} <= names
+    assert {"zones.json", "zones.csv", "plan.csv"} <= names
+    doc = json.loads((out_dir / "zones.json").read_text())
+    assert [z["beta_deg"] for z in doc["zones"]] == [10, 30, 60, 80, 90]
+    plan_rows = list(csv.DictReader((out_dir / "plan.csv").read_text().splitlines()))
+    assert len(plan_rows) == 15
+
+
+def test_assess_other_platform_has_no_table1(tmp_path, capsys):
+    p = tmp_path / "p.toml"
+    p.write_text(
+        "[vehicle]\nmass = 1.5\nlever_arm = 0.2\n[manipulator]\nmass = 0.05\nb1 = 0.1\nb2 = 0.4\n"
+        "[thrust]\nhover_ratio = 0.5\n"
+    )
+    code, out, err = run(
+        capsys, "assess", "--platform", str(p), "--out", str(tmp_path / "o"), "--no-figures"
+    )
+    assert code == 0, err
+    assert "Table 1 safe" not in out
+
+
+def test_point_table_and_json(capsys):
+    code, out, _ = run(capsys, "point", "--beta", "60", "--phi", "15")
+    assert code == 0 and "f_e" in out and "rotor 1 (in)" in out and "zone: critical" in out
+    code, out, _ = run(
+        capsys, "point", "--beta", "-60", "--phi", "-15", "--format", "json", "--model", "paper"
+    )
+    doc = json.loads(out)
+    assert doc["zone"] in ("safe", "critical", "failure") and doc["model"] == "paper"
+    assert len(doc["rotor_thrust"]) == 4
+    assert sum(doc["rotor_thrust"]) == pytest.approx(doc["t_sum"])
+    assert doc["rotor_share_of_t_max"][0] == pytest.approx(doc["rotor_thrust"][0] / doc["t_max"])
+
+
+def test_zones_json_shape_and_tiling(capsys):
+    code, out, _ = run(
+        capsys, "zones", "--beta", "10,45.5,90", "--format", "json", "--rotors", "outer"
+    )
+    assert code == 0
+    doc = json.loads(out)
+    assert set(doc) == {"platform", "eta", "model", "rotors", "zones"}
+    assert doc["rotors"] == "outer" and doc["model"] == "consistent" and doc["eta"] == 0.7
+    for z in doc["zones"]:
+        assert set(z) == {"beta_deg", "safe", "critical", "failure"}
+        ivs = sorted(z["safe"] + z["critical"] + z["failure"])
+        assert ivs[0][0] == 0 and ivs[-1][1] == pytest.approx(z["beta_deg"])
+        for a, b in zip(ivs, ivs[1:], strict=False):
+            assert a[1] == b[0]
+
+
+def test_zones_csv_and_table(capsys):
+    code, out, _ = run(capsys, "zones", "--beta", "60", "--format", "csv")
+    rows = list(csv.DictReader(out.splitlines()))
+    assert code == 0 and [r["zone"] for r in rows] == ["safe", "critical", "failure"]
+    code, out, _ = run(capsys, "zones", "--beta", "60,80")
+    assert code == 0 and "beta0" in out
+
+
+def test_plan_with_table1_and_outcomes(tmp_path, capsys):
+    o = tmp_path / "o.csv"
+    o.write_text("beta_deg,phi_deg,outcome\n60,15,failed\n")
+    out_file = tmp_path / "plan.json"
+    code, out, err = run(
+        capsys,
+        "plan",
+        "--zones",
+        "paper",
+        "--outcomes",
+        str(o),
+        "--format",
+        "json",
+        "--out",
+        str(out_file),
+    )
+    assert code == 0, err
+    doc = json.loads(out)
+    assert json.loads(out_file.read_text()) == doc
+    by = {(c["beta_deg"], c["phi_deg"]): c for c in doc["cases"]}
+    assert by[(30, 10)]["outcome"] == "not_run_stopped"
+    assert by[(60, 15)]["status"] == "done: failed"
+    code, out, _ = run(capsys, "plan", "--format", "csv")
+    assert code == 0 and out.startswith("beta_deg,phi_deg,zone,risk,order,status")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["point", "--beta", "60", "--phi", "60"],
+        ["point", "--beta", "0", "--phi", "0"],
+        ["point", "--beta", "60", "--phi", "abc"],
+        ["point", "--beta", "60"],
+        ["point", "--beta", "60", "--phi", "10", "--eta", "0.95"],
+        ["point", "--beta", "60", "--phi", "10", "--platform", "nowhere.toml"],
+        ["zones", "--beta", "60,x"],
+        ["zones", "--beta", "120"],
+        ["zones", "--beta", "60", "--format", "xml"],
+        ["plan", "--cases", "missing.csv"],
+        ["plan", "--zones", "missing.csv"],
+        ["plan", "--outcomes", "missing.csv"],
+        ["assess", "--eta", "0"],
+        ["assess", "--rotors", "inner"],
+        ["nosuchcommand"],
+    ],
+)
+def test_bad_input_is_one_line_exit_2(tmp_path, monkeypatch, capsys, argv):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err and "error" in lines[0]
+    assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_bad_platform_file_names_the_key(tmp_path, capsys):
+    p = tmp_path / "bad.toml"
+    p.write_text(
+        "[vehicle]\nmass = -1\nlever_arm = 0.2\n[manipulator]\nmass = 0\nb1 = 0\nb2 = 0.4\n[thrust]\nmax_per_rotor = 9\n"
+    )
+    code, _, err = run(capsys, "point", "--beta", "60", "--phi", "5", "--platform", str(p))
+    assert (
+        code == 2 and "vehicle.mass" in err and "kg" in err and len(err.strip().splitlines()) == 1
+    )
+
+
+def test_help_and_version(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "assess" in out
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and "pushsafe" in out
+
+
+def readme_quick_start():
+    text = (REPO / "README.md").read_text()
+    section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```(?:bash|sh)?\n(.*?)```", section, flags=re.S)
+    return [
+        ln.strip() for b in blocks for ln in b.splitlines() if ln.strip() and not ln.startswith("#")
+    ]
+
+
+def test_readme_quick_start_has_two_commands_and_ci_runs_the_test_one():
+    cmds = readme_quick_start()
+    assert len(cmds) == 2, cmds
+    assert "pushsafe assess" in cmds[0]
+    assert "pytest" in cmds[1]
+    ci = (REPO / ".ci" / "run").read_text()
+    test_cmd = cmds[1].split("&&")[-1].strip()
+    assert test_cmd in ci
+
+
+def test_readme_tour_commands_run(tmp_path, monkeypatch, capsys):
+    """Every `pushsafe ...` line of the README's CLI tour runs and exits 0."""
+    text = (REPO / "README.md").read_text()
+    tour = text.split("## CLI tour", 1)[1].split("\n## ", 1)[0]
+    cmds = [ln.strip() for ln in re.findall(r"^\$ (pushsafe .*)$", tour, flags=re.M)]
+    assert len(cmds) >= 4
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "outcomes.csv").write_text("beta_deg,phi_deg,outcome\n60,15,failed\n")
+    for cmd in cmds:
+        argv = shlex.split(cmd)[1:]
+        if argv[0] in ("simulate", "campaign", "identify", "validate", "sweep"):
+            continue  # exercised by their own test files (optional extras)
+        code, _, err = run(capsys, *argv)
+        assert code == 0, (cmd, err)
+
+
+def test_readme_python_api_snippet_runs(capsys):
+    text = (REPO / "README.md").read_text()
+    api = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    code = re.findall(r"```python\n(.*?)```", api, flags=re.S)[0]
+    exec(compile(code, "README.md", "exec"), {})
+    assert "critical" in capsys.readouterr().out

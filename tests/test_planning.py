@@ -1,0 +1,142 @@
+"""Planning: the paper's campaign, the stop rule, executors."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from pushsafe.errors import InputFileError
+from pushsafe.planning import (
+    Case,
+    Executor,
+    Outcome,
+    PromptExecutor,
+    RecordedExecutor,
+    Status,
+    make_plan,
+    paper_cases,
+    read_cases,
+    read_outcomes,
+    run_campaign,
+)
+from pushsafe.zones import ModelZones, Zone, read_zone_table
+
+
+def read_experiments(shared):
+    lines = (shared / "data" / "paper" / "experiments.csv").read_text().splitlines()
+    return list(csv.DictReader(ln for ln in lines if not ln.startswith("#")))
+
+
+def test_plan_reproduces_the_papers_campaign(shared):
+    table = read_zone_table(shared / "data" / "paper" / "table1.csv")
+    plan = make_plan(paper_cases(), table, {Case(60, 15): Outcome.FAILED})
+    expected = read_experiments(shared)
+    assert len(plan.cases) == len(expected) == 15
+    safe_orders = set()
+    for row in expected:
+        pc = plan.find(float(row["beta_deg"]), float(row["phi_deg"]))
+        assert pc.zone.value == row["zone"]
+        got_risk = "" if pc.risk is None else f"{pc.risk:.3f}"
+        assert got_risk == row["risk"]
+        if row["order"] == "1-5":
+            safe_orders.add(pc.order)
+        elif row["order"]:
+            assert pc.order == int(row["order"])
+        else:
+            assert pc.order is None
+        if row["outcome"].startswith("not_run"):
+            assert pc.outcome_token == row["outcome"]
+        elif row["outcome"] == "failed":
+            assert pc.outcome is Outcome.FAILED
+    assert safe_orders == {1, 2, 3, 4, 5}
+
+
+def test_critical_cases_run_by_increasing_risk(paper):
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    order = plan.to_run()
+    zones = [pc.zone for pc in order]
+    assert zones == sorted(zones, key=lambda z: z is Zone.CRITICAL)  # safe first
+    risks = [pc.risk for pc in order if pc.zone is Zone.CRITICAL]
+    assert risks == sorted(risks) and all(0 < r <= 1 for r in risks)
+    assert [pc.order for pc in order] == list(range(1, len(order) + 1))
+    for pc in plan.cases:
+        if pc.zone in (Zone.FAILURE, Zone.OUT_OF_DOMAIN):
+            assert pc.order is None and pc.status is not Status.TO_RUN
+
+
+def test_campaign_stops_at_first_failure(paper):
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    crit = [pc for pc in plan.to_run() if pc.zone is Zone.CRITICAL]
+    failing = crit[1].case
+    outcomes = {pc.case: Outcome.SUCCESS for pc in plan.to_run()}
+    outcomes[failing] = Outcome.FAILED
+    calls = []
+
+    def on_result(pc, _plan):
+        calls.append(pc.case)
+
+    ex = RecordedExecutor(outcomes)
+    assert isinstance(ex, Executor)
+    done = run_campaign(plan, ex, on_result)
+    assert calls[-1] == failing
+    assert len(calls) == [pc.case for pc in plan.to_run()].index(failing) + 1
+    for pc in done.cases:
+        if pc.case in calls:
+            assert pc.status is Status.DONE
+        elif pc.zone in (Zone.SAFE, Zone.CRITICAL):
+            assert pc.status is Status.NOT_RUN_STOPPED and "stopped after" in pc.note
+    assert done.to_run() == []
+
+
+def test_prompt_executor_asks_until_it_understands(paper):
+    plan = make_plan([Case(90, 5)], ModelZones(paper))
+    answers = iter(["maybe", "f"])
+    prompts = []
+
+    def ask(text):
+        prompts.append(text)
+        return next(answers)
+
+    done = run_campaign(plan, PromptExecutor(ask))
+    assert done.cases[0].outcome is Outcome.FAILED and len(prompts) == 2
+    assert "beta0 = 90" in prompts[0]
+
+
+def test_outcomes_must_name_runnable_cases(paper):
+    with pytest.raises(InputFileError, match="not in the plan"):
+        make_plan(paper_cases(), ModelZones(paper), {Case(45, 5): Outcome.SUCCESS})
+    with pytest.raises(InputFileError, match="failure zone"):
+        make_plan(paper_cases(), ModelZones(paper), {Case(30, 15): Outcome.SUCCESS})
+
+
+def test_outputs_have_the_required_columns(paper):
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    rows = list(csv.DictReader(plan.to_csv().splitlines()))
+    assert {"beta_deg", "phi_deg", "zone", "risk", "order", "status"} <= set(rows[0])
+    assert len(rows) == 15
+    assert plan.to_dict()["cases"][0].keys() >= {
+        "beta_deg",
+        "phi_deg",
+        "zone",
+        "risk",
+        "order",
+        "status",
+    }
+
+
+def test_read_cases_and_outcomes(tmp_path):
+    c = tmp_path / "c.csv"
+    c.write_text("# cases\nbeta_deg,phi_deg\n-60,-5\n90,10\n")
+    assert read_cases(c) == [Case(60, 5), Case(90, 10)]
+    o = tmp_path / "o.csv"
+    o.write_text("beta_deg,phi_deg,outcome\n60,5,success\n")
+    assert read_outcomes(o) == {Case(60, 5): Outcome.SUCCESS}
+    o.write_text("beta_deg,phi_deg,outcome\n60,5,crashed\n")
+    with pytest.raises(InputFileError, match="allowed: success, failed"):
+        read_outcomes(o)
+    c.write_text("beta,phi\n1,2\n")
+    with pytest.raises(InputFileError, match="needs the columns"):
+        read_cases(c)
+    with pytest.raises(InputFileError, match="cannot be read"):
+        read_cases(tmp_path / "missing.csv")

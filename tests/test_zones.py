@@ -1,0 +1,187 @@
+"""Zones: tiling, end points are roots, agreement with point-wise classification."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import brentq
+from strategies import platforms
+
+from pushsafe import DomainError, equilibrium
+from pushsafe.zones import (
+    CODE_CRITICAL,
+    Zone,
+    checked_rotors,
+    classify,
+    integer_degree_zones,
+    read_zone_table,
+    zone_at,
+    zone_intervals,
+)
+
+settings_kw = dict(deadline=None)
+etas = st.floats(0.3, 0.9)
+models = st.sampled_from(["consistent", "paper"])
+criteria = st.sampled_from(["all", "outer"])
+betas = st.floats(0.02, math.pi / 2)
+
+
+def check_tiling(zi):
+    pieces = zi.pieces()
+    assert pieces[0][0] == 0.0
+    assert pieces[-1][1] == pytest.approx(zi.beta0, abs=0)
+    for (_, hi, z), (lo2, _, z2) in zip(pieces, pieces[1:], strict=False):
+        assert hi == lo2  # no gap, no overlap
+        assert z != z2  # adjacent intervals of one zone are merged
+    for lo, hi, _ in pieces:
+        assert lo < hi
+
+
+def rotor_fn(p, beta0, model, i, level):
+    return lambda phi: float(equilibrium(p, beta0, phi, model).thrust[i]) - level
+
+
+def check_endpoints_are_roots(p, zi, eta, model, criterion):
+    idx = checked_rotors(p, criterion)
+    levels = (p.t_min, eta * p.t_max, p.t_max)
+    for _, hi, _ in zi.pieces()[:-1]:
+        # some checked rotor crosses some level there, and a bracketing root
+        # finder started around the end point lands on it within 1e-9 rad
+        eq = equilibrium(p, zi.beta0, hi, model)
+        gaps = [(abs(eq.thrust[i] - lv), i, lv) for i in idx for lv in levels]
+        gap, i, lv = min(gaps)
+        assert gap < 1e-9 * p.t_max
+        f = rotor_fn(p, zi.beta0, model, i, lv)
+        d = 1e-6
+        lo_, hi_ = max(hi - d, 0.0), min(hi + d, zi.beta0 * (1 - 1e-12))
+        if f(lo_) * f(hi_) < 0:
+            root = brentq(f, lo_, hi_, xtol=1e-15)
+            assert abs(root - hi) <= 1e-9
+
+
+@settings(max_examples=60, **settings_kw)
+@given(platforms(n_rotors=4), betas, etas, models, criteria)
+def test_quadrotor_zones_tile_and_end_at_roots(p, beta0, eta, model, criterion):
+    if criterion == "outer" and p.outer_rotors.size == 0:
+        return
+    zi = zone_intervals(p, beta0, eta, model, criterion)
+    check_tiling(zi)
+    check_endpoints_are_roots(p, zi, eta, model, criterion)
+    # point-wise classification agrees away from the end points
+    phi = np.linspace(0, beta0, 97, endpoint=False)
+    codes = classify(p, np.full_like(phi, beta0), phi, eta, model, criterion)
+    ends = np.array([hi for _, hi, _ in zi.pieces()])
+    for f, c in zip(phi, codes, strict=True):
+        if np.min(np.abs(ends - f)) > 1e-9:
+            assert zi.zone_of(f) is Zone.from_code(c)
+
+
+@settings(max_examples=8, **settings_kw)
+@given(platforms(n_rotors=6), st.floats(0.2, math.pi / 2), etas)
+def test_min_max_zones_for_hexarotors(p, beta0, eta):
+    zi = zone_intervals(p, beta0, eta)
+    check_tiling(zi)
+    phi = np.linspace(0, beta0, 23, endpoint=False)
+    codes = classify(p, np.full_like(phi, beta0), phi, eta)
+    ends = np.array([hi for _, hi, _ in zi.pieces()])
+    for f, c in zip(phi, codes, strict=True):
+        if np.min(np.abs(ends - f)) > 1e-6:
+            assert zi.zone_of(f) is Zone.from_code(c)
+
+
+def test_vector_and_scalar_agree(paper):
+    bs = np.radians([10, 30, 60, 80, 90])
+    many = zone_intervals(paper, bs)
+    for b, zi in zip(bs, many, strict=True):
+        assert zi == zone_intervals(paper, b)
+
+
+def test_papers_formula_with_t_out_reproduces_modelmd_boundaries(paper):
+    """MODEL.md records the printed formula + T_out criterion boundaries: 1.4 ... 20.2 deg."""
+    zis = zone_intervals(paper, np.radians([10, 30, 60, 80, 90]), 0.7, "paper", "outer")
+    got = [math.degrees(zi.safe[0][1]) for zi in zis]
+    np.testing.assert_allclose(got, [1.4, 4.8, 11.5, 17.0, 20.2], atol=0.05)
+
+
+def test_t_in_breaks_the_t_out_only_criterion(paper):
+    """With the printed formula, T_in at phi0 = 0 is above 0.7 T_max from beta0 = 60 deg."""
+    for b in (60, 80, 90):
+        zi = zone_intervals(paper, math.radians(b), 0.7, "paper", "all")
+        assert zi.zone_of(0.0) is Zone.CRITICAL
+        zo = zone_intervals(paper, math.radians(b), 0.7, "paper", "outer")
+        assert zo.zone_of(0.0) is Zone.SAFE
+
+
+def test_risk_is_phi_over_upper_critical_bound(paper):
+    zi = zone_intervals(paper, math.radians(60))
+    lo, hi = zi.critical[0]
+    phi = 0.5 * (lo + hi)
+    assert zi.risk(phi) == pytest.approx(phi / hi)
+    assert zi.risk(hi * 0.999) <= 1
+    assert zi.risk(0.0) is None  # safe: no risk
+
+
+def test_integer_degrees_follow_the_intervals(paper):
+    zi = zone_intervals(paper, math.radians(60))
+    runs = integer_degree_zones(zi)
+    covered = sorted(d for z in runs for a, b in runs[z] for d in range(a, b + 1))
+    assert covered == list(range(60))
+    for z, rr in runs.items():
+        for a, b in rr:
+            for d in range(a, b + 1):
+                assert zone_at(paper, math.radians(60), math.radians(d)) is z
+
+
+def test_classify_map_codes(paper):
+    b, f = np.meshgrid(np.radians(np.linspace(1, 90, 50)), np.radians(np.linspace(0, 90, 50)))
+    codes = classify(paper, b, f)
+    assert codes.shape == b.shape
+    assert set(np.unique(codes)) == {-1, 0, 1, 2}
+    assert np.all(codes[f >= b] == -1)
+    assert np.any(codes == CODE_CRITICAL)
+
+
+def test_bad_inputs(paper):
+    with pytest.raises(DomainError):
+        zone_intervals(paper, 0.0)
+    with pytest.raises(DomainError):
+        zone_intervals(paper, [1.0, 2.0])
+    with pytest.raises(ValueError, match="eta"):
+        zone_intervals(paper, 1.0, eta=0.95)
+    with pytest.raises(ValueError, match="rotors"):
+        zone_intervals(paper, 1.0, criterion="inner")
+    with pytest.raises(DomainError):
+        zone_at(paper, math.radians(30), math.radians(30))
+
+
+def test_shipped_table_equals_shared_table(shared):
+    ours = read_zone_table("paper")
+    theirs = read_zone_table(shared / "data" / "paper" / "table1.csv")
+    assert ours.rows == theirs.rows
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("beta_deg,safe_from_deg\n10,0\n", "needs the columns"),
+        (
+            "beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg\n10,0,x,2,4\n",
+            "non-numeric",
+        ),
+        (
+            "beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg\n10,0,5,2,4\n",
+            "inconsistent",
+        ),
+        ("beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg\n", "no data rows"),
+    ],
+)
+def test_bad_zone_tables(tmp_path, text, words):
+    path = tmp_path / "t.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=words) as info:
+        read_zone_table(path)
+    assert str(path) in str(info.value)
