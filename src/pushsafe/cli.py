@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import click
 
-from . import __version__, cli_logs, cli_sim
+from . import __version__, cli_logs, cli_sim, cli_sweep
 from .errors import PushsafeError
 
 
@@ -26,6 +26,7 @@ from . import cli_assess  # noqa: E402  (commands attach themselves to `cli`)
 cli_assess.register(cli)
 cli_sim.register(cli)
 cli_logs.register(cli)
+cli_sweep.register(cli)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,368 @@
+"""What a sweep measured: P(failure) per grid point, against the zones and the risk.
+
+* ``P(failure)`` per grid point with a 95 % Wilson score interval;
+* the pooled ``P(failure)`` inside the safe zone, and along ``lambda`` in the
+  critical zone (binned, and a logistic fit ``P = 1 / (1 + exp(-(a + b lambda)))``);
+* the largest ``eta`` whose safe zone keeps the pooled ``P(failure)`` at or
+  under a target (default 1 %);
+* the ``lambda`` at which the fitted ``P(failure)`` crosses 5 % and 50 %.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..platform import Platform
+from ..zones import Zone, zone_intervals
+
+Z95 = 1.959963984540054
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """95 % Wilson score interval of a binomial proportion ``k / n``."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    lo = 0.0 if k == 0 else max(0.0, centre - half)
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """Episodes at one ``(beta0, phi0)``."""
+
+    beta_deg: float
+    phi_deg: float
+    n: int
+    failures: int
+    zone: Zone
+    risk: float | None
+
+    @property
+    def p_failure(self) -> float:
+        return self.failures / self.n if self.n else math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        lo, hi = wilson(self.failures, self.n)
+        return {
+            "beta_deg": self.beta_deg,
+            "phi_deg": self.phi_deg,
+            "episodes": self.n,
+            "failures": self.failures,
+            "p_failure": self.p_failure,
+            "ci95": [lo, hi],
+            "zone": self.zone.value,
+            "risk": self.risk,
+        }
+
+
+@dataclass(frozen=True)
+class SweepAnalysis:
+    """The numbers a sweep measured (see module docstring)."""
+
+    points: tuple[GridPoint, ...]
+    eta: float
+    target: float
+    safe_pooled: tuple[int, int]
+    critical_pooled: tuple[int, int]
+    eta_max: float | None
+    eta_scan: tuple[tuple[float, int, int], ...]
+    logistic: tuple[float, float] | None
+    lambda_5: float | None
+    lambda_50: float | None
+    outcomes: tuple[tuple[str, str, int], ...] = ()
+    notes: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        def pooled(kn):
+            k, n = kn
+            return {
+                "failures": k,
+                "episodes": n,
+                "p_failure": k / n if n else None,
+                "ci95": list(wilson(k, n)),
+            }
+
+        return {
+            "eta": self.eta,
+            "target": self.target,
+            "safe_zone": pooled(self.safe_pooled),
+            "critical_zone": pooled(self.critical_pooled),
+            "eta_max_for_target": self.eta_max,
+            "eta_scan": [{"eta": e, "failures": k, "episodes": n} for e, k, n in self.eta_scan],
+            "logistic_a_b": None if self.logistic is None else list(self.logistic),
+            "lambda_at_p5": self.lambda_5,
+            "lambda_at_p50": self.lambda_50,
+            "outcomes_by_zone": [
+                {"zone": z, "outcome": o, "episodes": n} for z, o, n in self.outcomes
+            ],
+            "notes": list(self.notes),
+            "points": [p.to_dict() for p in self.points],
+        }
+
+
+def _fit_logistic(x: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
+    """Maximum-likelihood ``(a, b)`` with a tiny ridge (keeps separable data finite)."""
+    from scipy.optimize import minimize
+
+    if x.size < 5 or y.min() == y.max():
+        return None
+
+    def nll(theta):
+        a, b = theta
+        z = a + b * x
+        return float(np.sum(np.logaddexp(0.0, z) - y * z) + 1e-4 * (a * a + b * b))
+
+    res = minimize(nll, x0=np.array([-3.0, 3.0]), method="BFGS")
+    return (float(res.x[0]), float(res.x[1])) if res.success or res.fun < np.inf else None
+
+
+def analyse(
+    table,
+    platform: Platform,
+    eta: float = 0.7,
+    target: float = 0.01,
+    model: str = "consistent",
+    criterion: str = "all",
+) -> SweepAnalysis:
+    """Analyse the episodes of a sweep (a ``pyarrow.Table`` from ``read_episodes``)."""
+    cols = table.select(["beta_deg", "phi_deg", "outcome"]).to_pydict()
+    b = np.asarray(cols["beta_deg"], float)
+    f = np.asarray(cols["phi_deg"], float)
+    fail = np.asarray([o != "success" for o in cols["outcome"]], bool)
+    keys = sorted(set(zip(b.tolist(), f.tolist(), strict=True)))
+    betas = sorted({k[0] for k in keys})
+    zis = {
+        bb: zi
+        for bb, zi in zip(
+            betas, zone_intervals(platform, np.radians(betas), eta, model, criterion), strict=True
+        )
+    }
+    points = []
+    for bb, ff in keys:
+        m = (b == bb) & (f == ff)
+        zi = zis[bb]
+        z = zi.zone_of(math.radians(ff))
+        points.append(
+            GridPoint(bb, ff, int(m.sum()), int(fail[m].sum()), z, zi.risk(math.radians(ff)))
+        )
+
+    zone_of_key = {(p.beta_deg, p.phi_deg): p.zone.value for p in points}
+    counts: dict[tuple[str, str], int] = {}
+    for bb, ff, o in zip(b.tolist(), f.tolist(), cols["outcome"], strict=True):
+        k = (zone_of_key[(bb, ff)], o)
+        counts[k] = counts.get(k, 0) + 1
+    outcomes = tuple((z, o, n) for (z, o), n in sorted(counts.items()))
+
+    def pooled(zone):
+        sel = [p for p in points if p.zone is zone]
+        return (sum(p.failures for p in sel), sum(p.n for p in sel))
+
+    notes = []
+    # eta scan: the safe zone grows with eta; find the largest eta that stays under target
+    scan = []
+    eta_max = None
+    for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2):
+        zs = zone_intervals(platform, np.radians(betas), float(e), model, criterion)
+        zmap = dict(zip(betas, zs, strict=True))
+        sel = [p for p in points if zmap[p.beta_deg].zone_of(math.radians(p.phi_deg)) is Zone.SAFE]
+        k, n = sum(p.failures for p in sel), sum(p.n for p in sel)
+        scan.append((float(e), k, n))
+        if n and k / n <= target:
+            eta_max = float(e)
+    if eta_max is None:
+        notes.append(f"no eta in [0.30, 0.90] keeps the safe zone's P(failure) <= {target:g}")
+
+    crit = [p for p in points if p.zone is Zone.CRITICAL and p.risk is not None]
+    lam5 = lam50 = None
+    fit = None
+    if crit:
+        x = np.concatenate([np.full(p.n, p.risk) for p in crit])
+        y = np.concatenate([np.r_[np.ones(p.failures), np.zeros(p.n - p.failures)] for p in crit])
+        fit = _fit_logistic(x, y)
+        if fit is None:
+            notes.append("lambda crossings: too few critical episodes or no variation in outcome")
+        else:
+            a, bb = fit
+            if bb > 0:
+                lam5 = (math.log(0.05 / 0.95) - a) / bb
+                lam50 = -a / bb
+            else:
+                notes.append("fitted P(failure) does not grow with lambda")
+                fit = fit
+    else:
+        notes.append("no grid point lies in the critical zone")
+    return SweepAnalysis(
+        points=tuple(points),
+        eta=eta,
+        target=target,
+        safe_pooled=pooled(Zone.SAFE),
+        critical_pooled=pooled(Zone.CRITICAL),
+        eta_max=eta_max,
+        eta_scan=tuple(scan),
+        logistic=fit,
+        lambda_5=lam5,
+        lambda_50=lam50,
+        outcomes=outcomes,
+        notes=tuple(notes),
+    )
+
+
+# -- figures and report ---------------------------------------------------------------
+def pfail_map_figure(
+    an: SweepAnalysis, platform: Platform, path: Path, model="consistent", criterion="all"
+) -> Path:
+    """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it."""
+    from ..plots import _plt
+
+    plt = _plt()
+    betas = sorted({p.beta_deg for p in an.points})
+    phis = sorted({p.phi_deg for p in an.points})
+    grid = np.full((len(phis), len(betas)), np.nan)
+    for p in an.points:
+        grid[phis.index(p.phi_deg), betas.index(p.beta_deg)] = p.p_failure
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+
+    def edges(v):
+        v = np.asarray(v, float)
+        if v.size == 1:
+            return np.array([v[0] - 0.5, v[0] + 0.5])
+        mid = 0.5 * (v[1:] + v[:-1])
+        return np.r_[v[0] - (mid[0] - v[0]), mid, v[-1] + (v[-1] - mid[-1])]
+
+    mesh = ax.pcolormesh(edges(betas), edges(phis), grid, cmap="magma_r", vmin=0, vmax=1)
+    fig.colorbar(mesh, ax=ax, label="P(failure)")
+    bf = np.linspace(max(min(betas), 0.5), max(betas), 200)
+    zis = zone_intervals(platform, np.radians(bf), an.eta, model, criterion)
+    for zone, c, lab in (
+        (Zone.SAFE, "#1b5e20", "end of safe zone"),
+        (Zone.CRITICAL, "#0d47a1", "end of critical zone"),
+    ):
+        pts = [
+            (b, math.degrees(hi))
+            for b, zi in zip(bf, zis, strict=True)
+            for lo, hi, z in zi.pieces()[:-1]
+            if z is zone
+        ]
+        if pts:
+            arr = np.array(pts)
+            ax.plot(arr[:, 0], arr[:, 1], ".", ms=2, c=c)
+            ax.plot([], [], "o", c=c, label=f"{lab} (eta = {an.eta:g})")
+    ax.plot([0, 90], [0, 90], "k-", lw=1, label="phi0 = beta0")
+    ax.set(
+        xlim=(edges(betas)[0], edges(betas)[-1]),
+        ylim=(edges(phis)[0], edges(phis)[-1]),
+        xlabel="beta0 (deg)",
+        ylabel="phi0 (deg)",
+        title=f"Measured P(failure), {platform.name}",
+    )
+    ax.legend(fontsize=7, loc="upper left")
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def lambda_figure(an: SweepAnalysis, path: Path) -> Path | None:
+    """P(failure) against lambda in the critical zone, with the logistic fit."""
+    from ..plots import _plt
+
+    crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]
+    if not crit:
+        return None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    lam = np.array([p.risk for p in crit])
+    pf = np.array([p.p_failure for p in crit])
+    ci = np.array([wilson(p.failures, p.n) for p in crit])
+    ax.errorbar(
+        lam,
+        pf,
+        yerr=[pf - ci[:, 0], ci[:, 1] - pf],
+        fmt="o",
+        ms=3,
+        alpha=0.6,
+        label="grid points (95 % CI)",
+    )
+    if an.logistic is not None:
+        a, b = an.logistic
+        x = np.linspace(0, 1, 200)
+        ax.plot(x, 1 / (1 + np.exp(-(a + b * x))), "r-", label="logistic fit")
+    for v, lab in ((an.lambda_5, "5 %"), (an.lambda_50, "50 %")):
+        if v is not None and 0 <= v <= 1.2:
+            ax.axvline(v, ls="--", c="grey", lw=1)
+            ax.text(v, 0.95, f" {lab}: {v:.2f}", fontsize=8)
+    ax.axvline(0.5, ls=":", c="k", lw=1)
+    ax.set(
+        xlim=(0, 1.05),
+        ylim=(-0.02, 1.02),
+        xlabel="risk lambda",
+        ylabel="P(failure)",
+        title=f"Critical zone (eta = {an.eta:g})",
+    )
+    ax.legend(fontsize=8, loc="center left")
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict) -> Path:
+    """``report.md`` with the numbers and the figures, and ``analysis.json``."""
+    import json
+
+    fig1 = pfail_map_figure(an, platform, out / "pfailure_map.png")
+    fig2 = lambda_figure(an, out / "pfailure_lambda.png")
+    (out / "analysis.json").write_text(json.dumps(an.to_dict(), indent=2, default=float))
+
+    def pct(kn):
+        k, n = kn
+        if not n:
+            return "no episodes"
+        lo, hi = wilson(k, n)
+        return f"{100 * k / n:.2f} % ({k}/{n}; 95 % CI {100 * lo:.2f}-{100 * hi:.2f} %)"
+
+    lines = [
+        f"# Uncertainty sweep: {platform.name}",
+        "",
+        f"- backend: {header['backend']}; episodes: {header['episodes']}; "
+        f"samples per point: {header['samples']}; seed: {header['seed']}",
+        f"- uncertainty: {header['uncertainty']}",
+        f"- zones: eta = {an.eta:g}, model = {header['model']}, rotors = {header['rotors']}",
+        "",
+        "## What the sweep measured",
+        "",
+        f"- P(failure) inside the safe zone: {pct(an.safe_pooled)}",
+        f"- P(failure) inside the critical zone: {pct(an.critical_pooled)}",
+        f"- largest eta whose safe zone keeps P(failure) <= {100 * an.target:g} %: "
+        + (f"{an.eta_max:.2f}" if an.eta_max is not None else "none in [0.30, 0.90]"),
+        "- lambda where the fitted P(failure) crosses 5 %: "
+        + (f"{an.lambda_5:.3f}" if an.lambda_5 is not None else "not found"),
+        "- lambda where it crosses 50 %: "
+        + (f"{an.lambda_50:.3f}" if an.lambda_50 is not None else "not found"),
+    ]
+    for n in an.notes:
+        lines.append(f"- note: {n}")
+    lines += ["", "| zone | outcome | episodes |", "|---|---|---|"]
+    lines += [f"| {z} | {o} | {n} |" for z, o, n in an.outcomes]
+    lines += ["", f"![P(failure) map]({fig1.name})", ""]
+    if fig2 is not None:
+        lines += [f"![P(failure) against lambda]({fig2.name})", ""]
+    lines += [
+        "The paper judged eta = 0.7 and lambda <= 0.5 by eye for one vehicle; these numbers are",
+        "the same judgement measured under the uncertainty above. They are only as good as the",
+        "uncertainty description and the backend: the static backend sees no dynamics.",
+        "",
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path

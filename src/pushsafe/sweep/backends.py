@@ -1,0 +1,97 @@
+"""Sweep backends: the static model under uncertainty (fast), and the simulator.
+
+``static``: each sample perturbs the platform and the operating point, and
+the perturbed quasi-static equilibrium decides the outcome. What it models:
+vehicle mass, CoM offset (y shifts the rotors, z shortens ``b1``), thrust
+limit, roll bias and noise (the vehicle holds ``phi_ref - bias - noise``),
+surface angle error. What it cannot see: motor lag, friction, approach speed
+and gusts (dynamic effects); the ``sim`` backend flies them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+from ..platform import Platform, Rotor
+from ..statics import Allocator, equilibrium
+from .core import Task, base_row, iter_tasks_rng
+from .uncertainty import Uncertainty
+
+#: Outcome words a sweep row can carry (the simulator adds its own failure reasons).
+SUCCESS = "success"
+
+
+def perturbed_platform(platform: Platform, values: dict[str, float]) -> Platform:
+    """The platform as sampled: mass, thrust limit and CoM offset applied."""
+    dy, dz = values["com_offset_y"], values["com_offset_z"]
+    rotors = tuple(Rotor(r.px, r.py - dy, r.km) for r in platform.rotors)
+    return replace(
+        platform,
+        mass=platform.mass * values["mass_scale"],
+        t_max=platform.t_max * values["thrust_scale"],
+        rotors=rotors,
+        b1=max(platform.b1 - dz, 0.0),
+    )
+
+
+@dataclass(frozen=True)
+class StaticBackend:
+    """Outcome from the perturbed statics (see module docstring)."""
+
+    model: str = "consistent"
+    name: str = "static"
+
+    def run(
+        self, platform: Platform, uncertainty: Uncertainty, tasks: Sequence[Task], seed: int
+    ) -> list[dict[str, Any]]:
+        rows = []
+        nominal_alloc = Allocator(platform)
+        for task, rng, v in iter_tasks_rng(tasks, seed, uncertainty):
+            row = base_row(task, seed, v, self.name)
+            beta = math.radians(min(task.beta_deg + v["surface_angle_error_deg"], 90.0))
+            noise = rng.normal(0.0, v["attitude_noise_deg"]) if v["attitude_noise_deg"] else 0.0
+            phi = math.radians(task.phi_deg - v["attitude_bias_deg"] - noise)
+            nominal = equilibrium(
+                platform,
+                math.radians(task.beta_deg),
+                math.radians(task.phi_deg),
+                self.model,
+                nominal_alloc,
+            )
+            row["f_e_predicted"] = float(nominal.f_e)
+            try:
+                p = perturbed_platform(platform, v)
+            except ValueError:
+                p = None  # the sampled vehicle cannot even hover
+            if p is None:
+                row.update(
+                    outcome="rotor_saturation",
+                    reason="cannot hover",
+                    f_e_measured=math.nan,
+                    max_thrust_share=math.inf,
+                    roll_true_deg=math.degrees(phi),
+                )
+            elif not (0 < beta and 0 <= phi < beta):
+                row.update(
+                    outcome="contact_lost",
+                    reason="no equilibrium: phi outside [0, beta)",
+                    f_e_measured=math.nan,
+                    max_thrust_share=math.nan,
+                    roll_true_deg=math.degrees(phi),
+                )
+            else:
+                eq = equilibrium(p, beta, phi, self.model)
+                share = float(eq.thrust.max() / p.t_max)
+                bad = [i + 1 for i, t in enumerate(eq.thrust) if t > p.t_max or t < p.t_min]
+                row.update(
+                    outcome=SUCCESS if not bad else "rotor_saturation",
+                    reason="" if not bad else "rotors " + ",".join(map(str, bad)),
+                    f_e_measured=float(eq.f_e),
+                    max_thrust_share=share,
+                    roll_true_deg=math.degrees(phi),
+                )
+            rows.append(row)
+        return rows
