@@ -1,0 +1,7 @@
+"""``python -m pushsafe``: the same as the ``pushsafe`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

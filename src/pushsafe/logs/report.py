@@ -1,0 +1,254 @@
+"""Figures, tables and the Markdown report of a validation or an identification."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .identify import GeometryIdentification, HoverIdentification
+from .validate import Validation
+
+
+def _f(v: float | None, fmt: str = ".3f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def _pct(v: float | None) -> str:
+    return _f(None if v is None else 100 * v, ".2f")
+
+
+def hover_table(r: HoverIdentification) -> str:
+    """Human-readable summary of a hover identification."""
+    rows = [
+        ("log", r.log),
+        ("source", f"{r.source} ({r.source_detail})"),
+        ("samples", str(r.samples)),
+        ("hover_ratio C_h", f"{r.hover_ratio:.4f}"),
+        (
+            "  std / min / max",
+            f"{_f(r.hover_ratio_std, '.4f')} / {_f(r.hover_ratio_min, '.4f')} / "
+            f"{_f(r.hover_ratio_max, '.4f')}",
+        ),
+        ("weight m g", f"{r.weight:.3f} N  (mass {r.mass:g} kg, g {r.g:g} m/s^2)"),
+        ("T_sum_max = m g / C_h", f"{r.t_sum_max:.3f} N"),
+        ("rotors", f"{r.n_rotors} (from {r.rotors_from})"),
+        ("max_per_rotor T_max", f"{r.max_per_rotor:.3f} N"),
+        ("thrust model", r.thrust_model),
+        ("window", "-" if r.window_s is None else f"{r.window_s[0]:.3f} .. {r.window_s[1]:.3f} s"),
+        (
+            "log health",
+            f"file_corruption={r.file_corruption}, truncated={r.truncated}, dropouts={r.dropouts}",
+        ),
+    ]
+    w = max(len(k) for k, _ in rows)
+    lines = [f"{k:<{w}}  {v}" for k, v in rows]
+    lines += [f"note: {n}" for n in r.notes]
+    return "\n".join(lines)
+
+
+def geometry_table(g: GeometryIdentification) -> str:
+    """Human-readable rotor layout (pushsafe FLU and PX4 FRD side by side)."""
+    lines = [
+        f"log: {g.log}",
+        f"link side: {g.link_side}; px = PX, py = -PY, km = -KM (PX4 FRD -> pushsafe FLU)",
+        f"{'rotor':>5} {'px (m)':>9} {'py (m)':>9} {'km':>8}   {'PX4 PX':>8} {'PY':>8} {'KM':>8}",
+    ]
+    for i, (r, p) in enumerate(zip(g.rotors, g.rotors_px4, strict=True)):
+        lines.append(
+            f"{i:>5} {r.px:>9.4f} {r.py:>9.4f} {r.km:>8.4f}   "
+            f"{p[0]:>8.4f} {p[1]:>8.4f} {p[2]:>8.4f}"
+        )
+    return "\n".join(lines)
+
+
+def validation_table(v: Validation) -> str:
+    """Human-readable per-window table and error statistics."""
+    s = v.stats()
+    lines = [
+        f"platform: {v.platform}; beta = {v.beta_deg:g} deg; model: {v.model}",
+        f"wrench: {v.sources['wrench']}; attitude: {v.sources['attitude']}",
+        f"time offset: {v.offset_s:.6g} s ({v.offset_method})",
+        f"{'win':>3} {'t0 (s)':>9} {'t1 (s)':>9} {'roll (deg)':>10} {'f_meas (N)':>10} "
+        f"{'f_pred (N)':>10} {'err (N)':>8} {'err (%)':>8}",
+    ]
+    for w in v.windows:
+        rel = None if w.f_rel_error is None else 100 * w.f_rel_error
+        lines.append(
+            f"{w.index:>3} {w.t_start:>9.3f} {w.t_end:>9.3f} {w.roll_deg:>10.2f} {w.f_meas:>10.3f} "
+            f"{_f(w.f_pred):>10} {_f(w.f_error):>8} {_f(rel, '.2f'):>8}"
+            + (f"  {w.note}" if w.note else "")
+        )
+        if w.u_logged is not None and w.u_pred is not None:
+            lines.append(
+                "    rotor commands logged / predicted: "
+                + ", ".join(f"{a:.3f}/{b:.3f}" for a, b in zip(w.u_logged, w.u_pred, strict=True))
+            )
+    lines.append(
+        f"error over {s['n_predicted']} window(s): mean {_f(s['f_error_mean_N'])} N, "
+        f"rms {_f(s['f_error_rms_N'])} N, max |rel| "
+        f"{_pct(s['f_rel_error_max_abs'])} %"
+    )
+    if s.get("u_error_rms") is not None:
+        lines.append(f"rotor command error rms {s['u_error_rms']:.4f} ({v.thrust_model})")
+    if v.health:
+        lines.append(f"ULog health: {v.health}")
+    return "\n".join(lines)
+
+
+def plot_validation(v: Validation, path: str | Path) -> Path:
+    """The figure in the style of the paper's Fig. "plots": roll, f_e measured vs f_e*.
+
+    A third panel shows the logged vs predicted normalised rotor commands when
+    the motors were logged. Time is relative to the start of the wrench record.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = v.series
+    t0 = float(s.t_wrench[0])
+    has_u = s.u_motors is not None
+    n = 3 if has_u else 2
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.6), sharex=True)
+    ax_r, ax_f = axes[0], axes[1]
+    sel = (s.t_attitude >= s.t_wrench[0]) & (s.t_attitude <= s.t_wrench[-1])
+    ax_r.plot(s.t_attitude[sel] - t0, s.roll_deg[sel], color="C0", lw=1, label=r"$\varphi_{meas}$")
+    ax_f.plot(s.t_wrench - t0, s.f_normal, color="C0", lw=0.6, alpha=0.8, label=r"$f_e^{meas}$")
+    for k, w in enumerate(v.windows):
+        a, b = w.t_start - t0, w.t_end - t0
+        for ax in axes:
+            ax.axvspan(a, b, color="0.9", zorder=0)
+        ax_r.hlines(
+            w.roll_deg,
+            a,
+            b,
+            colors="k",
+            linestyles=":",
+            lw=1.2,
+            label="window mean" if k == 0 else None,
+        )
+        if w.f_pred is not None:
+            ax_f.hlines(
+                w.f_pred,
+                a,
+                b,
+                colors="C3",
+                linestyles="--",
+                lw=1.8,
+                label=r"$f_e^*$ predicted" if k == 0 else None,
+            )
+            ax_f.annotate(
+                f"{100 * (w.f_rel_error or 0):+.1f} %",
+                ((a + b) / 2, w.f_pred),
+                textcoords="offset points",
+                xytext=(0, 6),
+                ha="center",
+                fontsize=8,
+            )
+    ax_r.set_ylabel("roll (deg)")
+    ax_f.set_ylabel("normal force (N)")
+    ax_r.legend(loc="best", fontsize=8)
+    ax_f.legend(loc="best", fontsize=8)
+    if has_u:
+        ax_u = axes[2]
+        for i in range(s.u_motors.shape[1]):
+            ax_u.plot(
+                s.t_motors - t0, s.u_motors[:, i], lw=0.8, color=f"C{i}", label=f"rotor {i + 1}"
+            )
+            for w in v.windows:
+                if w.u_pred is not None:
+                    ax_u.hlines(
+                        w.u_pred[i],
+                        w.t_start - t0,
+                        w.t_end - t0,
+                        colors=f"C{i}",
+                        linestyles="--",
+                        lw=1.5,
+                    )
+        ax_u.axhline(1.0, color="k", lw=0.8)
+        ax_u.set_ylabel("rotor command (0..1)")
+        ax_u.set_ylim(0, 1.1)
+        ax_u.legend(loc="best", fontsize=7, ncol=4, title="dashed: predicted", title_fontsize=7)
+    axes[-1].set_xlabel(f"time (s) from {t0:.3f} s on the wrench clock")
+    axes[-1].set_xlim(0, float(s.t_wrench[-1] - t0))
+    fig.suptitle(f"beta0 = {abs(v.beta_deg):g} deg, {v.platform}", fontsize=9)
+    fig.tight_layout()
+    p = Path(path)
+    fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return p
+
+
+def write_validation_report(v: Validation, out_dir: Path) -> dict[str, Path]:
+    """Write ``validation.png``, ``validation.json`` and ``report.md`` into ``out_dir``."""
+    out_dir = Path(out_dir)
+    fig = plot_validation(v, out_dir / "validation.png")
+    js = out_dir / "validation.json"
+    js.write_text(json.dumps(v.to_dict(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    md = out_dir / "report.md"
+    md.write_text(_markdown(v, fig.name), encoding="utf-8")
+    return {"figure": fig, "json": js, "report": md}
+
+
+def _markdown(v: Validation, fig_name: str) -> str:
+    s = v.stats()
+    out = [
+        "# Model validation: measured vs predicted contact force",
+        "",
+        f"- Platform: {v.platform}",
+        f"- Surface orientation: beta0 = {abs(v.beta_deg):g} deg; per-rotor model: {v.model}",
+        f"- Wrench: `{v.sources['wrench']}`; attitude: `{v.sources['attitude']}`"
+        + (f"; motors: `{v.sources['motors']}`" if "motors" in v.sources else ""),
+        f"- Time offset: {v.offset_s:.6g} s ({v.offset_method})",
+        f"- Sensor to surface: rotation rpy = {tuple(v.mapping.rpy_deg)} deg, normal axis "
+        f"{v.mapping.normal_axis}",
+        f"- Windows: normal force > {v.window_options.min_force:g} N, |rate| < "
+        f"{v.window_options.max_rate:g} N/s for at least {v.window_options.min_duration_s:g} s",
+        f"- Rotor commands: {v.thrust_model}",
+    ]
+    if v.health:
+        out.append(f"- ULog health: {v.health}")
+    out += [
+        "",
+        f"![measured roll, measured and predicted normal force]({fig_name})",
+        "",
+        "| window | t0 (s) | t1 (s) | roll (deg) | f_meas (N) | std (N) | f_pred (N) "
+        "| error (N) | error (%) |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for w in v.windows:
+        rel = None if w.f_rel_error is None else 100 * w.f_rel_error
+        out.append(
+            f"| {w.index} | {w.t_start:.3f} | {w.t_end:.3f} | {w.roll_deg:.2f} | {w.f_meas:.3f} | "
+            f"{w.f_meas_std:.3f} | {_f(w.f_pred)} | {_f(w.f_error)} | {_f(rel, '.2f')} |"
+        )
+    notes = [f"window {w.index}: {w.note}" for w in v.windows if w.note]
+    if any(w.u_logged is not None for w in v.windows):
+        out += ["", "| window | rotor | logged u | predicted u |", "|---:|---:|---:|---:|"]
+        for w in v.windows:
+            if w.u_logged is None or w.u_pred is None:
+                continue
+            for i, (a, b) in enumerate(zip(w.u_logged, w.u_pred, strict=True), start=1):
+                out.append(f"| {w.index} | {i} | {a:.3f} | {b:.3f} |")
+    out += [
+        "",
+        "## Error statistics",
+        "",
+        f"- Windows: {s['n_windows']} ({s['n_predicted']} with a prediction)",
+        f"- Force error mean {_f(s['f_error_mean_N'])} N, rms {_f(s['f_error_rms_N'])} N, "
+        f"largest |relative| error "
+        f"{_pct(s['f_rel_error_max_abs'])} %",
+    ]
+    if s.get("u_error_rms") is not None:
+        out.append(
+            f"- Rotor command error rms {s['u_error_rms']:.4f}, max {s['u_error_max_abs']:.4f}"
+        )
+    out += [f"- {n}" for n in notes]
+    out += [
+        "",
+        "Predicted f_e* = G_t sin(phi0) / sin(beta0 - phi0) with phi0 the magnitude of the mean "
+        "measured roll in each window (pushsafe.statics).",
+        "",
+    ]
+    return "\n".join(out)

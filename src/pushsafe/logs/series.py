@@ -1,0 +1,154 @@
+"""Time series read from logs, and the roll-angle convention.
+
+Roll convention
+---------------
+A quaternion ``q = (w, x, y, z)`` (Hamilton) rotates the vehicle body frame
+into the world frame. The roll is the first angle of the z-y-x (yaw, pitch,
+roll) Euler sequence::
+
+    phi = atan2(2 (w x + y z), 1 - 2 (x^2 + y^2))
+
+It is a rotation about the body ``x`` axis and does not depend on the
+heading. PX4 logs ``vehicle_attitude.q`` from the FRD body to NED; the FLU
+body frame of pushsafe and a z-up world (``x`` forward, ``y`` left) are both
+obtained by turning FRD and NED by 180 deg about ``x``, and
+``Rx(pi) Rx(phi) Rx(pi) = Rx(phi)``: **the roll angle is the same number in
+both conventions** (positive = right side down), so the formula above is used
+for PX4 and for FLU/z-up quaternions alike. The statics model works with the
+magnitude ``phi0 = |phi|``; the validator reports the sign it saw.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+class LogWarning(UserWarning):
+    """Something in a log is suspicious but usable (corruption flag, dropouts, fallbacks)."""
+
+
+def json_ready(obj: Any) -> Any:
+    """Nested dicts/lists made JSON-safe: NaN/inf -> None, NumPy scalars -> Python."""
+    if isinstance(obj, dict):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def quat_to_roll(quat: np.ndarray) -> np.ndarray:
+    """Roll angle (rad) of body-to-world quaternions.
+
+    Parameters
+    ----------
+    quat : array_like, shape ``(..., 4)``
+        ``w, x, y, z`` (need not be normalised).
+
+    Returns
+    -------
+    ndarray, shape ``(...)``
+        Roll in ``(-pi, pi]``, rad.
+    """
+    q = np.asarray(quat, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = q / n
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+
+def roll_to_quat(roll: np.ndarray) -> np.ndarray:
+    """Quaternions ``(w, x, y, z)`` of pure rolls (rad) about body ``x``, shape ``(..., 4)``."""
+    r = np.asarray(roll, dtype=float)
+    out = np.zeros(r.shape + (4,))
+    out[..., 0] = np.cos(r / 2)
+    out[..., 1] = np.sin(r / 2)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Attitude:
+    """Vehicle attitude over time.
+
+    Attributes
+    ----------
+    t : ndarray, shape ``(N,)``
+        Time, s, increasing, on the file's own clock.
+    quat : ndarray, shape ``(N, 4)``
+        Body-to-world quaternion ``w, x, y, z``.
+    source : str
+        File and topic it came from.
+    """
+
+    t: np.ndarray
+    quat: np.ndarray
+    source: str
+
+    @property
+    def roll(self) -> np.ndarray:
+        """Roll angle, rad, shape ``(N,)`` (see the module docstring for the sign)."""
+        return quat_to_roll(self.quat)
+
+    def shifted(self, offset: float) -> Attitude:
+        """The same series with ``offset`` seconds added to every time stamp."""
+        return Attitude(self.t + offset, self.quat, self.source)
+
+
+@dataclass(frozen=True, eq=False)
+class WrenchSeries:
+    """Force/torque sensor record.
+
+    Attributes
+    ----------
+    t : ndarray, shape ``(N,)``
+        Time, s, increasing.
+    force : ndarray, shape ``(N, 3)``
+        Force in the sensor frame, N.
+    torque : ndarray, shape ``(N, 3)``
+        Torque in the sensor frame, N*m (NaN where the file has none).
+    source : str
+        File and topic.
+    frame_id : str
+        The message's ``header.frame_id`` (empty for CSV).
+    """
+
+    t: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    source: str
+    frame_id: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Motors:
+    """Logged rotor commands.
+
+    Attributes
+    ----------
+    t : ndarray, shape ``(N,)``
+        Time, s.
+    u : ndarray, shape ``(N, n)``
+        Normalised command of each motor, 0 (idle) to 1 (full), in the
+        flight controller's motor order (PX4: ``CA_ROTOR{i}`` is channel i).
+    source : str
+        File, topic and how the command was normalised.
+    """
+
+    t: np.ndarray
+    u: np.ndarray
+    source: str
+
+    def shifted(self, offset: float) -> Motors:
+        """The same series with ``offset`` seconds added to every time stamp."""
+        return Motors(self.t + offset, self.u, self.source)

@@ -1,0 +1,627 @@
+"""Validate the statics model against a flown (or simulated) push.
+
+Inputs: the sensor's wrench (bag or CSV), the vehicle attitude (a ULog, or a
+bag/CSV), optionally the logged motor commands (ULog), the platform and the
+surface orientation ``beta``.
+
+Sensor frame to surface frame
+-----------------------------
+The force is turned into the surface frame with a fixed rotation
+``f_surface = R f_sensor``, ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (degrees,
+``SensorMapping.rpy_deg``, default identity), and the normal force is its
+component along ``normal_axis`` (default ``"z"``: the sensor's z axis is the
+surface normal and a push reads positive; ``"-z"`` for a sensor that reads a
+push as negative).
+
+Contact windows (quasi-static)
+------------------------------
+The normal force is resampled on a uniform grid, smoothed with a moving
+average of ``smooth_s`` seconds, and its rate is the difference of that average
+across one smoothing span. A window is a run of at least ``min_duration_s``
+seconds with the smoothed force above ``min_force`` N and ``|rate|`` below
+``max_rate`` N/s; where the record has a gap longer than 5 sample periods no
+window spans it. Each window's statistics use the raw samples inside it.
+
+Time alignment
+--------------
+All series are put on the wrench file's clock: ``t_wrench = t_attitude + offset``.
+``offset`` is a number of seconds, or ``"auto"``: 0 when the two time ranges
+overlap (one bag, a simulator episode, two files stamped in Unix time);
+otherwise, for a ULog whose GPS gives UTC and a wrench record stamped in
+Unix time, the GPS offset; otherwise an error asks for ``--offset``.
+``"onset"`` aligns the first contact (smoothed normal force above
+``min_force``) with the first time the roll leaves its initial value
+(median of the first second) by more than ``onset_roll_deg``. It assumes
+the roll step starts at contact, which holds only for some procedures:
+prefer a shared clock or a measured offset.
+
+Prediction
+----------
+Per window: ``phi0 = |mean roll|`` (see :mod:`.series` for the roll sign),
+``beta0 = |beta|``, ``f_e* = G_t sin(phi0) / sin(beta0 - phi0)``
+(:func:`pushsafe.statics.contact_force`) and the rotor thrusts of
+:func:`pushsafe.statics.equilibrium`. Rotor commands are compared as
+normalised values under the proportional assumption
+``u = thrust / T_max`` (or the inverse of ``(1-k) u + k u^2`` with a thrust
+curve ``k``); platform rotor ``i`` is compared with log channel
+``motor_order[i]`` (default ``i``, the ``CA_ROTOR`` order that
+``identify geometry`` keeps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import DomainError, InputFileError, PushsafeError
+from ..platform import Platform
+from ..statics import contact_force, equilibrium
+from .series import Attitude, Motors, WrenchSeries, json_ready
+
+AXES = ("x", "y", "z", "-x", "-y", "-z")
+OFFSET_METHODS = ("auto", "onset")
+
+
+def _rot(rpy_deg: tuple[float, float, float]) -> np.ndarray:
+    r, p, y = np.radians(rpy_deg)
+    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+@dataclass(frozen=True)
+class SensorMapping:
+    """Sensor frame to surface frame: a rotation, then the normal axis.
+
+    Attributes
+    ----------
+    rpy_deg : tuple of float
+        ``(roll, pitch, yaw)`` of ``R = Rz(yaw) Ry(pitch) Rx(roll)``, deg,
+        with ``f_surface = R f_sensor``.
+    normal_axis : str
+        Axis of the surface frame along the normal, into the surface: one of
+        ``x, y, z, -x, -y, -z``.
+    """
+
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    normal_axis: str = "z"
+
+    def __post_init__(self) -> None:
+        if self.normal_axis not in AXES:
+            raise PushsafeError(f"--normal-axis {self.normal_axis!r}; allowed: {', '.join(AXES)}")
+        if len(self.rpy_deg) != 3 or not all(math.isfinite(v) for v in self.rpy_deg):
+            raise PushsafeError(f"--sensor-rpy {self.rpy_deg!r}: three finite angles in deg")
+
+    def normal(self, force: np.ndarray) -> np.ndarray:
+        """Normal force, N, shape ``(N,)``, from sensor-frame forces ``(N, 3)``."""
+        f = np.asarray(force, float) @ _rot(self.rpy_deg).T
+        sign = -1.0 if self.normal_axis.startswith("-") else 1.0
+        return sign * f[:, "xyz".index(self.normal_axis[-1])]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"rpy_deg": list(self.rpy_deg), "normal_axis": self.normal_axis}
+
+
+@dataclass(frozen=True)
+class WindowOptions:
+    """Thresholds that define a quasi-static contact window.
+
+    Attributes
+    ----------
+    min_force : float
+        Smoothed normal force above this, N.
+    max_rate : float
+        ``|d f / d t|`` of the smoothed force below this, N/s.
+    min_duration_s : float
+        Shortest window, s.
+    smooth_s : float
+        Moving-average span, s.
+    """
+
+    min_force: float = 0.5
+    max_rate: float = 0.25
+    min_duration_s: float = 1.0
+    smooth_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("min_force", "max_rate", "min_duration_s", "smooth_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                option = "--" + name.removesuffix("_s").replace("_", "-")
+                raise PushsafeError(f"{option} = {v!r} must be a positive number ({name})")
+
+    def to_dict(self) -> dict[str, float]:
+        """JSON-ready dict."""
+        return {
+            "min_force_N": self.min_force,
+            "max_rate_N_per_s": self.max_rate,
+            "min_duration_s": self.min_duration_s,
+            "smooth_s": self.smooth_s,
+        }
+
+
+def _grid(t: np.ndarray, f: np.ndarray, smooth_s: float):
+    """Uniform grid, interpolated and smoothed force, rate, and the no-gap mask."""
+    dts = np.diff(t)
+    dt = float(np.median(dts[dts > 0])) if np.any(dts > 0) else 1e-3
+    dt = max(dt, 1e-4)
+    n = int(math.floor((t[-1] - t[0]) / dt)) + 1
+    if n > 2_000_000:
+        dt = (t[-1] - t[0]) / 2_000_000
+        n = 2_000_001
+    tg = t[0] + dt * np.arange(n)
+    fg = np.interp(tg, t, f)
+    # grid points farther than 5 periods from a real sample are in a gap
+    k = np.clip(np.searchsorted(t, tg), 1, t.size - 1)
+    near = np.minimum(np.abs(tg - t[k - 1]), np.abs(t[k] - tg))
+    ok = near <= 5 * dt
+    h = max(1, int(round(smooth_s / dt / 2)))
+    c = np.concatenate([[0.0], np.cumsum(fg)])
+    ma = np.full(n, np.nan)
+    if n > 2 * h:
+        ma[h : n - h] = (c[2 * h + 1 :] - c[: n - 2 * h]) / (2 * h + 1)
+    rate = np.full(n, np.nan)
+    if n > 4 * h:
+        rate[2 * h : n - 2 * h] = (ma[3 * h : n - h] - ma[h : n - 3 * h]) / (2 * h * dt)
+    # a gap spoils every point whose averaging span touches it
+    bad = np.concatenate([[0], np.cumsum(~ok)])
+    lo = np.clip(np.arange(n) - 3 * h, 0, n)
+    hi = np.clip(np.arange(n) + 3 * h + 1, 0, n)
+    span_ok = (bad[hi] - bad[lo]) == 0
+    return tg, ma, rate, span_ok
+
+
+def contact_windows(
+    t: np.ndarray, f_n: np.ndarray, opts: WindowOptions | None = None
+) -> list[tuple[float, float]]:
+    """Quasi-static contact windows ``(t_start, t_end)``, s (see the module docstring)."""
+    o = opts or WindowOptions()
+    if t.size < 3:
+        return []
+    tg, ma, rate, ok = _grid(t, f_n, o.smooth_s)
+    with np.errstate(invalid="ignore"):
+        m = ok & (ma > o.min_force) & (np.abs(rate) < o.max_rate)
+    out = []
+    k, n = 0, m.size
+    while k < n:
+        if not m[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and m[j + 1]:
+            j += 1
+        if tg[j] - tg[k] >= o.min_duration_s:
+            out.append((float(tg[k]), float(tg[j])))
+        k = j + 1
+    return out
+
+
+def contact_onset(
+    t: np.ndarray, f_n: np.ndarray, opts: WindowOptions | None = None
+) -> float | None:
+    """First time the smoothed normal force exceeds ``min_force``, s; or None."""
+    o = opts or WindowOptions()
+    tg, ma, _, _ = _grid(t, f_n, o.smooth_s)
+    with np.errstate(invalid="ignore"):
+        above = np.flatnonzero(ma > o.min_force)
+    return float(tg[above[0]]) if above.size else None
+
+
+def roll_onset(att: Attitude, threshold_deg: float = 2.0) -> float | None:
+    """First time the roll leaves its initial value by more than ``threshold_deg``, s."""
+    roll = np.degrees(att.roll)
+    base = float(np.median(roll[att.t <= att.t[0] + 1.0]))
+    away = np.flatnonzero(np.abs(roll - base) > threshold_deg)
+    return float(att.t[away[0]]) if away.size else None
+
+
+@dataclass(frozen=True)
+class ContactWindow:
+    """One quasi-static contact window and the model's prediction for it.
+
+    Attributes
+    ----------
+    index : int
+        1-based window number.
+    t_start, t_end : float
+        Window on the wrench clock, s.
+    f_meas, f_meas_std : float
+        Mean and standard deviation of the measured normal force, N.
+    roll_deg, roll_std_deg : float
+        Mean and standard deviation of the measured roll, deg (signed).
+    phi0_deg : float
+        ``|roll_deg|``.
+    f_pred : float or None
+        Predicted ``f_e`` for ``phi0`` (None outside the model's domain), N.
+    f_error, f_rel_error : float or None
+        ``f_meas - f_pred`` (N) and its ratio to ``f_pred``.
+    thrust_pred : list of float or None
+        Predicted rotor thrusts, N (platform order).
+    u_pred : list of float or None
+        Predicted normalised commands.
+    u_logged : list of float or None
+        Mean logged commands over the window (None without motor data).
+    note : str
+        Why a value is missing, if one is.
+    """
+
+    index: int
+    t_start: float
+    t_end: float
+    f_meas: float
+    f_meas_std: float
+    roll_deg: float
+    roll_std_deg: float
+    phi0_deg: float
+    f_pred: float | None
+    f_error: float | None
+    f_rel_error: float | None
+    thrust_pred: list[float] | None
+    u_pred: list[float] | None
+    u_logged: list[float] | None
+    note: str = ""
+
+    @property
+    def duration(self) -> float:
+        """Window length, s."""
+        return self.t_end - self.t_start
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (None for missing values)."""
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["duration_s"] = self.duration
+        return json_ready(d)
+
+
+@dataclass(frozen=True, eq=False)
+class ValidationSeries:
+    """The aligned time series behind a validation (for the figure), wrench clock."""
+
+    t_wrench: np.ndarray
+    f_normal: np.ndarray
+    t_attitude: np.ndarray
+    roll_deg: np.ndarray
+    t_motors: np.ndarray | None
+    u_motors: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Measured vs predicted contact force and rotor commands.
+
+    Attributes
+    ----------
+    windows : tuple of ContactWindow
+    beta_deg : float
+        Surface orientation used, deg.
+    model : str
+        Per-rotor model (``consistent`` / ``paper``).
+    platform : str
+        Platform name and source.
+    offset_s : float
+        Seconds added to the attitude/motor times to put them on the wrench clock.
+    offset_method : str
+        How the offset was found.
+    mapping, window_options
+        Sensor mapping and window thresholds used.
+    sources : dict
+        Files and topics read.
+    thrust_model : str
+        How rotor thrust and normalised commands were related.
+    health : dict
+        ULog corruption flag and dropouts (empty without a ULog).
+    series : ValidationSeries
+        Aligned series (not in :meth:`to_dict`).
+    """
+
+    windows: tuple[ContactWindow, ...]
+    beta_deg: float
+    model: str
+    platform: str
+    offset_s: float
+    offset_method: str
+    mapping: SensorMapping
+    window_options: WindowOptions
+    sources: dict[str, str]
+    thrust_model: str
+    health: dict[str, Any]
+    series: ValidationSeries = field(repr=False, compare=False)
+
+    def stats(self) -> dict[str, Any]:
+        """Error statistics over the windows with a prediction."""
+        err = np.array([w.f_error for w in self.windows if w.f_error is not None])
+        rel = np.array([w.f_rel_error for w in self.windows if w.f_rel_error is not None])
+        out: dict[str, Any] = {
+            "n_windows": len(self.windows),
+            "n_predicted": int(err.size),
+            "f_error_mean_N": float(np.mean(err)) if err.size else None,
+            "f_error_rms_N": float(np.sqrt(np.mean(err**2))) if err.size else None,
+            "f_error_max_abs_N": float(np.max(np.abs(err))) if err.size else None,
+            "f_rel_error_mean": float(np.mean(rel)) if rel.size else None,
+            "f_rel_error_max_abs": float(np.max(np.abs(rel))) if rel.size else None,
+        }
+        du = [
+            np.asarray(w.u_logged) - np.asarray(w.u_pred)
+            for w in self.windows
+            if w.u_logged is not None and w.u_pred is not None
+        ]
+        if du:
+            a = np.concatenate(du)
+            out["u_error_rms"] = float(np.sqrt(np.mean(a**2)))
+            out["u_error_max_abs"] = float(np.max(np.abs(a)))
+        else:
+            out["u_error_rms"] = out["u_error_max_abs"] = None
+        return json_ready(out)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (no NaN)."""
+        return json_ready(
+            {
+                "beta_deg": self.beta_deg,
+                "model": self.model,
+                "platform": self.platform,
+                "offset_s": self.offset_s,
+                "offset_method": self.offset_method,
+                "sensor_mapping": self.mapping.to_dict(),
+                "window_options": self.window_options.to_dict(),
+                "sources": dict(self.sources),
+                "thrust_model": self.thrust_model,
+                "health": dict(self.health),
+                "stats": self.stats(),
+                "windows": [w.to_dict() for w in self.windows],
+            }
+        )
+
+
+def _check_cover(name: str, t: np.ndarray, t0: float, t1: float, what: str) -> None:
+    tol = 0.5
+    if t[0] > t0 + tol or t[-1] < t1 - tol:
+        raise InputFileError(
+            f"{name}: {what} covers {t[0]:.3f} .. {t[-1]:.3f} s (on the wrench clock) but the "
+            f"contact windows need {t0:.3f} .. {t1:.3f} s (truncated file or wrong offset?)"
+        )
+    inside = t[(t >= t0) & (t <= t1)]
+    if inside.size < 2 or float(np.max(np.diff(inside))) > 1.0:
+        raise InputFileError(
+            f"{name}: {what} has a gap of more than 1 s within {t0:.3f} .. {t1:.3f} s"
+        )
+
+
+def find_offset(
+    wrench: WrenchSeries,
+    f_n: np.ndarray,
+    attitude: Attitude,
+    method: float | str = "auto",
+    *,
+    utc_offset: float | None = None,
+    opts: WindowOptions | None = None,
+    onset_roll_deg: float = 2.0,
+) -> tuple[float, str]:
+    """Seconds to add to the attitude clock to reach the wrench clock, and how.
+
+    See the module docstring for the methods.
+    """
+    if not isinstance(method, str):
+        v = float(method)
+        if not math.isfinite(v):
+            raise PushsafeError(f"--offset {method!r} must be finite")
+        return v, "given (--offset)"
+    if method not in OFFSET_METHODS:
+        try:
+            return find_offset(wrench, f_n, attitude, float(method))
+        except ValueError:
+            raise PushsafeError(
+                f"--offset {method!r}: a number of seconds, 'auto' or 'onset'"
+            ) from None
+    tw, ta = wrench.t, attitude.t
+    if method == "onset":
+        on_w = contact_onset(tw, f_n, opts)
+        on_a = roll_onset(attitude, onset_roll_deg)
+        if on_w is None:
+            raise InputFileError(
+                f"{wrench.source}: no contact onset (the force never exceeds the threshold)"
+            )
+        if on_a is None:
+            raise InputFileError(
+                f"{attitude.source}: no roll onset (roll never leaves its initial value by "
+                f"{onset_roll_deg:g} deg); give --offset"
+            )
+        return on_w - on_a, f"onset (contact at {on_w:.3f} s, roll step at {on_a:.3f} s)"
+    overlap = min(tw[-1], ta[-1]) - max(tw[0], ta[0])
+    if overlap > 0:
+        return 0.0, "auto: the time ranges overlap, taken as one clock (offset 0)"
+    if utc_offset is not None and tw[0] > 1e9:
+        return utc_offset, "auto: ULog GPS time (UTC) to the wrench's Unix time"
+    raise InputFileError(
+        f"{wrench.source} ({tw[0]:.3f} .. {tw[-1]:.3f} s) and {attitude.source} "
+        f"({ta[0]:.3f} .. {ta[-1]:.3f} s) are on different clocks and cannot be aligned "
+        "automatically; give --offset SECONDS (added to the attitude times) or --offset onset"
+    )
+
+
+def validate(
+    wrench: WrenchSeries,
+    attitude: Attitude,
+    platform: Platform,
+    beta_deg: float,
+    *,
+    motors: Motors | None = None,
+    model: str = "consistent",
+    mapping: SensorMapping | None = None,
+    window_options: WindowOptions | None = None,
+    offset: float | str = "auto",
+    utc_offset: float | None = None,
+    thrust_curve: float | None = None,
+    motor_order: tuple[int, ...] | None = None,
+    coverage_check=None,
+    health: dict[str, Any] | None = None,
+) -> Validation:
+    """Compare the measured normal force (and rotor commands) with the model.
+
+    Parameters
+    ----------
+    wrench, attitude
+        Sensor record and vehicle attitude, each on its own clock.
+    platform
+        The vehicle.
+    beta_deg
+        Surface orientation, deg (its magnitude is used).
+    motors
+        Logged normalised motor commands (same clock as ``attitude``).
+    model
+        ``consistent`` or ``paper``.
+    mapping, window_options
+        Sensor-to-surface mapping and window thresholds.
+    offset
+        Seconds, ``"auto"`` or ``"onset"``; ``utc_offset`` (from a ULog's
+        GPS) helps ``"auto"``.
+    thrust_curve
+        ``k`` in ``thrust/T_max = (1-k) u + k u^2``; None: proportional.
+    motor_order
+        Log channel of each platform rotor.
+    coverage_check
+        ``f(topic, t, t0, t1)`` that raises for a log that does not cover a
+        window (a ULog's :meth:`~.ulog.FlightLog.check_coverage`, on its own clock).
+    health
+        File health to report.
+
+    Raises
+    ------
+    InputFileError
+        No contact window, or an input that does not cover the windows.
+    """
+    mapping = mapping or SensorMapping()
+    opts = window_options or WindowOptions()
+    if not math.isfinite(beta_deg) or not 0 < abs(beta_deg) <= 90:
+        raise DomainError(
+            f"--beta = {beta_deg:g} deg is out of range; allowed 0 < |beta| <= 90 deg"
+        )
+    if thrust_curve is not None and not 0 <= thrust_curve <= 1:
+        raise PushsafeError(f"--thrust-curve = {thrust_curve:g} is out of range; allowed [0, 1]")
+    beta0 = math.radians(abs(beta_deg))
+    f_n = mapping.normal(wrench.force)
+    windows = contact_windows(wrench.t, f_n, opts)
+    if not windows:
+        with np.errstate(invalid="ignore"):
+            lo, hi = float(np.nanmin(f_n)), float(np.nanmax(f_n))
+        raise InputFileError(
+            f"{wrench.source}: no quasi-static contact window (normal force {lo:.3g} .. "
+            f"{hi:.3g} N; a window needs > {opts.min_force:g} N, |rate| < {opts.max_rate:g} N/s "
+            f"for {opts.min_duration_s:g} s; if pushes read negative, use --normal-axis -"
+            f"{mapping.normal_axis.lstrip('-')})"
+        )
+    off, how = find_offset(wrench, f_n, attitude, offset, utc_offset=utc_offset, opts=opts)
+    att = attitude.shifted(off)
+    t0, t1 = windows[0][0], windows[-1][1]
+    if coverage_check is not None:
+        coverage_check(attitude.source, attitude.t, t0 - off, t1 - off)
+    _check_cover(attitude.source, att.t, t0, t1, "the attitude")
+    mot = None
+    n = platform.n_rotors
+    order = tuple(range(n)) if motor_order is None else tuple(motor_order)
+    if len(order) != n:
+        raise PushsafeError(
+            f"--motor-order lists {len(order)} channels; the platform has {n} rotors"
+        )
+    if motors is not None:
+        if max(order) >= motors.u.shape[1] or min(order) < 0:
+            raise PushsafeError(
+                f"--motor-order {','.join(map(str, order))}: the log has channels "
+                f"0..{motors.u.shape[1] - 1}"
+            )
+        mot = motors.shifted(off)
+        _check_cover(motors.source, mot.t, t0, t1, "the motor commands")
+    roll_t = np.degrees(np.unwrap(att.roll))
+    k = thrust_curve if thrust_curve is not None else 0.0
+
+    def to_u(thrust_ratio: np.ndarray) -> np.ndarray:
+        if k == 0:
+            return thrust_ratio
+        # invert (1-k) u + k u^2 = r for u >= 0
+        return (-(1 - k) + np.sqrt((1 - k) ** 2 + 4 * k * thrust_ratio)) / (2 * k)
+
+    out = []
+    for i, (a, b) in enumerate(windows, start=1):
+        sel = (wrench.t >= a) & (wrench.t <= b)
+        fm = f_n[sel]
+        rs = (att.t >= a) & (att.t <= b)
+        roll_w = roll_t[rs] if np.count_nonzero(rs) >= 2 else np.interp([a, b], att.t, roll_t)
+        r_mean = float(np.mean(roll_w))
+        phi0 = abs(math.radians(r_mean))
+        note = ""
+        f_pred = thrust = u_pred = None
+        if phi0 >= beta0:
+            note = (
+                f"phi0 = {math.degrees(phi0):.3g} deg is not below beta0 = {abs(beta_deg):g} deg: "
+                "outside the model's domain"
+            )
+        else:
+            fp, _ = contact_force(platform, beta0, phi0)
+            f_pred = float(fp)
+            try:
+                eq = equilibrium(platform, beta0, phi0, model)
+                thrust = [float(x) for x in np.asarray(eq.thrust)]
+                u_pred = [float(x) for x in to_u(np.asarray(thrust) / platform.t_max)]
+            except DomainError as exc:  # pragma: no cover - guarded by phi0 < beta0
+                note = str(exc)
+        u_log = None
+        if mot is not None:
+            ms = (mot.t >= a) & (mot.t <= b)
+            if np.count_nonzero(ms):
+                u_log = [float(np.nanmean(mot.u[ms, c])) for c in order]
+        f_meas = float(np.mean(fm))
+        f_err = None if f_pred is None else f_meas - f_pred
+        rel = None if f_pred is None or f_pred == 0 else f_err / f_pred
+        out.append(
+            ContactWindow(
+                index=i,
+                t_start=a,
+                t_end=b,
+                f_meas=f_meas,
+                f_meas_std=float(np.std(fm)),
+                roll_deg=r_mean,
+                roll_std_deg=float(np.std(roll_w)),
+                phi0_deg=math.degrees(phi0),
+                f_pred=f_pred,
+                f_error=f_err,
+                f_rel_error=rel,
+                thrust_pred=thrust,
+                u_pred=u_pred,
+                u_logged=u_log,
+                note=note,
+            )
+        )
+    if thrust_curve is None:
+        tm = "proportional: normalised command u = thrust / T_max"
+    else:
+        tm = f"thrust / T_max = (1 - {k:g}) u + {k:g} u^2"
+    sources = {"wrench": wrench.source, "attitude": attitude.source}
+    if motors is not None:
+        sources["motors"] = motors.source
+    series = ValidationSeries(
+        t_wrench=wrench.t,
+        f_normal=f_n,
+        t_attitude=att.t,
+        roll_deg=roll_t,
+        t_motors=None if mot is None else mot.t,
+        u_motors=None if mot is None else mot.u[:, list(order)],
+    )
+    return Validation(
+        windows=tuple(out),
+        beta_deg=float(beta_deg),
+        model=model,
+        platform=f"{platform.name} ({platform.source})",
+        offset_s=float(off),
+        offset_method=how,
+        mapping=mapping,
+        window_options=opts,
+        sources=sources,
+        thrust_model=tm,
+        health=dict(health or {}),
+        series=series,
+    )

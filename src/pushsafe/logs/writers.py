@@ -1,0 +1,184 @@
+"""Write episodes in the formats the readers accept (for the simulator and tests).
+
+Every writer refuses to overwrite an existing path and checks the shapes of
+its arrays. Times are seconds on one clock (a simulator's episode time is
+fine: it is written to ``header.stamp`` and to the bag's record time).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PushsafeError, require
+
+DEFAULT_WRENCH_TOPIC = "/ft_sensor/wrench"
+DEFAULT_ATTITUDE_TOPIC = "/vehicle/attitude"
+STORAGES = ("mcap", "sqlite3", "ros1")
+
+
+def _arrays(t, wrench=None, quat=None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size == 0:
+        raise PushsafeError(f"t must be a non-empty 1-D array, got shape {t.shape}")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0) or t[0] < 0:
+        raise PushsafeError("t must be finite, non-negative and non-decreasing (s)")
+    w = q = None
+    if wrench is not None:
+        w = np.asarray(wrench, dtype=float)
+        if w.ndim != 2 or w.shape[0] != t.size or w.shape[1] not in (3, 6):
+            raise PushsafeError(
+                f"wrench must have shape ({t.size}, 6) or ({t.size}, 3), got {w.shape}"
+            )
+        if w.shape[1] == 3:
+            w = np.hstack([w, np.zeros_like(w)])
+    if quat is not None:
+        q = np.asarray(quat, dtype=float)
+        if q.shape != (t.size, 4):
+            raise PushsafeError(f"quat must have shape ({t.size}, 4) (w, x, y, z), got {q.shape}")
+        q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    return t, w, q
+
+
+def _fresh(path: str | Path) -> Path:
+    p = Path(path)
+    if p.exists():
+        raise PushsafeError(f"{p}: already exists; give a new path")
+    return p
+
+
+def write_episode_bag(
+    path: str | Path,
+    t,
+    wrench,
+    quat=None,
+    *,
+    storage: str = "mcap",
+    wrench_topic: str = DEFAULT_WRENCH_TOPIC,
+    attitude_topic: str = DEFAULT_ATTITUDE_TOPIC,
+    frame_id: str = "ft_sensor",
+    world_frame_id: str = "world",
+) -> Path:
+    """Write the sensor's wrench (and the attitude) as a ROS bag.
+
+    Parameters
+    ----------
+    path
+        New ROS 2 bag folder (``storage`` ``"mcap"`` or ``"sqlite3"``) or new
+        ROS 1 ``.bag`` file (``"ros1"``).
+    t : array_like, shape ``(N,)``
+        Time, s (>= 0, non-decreasing).
+    wrench : array_like, shape ``(N, 6)`` or ``(N, 3)``
+        ``fx, fy, fz`` (N) and ``tx, ty, tz`` (N*m) in the sensor frame, as
+        ``geometry_msgs/msg/WrenchStamped`` on ``wrench_topic``.
+    quat : array_like, shape ``(N, 4)``, optional
+        Vehicle body-to-world quaternion ``w, x, y, z``, as
+        ``geometry_msgs/msg/QuaternionStamped`` on ``attitude_topic``.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    t, w, q = _arrays(t, wrench, quat)
+    if storage not in STORAGES:
+        raise PushsafeError(f"storage = {storage!r}; allowed: {', '.join(STORAGES)}")
+    p = _fresh(path)
+    typesys = require("rosbags.typesys", "logs")
+    ros1 = storage == "ros1"
+    store = typesys.get_typestore(
+        typesys.Stores.ROS1_NOETIC if ros1 else typesys.Stores.ROS2_HUMBLE
+    )
+    T = store.types
+    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+    Vec, Wr = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Wrench"]
+    WS, Q, QS = (
+        T["geometry_msgs/msg/WrenchStamped"],
+        T["geometry_msgs/msg/Quaternion"],
+        T["geometry_msgs/msg/QuaternionStamped"],
+    )
+    ns = np.round(t * 1e9).astype(np.int64)
+
+    def header(k: int, frame: str):
+        stamp = Time(sec=int(ns[k] // 1_000_000_000), nanosec=int(ns[k] % 1_000_000_000))
+        if ros1:
+            return Header(seq=k, stamp=stamp, frame_id=frame)
+        return Header(stamp=stamp, frame_id=frame)
+
+    serialize = store.serialize_ros1 if ros1 else store.serialize_cdr
+    if ros1:
+        writer = require("rosbags.rosbag1", "logs").Writer(p)
+    else:
+        rb2 = require("rosbags.rosbag2", "logs")
+        plugin = rb2.StoragePlugin.MCAP if storage == "mcap" else rb2.StoragePlugin.SQLITE3
+        writer = rb2.Writer(p, version=9, storage_plugin=plugin)
+    with writer as bag:
+        cw = bag.add_connection(wrench_topic, WS.__msgtype__, typestore=store)
+        cq = None
+        if q is not None:
+            cq = bag.add_connection(attitude_topic, QS.__msgtype__, typestore=store)
+        for k in range(t.size):
+            msg = WS(
+                header=header(k, frame_id),
+                wrench=Wr(
+                    force=Vec(x=w[k, 0], y=w[k, 1], z=w[k, 2]),
+                    torque=Vec(x=w[k, 3], y=w[k, 4], z=w[k, 5]),
+                ),
+            )
+            bag.write(cw, int(ns[k]), serialize(msg, WS.__msgtype__))
+            if cq is not None:
+                qm = QS(
+                    header=header(k, world_frame_id),
+                    quaternion=Q(x=q[k, 1], y=q[k, 2], z=q[k, 3], w=q[k, 0]),
+                )
+                bag.write(cq, int(ns[k]), serialize(qm, QS.__msgtype__))
+    return p
+
+
+def write_episode_mcap(path: str | Path, t, wrench, quat, **kw) -> Path:
+    """:func:`write_episode_bag` with ``storage="mcap"`` (a ROS 2 bag folder)."""
+    return write_episode_bag(path, t, wrench, quat, storage="mcap", **kw)
+
+
+def write_wrench_csv(path: str | Path, t, wrench) -> Path:
+    """Write ``time_s,fx,fy,fz,tx,ty,tz`` (s, N, N*m; sensor frame).
+
+    ``wrench`` has shape ``(N, 6)`` or ``(N, 3)`` (torques written as 0).
+    """
+    t, w, _ = _arrays(t, wrench=wrench)
+    p = _fresh(path)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        out = csv.writer(fh)
+        out.writerow(["time_s", "fx", "fy", "fz", "tx", "ty", "tz"])
+        for k in range(t.size):
+            out.writerow([repr(float(t[k]))] + [repr(float(x)) for x in w[k]])
+    return p
+
+
+def write_attitude_csv(path: str | Path, t, quat) -> Path:
+    """Write ``time_s,qw,qx,qy,qz`` (s; body-to-world quaternion)."""
+    t, _, q = _arrays(t, quat=quat)
+    p = _fresh(path)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        out = csv.writer(fh)
+        out.writerow(["time_s", "qw", "qx", "qy", "qz"])
+        for k in range(t.size):
+            out.writerow([repr(float(t[k]))] + [repr(float(x)) for x in q[k]])
+    return p
+
+
+def write_motors_csv(path: str | Path, t, u) -> Path:
+    """Write ``time_s,u1,...,un``: normalised rotor commands (0..1, e.g. ``thrust / T_max``)."""
+    t, _, _ = _arrays(t)
+    u = np.asarray(u, dtype=float)
+    if u.ndim != 2 or u.shape[0] != t.size or u.shape[1] < 1:
+        raise PushsafeError(f"u must have shape ({t.size}, n_rotors), got {u.shape}")
+    p = _fresh(path)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        out = csv.writer(fh)
+        out.writerow(["time_s"] + [f"u{i + 1}" for i in range(u.shape[1])])
+        for k in range(t.size):
+            out.writerow([repr(float(t[k]))] + [repr(float(x)) for x in u[k]])
+    return p
