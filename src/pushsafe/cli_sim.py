@@ -1,9 +1,271 @@
-"""CLI commands for the simulator: ``simulate`` and ``campaign``."""
+"""CLI commands for the simulator: ``simulate`` and ``campaign``.
+
+Both need the ``sim`` extra (MuJoCo); it is imported only when a command
+runs, so ``pushsafe --help`` works without it. Every input is checked before
+the output folder is created: an error leaves nothing half-written.
+"""
 
 from __future__ import annotations
 
+import math
+import os
+import sys
+from pathlib import Path
+
 import click
+
+from .cli_common import (
+    echo_json,
+    format_option,
+    get_platform,
+    model_options,
+    platform_option,
+    prepare_out_dir,
+)
+from .errors import MissingExtraError, PushsafeError, require
+
+
+def _need_mujoco() -> None:
+    """Import mujoco, choosing a headless GL backend first if the user chose none.
+
+    MuJoCo picks its OpenGL backend at import from ``MUJOCO_GL``, and a backend
+    whose library is missing makes the import itself fail: only name one that
+    is installed (EGL, else OSMesa); with neither, rendering is skipped later.
+    """
+    if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules:
+        from ctypes.util import find_library
+
+        for backend, lib in (("egl", "EGL"), ("osmesa", "OSMesa")):
+            if find_library(lib):
+                os.environ["MUJOCO_GL"] = backend
+                break
+    try:
+        require("mujoco", "sim")
+    except MissingExtraError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a broken GL backend breaks the import
+        gl = os.environ.get("MUJOCO_GL", "")
+        raise PushsafeError(
+            f"mujoco cannot be imported with MUJOCO_GL={gl!r} ({type(exc).__name__}: {exc}); "
+            "unset MUJOCO_GL or install that backend (egl: libegl1, osmesa: libosmesa6)"
+        ) from None
+
+
+def _check_duration(duration: float | None) -> None:
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise PushsafeError(f"--duration {duration:g}: must be > 0 s")
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise PushsafeError(f"--seed {seed}: must be >= 0")
+
+
+def _out_is_usable(out: str) -> None:
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise PushsafeError(f"--out {out}: exists and is not a folder")
+
+
+def _fmt(v, nd=3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x, nd) for x in v) + "]"
+    return f"{v:.{nd}f}"
+
+
+def _episode_table(d: dict) -> str:
+    rows = [
+        ("outcome", d["outcome"]),
+        ("reason", d["reason"]),
+        ("f_e measured / predicted (N)", f"{_fmt(d['f_e_measured'])} / {_fmt(d['f_e_predicted'])}"),
+        (
+            "roll measured / reference (deg)",
+            f"{_fmt(d['roll_measured_deg'])} / {_fmt(d['roll_reference_deg'])}",
+        ),
+        ("rotor thrust measured (N)", _fmt(d["rotor_thrust_measured"])),
+        ("rotor thrust predicted, consistent (N)", _fmt(d["rotor_thrust_predicted"])),
+        ("rotor thrust predicted, paper (N)", _fmt(d["rotor_thrust_predicted_paper"])),
+        ("saturated rotors", ", ".join(d["saturated_rotor_labels"]) or "none"),
+        (
+            "simulated / wall time (s)",
+            f"{d['sim_seconds']:.2f} / {d['wall_seconds']:.3f} "
+            f"({d['realtime_factor']:.0f}x real time)",
+        ),
+    ]
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k.ljust(w)}  {v}" for k, v in rows)
+
+
+@click.command()
+@click.option("--beta", type=float, required=True, help="Surface orientation beta, deg (signed).")
+@click.option("--phi", type=float, required=True, help="Roll reference phi, deg (same sign).")
+@platform_option
+@click.option(
+    "--duration",
+    type=float,
+    default=None,
+    help="Simulated time, s (default: approach + roll ramp + 6 s to settle and hold).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Initial perturbation seed.")
+@click.option("--out", "out_dir", default=None, metavar="DIR", help="Folder for the episode files.")
+@click.option("--no-render", is_flag=True, help="Skip the rendered scene image.")
+@format_option(("table", "json"))
+def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, fmt):
+    """Fly one push in the MuJoCo simulator: approach, contact, hold; print the outcome.
+
+    With --out DIR it writes episode.json, timeseries.csv, plots.png (roll and
+    force against reference and prediction) and scene.png (where headless
+    OpenGL works).
+    """
+    _check_duration(duration)
+    _check_seed(seed)
+    platform = get_platform(platform_spec)
+    if out_dir is not None:
+        _out_is_usable(out_dir)
+    from .sim.episode import EpisodeConfig, check_angles, run_episode  # no mujoco import yet
+
+    check_angles(beta, phi)
+    cfg = EpisodeConfig.for_case(phi, duration)
+    _need_mujoco()
+    ep = run_episode(platform, beta, phi, cfg, seed)
+    d = ep.to_dict()
+    if out_dir is not None:
+        out = prepare_out_dir(out_dir)
+        written = ep.write(out, render=not no_render)
+        d["files"] = {k: str(out / v) for k, v in written["files"].items()}
+        if written["render"] not in (None, "not requested"):
+            click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
+    if fmt == "json":
+        echo_json(d)
+    else:
+        click.echo(_episode_table(d))
+        for k, v in d.get("files", {}).items():
+            click.echo(f"wrote {k}: {v}")
+    return 0
+
+
+@click.command()
+@click.option(
+    "--cases",
+    "cases_spec",
+    default="paper",
+    show_default=True,
+    metavar="paper|FILE.csv",
+    help="The paper's 15 cases, or a CSV with columns beta_deg,phi_deg.",
+)
+@click.option(
+    "--zones",
+    "zones_spec",
+    default=None,
+    metavar="paper|TABLE.csv",
+    help="Plan with a zone table (the paper's Table 1, or a CSV like it) instead of the model.",
+)
+@platform_option
+@model_options
+@click.option("--duration", type=float, default=None, help="Simulated time per case, s.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Initial perturbation seed.")
+@click.option(
+    "--out",
+    "out_dir",
+    default="pushsafe-campaign",
+    show_default=True,
+    metavar="DIR",
+    help="Folder for campaign.csv, evaluation.png and one folder per case flown.",
+)
+@click.option("--no-render", is_flag=True, help="Skip the rendered scene images.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@format_option(("table", "json"))
+def campaign(
+    cases_spec,
+    zones_spec,
+    platform_spec,
+    eta,
+    model,
+    criterion,
+    duration,
+    seed,
+    out_dir,
+    no_render,
+    no_progress,
+    fmt,
+):
+    """Plan the cases by risk and fly them in the simulator, stopping at the first failure."""
+    from .planning import make_plan, paper_cases, read_cases, run_campaign
+    from .zones import ModelZones, check_criterion, check_eta, read_zone_table
+
+    _check_duration(duration)
+    _check_seed(seed)
+    platform = get_platform(platform_spec)
+    if zones_spec:
+        source = read_zone_table(zones_spec)
+    else:
+        check_eta(eta)
+        check_criterion(criterion)
+        source = ModelZones(platform, eta, model, criterion)
+    cases = paper_cases() if cases_spec == "paper" else read_cases(cases_spec)
+    plan = make_plan(cases, source)
+    _out_is_usable(out_dir)
+    _need_mujoco()
+    from tqdm import tqdm
+
+    from .sim.episode import EpisodeConfig
+    from .sim.executor import SimulationExecutor, case_folder_name
+
+    for pc in plan.to_run():  # validate the timing of every case before writing anything
+        EpisodeConfig.for_case(pc.case.phi_deg, duration)
+    out = prepare_out_dir(out_dir)
+    executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
+    todo = len(plan.to_run())
+    bar = tqdm(total=todo, desc="campaign", unit="case", disable=no_progress or todo == 0)
+
+    def progress(pc, current):
+        bar.set_postfix_str(f"{pc.case.label()} {pc.outcome_token}")
+        bar.update(1)
+        if not current.to_run():
+            bar.total = bar.n
+            bar.refresh()
+        (out / "campaign.csv").write_text(current.to_csv())
+
+    try:
+        plan = run_campaign(plan, executor, on_result=progress)
+    finally:
+        bar.close()
+    (out / "campaign.csv").write_text(plan.to_csv())
+    fig = _evaluation_figure(plan, out / "evaluation.png")
+    for note in sorted(set(executor.render_notes)):
+        click.echo(f"pushsafe: no scene image ({note})", err=True)
+    if fmt == "json":
+        d = plan.to_dict()
+        d["episodes"] = [
+            {"folder": case_folder_name(pc), **pc.result.details}
+            for pc in plan.cases
+            if pc.result is not None
+        ]
+        d["files"] = {"campaign": str(out / "campaign.csv"), "evaluation": str(fig)}
+        echo_json(d)
+    else:
+        click.echo(f"Campaign ({plan.zones_description}), simulated:")
+        click.echo(plan.to_table())
+        click.echo(f"wrote {out / 'campaign.csv'}, {fig} and one folder per case flown")
+    return 0
+
+
+def _evaluation_figure(plan, path: Path) -> Path:
+    try:
+        from .plots import evaluation_figure
+    except ImportError:  # the core's figure is missing: draw our own
+        evaluation_figure = None
+    if evaluation_figure is not None:
+        evaluation_figure(plan, path, svg=False)
+        return path
+    from .sim.plots import campaign_figure
+
+    return campaign_figure(plan, path)
 
 
 def register(cli: click.Group) -> None:
-    """Add the commands to the ``pushsafe`` group (none yet)."""
+    """Add the simulator commands to the ``pushsafe`` group."""
+    cli.add_command(simulate)
+    cli.add_command(campaign)

@@ -1,0 +1,81 @@
+"""The simulator as a campaign executor (:class:`pushsafe.planning.Executor`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..planning import CaseResult, Outcome, PlannedCase
+from ..platform import Platform
+from .episode import Episode, EpisodeConfig, run_episode
+
+
+def case_folder_name(case: PlannedCase) -> str:
+    """Folder of a case's files: ``case-03_beta60_phi15`` (order, then the angles)."""
+    order = "xx" if case.order is None else f"{case.order:02d}"
+    return f"case-{order}_beta{case.case.beta_deg:g}_phi{case.case.phi_deg:g}"
+
+
+@dataclass
+class SimulationExecutor:
+    """Flies each planned case in the simulator and reports its outcome.
+
+    Parameters
+    ----------
+    platform
+        The vehicle.
+    duration
+        Episode length, s (``None``: :meth:`EpisodeConfig.for_case`).
+    seed
+        Seed of every episode's initial perturbation.
+    out
+        Folder for per-case folders (episode files); ``None`` writes nothing.
+    render
+        Also render ``scene.png`` for each case.
+
+    Attributes
+    ----------
+    episodes : list of Episode
+        Every episode flown, in order.
+    """
+
+    platform: Platform
+    duration: float | None = None
+    seed: int = 0
+    out: Path | None = None
+    render: bool = True
+    episodes: list[Episode] = field(default_factory=list)
+    render_notes: list[str] = field(default_factory=list)
+
+    def execute(self, case: PlannedCase) -> CaseResult:
+        """Run one episode; ``SUCCESS`` only if the push settled and held."""
+        cfg = EpisodeConfig.for_case(case.case.phi_deg, self.duration)
+        ep = run_episode(self.platform, case.case.beta_deg, case.case.phi_deg, cfg, self.seed)
+        self.episodes.append(ep)
+        details: dict[str, Any] = {
+            k: v
+            for k, v in ep.to_dict().items()
+            if k
+            in (
+                "f_e_measured",
+                "f_e_predicted",
+                "roll_measured_deg",
+                "rotor_thrust_measured",
+                "rotor_thrust_predicted",
+                "saturated_rotors",
+                "realtime_factor",
+            )
+        }
+        if self.out is not None:
+            folder = Path(self.out) / case_folder_name(case)
+            folder.mkdir(parents=True, exist_ok=True)
+            written = ep.write(folder, render=self.render)
+            details["folder"] = str(folder)
+            if written["render"] not in (None, "not requested"):
+                self.render_notes.append(written["render"])
+        outcome = Outcome.SUCCESS if ep.outcome.ok else Outcome.FAILED
+        reason = ep.outcome.value
+        if ep.saturated_rotor_labels:
+            reason += f" ({', '.join(ep.saturated_rotor_labels)})"
+        return CaseResult(outcome, reason=reason, details=details)
