@@ -111,17 +111,27 @@ def _episode_table(d: dict) -> str:
 @click.option("--seed", type=int, default=0, show_default=True, help="Initial perturbation seed.")
 @click.option("--out", "out_dir", default=None, metavar="DIR", help="Folder for the episode files.")
 @click.option("--no-render", is_flag=True, help="Skip the rendered scene image.")
+@click.option(
+    "--export",
+    "exports",
+    default="",
+    metavar="FORMATS",
+    help="Also write the episode for `pushsafe validate`: any of mcap,sqlite3,ros1,csv "
+    "(comma-separated; needs --out and the logs extra).",
+)
 @format_option(("table", "json"))
-def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, fmt):
+def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, fmt):
     """Fly one push in the MuJoCo simulator: approach, contact, hold; print the outcome.
 
     With --out DIR it writes episode.json, timeseries.csv, plots.png (roll and
     force against reference and prediction) and scene.png (where headless
-    OpenGL works).
+    OpenGL works); --export adds the sensor's WrenchStamped and the attitude as a
+    ROS bag (mcap, sqlite3, ros1) and/or CSV files that `pushsafe validate` reads.
     """
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
+    formats = _export_formats(exports, out_dir)
     if out_dir is not None:
         _out_is_usable(out_dir)
     from .sim.episode import EpisodeConfig, check_angles, run_episode  # no mujoco import yet
@@ -137,6 +147,8 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, fmt):
         d["files"] = {k: str(out / v) for k, v in written["files"].items()}
         if written["render"] not in (None, "not requested"):
             click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
+        for k, v in _export_episode(ep, platform, out, formats).items():
+            d["files"][k] = str(v)
     if fmt == "json":
         echo_json(d)
     else:
@@ -253,16 +265,64 @@ def campaign(
 
 
 def _evaluation_figure(plan, path: Path) -> Path:
-    try:
-        from .plots import evaluation_figure
-    except ImportError:  # the core's figure is missing: draw our own
-        evaluation_figure = None
-    if evaluation_figure is not None:
-        evaluation_figure(plan, path, svg=False)
-        return path
-    from .sim.plots import campaign_figure
+    from .plots import evaluation_figure
 
-    return campaign_figure(plan, path)
+    evaluation_figure(plan, path, svg=False)
+    return path
+
+
+EXPORT_FORMATS = ("mcap", "sqlite3", "ros1", "csv")
+
+
+def _export_formats(text: str, out_dir: str | None) -> list[str]:
+    """Parse and check ``--export`` before anything runs."""
+    formats = [f.strip().lower() for f in text.split(",") if f.strip()]
+    bad = [f for f in formats if f not in EXPORT_FORMATS]
+    if bad:
+        raise PushsafeError(f"--export {bad[0]!r}: allowed: {', '.join(EXPORT_FORMATS)}")
+    if formats and out_dir is None:
+        raise PushsafeError("--export needs --out DIR (the folder the files go to)")
+    if any(f != "csv" for f in formats):
+        require("rosbags", "logs")
+    return formats
+
+
+def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Path]:
+    """Write the episode in the formats the validator reads (see ``pushsafe.logs.writers``).
+
+    The simulated force/torque sensor reads the push on the board frame's
+    ``-z`` axis: validate these files with ``--normal-axis -z``.
+    """
+    from .logs import writers
+
+    s = ep.series
+    files: dict[str, Path] = {}
+    names = {"mcap": "episode_mcap", "sqlite3": "episode_sqlite3", "ros1": "episode.bag"}
+    for f in formats:
+        if f == "csv":
+            files["wrench_csv"] = writers.write_wrench_csv(out / "wrench.csv", s.time, s.wrench)
+            files["attitude_csv"] = writers.write_attitude_csv(
+                out / "attitude.csv", s.time, s.quaternion
+            )
+            files["motors_csv"] = writers.write_motors_csv(
+                out / "motors.csv", s.time, s.thrust / platform.t_max
+            )
+        else:
+            files[f"bag_{f}"] = writers.write_episode_bag(
+                out / names[f], s.time, s.wrench, s.quaternion, storage=f
+            )
+    if formats:
+        bag = next((v for k, v in files.items() if k.startswith("bag_")), None)
+        src = (
+            f"--wrench {bag} --attitude {bag}"
+            if bag
+            else (f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}")
+        )
+        click.echo(
+            f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g} --normal-axis -z",
+            err=True,
+        )
+    return files
 
 
 def register(cli: click.Group) -> None:

@@ -1,4 +1,4 @@
-"""Figures of simulated pushes: the paper's Fig. "plots", a rendered scene, the campaign.
+"""Figures of simulated pushes: the paper's Fig. "plots" and a rendered scene.
 
 Rendering needs an OpenGL backend that works headless: MuJoCo's EGL (Mesa's
 ``libegl1``) or OSMesa (``libosmesa6``). :func:`render_scene` tries the
@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..planning import Plan
     from .episode import Episode
 
 
@@ -157,62 +156,6 @@ def render_scene(
                 return None
             notes.append(f"{backend}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
     return "; ".join(notes)
-
-
-def campaign_figure(plan: Plan, path: str | Path) -> Path:
-    """Cases in the ``(beta0, phi0)`` plane: colour = zone, marker = what happened."""
-    from ..zones import Zone
-
-    plt = _pyplot()
-    colours = {
-        Zone.SAFE: "#2ca02c",
-        Zone.CRITICAL: "#ff7f0e",
-        Zone.FAILURE: "#d62728",
-        Zone.OUT_OF_DOMAIN: "#7f7f7f",
-    }
-    fig, ax = plt.subplots(figsize=(7, 5))
-    seen = set()
-    for pc in plan.cases:
-        tok = pc.outcome_token
-        marker = {"success": "o", "failed": "X"}.get(tok, "s")
-        filled = tok in ("success", "failed")
-        c = colours[pc.zone]
-        lab = None
-        key = (pc.zone, marker)
-        if key not in seen:
-            seen.add(key)
-            what = {"o": "success", "X": "failed", "s": "not run"}[marker]
-            lab = f"{pc.zone.value}: {what}"
-        ax.scatter(
-            pc.case.beta_deg,
-            pc.case.phi_deg,
-            s=140,
-            marker=marker,
-            facecolors=c if filled else "none",
-            edgecolors=c,
-            linewidths=1.8,
-            label=lab,
-            zorder=3,
-        )
-        if pc.order is not None or pc.status.value == "done":
-            txt = "" if pc.order is None else str(pc.order)
-            ax.annotate(
-                txt,
-                (pc.case.beta_deg, pc.case.phi_deg),
-                xytext=(7, 6),
-                textcoords="offset points",
-                fontsize=8,
-            )
-    ax.set_xlabel("surface orientation beta0 (deg)")
-    ax.set_ylabel("roll phi0 (deg)")
-    ax.set_title("Simulated campaign: zone (colour), outcome (marker), order (number)", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def _main(argv: list[str]) -> int:  # pragma: no cover - run in a subprocess
