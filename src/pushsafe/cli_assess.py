@@ -11,16 +11,20 @@ from pathlib import Path
 import click
 
 from .cli_common import (
+    cases_option,
     echo_json,
     format_option,
     get_platform,
+    load_cases,
     model_options,
     parse_float_list,
     platform_option,
     prepare_out_dir,
+    zone_source,
+    zones_option,
 )
 from .errors import PushsafeError
-from .planning import Plan, make_plan, paper_cases, read_cases, read_outcomes, write_plan
+from .planning import Plan, make_plan, paper_cases, read_outcomes, write_plan
 from .platform import Platform
 from .statics import equilibrium
 from .zones import (
@@ -126,18 +130,6 @@ def compare_with_table(zis: list[ZoneIntervals], table: TableZones) -> list[str]
             )
         lines.append(f"  beta0 = {b:g}: " + ("; ".join(parts) if parts else "agrees with Table 1"))
     return lines
-
-
-def _zone_source(platform, zones_spec, eta, model, criterion):
-    if zones_spec:
-        return read_zone_table(zones_spec)
-    check_eta(eta)
-    check_criterion(criterion)
-    return ModelZones(platform, eta, model, criterion)
-
-
-def _load_cases(spec: str):
-    return paper_cases() if spec == "paper" else read_cases(spec)
 
 
 def _is_paper_platform(platform: Platform) -> bool:
@@ -304,21 +296,8 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
 
 
 @click.command()
-@click.option(
-    "--cases",
-    "cases_spec",
-    default="paper",
-    show_default=True,
-    metavar="paper|FILE.csv",
-    help="The paper's 15 cases, or a CSV with columns beta_deg,phi_deg.",
-)
-@click.option(
-    "--zones",
-    "zones_spec",
-    default=None,
-    metavar="paper|TABLE.csv",
-    help="Use a zone table (the paper's Table 1, or a CSV like it) instead of the model.",
-)
+@cases_option
+@zones_option
 @click.option(
     "--outcomes",
     "outcomes_file",
@@ -337,8 +316,8 @@ def plan(
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
     platform = get_platform(platform_spec)
-    source = _zone_source(platform, zones_spec, eta, model, criterion)
-    cases = _load_cases(cases_spec)
+    source = zone_source(platform, zones_spec, eta, model, criterion)
+    cases = load_cases(cases_spec)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
     p = make_plan(cases, source, outcomes)
     if out_file:

@@ -62,6 +62,47 @@ def format_option(choices=("table", "json", "csv"), default="table"):
     )
 
 
+def cases_option(f):
+    """``--cases paper|FILE.csv``."""
+    return click.option(
+        "--cases",
+        "cases_spec",
+        default="paper",
+        show_default=True,
+        metavar="paper|FILE.csv",
+        help="The paper's 15 cases, or a CSV with columns beta_deg,phi_deg.",
+    )(f)
+
+
+def zones_option(f):
+    """``--zones paper|TABLE.csv`` (default: zones from the model)."""
+    return click.option(
+        "--zones",
+        "zones_spec",
+        default=None,
+        metavar="paper|TABLE.csv",
+        help="Use a zone table (the paper's Table 1, or a CSV like it) instead of the model.",
+    )(f)
+
+
+def load_cases(spec: str):
+    """The cases named by ``--cases``."""
+    from .planning import paper_cases, read_cases
+
+    return paper_cases() if spec == "paper" else read_cases(spec)
+
+
+def zone_source(platform: Platform, zones_spec: str | None, eta, model, criterion):
+    """A zone table (``--zones``) or the model's zones, checked."""
+    from .zones import ModelZones, check_criterion, check_eta, read_zone_table
+
+    if zones_spec:
+        return read_zone_table(zones_spec)
+    check_eta(eta)
+    check_criterion(criterion)
+    return ModelZones(platform, eta, model, criterion)
+
+
 def get_platform(spec: str) -> Platform:
     """Load the platform named on the command line."""
     return load_platform(spec)

@@ -15,12 +15,16 @@ from pathlib import Path
 import click
 
 from .cli_common import (
+    cases_option,
     echo_json,
     format_option,
     get_platform,
+    load_cases,
     model_options,
     platform_option,
     prepare_out_dir,
+    zone_source,
+    zones_option,
 )
 from .errors import MissingExtraError, PushsafeError, require
 
@@ -159,21 +163,8 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
 
 
 @click.command()
-@click.option(
-    "--cases",
-    "cases_spec",
-    default="paper",
-    show_default=True,
-    metavar="paper|FILE.csv",
-    help="The paper's 15 cases, or a CSV with columns beta_deg,phi_deg.",
-)
-@click.option(
-    "--zones",
-    "zones_spec",
-    default=None,
-    metavar="paper|TABLE.csv",
-    help="Plan with a zone table (the paper's Table 1, or a CSV like it) instead of the model.",
-)
+@cases_option
+@zones_option
 @platform_option
 @model_options
 @click.option("--duration", type=float, default=None, help="Simulated time per case, s.")
@@ -204,20 +195,14 @@ def campaign(
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure."""
-    from .planning import make_plan, paper_cases, read_cases, run_campaign
-    from .zones import ModelZones, check_criterion, check_eta, read_zone_table
+    from .planning import make_plan, run_campaign
 
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
-    if zones_spec:
-        source = read_zone_table(zones_spec)
-    else:
-        check_eta(eta)
-        check_criterion(criterion)
-        source = ModelZones(platform, eta, model, criterion)
-    cases = paper_cases() if cases_spec == "paper" else read_cases(cases_spec)
-    plan = make_plan(cases, source)
+    plan = make_plan(
+        load_cases(cases_spec), zone_source(platform, zones_spec, eta, model, criterion)
+    )
     _out_is_usable(out_dir)
     _need_mujoco()
     from tqdm import tqdm

@@ -14,15 +14,14 @@ side). Rotor ``i`` sits at ``(px_i, py_i)`` in that frame, thrusts along
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import PlatformError
+from .tomlio import read_toml
 
 #: Names of the presets shipped with the package.
 PRESETS = ("x500-paper",)
@@ -457,25 +456,7 @@ def load_platform(spec: str | Path = "x500-paper") -> Platform:
     PlatformError
         If the file is missing, not TOML, or fails a check.
     """
-    spec_s = str(spec)
-    if spec_s in PRESETS:
-        text = resources.files("pushsafe.presets").joinpath(f"{spec_s}.toml").read_text()
-        source = spec_s
-    else:
-        path = Path(spec_s)
-        if not path.is_file():
-            raise PlatformError(
-                f"platform {spec_s!r} is neither a preset ({', '.join(PRESETS)}) nor a file"
-            )
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise PlatformError(f"platform file {spec_s}: cannot be read ({exc})") from None
-        source = str(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise PlatformError(f"platform file {source}: not valid TOML ({exc})") from None
+    data, source = read_toml(spec, {p: f"{p}.toml" for p in PRESETS}, "platform", PlatformError)
     try:
         return platform_from_dict(data, source=source)
     except PlatformError as exc:

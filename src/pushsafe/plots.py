@@ -152,7 +152,9 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
     run are hollow.
     """
     plt = _plt()
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    fig, (ax1, ax2) = plt.subplots(
+        1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [3, 2]}, layout="constrained"
+    )
     for pc in plan.cases:
         color = ZONE_COLORS[pc.zone]
         b, f = pc.case.beta_deg, pc.case.phi_deg
@@ -177,8 +179,15 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
         Line2D([], [], ls="", marker="X", color="w", markeredgecolor="k", label="done: failed"),
         Line2D([], [], ls="", marker="o", color="w", markeredgecolor="grey", label="not run"),
     ]
-    ax1.legend(handles=legend, fontsize=7, loc="upper left")
-    ax1.set(xlabel="beta0 (deg)", ylabel="phi0 (deg)", title="(a) planned cases (number = order)")
+    ax1.legend(handles=legend, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    top = max([pc.case.phi_deg for pc in plan.cases] + [5.0])
+    ax1.set(
+        xlabel="beta0 (deg)",
+        ylabel="phi0 (deg)",
+        title="(a) planned cases (number = order)",
+        xlim=(0, 95),
+        ylim=(0, 1.15 * top + 1),
+    )
     ax1.grid(alpha=0.3)
     crit = sorted((pc for pc in plan.cases if pc.risk is not None), key=lambda c: c.risk)
     ys = np.arange(len(crit))
@@ -190,15 +199,18 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
             colors.append("#ff9800")
         else:
             colors.append("#bdbdbd")
-    ax2.barh(ys, [pc.risk for pc in crit], color=colors, edgecolor="k")
-    ax2.set_yticks(ys, [pc.case.label() for pc in crit], fontsize=8)
-    for y, pc in zip(ys, crit, strict=True):
-        ax2.text(pc.risk + 0.01, y, f"{pc.risk:.2f}", va="center", fontsize=8)
-    ax2.axvline(0.5, ls="--", c="k", lw=1)
-    ax2.text(0.5, len(crit) - 0.4, " lambda = 0.5", fontsize=7)
+    if crit:
+        ax2.barh(ys, [pc.risk for pc in crit], color=colors, edgecolor="k")
+        ax2.set_yticks(ys, [pc.case.label() for pc in crit], fontsize=8)
+        for y, pc in zip(ys, crit, strict=True):
+            ax2.text(pc.risk + 0.01, y, f"{pc.risk:.2f}", va="center", fontsize=8)
+    else:
+        ax2.set_yticks([])
+        ax2.text(0.55, 0.5, "no critical cases", ha="center", va="center", fontsize=9)
+    ax2.axvline(0.5, ls="--", c="k", lw=1, label="lambda = 0.5 (paper's advice)")
+    ax2.legend(fontsize=7, loc="lower right")
     ax2.set(xlim=(0, 1.15), xlabel="risk lambda", title="(b) critical cases, bottom to top")
     fig.suptitle(plan.zones_description, fontsize=9)
-    fig.tight_layout()
     return _save(fig, path, svg)
 
 

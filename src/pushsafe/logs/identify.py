@@ -44,6 +44,7 @@ import numpy as np
 
 from ..errors import InputFileError, PushsafeError
 from ..platform import Rotor
+from ..runs import true_runs
 from .series import LogWarning, json_ready
 from .ulog import FlightLog
 
@@ -169,19 +170,10 @@ def _runs(
     varying thrust set-point; a hovering one does not.
     """
     out = np.zeros_like(mask)
-    k = 0
-    n = mask.size
-    while k < n:
-        if not mask[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and mask[j + 1]:
-            j += 1
-        seg = u[k : j + 1]
-        if t[j] - t[k] >= min_duration and np.std(seg) <= max_spread * np.mean(seg):
-            out[k : j + 1] = True
-        k = j + 1
+    for k, stop in zip(*true_runs(mask), strict=True):
+        seg = u[k:stop]
+        if t[stop - 1] - t[k] >= min_duration and np.std(seg) <= max_spread * np.mean(seg):
+            out[k:stop] = True
     return out
 
 

@@ -58,6 +58,7 @@ import numpy as np
 
 from ..errors import DomainError, InputFileError, PushsafeError
 from ..platform import Platform
+from ..runs import true_runs
 from ..statics import contact_force, equilibrium
 from .series import Attitude, Motors, WrenchSeries, json_ready
 
@@ -186,19 +187,11 @@ def contact_windows(
     tg, ma, rate, ok = _grid(t, f_n, o.smooth_s)
     with np.errstate(invalid="ignore"):
         m = ok & (ma > o.min_force) & (np.abs(rate) < o.max_rate)
-    out = []
-    k, n = 0, m.size
-    while k < n:
-        if not m[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and m[j + 1]:
-            j += 1
-        if tg[j] - tg[k] >= o.min_duration_s:
-            out.append((float(tg[k]), float(tg[j])))
-        k = j + 1
-    return out
+    return [
+        (float(tg[k]), float(tg[stop - 1]))
+        for k, stop in zip(*true_runs(m), strict=True)
+        if tg[stop - 1] - tg[k] >= o.min_duration_s
+    ]
 
 
 def contact_onset(

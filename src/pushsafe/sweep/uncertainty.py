@@ -18,14 +18,13 @@ entry is refused with one line naming the table, the key and what is allowed.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import PushsafeError
+from ..tomlio import read_toml
 
 
 class UncertaintyError(PushsafeError):
@@ -169,20 +168,12 @@ PRESET = "default"
 
 def load_uncertainty(spec: str | Path | None = None) -> Uncertainty:
     """Load an uncertainty file, or the shipped ``default`` description when ``spec`` is None."""
-    if spec is None or str(spec) == PRESET:
-        text = resources.files("pushsafe.presets").joinpath("uncertainty-default.toml").read_text()
-        source = PRESET
-    else:
-        path = Path(spec)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UncertaintyError(f"uncertainty file {spec}: cannot be read ({exc})") from None
-        source = str(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UncertaintyError(f"uncertainty file {source}: not valid TOML ({exc})") from None
+    data, source = read_toml(
+        PRESET if spec is None else spec,
+        {PRESET: "uncertainty-default.toml"},
+        "uncertainty",
+        UncertaintyError,
+    )
     try:
         return uncertainty_from_dict(data, source)
     except UncertaintyError as exc:
