@@ -43,6 +43,15 @@ FILL = {
 }
 
 
+def same_rotors(a, b):
+    """Equal to PX4's float32 precision (the TOML keeps 7 significant digits)."""
+    return len(a) == len(b) and all(
+        math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9)
+        for ra, rb in zip(a, b, strict=True)
+        for x, y in ((ra.px, rb.px), (ra.py, rb.py), (ra.km, rb.km))
+    )
+
+
 def run_cli(args):
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -180,7 +189,7 @@ def test_geometry_toml_loads_once_filled(tmp_path):
     filled.write_text(fill_placeholders(text, FILL))
     plat = load_platform(filled)
     g = identify_geometry(quiet_log(EVENTS))
-    assert plat.rotors == g.rotors and plat.mass == 2.0
+    assert same_rotors(plat.rotors, g.rotors) and plat.mass == 2.0
     assert plat.hover_ratio == pytest.approx(0.5)
     a = Allocator(plat)
     assert a.kind == "inverse"  # four rotors, yaw information present
@@ -193,7 +202,7 @@ def test_geometry_toml_loads_once_filled(tmp_path):
     sets = [x for k, v in FILL.items() for x in ("--set", f"{k}={v}")]
     rc, _, err = run_cli(["identify", "geometry", EVENTS, "--out", out, "--force", *sets])
     assert rc == 0 and "fill in" not in err
-    assert load_platform(out).rotors == g.rotors
+    assert same_rotors(load_platform(out).rotors, g.rotors)
 
 
 def test_geometry_json_and_missing_parameters():

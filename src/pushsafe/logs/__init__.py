@@ -1,7 +1,7 @@
 """Flight logs: read PX4 ULog files and force/torque records, identify, validate.
 
 Everything here needs the ``logs`` extra (``pip install 'pushsafe[logs]'``:
-pyulog, rosbags, tomli-w); the imports happen inside the functions, so
+pyulog, rosbags); the imports happen inside the functions, so
 ``import pushsafe`` works without it.
 
 Modules

@@ -33,6 +33,7 @@ above, i.e. about ``+z_FRD``). A link on another side rotates the layout about
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import warnings
@@ -448,7 +449,7 @@ class GeometryIdentification:
             + (" (no rotation)." if self.link_side == "left" else " (layout rotated about z)."),
             "# Lines starting with '# FILL IN:' are values the log cannot give: replace each",
             "# with `key = value` before loading this file.",
-            f"name = {self.name!r}".replace("'", '"'),
+            f"name = {json.dumps(self.name)}",  # a JSON string is a valid TOML basic string
             "g = 9.81  # m/s^2",
             "",
             "[vehicle]",
@@ -460,9 +461,10 @@ class GeometryIdentification:
                 "",
                 "[[vehicle.rotors]]",
                 f"# CA_ROTOR{i}: PX = {px4[0]:.6g}, PY = {px4[1]:.6g}, KM = {px4[2]:.6g} (FRD)",
-                f"px = {r.px!r}  # m",
-                f"py = {r.py!r}  # m",
-                f"km = {r.km!r}  # N*m/N, yaw moment about z up per newton",
+                # PX4 stores float32: 7 significant digits carry all of it
+                f"px = {r.px:.7g}  # m",
+                f"py = {r.py:.7g}  # m",
+                f"km = {r.km:.7g}  # N*m/N, yaw moment about z up per newton",
             ]
         out += [
             "",
