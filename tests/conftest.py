@@ -7,6 +7,10 @@ from pathlib import Path
 import pytest
 
 from pushsafe import paper_platform
+from pushsafe.sim.gl import choose_headless_gl
+
+# before any test imports mujoco: a headless GL backend that is installed, or none
+choose_headless_gl()
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"

@@ -8,11 +8,12 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import os
 
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+from pushsafe.sim.gl import choose_headless_gl
+
+choose_headless_gl()
 pytest.importorskip("mujoco")
 pytest.importorskip("rosbags")
 

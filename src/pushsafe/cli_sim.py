@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from pathlib import Path
 
 import click
@@ -27,22 +26,12 @@ from .cli_common import (
     zones_option,
 )
 from .errors import MissingExtraError, PushsafeError, require
+from .sim.gl import choose_headless_gl
 
 
 def _need_mujoco() -> None:
-    """Import mujoco, choosing a headless GL backend first if the user chose none.
-
-    MuJoCo picks its OpenGL backend at import from ``MUJOCO_GL``, and a backend
-    whose library is missing makes the import itself fail: only name one that
-    is installed (EGL, else OSMesa); with neither, rendering is skipped later.
-    """
-    if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules:
-        from ctypes.util import find_library
-
-        for backend, lib in (("egl", "EGL"), ("osmesa", "OSMesa")):
-            if find_library(lib):
-                os.environ["MUJOCO_GL"] = backend
-                break
+    """Import mujoco, choosing a headless GL backend first (see :func:`choose_headless_gl`)."""
+    choose_headless_gl()
     try:
         require("mujoco", "sim")
     except MissingExtraError:

@@ -2,8 +2,9 @@
 
 Rendering needs an OpenGL backend that works headless: MuJoCo's EGL (Mesa's
 ``libegl1``) or OSMesa (``libosmesa6``). :func:`render_scene` tries the
-backend MuJoCo was imported with (``MUJOCO_GL``; the CLI defaults it to
-``egl``), then EGL and OSMesa in a fresh interpreter, and returns the reason
+backend MuJoCo was imported with (``MUJOCO_GL``; the CLI picks an installed
+one, :func:`pushsafe.sim.gl.choose_headless_gl`), then EGL and OSMesa in a
+fresh interpreter, and returns the reason
 when none works: an episode never fails because of rendering.
 """
 
