@@ -11,7 +11,14 @@ from .errors import PushsafeError
 from .zones import check_criterion, check_eta
 
 
-def _backend(name: str, model: str, duration: float):
+def _backend(name: str, model: str, duration: float | None, batched: bool):
+    if name == "sim":
+        from .errors import require
+
+        require("mujoco", "sim")
+        from .sweep.sim_backend import SimBackend
+
+        return SimBackend(duration=duration, batched=batched)
     from .sweep.backends import StaticBackend
 
     return StaticBackend(model=model)
@@ -45,17 +52,24 @@ def _backend(name: str, model: str, duration: float):
 )
 @click.option(
     "--backend",
-    type=click.Choice(["static"]),
-    default="static",
+    type=click.Choice(["sim", "static"]),
+    default="sim",
     show_default=True,
     help="'sim' flies each episode in MuJoCo; 'static' uses the perturbed statics (fast).",
 )
 @click.option(
     "--duration",
     type=float,
-    default=4.0,
+    default=None,
+    help="Simulated seconds per episode (sim backend; default: 2 s approach + roll ramp "
+    "at 6 deg/s + 6 s to settle and hold, as 'pushsafe sim').",
+)
+@click.option(
+    "--batch/--no-batch",
+    "batched",
+    default=True,
     show_default=True,
-    help="Simulated seconds per episode (sim backend).",
+    help="Sim backend: step many episodes together (same results, faster).",
 )
 @click.option(
     "--scheduler", default="local", show_default=True, metavar="local|dask-local|tcp://HOST:PORT"
@@ -89,6 +103,7 @@ def sweep(
     unc_spec,
     backend,
     duration,
+    batched,
     scheduler,
     workers,
     chunk_size,
@@ -118,7 +133,7 @@ def sweep(
         raise PushsafeError(f"--phi {phi_spec}: every phi0 must be in [0, 90) deg")
     if samples < 1:
         raise PushsafeError(f"--samples {samples}: must be >= 1")
-    if duration <= 0:
+    if duration is not None and duration <= 0:
         raise PushsafeError(f"--duration {duration:g}: must be > 0 s")
     if workers is not None and workers < 1:
         raise PushsafeError(f"--workers {workers}: must be >= 1")
@@ -126,7 +141,12 @@ def sweep(
         raise PushsafeError(f"--target {target:g}: must be in (0, 1)")
     check_scheduler(scheduler)
     unc = load_uncertainty(unc_spec)
-    be = _backend(backend, model, duration)
+    be = _backend(backend, model, duration, batched)
+    if backend == "sim":
+        from .sweep.sim_backend import episode_duration
+
+        for f in {f for f in phis if any(0 <= f < b for b in betas)}:
+            episode_duration(f, duration, be.settle)  # a too short --duration fails here
     spec = SweepSpec(
         betas_deg=tuple(betas),
         phis_deg=tuple(phis),
@@ -135,7 +155,16 @@ def sweep(
         backend=backend,
         platform=platform.to_dict(),
         uncertainty=unc.to_dict(),
-        options={"model": model, "duration": duration if backend == "sim" else None},
+        options={"model": model, "duration": duration if backend == "sim" else None}
+        | (
+            {
+                "settle": be.settle,
+                "gust_axes": be.gust_axes,
+                "noslip_iterations": be.noslip_iterations,
+            }
+            if backend == "sim"
+            else {}
+        ),
     )
     total = len(spec.tasks())
     if total == 0:
@@ -143,9 +172,15 @@ def sweep(
     chunk = chunk_size or (64 if backend == "sim" else 256)
     bar = tqdm(total=total, unit="episode", file=sys.stderr, desc="sweep", dynamic_ncols=True)
 
+    first = [True]
+
     def progress(done, _total):
-        bar.n = done
-        bar.refresh()
+        if first[0]:  # episodes already there (--resume) do not count towards the rate
+            first[0] = False
+            bar.initial = bar.n = done
+            bar.refresh()
+            return
+        bar.update(done - bar.n)
 
     try:
         run = run_sweep(
