@@ -124,7 +124,9 @@ def test_analysis_counts_and_intervals(tmp_path, paper, unc):
         lo, hi = wilson(p.failures, p.n)
         assert lo <= p.p_failure <= hi
     k, n = an.safe_pooled
-    assert n == sum(p.n for p in an.points if p.zone.value == "safe")
+    assert n == sum(p.n for p in an.points if p.zone.value == "safe" and p.phi_deg > 0)
+    k0, n0 = an.no_push_pooled
+    assert n0 == sum(p.n for p in an.points if p.phi_deg == 0) > 0
     assert sum(c for *_, c in an.outcomes) == table.num_rows
 
 

@@ -208,7 +208,8 @@ def sweep(
         f"sweep: {run.ran} episodes run, {run.skipped} already done, "
         f"{run.episodes_per_second:.1f} episodes/s ({scheduler})"
     )
-    for line in report.read_text().splitlines()[6:14]:
+    measured = report.read_text().split("## What the sweep measured", 1)[1]
+    for line in measured.split("\n\n|", 1)[0].splitlines():
         if line.startswith("- "):
             click.echo(line)
     click.echo(f"Wrote {run.out}/episodes/*.parquet, analysis.json, report.md and figures")

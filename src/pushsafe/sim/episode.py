@@ -21,8 +21,9 @@ Outcome rules (constants below; the *hold window* is the last
 * ``tip slip``: the tip moves along the board by more than :data:`SLIP_DISTANCE`
   during the hold window.
 * ``not settled``: the mean roll error in the hold window is above
-  :data:`ROLL_TOLERANCE_DEG` or the vehicle still moves faster than
-  :data:`SETTLED_SPEED`.
+  :data:`ROLL_TOLERANCE_DEG` or the vehicle still drifts (its mean velocity
+  over the hold window) faster than :data:`SETTLED_SPEED`; a zero-mean wobble
+  from gusts or sensor noise about a held equilibrium is not a failure.
 * ``success``: none of the above: the quasi-static equilibrium held.
 
 The measured numbers are means over the hold window of what the simulated
@@ -65,7 +66,7 @@ SATURATION_SUSTAIN = 0.25
 ATTITUDE_LOST_DEG = 3.0
 #: Largest mean roll error of a settled hold, deg.
 ROLL_TOLERANCE_DEG = 0.5
-#: Largest speed of the vehicle in a settled hold, m/s.
+#: Largest drift (mean velocity over the hold window) of a settled hold, m/s.
 SETTLED_SPEED = 0.02
 #: Largest share of the hold window the tip may be off the board.
 CONTACT_GAP_SHARE = 0.02
@@ -668,12 +669,14 @@ def judge(
         tipm = s.tip[h]
         along = tipm - np.outer(tipm @ n, n)
         slip = float(np.max(np.linalg.norm(along - along[0], axis=1)))
-        speed = float(np.max(np.linalg.norm(s.velocity[h], axis=1)))
+        # drift, not wobble: a gust or sensor noise shakes a held push about its
+        # equilibrium; what has not settled is a vehicle still moving on average
+        speed = float(np.linalg.norm(np.mean(s.velocity[h], axis=0)))
         mean_err = float(np.mean(np.abs(roll_err[h])))
         details.update(
             contact_gap_share=contact_share,
             tip_slip_m=slip,
-            max_speed_hold_m_s=speed,
+            drift_speed_hold_m_s=speed,
             roll_error_mean_hold_deg=mean_err,
             f_e_std_hold_N=float(np.std(s.f_e[h])),
             hold_window_s=HOLD_WINDOW,
@@ -692,7 +695,7 @@ def judge(
                 reason_extra = f"{1000 * slip:.1f} mm along the board in the hold window"
             elif mean_err > ROLL_TOLERANCE_DEG or speed > SETTLED_SPEED:
                 outcome = EpisodeOutcome.NOT_SETTLED
-                reason_extra = f"mean roll error {mean_err:.2f} deg, speed up to {speed:.3f} m/s"
+                reason_extra = f"mean roll error {mean_err:.2f} deg, drift {speed:.3f} m/s"
     reason = outcome.message + (f" ({reason_extra})" if reason_extra else "")
     sign = -1.0 if beta_deg < 0 else 1.0
     return Episode(

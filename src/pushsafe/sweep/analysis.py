@@ -3,6 +3,8 @@
 * ``P(failure)`` per grid point with a 95 % Wilson score interval;
 * the pooled ``P(failure)`` inside the safe zone, and along ``lambda`` in the
   critical zone (binned, and a logistic fit ``P = 1 / (1 + exp(-(a + b lambda)))``);
+  grid points at ``phi0 = 0`` ask for ``f_e = 0``, no push at all: they are
+  reported on their own and left out of the pooled numbers and the eta scan;
 * the largest ``eta`` whose safe zone keeps the pooled ``P(failure)`` at or
   under a target (default 1 %);
 * the ``lambda`` at which the fitted ``P(failure)`` crosses 5 % and 50 %.
@@ -74,7 +76,9 @@ class SweepAnalysis:
     target: float
     safe_pooled: tuple[int, int]
     critical_pooled: tuple[int, int]
+    no_push_pooled: tuple[int, int]
     eta_max: float | None
+    eta_max_confident: float | None
     eta_scan: tuple[tuple[float, int, int], ...]
     logistic: tuple[float, float] | None
     lambda_5: float | None
@@ -97,7 +101,9 @@ class SweepAnalysis:
             "target": self.target,
             "safe_zone": pooled(self.safe_pooled),
             "critical_zone": pooled(self.critical_pooled),
+            "phi0_zero_no_push": pooled(self.no_push_pooled),
             "eta_max_for_target": self.eta_max,
+            "eta_max_for_target_95": self.eta_max_confident,
             "eta_scan": [{"eta": e, "failures": k, "episodes": n} for e, k, n in self.eta_scan],
             "logistic_a_b": None if self.logistic is None else list(self.logistic),
             "lambda_at_p5": self.lambda_5,
@@ -164,21 +170,30 @@ def analyse(
     outcomes = tuple((z, o, n) for (z, o), n in sorted(counts.items()))
 
     def pooled(zone):
-        sel = [p for p in points if p.zone is zone]
+        sel = [p for p in points if p.zone is zone and p.phi_deg > 0]
         return (sum(p.failures for p in sel), sum(p.n for p in sel))
+
+    zero = [p for p in points if p.phi_deg == 0]
+    no_push = (sum(p.failures for p in zero), sum(p.n for p in zero))
 
     notes = []
     # eta scan: the safe zone grows with eta; find the largest eta that stays under target
     scan = []
-    eta_max = None
+    eta_max = eta_conf = None
     for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2):
         zs = zone_intervals(platform, np.radians(betas), float(e), model, criterion)
         zmap = dict(zip(betas, zs, strict=True))
-        sel = [p for p in points if zmap[p.beta_deg].zone_of(math.radians(p.phi_deg)) is Zone.SAFE]
+        sel = [
+            p
+            for p in points
+            if p.phi_deg > 0 and zmap[p.beta_deg].zone_of(math.radians(p.phi_deg)) is Zone.SAFE
+        ]
         k, n = sum(p.failures for p in sel), sum(p.n for p in sel)
         scan.append((float(e), k, n))
         if n and k / n <= target:
             eta_max = float(e)
+        if n and wilson(k, n)[1] <= target:
+            eta_conf = float(e)
     if eta_max is None:
         notes.append(f"no eta in [0.30, 0.90] keeps the safe zone's P(failure) <= {target:g}")
 
@@ -194,11 +209,27 @@ def analyse(
         else:
             a, bb = fit
             if bb > 0:
-                lam5 = (math.log(0.05 / 0.95) - a) / bb
-                lam50 = -a / bb
+
+                def crossing(level: float) -> float | None:
+                    lam = (math.log(level / (1 - level)) - a) / bb
+                    if lam < 0:
+                        notes.append(
+                            f"P(failure) is above {100 * level:g} % across the whole critical "
+                            f"zone (the fit crosses it at lambda = {lam:.2f} < 0)"
+                        )
+                        return None
+                    if lam > 1:
+                        notes.append(
+                            f"P(failure) stays below {100 * level:g} % in the critical zone "
+                            f"(the fit crosses it at lambda = {lam:.2f} > 1)"
+                        )
+                        return None
+                    return lam
+
+                lam5 = crossing(0.05)
+                lam50 = crossing(0.5)
             else:
                 notes.append("fitted P(failure) does not grow with lambda")
-                fit = fit
     else:
         notes.append("no grid point lies in the critical zone")
     return SweepAnalysis(
@@ -207,7 +238,9 @@ def analyse(
         target=target,
         safe_pooled=pooled(Zone.SAFE),
         critical_pooled=pooled(Zone.CRITICAL),
+        no_push_pooled=no_push,
         eta_max=eta_max,
+        eta_max_confident=eta_conf,
         eta_scan=tuple(scan),
         logistic=fit,
         lambda_5=lam5,
@@ -343,8 +376,16 @@ def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict)
         "",
         f"- P(failure) inside the safe zone: {pct(an.safe_pooled)}",
         f"- P(failure) inside the critical zone: {pct(an.critical_pooled)}",
+        f"- P(failure) at phi0 = 0 (f_e = 0, no push; not counted above): {pct(an.no_push_pooled)}",
         f"- largest eta whose safe zone keeps P(failure) <= {100 * an.target:g} %: "
         + (f"{an.eta_max:.2f}" if an.eta_max is not None else "none in [0.30, 0.90]"),
+        f"- largest eta whose safe zone keeps the 95 % upper bound of P(failure) <= "
+        f"{100 * an.target:g} %: "
+        + (
+            f"{an.eta_max_confident:.2f}"
+            if an.eta_max_confident is not None
+            else "none in [0.30, 0.90] (more episodes needed to show it)"
+        ),
         "- lambda where the fitted P(failure) crosses 5 %: "
         + (f"{an.lambda_5:.3f}" if an.lambda_5 is not None else "not found"),
         "- lambda where it crosses 50 %: "

@@ -16,12 +16,15 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..platform import Platform, Rotor
+from ..sim.episode import EpisodeOutcome
 from ..statics import Allocator, equilibrium
 from .core import Task, base_row, iter_tasks_rng
 from .uncertainty import Uncertainty
 
-#: Outcome words a sweep row can carry (the simulator adds its own failure reasons).
-SUCCESS = "success"
+#: The static backend speaks the simulator's outcome words, so backends compare.
+SUCCESS = EpisodeOutcome.SUCCESS.value
+SATURATION = EpisodeOutcome.ROTOR_SATURATION.value
+CONTACT_LOST = EpisodeOutcome.CONTACT_LOST.value
 
 
 def perturbed_platform(platform: Platform, values: dict[str, float]) -> Platform:
@@ -68,7 +71,7 @@ class StaticBackend:
                 p = None  # the sampled vehicle cannot even hover
             if p is None:
                 row.update(
-                    outcome="rotor_saturation",
+                    outcome=SATURATION,
                     reason="cannot hover",
                     f_e_measured=math.nan,
                     max_thrust_share=math.inf,
@@ -76,7 +79,7 @@ class StaticBackend:
                 )
             elif not (0 < beta and 0 <= phi < beta):
                 row.update(
-                    outcome="contact_lost",
+                    outcome=CONTACT_LOST,
                     reason="no equilibrium: phi outside [0, beta)",
                     f_e_measured=math.nan,
                     max_thrust_share=math.nan,
@@ -87,7 +90,7 @@ class StaticBackend:
                 share = float(eq.thrust.max() / p.t_max)
                 bad = [i + 1 for i, t in enumerate(eq.thrust) if t > p.t_max or t < p.t_min]
                 row.update(
-                    outcome=SUCCESS if not bad else "rotor_saturation",
+                    outcome=SUCCESS if not bad else SATURATION,
                     reason="" if not bad else "rotors " + ",".join(map(str, bad)),
                     f_e_measured=float(eq.f_e),
                     max_thrust_share=share,
