@@ -8,9 +8,8 @@ Both sides do the same work in the same run on the paper's platform:
   each rotor's thrust for sign changes against each level and refines each
   bracket with ``scipy.optimize.brentq``, then classifies the pieces.
 * map: the zone code of every point of an N x N grid. Vectorised:
-  ``pushsafe.zones.classify``. Baseline: a Python loop with ``math`` over a
-  slice of the rows, timed and scaled per point (the whole grid would take
-  minutes).
+  ``pushsafe.zones.classify``. Baseline: a Python loop with ``math`` over the
+  whole grid (``--loop-rows`` can limit it to a slice, scaled per point).
 
 Prints the timings and ratios; the last line is ``speedup_vs_python_loop=<map ratio>``.
 Run: ``python benchmarks/bench_zones.py [--n-beta 1000] [--n-map 1000]``.
@@ -90,7 +89,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-beta", type=int, default=1000)
     ap.add_argument("--n-map", type=int, default=1000)
-    ap.add_argument("--loop-rows", type=int, default=100, help="map rows the Python loop does")
+    ap.add_argument(
+        "--loop-rows", type=int, default=None, help="map rows the Python loop does (default: all)"
+    )
     args = ap.parse_args()
     p = paper_platform()
     eta = 0.7
@@ -118,7 +119,7 @@ def main() -> None:
     n = args.n_map
     bg, fg = np.meshgrid(np.radians(np.linspace(0.05, 90, n)), np.radians(np.linspace(0, 90, n)))
     t_map, codes = best_of(lambda: classify(p, bg, fg, eta), 3)
-    rows = min(args.loop_rows, n)
+    rows = n if args.loop_rows is None else min(args.loop_rows, n)
 
     def loop():
         return [

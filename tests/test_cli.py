@@ -152,6 +152,13 @@ def test_bad_platform_file_names_the_key(tmp_path, capsys):
     )
 
 
+def test_bare_commands_print_their_help(capsys):
+    code, out, err = run(capsys)
+    assert code == 0 and out.startswith("Usage: pushsafe") and err == ""
+    code, out, _ = run(capsys, "identify")
+    assert code == 0 and "hover" in out
+
+
 def test_help_and_version(capsys):
     code, out, _ = run(capsys, "--help")
     assert code == 0 and "assess" in out

@@ -89,6 +89,17 @@ def test_campaign_stops_at_first_failure(paper):
     assert done.to_run() == []
 
 
+def test_a_failed_safe_case_stops_the_riskier_ones(paper):
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    first = plan.to_run()[0]
+    assert first.zone is Zone.SAFE
+    done = make_plan(paper_cases(), ModelZones(paper), {first.case: Outcome.FAILED})
+    assert done.find(first.case.beta_deg, first.case.phi_deg).status is Status.DONE
+    assert done.to_run() == []
+    stopped = [pc for pc in done.cases if pc.status is Status.NOT_RUN_STOPPED]
+    assert len(stopped) == len(plan.to_run()) - 1
+
+
 def test_prompt_executor_asks_until_it_understands(paper):
     plan = make_plan([Case(90, 5)], ModelZones(paper))
     answers = iter(["maybe", "f"])
@@ -134,6 +145,14 @@ def test_read_cases_and_outcomes(tmp_path):
     assert read_outcomes(o) == {Case(60, 5): Outcome.SUCCESS}
     o.write_text("beta_deg,phi_deg,outcome\n60,5,crashed\n")
     with pytest.raises(InputFileError, match="allowed: success, failed"):
+        read_outcomes(o)
+    c.write_text("beta_deg,phi_deg\n-60,10\n")
+    with pytest.raises(InputFileError, match="same sign"):
+        read_cases(c)
+    c.write_bytes("\ufeffbeta_deg,phi_deg\n60,5\n".encode())  # spreadsheet BOM
+    assert read_cases(c) == [Case(60, 5)]
+    o.write_text("beta_deg,phi_deg,outcome\n60,5,success\n60,5,failed\n")
+    with pytest.raises(InputFileError, match="both success and failed"):
         read_outcomes(o)
     c.write_text("beta,phi\n1,2\n")
     with pytest.raises(InputFileError, match="needs the columns"):

@@ -45,7 +45,8 @@ def test_validate_recovers_the_simulated_force(episode_dir, capsys, source):
     capsys.readouterr()
     ep = json.loads((episode_dir / "episode.json").read_text())
     args = [str(episode_dir / a) if i % 2 else a for i, a in enumerate(source)]
-    code = main(["validate", *args, "--beta", "60", "--normal-axis", "-z", "--format", "json"])
+    # the exported wrench is the push on the board: the validator's default axis (+z)
+    code = main(["validate", *args, "--beta", "60", "--format", "json"])
     out, err = capsys.readouterr()
     assert code == 0, err
     doc = json.loads(out)

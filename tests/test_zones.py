@@ -93,6 +93,22 @@ def test_min_max_zones_for_hexarotors(p, beta0, eta):
             assert zi.zone_of(f) is Zone.from_code(c)
 
 
+@settings(max_examples=60, **settings_kw)
+@given(platforms(n_rotors=4), betas, st.floats(0.0, 0.98), etas, models, criteria)
+def test_mirrored_angles_have_the_same_zone(p, beta0, frac, eta, model, criterion):
+    if criterion == "outer" and (p.outer_rotors.size == 0 or not np.any(p.py > 0)):
+        return
+    phi0 = beta0 * frac
+    # a mirrored push on the platform is the push on the mirrored platform
+    a = classify(p.mirrored(), beta0, phi0, eta, model, criterion)
+    b = classify(p, -beta0, -phi0, eta, model, criterion)
+    assert a == b
+    if p.lever_arm is not None:  # a symmetric layout is its own mirror image
+        assert classify(p, beta0, phi0, eta, model, criterion) == a
+    both = classify(p, np.array([-beta0, -beta0]), np.array([-phi0, -phi0]), eta, model, criterion)
+    assert both.tolist() == [a, a]
+
+
 def test_vector_and_scalar_agree(paper):
     bs = np.radians([10, 30, 60, 80, 90])
     many = zone_intervals(paper, bs)

@@ -44,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("pushsafe: aborted", err=True)
         return 130
+    except click.exceptions.NoArgsIsHelpError as exc:  # `pushsafe`, `pushsafe identify`
+        click.echo(exc.ctx.get_help())
+        return 0
     except click.ClickException as exc:
         ctx = getattr(exc, "ctx", None)
         where = ctx.command_path if ctx is not None else "pushsafe"

@@ -256,7 +256,7 @@ def point(beta, phi, platform_spec, eta, model, criterion, fmt):
     click.echo(f"  f_e   = {doc['f_e']:.4f} N   (contact force along the surface normal)")
     click.echo(f"  T_sum = {doc['t_sum']:.4f} N")
     click.echo(f"  tau_x = {doc['tau_x']:.4f} N*m (roll torque about the vehicle CoM)")
-    for lab, t in zip(platform.rotor_labels(), thrust, strict=True):
+    for lab, t in zip(platform.rotor_labels(math.copysign(1.0, beta)), thrust, strict=True):
         click.echo(f"  rotor {lab:8s} {t:8.4f} N  {100 * t / platform.t_max:6.1f} % of T_max")
     click.echo(f"  zone: {zone.value} ({zone.message})")
     if risk is not None:

@@ -7,11 +7,11 @@ the output folder is created: an error leaves nothing half-written.
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
 import click
+import numpy as np
 
 from .cli_common import (
     cases_option,
@@ -26,6 +26,7 @@ from .cli_common import (
     zones_option,
 )
 from .errors import MissingExtraError, PushsafeError, require
+from .sim.episode import check_duration
 from .sim.gl import choose_headless_gl
 
 
@@ -45,8 +46,8 @@ def _need_mujoco() -> None:
 
 
 def _check_duration(duration: float | None) -> None:
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise PushsafeError(f"--duration {duration:g}: must be > 0 s")
+    if duration is not None:
+        check_duration(duration)
 
 
 def _check_seed(seed: int) -> None:
@@ -183,7 +184,11 @@ def campaign(
     no_progress,
     fmt,
 ):
-    """Plan the cases by risk and fly them in the simulator, stopping at the first failure."""
+    """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
+
+    A failed critical case stops the campaign (the paper's rule); so does a failed
+    safe case (the model then disagrees with the vehicle).
+    """
     from .planning import make_plan, run_campaign
 
     _check_duration(duration)
@@ -264,17 +269,21 @@ def _export_formats(text: str, out_dir: str | None) -> list[str]:
 def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Path]:
     """Write the episode in the formats the validator reads (see ``pushsafe.logs.writers``).
 
-    The simulated force/torque sensor reads the push on the board frame's
-    ``-z`` axis: validate these files with ``--normal-axis -z``.
+    The exported wrench is the one the tip applies to the board, in the sensor
+    (board) frame: its ``+z`` is the surface normal into the board, so a push
+    reads positive and `pushsafe validate` needs no axis option. (The
+    simulator's own sensor, in ``timeseries.csv``, reports the reaction: the
+    push on ``-z``.)
     """
     from .logs import writers
 
     s = ep.series
+    on_board = -np.asarray(s.wrench)
     files: dict[str, Path] = {}
     names = {"mcap": "episode_mcap", "sqlite3": "episode_sqlite3", "ros1": "episode.bag"}
     for f in formats:
         if f == "csv":
-            files["wrench_csv"] = writers.write_wrench_csv(out / "wrench.csv", s.time, s.wrench)
+            files["wrench_csv"] = writers.write_wrench_csv(out / "wrench.csv", s.time, on_board)
             files["attitude_csv"] = writers.write_attitude_csv(
                 out / "attitude.csv", s.time, s.quaternion
             )
@@ -283,7 +292,7 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
             )
         else:
             files[f"bag_{f}"] = writers.write_episode_bag(
-                out / names[f], s.time, s.wrench, s.quaternion, storage=f
+                out / names[f], s.time, on_board, s.quaternion, storage=f
             )
     if formats:
         bag = next((v for k, v in files.items() if k.startswith("bag_")), None)
@@ -293,7 +302,7 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
             else (f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}")
         )
         click.echo(
-            f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g} --normal-axis -z",
+            f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g}",
             err=True,
         )
     return files

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import click
 
 from .cli_common import get_platform, model_options, platform_option
 from .errors import PushsafeError
+from .sim.episode import check_duration
 from .zones import check_criterion, check_eta
 
 
@@ -62,7 +64,7 @@ def _backend(name: str, model: str, duration: float | None, batched: bool):
     type=float,
     default=None,
     help="Simulated seconds per episode (sim backend; default: 2 s approach + roll ramp "
-    "at 6 deg/s + 6 s to settle and hold, as 'pushsafe sim').",
+    "at 6 deg/s + 6 s to settle and hold, as 'pushsafe simulate').",
 )
 @click.option(
     "--batch/--no-batch",
@@ -131,10 +133,14 @@ def sweep(
         raise PushsafeError(f"--beta {beta_spec}: every beta0 must be in (0, 90] deg")
     if any(not 0 <= f < 90 for f in phis):
         raise PushsafeError(f"--phi {phi_spec}: every phi0 must be in [0, 90) deg")
+    if seed < 0:
+        raise PushsafeError(f"--seed {seed}: must be >= 0")
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise PushsafeError(f"--out {out_dir}: exists and is not a folder")
     if samples < 1:
         raise PushsafeError(f"--samples {samples}: must be >= 1")
-    if duration is not None and duration <= 0:
-        raise PushsafeError(f"--duration {duration:g}: must be > 0 s")
+    if duration is not None:
+        check_duration(duration)
     if workers is not None and workers < 1:
         raise PushsafeError(f"--workers {workers}: must be >= 1")
     if not 0 < target < 1:

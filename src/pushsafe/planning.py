@@ -10,9 +10,12 @@ then orders it:
 3. failure and out-of-domain cases are not run.
 
 The campaign stops at the first failed case: every case after it in the
-order is marked *not run*. A campaign is run case by case through an
-:class:`Executor`: the simulator is one, a person at a real rig recording
-outcomes another.
+order is marked *not run*. For a critical case this is the paper's rule; a
+failed *safe* case stops it too (an extension: the model then disagrees with
+the vehicle, and nothing riskier should fly until that is understood).
+
+A campaign is run case by case through an :class:`Executor`: the simulator is
+one, a person at a real rig recording outcomes another.
 """
 
 from __future__ import annotations
@@ -223,7 +226,7 @@ def paper_cases() -> list[Case]:
 
 def _csv_records(path: Path, what: str, required: Sequence[str]) -> list[dict[str, str]]:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a BOM from spreadsheets is fine
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"{what} {path}: cannot be read ({exc})") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
@@ -240,6 +243,18 @@ def _csv_records(path: Path, what: str, required: Sequence[str]) -> list[dict[st
     return recs
 
 
+def _case(rec: dict[str, str], path: Path, what: str, n: int) -> Case:
+    """A case from a CSV row: signed angles of one sign (mirrored) become magnitudes."""
+    b = _angle(rec, "beta_deg", path, what, n)
+    f = _angle(rec, "phi_deg", path, what, n)
+    if f != 0 and (b < 0) != (f < 0):
+        raise InputFileError(
+            f"{what} {path}: row {n}: beta = {b:g}, phi = {f:g} deg: beta and phi must have "
+            "the same sign (a mirrored push has both negative)"
+        )
+    return Case(abs(b), abs(f))
+
+
 def _angle(rec: dict[str, str], key: str, path: Path, what: str, n: int) -> float:
     try:
         v = float(rec[key])
@@ -249,20 +264,14 @@ def _angle(rec: dict[str, str], key: str, path: Path, what: str, n: int) -> floa
         ) from None
     if not math.isfinite(v):
         raise InputFileError(f"{what} {path}: row {n}: {key} = {v} is not finite")
-    return abs(v)  # signed (mirrored) angles are planned by magnitude
+    return v
 
 
 def read_cases(path: str | Path) -> list[Case]:
     """Read cases from a CSV with columns ``beta_deg,phi_deg`` (others ignored)."""
     path = Path(path)
     recs = _csv_records(path, "cases file", ("beta_deg", "phi_deg"))
-    return [
-        Case(
-            _angle(r, "beta_deg", path, "cases file", n),
-            _angle(r, "phi_deg", path, "cases file", n),
-        )
-        for n, r in enumerate(recs, start=1)
-    ]
+    return [_case(r, path, "cases file", n) for n, r in enumerate(recs, start=1)]
 
 
 def read_outcomes(path: str | Path) -> dict[Case, Outcome]:
@@ -271,15 +280,17 @@ def read_outcomes(path: str | Path) -> dict[Case, Outcome]:
     recs = _csv_records(path, "outcomes file", ("beta_deg", "phi_deg", "outcome"))
     out: dict[Case, Outcome] = {}
     for n, r in enumerate(recs, start=1):
-        case = Case(
-            _angle(r, "beta_deg", path, "outcomes file", n),
-            _angle(r, "phi_deg", path, "outcomes file", n),
-        )
+        case = _case(r, path, "outcomes file", n)
         word = (r["outcome"] or "").strip().lower()
         if word not in ("success", "failed"):
             raise InputFileError(
                 f"outcomes file {path}: row {n}: outcome = {r['outcome']!r}; "
                 "allowed: success, failed"
+            )
+        if case in out and out[case] is not Outcome(word):
+            raise InputFileError(
+                f"outcomes file {path}: row {n}: {case.label()} is recorded both "
+                f"{out[case].value} and {word}"
             )
         out[case] = Outcome(word)
     return out

@@ -177,12 +177,17 @@ class Platform:
         td = self.simulation.tip_distance
         return 2.0 * self.b2 if td is None else td
 
-    def rotor_labels(self) -> list[str]:
-        """Short labels, ``"1 (in)"`` / ``"2 (out)"``, by side of the push plane."""
+    def rotor_labels(self, side: float = 1.0) -> list[str]:
+        """Short labels, ``"1 (in)"`` / ``"2 (out)"``: near or far from the surface.
+
+        ``side`` is the sign of the push: for mirrored angles (``side < 0``) the
+        surface is on the ``-y`` side and the rotors with ``py < 0`` are "in".
+        """
         out = []
         for i, r in enumerate(self.rotors, start=1):
-            side = "in" if r.py > 0 else ("out" if r.py < 0 else "mid")
-            out.append(f"{i} ({side})")
+            y = r.py * (1.0 if side >= 0 else -1.0)
+            side_name = "in" if y > 0 else ("out" if y < 0 else "mid")
+            out.append(f"{i} ({side_name})")
         return out
 
     def mirrored(self) -> Platform:

@@ -88,8 +88,16 @@ def domain_message(beta: float, phi: float) -> str:
     )
 
 
-def _forces(platform: Platform, beta0, phi0, sign, valid):
-    """``f_e``, ``T_sum`` and ``tau_x`` from magnitudes; NaN outside the domain."""
+def roll_factor(model: str) -> float:
+    """Factor on the roll torque that a model variant allocates (``paper``: 2, see above)."""
+    return 2.0 if check_model(model) == "paper" else 1.0
+
+
+def _forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
+    """``f_e``, ``T_sum`` and ``tau_x`` from magnitudes; NaN outside the domain.
+
+    ``mask=False`` skips the NaN masking (callers that mask themselves).
+    """
     gt = platform.total_weight
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = 1.0 / np.sin(beta0 - phi0)
@@ -99,7 +107,7 @@ def _forces(platform: Platform, beta0, phi0, sign, valid):
         p = platform
         tau = sign * (p.m_e * p.g * p.b2 * sb - p.mass * p.g * p.b1 * sf)
     bad = ~valid
-    if np.any(bad):
+    if mask and np.any(bad):
         f_e, t_sum, tau = (np.where(bad, np.nan, a) for a in (f_e, t_sum, tau))
     return f_e, t_sum, tau
 
@@ -293,8 +301,7 @@ def equilibrium(
         raise DomainError(domain_message(float(beta_a), float(phi_a)))
     f_e, t_sum, tau = _forces(platform, *dom)
     alloc = allocator or Allocator(platform)
-    k = 2.0 if model == "paper" else 1.0
-    thrust = alloc.thrust(t_sum, k * tau)
+    thrust = alloc.thrust(t_sum, roll_factor(model) * tau)
     b, f = np.broadcast_arrays(beta_a, phi_a)
     return Equilibrium(
         beta=b, phi=f, f_e=f_e, t_sum=t_sum, tau_x=tau, thrust=thrust, valid=valid, model=model

@@ -37,7 +37,15 @@ import numpy as np
 
 from .errors import DomainError, InputFileError, PushsafeError
 from .platform import Platform
-from .statics import Allocator, check_model, domain, domain_message, equilibrium
+from .statics import (
+    Allocator,
+    _forces,
+    check_model,
+    domain,
+    domain_message,
+    equilibrium,
+    roll_factor,
+)
 
 CRITERIA = ("all", "outer")
 
@@ -92,14 +100,19 @@ def check_criterion(criterion: str) -> str:
     return criterion
 
 
-def checked_rotors(platform: Platform, criterion: str) -> np.ndarray:
-    """Indices of the rotors a criterion looks at."""
+def checked_rotors(platform: Platform, criterion: str, side: float = 1.0) -> np.ndarray:
+    """Indices of the rotors a criterion looks at.
+
+    ``side`` is the sign of the push (``-1`` for mirrored angles): the outer
+    rotors are those on the far side from the surface, ``py < 0`` for a push
+    towards ``+y`` and ``py > 0`` for a mirrored one.
+    """
     check_criterion(criterion)
     if criterion == "all":
         return np.arange(platform.n_rotors)
-    idx = platform.outer_rotors
+    idx = platform.outer_rotors if side >= 0 else np.flatnonzero(platform.py > 0)
     if idx.size == 0:
-        raise PushsafeError("rotors 'outer': this layout has no rotor with py < 0")
+        raise PushsafeError("rotors 'outer': this layout has no rotor on the far side")
     return idx
 
 
@@ -143,37 +156,39 @@ def classify(
     """
     check_eta(eta)
     check_model(model)
-    idx = checked_rotors(platform, criterion)
     alloc = Allocator(platform)
+    scalar = np.ndim(beta) == 0 and np.ndim(phi) == 0
+    dom = domain(np.atleast_1d(beta), np.atleast_1d(phi))
+    sign = dom[2]
+    sides = (1.0, -1.0) if criterion == "outer" else (1.0,)
     if not alloc.is_linear:
         eq = equilibrium(platform, np.atleast_1d(beta), np.atleast_1d(phi), model, alloc)
-        codes = classify_thrust(eq.thrust[..., idx], platform, eta)
-        return codes if (np.ndim(beta) or np.ndim(phi)) else codes[0]
+        code = classify_thrust(eq.thrust[..., checked_rotors(platform, criterion)], platform, eta)
+        if criterion == "outer":
+            mirrored = classify_thrust(
+                eq.thrust[..., checked_rotors(platform, criterion, -1)], platform, eta
+            )
+            code = np.where(sign < 0, mirrored, code)
+        return code[0] if scalar else code
     # Linear allocation: t_i = P_i0 T_sum + P_i1 tau_x, one pass per distinct
     # checked rotor row (a symmetric quadrotor has two), no (..., n) temporaries.
-    scalar = np.ndim(beta) == 0 and np.ndim(phi) == 0
-    beta0, phi0, sign, valid = domain(np.atleast_1d(beta), np.atleast_1d(phi))
+    _, t_sum, tau = _forces(platform, *dom, mask=False)
+    tau *= roll_factor(model)
     p = platform
-    k = 2.0 if model == "paper" else 1.0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sb = np.sin(beta0)
-        sf = np.sin(phi0)
-        t_sum = (p.total_weight * sb) / np.sin(beta0 - phi0)
-        tau = (k * p.m_e * p.g * p.b2) * sb
-        tau -= (k * p.mass * p.g * p.b1) * sf
-        tau *= sign
-        rows = np.unique(alloc.pinv[idx, :2], axis=0)
+    code = None
+    for side in sides:
+        rows = np.unique(alloc.pinv[checked_rotors(platform, criterion, side), :2], axis=0)
         hi = lo = None
-        for p0, p1 in rows:
-            t = p0 * t_sum
-            t += p1 * tau
-            hi = t if hi is None else np.maximum(hi, t, out=hi)
-            lo = t.copy() if lo is None else np.minimum(lo, t, out=lo)
-        crit = hi > eta * p.t_max
-        fail = (hi > p.t_max) | (lo < p.t_min)
-    code = crit.astype(np.int8)
-    code[fail] = CODE_FAILURE
-    code[~valid] = CODE_OUT_OF_DOMAIN
+        with np.errstate(invalid="ignore"):
+            for p0, p1 in rows:
+                t = p0 * t_sum
+                t += p1 * tau
+                hi = t if hi is None else np.maximum(hi, t, out=hi)
+                lo = t.copy() if lo is None else np.minimum(lo, t, out=lo)
+            c = (hi > eta * p.t_max).astype(np.int8)
+            c[(hi > p.t_max) | (lo < p.t_min)] = CODE_FAILURE
+        code = c if code is None else np.where(sign < 0, c, code)
+    code[~dom[3]] = CODE_OUT_OF_DOMAIN
     return code[0] if scalar else code
 
 
@@ -327,7 +342,7 @@ def _levels(platform: Platform, eta: float) -> tuple[float, float, float]:
 
 
 def _breakpoints_linear(platform, alloc, betas, idx, eta, model) -> list[np.ndarray]:
-    k_model = 2.0 if model == "paper" else 1.0
+    k_model = roll_factor(model)
     levels = _levels(platform, eta)
     nb = betas.size
     b_rep = np.repeat(betas, len(idx) * len(levels))
@@ -592,7 +607,7 @@ def read_zone_table(path: str | Path) -> TableZones:
         return _parse_zone_table(text, "paper Table 1")
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a BOM from spreadsheets is fine
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"zone table {path}: cannot be read ({exc})") from None
     return _parse_zone_table(text, str(path))

@@ -9,7 +9,7 @@ Outcome rules (constants below; the *hold window* is the last
 :data:`HOLD_WINDOW` seconds):
 
 * ``divergence``: a non-finite state, or the vehicle more than
-  :data:`DIVERGENCE_DISTANCE` from the contact pose. The run stops.
+  :data:`DIVERGENCE_DISTANCE` (in the push plane) from where it started. The run stops.
 * ``crash``: the frame, a propeller or the link touches the board. The run stops.
 * ``rotor saturation``: after the switch to attitude control, a rotor's
   command stays outside ``[T_min, T_max]`` (the engine clips it) for
@@ -83,6 +83,8 @@ RAMP_RATE = 6.0
 MIN_RAMP = 1.0
 #: Time after the ramp to settle and hold, s (default episodes).
 SETTLE_TIME = 6.0
+#: Longest episode accepted, s (the logs are preallocated: an hour is 1.8 M steps).
+MAX_DURATION = 3600.0
 #: The vehicle starts this far behind the stand-off point (along -n), m.
 APPROACH_DISTANCE = 0.1
 
@@ -117,6 +119,15 @@ _MESSAGES = {
     EpisodeOutcome.DIVERGENCE: "the simulation diverged (non-finite or runaway state)",
     EpisodeOutcome.NOT_SETTLED: "the push did not settle within the episode",
 }
+
+
+def check_duration(duration: float) -> float:
+    """Return ``duration`` if it is a finite number of seconds in ``(0, MAX_DURATION]``."""
+    if not (math.isfinite(duration) and 0 < duration <= MAX_DURATION):
+        raise PushsafeError(
+            f"--duration {duration:g}: must be a number of seconds in (0, {MAX_DURATION:g}]"
+        )
+    return duration
 
 
 @dataclass(frozen=True)
@@ -155,8 +166,7 @@ class EpisodeConfig:
         return cls(duration=duration, t_switch=t_switch, t_ramp=t_ramp)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise PushsafeError(f"--duration {self.duration:g}: must be > 0 s")
+        check_duration(self.duration)
         need = self.t_switch + self.t_ramp + HOLD_WINDOW
         if self.duration < need:
             raise PushsafeError(

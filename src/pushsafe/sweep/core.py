@@ -222,7 +222,14 @@ def run_sweep(
     out = Path(out)
     manifest = out / "sweep.json"
     spec_doc = json.loads(json.dumps(asdict(spec)))
-    if manifest.exists():
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out}: exists and is not a folder")
+    if int(spec.seed) < 0:
+        raise SweepError(f"--seed {spec.seed}: must be >= 0")
+    check_scheduler(scheduler)
+    _pa()  # the storage extra, before anything is written
+    started = _start_index(out) > 0  # a manifest alone (a start that failed) is no sweep
+    if started and manifest.exists():
         if not resume:
             raise SweepError(f"--out {out} already holds a sweep: use --resume, or another folder")
         old = json.loads(manifest.read_text())
@@ -232,11 +239,13 @@ def run_sweep(
                 f"--resume {out}: the stored sweep differs in {', '.join(diff)}; "
                 "resume with the same settings or use another folder"
             )
-    elif resume and episodes_dir(out).exists():
-        raise SweepError(f"--resume {out}: sweep.json is missing")
-    check_scheduler(scheduler)
-    out.mkdir(parents=True, exist_ok=True)
-    manifest.write_text(json.dumps(spec_doc, indent=2))
+    elif started:
+        raise SweepError(f"--out {out}: holds episodes but no sweep.json; use another folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        manifest.write_text(json.dumps(spec_doc, indent=2))
+    except OSError as exc:
+        raise SweepError(f"--out {out}: cannot write there ({exc.strerror})") from None
 
     all_tasks = spec.tasks()
     done = set()

@@ -115,7 +115,7 @@ BATCH_SIZE = 64
 #: push needs no friction, but a sampled mass or CoM error makes the tip carry
 #: some, and creep alone then reads as "tip slip" (1 % more mass: 5 mm in the
 #: hold window). With noslip iterations the tip only slips where the
-#: friction cone is exceeded. ``pushsafe sim`` (``sim/scene.py``) does not set it.
+#: friction cone is exceeded. ``pushsafe simulate`` (``sim/scene.py``) does not set it.
 NOSLIP_ITERATIONS = 10
 
 
