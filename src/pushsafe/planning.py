@@ -367,16 +367,8 @@ def make_plan(
 
 def _safe_load(zones: ZoneSource, c: Case) -> float:
     """Share of the safe interval used: phi0 over the upper end of the safe range."""
-    intervals = getattr(zones, "intervals", None)
-    if intervals is not None:
-        zi = intervals(c.beta_deg)
-        phi = math.radians(c.phi_deg)
-        for lo, hi in zi.safe:
-            if lo <= phi < hi:
-                return phi / hi if hi > 0 else 0.0
-        return 0.0
-    row = zones.row(c.beta_deg)  # TableZones
-    return c.phi_deg / row.safe_to_deg if row.safe_to_deg > 0 else 0.0
+    hi = zones.safe_upper_deg(c.beta_deg, c.phi_deg)
+    return c.phi_deg / hi if hi else 0.0
 
 
 def record(plan: Plan, case: Case, result: CaseResult) -> Plan:

@@ -17,8 +17,9 @@ For a linear allocation (every quadrotor) each ``t_i(phi0) sin(beta0 - phi0)``
 is a trigonometric polynomial of degree two in ``phi0``, so every root is an
 eigenvalue of a 4x4 companion matrix on the unit circle: all roots are found,
 none missed, then polished by Newton's method to machine precision. For the
-min-max allocation of more rotors, a bracketing bisection on a fine scan is
-used instead.
+min-max allocation of more rotors, a bracketing bisection (to 1e-13 rad) on a
+400-point scan of ``[0, beta0)`` is used instead; there a zone narrower than
+``beta0 / 400`` could be missed (not seen in the tests, but not excluded).
 
 Risk in the critical zone (paper Sec. V-B): ``lambda = phi0 / phi_u`` with
 ``phi_u`` the upper end of the critical interval that holds ``phi0``.
@@ -488,6 +489,9 @@ class ZoneSource(Protocol):
     def phi_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
         """``phi_u`` (deg) of the critical interval holding the case, or None."""
 
+    def safe_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        """Upper end (deg) of the safe interval holding the case, or None."""
+
     def note(self, beta_deg: float, phi_deg: float) -> str:
         """An extra remark on the case ('' if none)."""
 
@@ -525,6 +529,12 @@ class ModelZones:
         if self.zone_of(beta_deg, phi_deg) is not Zone.CRITICAL:
             return None
         return math.degrees(self.intervals(beta_deg).phi_upper(math.radians(phi_deg)))
+
+    def safe_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        if self.zone_of(beta_deg, phi_deg) is not Zone.SAFE:
+            return None
+        phi = math.radians(phi_deg)
+        return next(math.degrees(hi) for lo, hi in self.intervals(beta_deg).safe if lo <= phi < hi)
 
     def note(self, beta_deg: float, phi_deg: float) -> str:
         return ""
@@ -584,6 +594,11 @@ class TableZones:
         if self.zone_of(beta_deg, phi_deg) is not Zone.CRITICAL:
             return None
         return self.row(beta_deg).critical_to_deg
+
+    def safe_upper_deg(self, beta_deg: float, phi_deg: float) -> float | None:
+        if self.zone_of(beta_deg, phi_deg) is not Zone.SAFE:
+            return None
+        return self.row(beta_deg).safe_to_deg
 
     def note(self, beta_deg: float, phi_deg: float) -> str:
         if phi_deg >= beta_deg:

@@ -177,9 +177,13 @@ def analyse(
     no_push = (sum(p.failures for p in zero), sum(p.n for p in zero))
 
     notes = []
-    # eta scan: the safe zone grows with eta; find the largest eta that stays under target
+    # eta scan: the safe zone grows with eta. eta_max is the largest eta such that
+    # the pooled safe-zone P(failure) stays <= target at that eta and every smaller
+    # one (pooling alone could let a larger safe set hide a failing boundary); an
+    # eta whose safe zone holds no episode says nothing and does not break the run.
     scan = []
     eta_max = eta_conf = None
+    ok_pt = ok_conf = True
     for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2):
         zs = zone_intervals(platform, np.radians(betas), float(e), model, criterion)
         zmap = dict(zip(betas, zs, strict=True))
@@ -190,12 +194,18 @@ def analyse(
         ]
         k, n = sum(p.failures for p in sel), sum(p.n for p in sel)
         scan.append((float(e), k, n))
-        if n and k / n <= target:
+        if not n:
+            continue
+        ok_pt = ok_pt and k / n <= target
+        ok_conf = ok_conf and wilson(k, n)[1] <= target
+        if ok_pt:
             eta_max = float(e)
-        if n and wilson(k, n)[1] <= target:
+        if ok_conf:
             eta_conf = float(e)
     if eta_max is None:
         notes.append(f"no eta in [0.30, 0.90] keeps the safe zone's P(failure) <= {target:g}")
+    elif eta_max >= 0.9:
+        notes.append("eta_max is the end of the scan (0.90): the safe zone may hold beyond it")
 
     crit = [p for p in points if p.zone is Zone.CRITICAL and p.risk is not None]
     lam5 = lam50 = None
@@ -349,6 +359,10 @@ def lambda_figure(an: SweepAnalysis, path: Path) -> Path | None:
     return out
 
 
+def _eta_text(eta: float) -> str:
+    return ">= 0.90 (end of the scan)" if eta >= 0.9 else f"{eta:.2f}"
+
+
 def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict) -> Path:
     """``report.md`` with the numbers and the figures, and ``analysis.json``."""
     import json
@@ -378,11 +392,11 @@ def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict)
         f"- P(failure) inside the critical zone: {pct(an.critical_pooled)}",
         f"- P(failure) at phi0 = 0 (f_e = 0, no push; not counted above): {pct(an.no_push_pooled)}",
         f"- largest eta whose safe zone keeps P(failure) <= {100 * an.target:g} %: "
-        + (f"{an.eta_max:.2f}" if an.eta_max is not None else "none in [0.30, 0.90]"),
+        + (_eta_text(an.eta_max) if an.eta_max is not None else "none in [0.30, 0.90]"),
         f"- largest eta whose safe zone keeps the 95 % upper bound of P(failure) <= "
         f"{100 * an.target:g} %: "
         + (
-            f"{an.eta_max_confident:.2f}"
+            _eta_text(an.eta_max_confident)
             if an.eta_max_confident is not None
             else "none in [0.30, 0.90] (more episodes needed to show it)"
         ),
