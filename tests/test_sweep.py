@@ -76,6 +76,36 @@ def test_same_results_on_every_scheduler_and_worker_count(tmp_path, paper, unc):
     assert results[0] == results[1] == results[2]
 
 
+def test_an_existing_dask_scheduler_gives_the_same_rows(tmp_path, paper, unc):
+    """--scheduler tcp://HOST:PORT, against a cluster on loopback started here."""
+    distributed = pytest.importorskip("distributed")
+    spec = spec_for(paper, unc, samples=3)
+    run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "ref", "local", 1)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        host="127.0.0.1",
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "tcp", address, chunk_size=9)
+    assert rows(read_episodes(tmp_path / "tcp")) == rows(read_episodes(tmp_path / "ref"))
+
+
+def test_unreachable_scheduler_is_one_line_and_leaves_no_sweep(tmp_path, paper, unc):
+    pytest.importorskip("distributed")
+    spec = spec_for(paper, unc, samples=1)
+    with pytest.raises(SweepError, match="cannot connect"):
+        run_sweep(
+            spec, paper, unc, StaticBackend(), tmp_path / "x", "tcp://127.0.0.1:9", chunk_size=4
+        )
+    # the failed start left no episodes, so a plain rerun is not refused as "already there"
+    run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "x", "local", 1)
+    assert read_episodes(tmp_path / "x").num_rows == len(spec.tasks())
+
+
 def test_resume_after_interruption_runs_only_what_is_missing(tmp_path, paper, unc):
     spec = spec_for(paper, unc)
     full = tmp_path / "full"
