@@ -44,9 +44,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputFileError, PushsafeError
+from ..jsonsafe import json_ready
 from ..platform import Rotor
 from ..runs import true_runs
-from .series import LogWarning, json_ready
+from .series import LogWarning
 from .ulog import FlightLog
 
 HOVER_SOURCES = ("hover_thrust_estimate", "thrust_setpoint", "MPC_THR_HOVER")

@@ -20,31 +20,13 @@ magnitude ``phi0 = |phi|``; the validator reports the sign it saw.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 
 class LogWarning(UserWarning):
     """Something in a log is suspicious but usable (corruption flag, dropouts, fallbacks)."""
-
-
-def json_ready(obj: Any) -> Any:
-    """Nested dicts/lists made JSON-safe: NaN/inf -> None, NumPy scalars -> Python."""
-    if isinstance(obj, dict):
-        return {k: json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def quat_to_roll(quat: np.ndarray) -> np.ndarray:

@@ -57,10 +57,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import DomainError, InputFileError, PushsafeError
+from ..jsonsafe import json_ready
 from ..platform import Platform
 from ..runs import true_runs
 from ..statics import contact_force, equilibrium
-from .series import Attitude, Motors, WrenchSeries, json_ready
+from .series import Attitude, Motors, WrenchSeries
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 OFFSET_METHODS = ("auto", "onset")

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PushsafeError, require
+from ..jsonsafe import json_ready
 from ..platform import Platform
 from ..statics import equilibrium
 from .control import Controller, InteractionController
@@ -347,7 +348,7 @@ class Episode:
             "seed": self.seed,
             "details": self.details,
         }
-        return _clean(d)
+        return json_ready(d)
 
     def to_json(self) -> str:
         """:meth:`to_dict` as indented JSON."""
@@ -376,23 +377,8 @@ class Episode:
                 files["scene"] = "scene.png"
         d = self.to_dict()
         d["files"] = files
-        (out / files["episode"]).write_text(json.dumps(_clean(d), indent=2, allow_nan=False))
+        (out / files["episode"]).write_text(json.dumps(json_ready(d), indent=2, allow_nan=False))
         return {"files": files, "render": why}
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
 
 
 # -- running ------------------------------------------------------------------
