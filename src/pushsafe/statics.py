@@ -99,13 +99,14 @@ def _forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
     ``mask=False`` skips the NaN masking (callers that mask themselves).
     """
     gt = platform.total_weight
+    p = platform
+    # in-place arithmetic: this runs over million-point maps
     with np.errstate(invalid="ignore", divide="ignore"):
-        inv = 1.0 / np.sin(beta0 - phi0)
+        inv = gt / np.sin(beta0 - phi0)
         sb, sf = np.sin(beta0), np.sin(phi0)
-        f_e = gt * sf * inv
-        t_sum = gt * sb * inv
-        p = platform
-        tau = sign * (p.m_e * p.g * p.b2 * sb - p.mass * p.g * p.b1 * sf)
+        f_e = sf * inv
+        t_sum = sb * inv
+        tau = sign * (sb * (p.m_e * p.g * p.b2) - (p.mass * p.g * p.b1) * sf)
     bad = ~valid
     if mask and np.any(bad):
         f_e, t_sum, tau = (np.where(bad, np.nan, a) for a in (f_e, t_sum, tau))

@@ -186,10 +186,10 @@ def classify(
                 t += p1 * tau
                 hi = t if hi is None else np.maximum(hi, t, out=hi)
                 lo = t.copy() if lo is None else np.minimum(lo, t, out=lo)
-            c = (hi > eta * p.t_max).astype(np.int8)
-            c[(hi > p.t_max) | (lo < p.t_min)] = CODE_FAILURE
+            c = (hi > eta * p.t_max).view(np.int8)
+            np.copyto(c, CODE_FAILURE, where=(hi > p.t_max) | (lo < p.t_min))
         code = c if code is None else np.where(sign < 0, c, code)
-    code[~dom[3]] = CODE_OUT_OF_DOMAIN
+    np.copyto(code, CODE_OUT_OF_DOMAIN, where=~dom[3])
     return code[0] if scalar else code
 
 
