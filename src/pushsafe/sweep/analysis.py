@@ -265,7 +265,7 @@ def pfail_map_figure(
     an: SweepAnalysis, platform: Platform, path: Path, model="consistent", criterion="all"
 ) -> Path:
     """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it."""
-    from ..plots import _plt
+    from ..plots import _plt, _save
 
     plt = _plt()
     betas = sorted({p.beta_deg for p in an.points})
@@ -309,15 +309,12 @@ def pfail_map_figure(
         title=f"Measured P(failure), {platform.name}",
     )
     ax.legend(fontsize=7, loc="upper left")
-    out = path.with_suffix(".png")
-    fig.savefig(out, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg=False)[0]
 
 
 def lambda_figure(an: SweepAnalysis, path: Path) -> Path | None:
     """P(failure) against lambda in the critical zone, with the logistic fit."""
-    from ..plots import _plt
+    from ..plots import _plt, _save
 
     crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]
     if not crit:
@@ -353,10 +350,7 @@ def lambda_figure(an: SweepAnalysis, path: Path) -> Path | None:
         title=f"Critical zone (eta = {an.eta:g})",
     )
     ax.legend(fontsize=8, loc="center left")
-    out = path.with_suffix(".png")
-    fig.savefig(out, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg=False)[0]
 
 
 def _eta_text(eta: float) -> str:
