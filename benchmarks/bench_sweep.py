@@ -29,8 +29,8 @@ import time
 from mujoco import rollout as mj_rollout
 
 from pushsafe.platform import load_platform
+from pushsafe.sweep.backends.sim import SimBackend
 from pushsafe.sweep.core import SweepSpec, Task, run_sweep
-from pushsafe.sweep.sim_backend import SimBackend
 from pushsafe.sweep.uncertainty import load_uncertainty
 
 GRID = [(60.0, 5.0), (60.0, 20.0), (90.0, 10.0), (30.0, 10.0)]

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from pushsafe import paper_platform
-from pushsafe.sim.gl import choose_headless_gl
+from pushsafe.sim.render import choose_headless_gl
 
 # before any test imports mujoco: a headless GL backend that is installed, or none
 choose_headless_gl()

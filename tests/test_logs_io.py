@@ -17,7 +17,7 @@ pytest.importorskip("rosbags")
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
-from pushsafe.logs.series import quat_to_roll, roll_to_quat  # noqa: E402
+from pushsafe.geometry import quat_to_roll, roll_to_quat  # noqa: E402
 from pushsafe.logs.wrench import (  # noqa: E402
     file_kind,
     read_attitude,

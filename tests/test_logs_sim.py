@@ -11,7 +11,7 @@ import json
 
 import pytest
 
-from pushsafe.sim.gl import choose_headless_gl
+from pushsafe.sim.render import choose_headless_gl
 
 choose_headless_gl()
 pytest.importorskip("mujoco")

@@ -16,7 +16,8 @@ pytest.importorskip("rosbags")
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
-from pushsafe.logs.series import Attitude, Motors, WrenchSeries, roll_to_quat  # noqa: E402
+from pushsafe.geometry import roll_to_quat  # noqa: E402
+from pushsafe.logs.series import Attitude, Motors, WrenchSeries  # noqa: E402
 from pushsafe.logs.validate import (  # noqa: E402
     SensorMapping,
     WindowOptions,

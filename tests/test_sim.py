@@ -16,10 +16,11 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from pushsafe.cli import main  # noqa: E402
+from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
 from pushsafe.planning import Case, CaseResult, Executor, Outcome, make_plan  # noqa: E402
 from pushsafe.platform import load_platform, platform_from_dict  # noqa: E402
 from pushsafe.sim.control import Controller, InteractionController, Mixer  # noqa: E402
-from pushsafe.sim.episode import EpisodeConfig, EpisodeOutcome, run_episode  # noqa: E402
+from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
 from pushsafe.sim.executor import SimulationExecutor  # noqa: E402
 from pushsafe.sim.scene import (  # noqa: E402
     SENSOR_FT,
@@ -467,7 +468,7 @@ def test_cli_campaign_json(tmp_path, capsys):
 
 def test_rendering_never_fails_the_episode(paper, tmp_path):
     """An image where a headless GL backend works, else a reason; never an exception."""
-    from pushsafe.sim.plots import render_scene
+    from pushsafe.sim.render import render_scene
 
     ep = run_episode(paper, 80, 10, EpisodeConfig.for_case(10, 6.0))
     path = tmp_path / "scene.png"

@@ -10,7 +10,7 @@ pytest.importorskip("pyarrow")
 
 from pushsafe.cli import main
 from pushsafe.sweep.analysis import analyse, wilson
-from pushsafe.sweep.backends import StaticBackend
+from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sweep.core import (
     SweepError,
     SweepSpec,
@@ -170,12 +170,12 @@ def test_wilson_interval():
 
 def test_sampled_values_are_in_range_and_seeded(unc):
     rng = episode_rng(1, Task(60.0, 10.0, 0))
-    v = unc.sample(rng)
-    assert set(v) == set(QUANTITIES)
+    v = unc.sample(rng).as_dict()
+    assert list(v) == list(QUANTITIES)  # the typed sample has exactly the declared quantities
     for k, (_, _, (lo, hi), _) in QUANTITIES.items():
         if k in unc.names():
             assert lo <= v[k] <= hi
-    assert v == unc.sample(episode_rng(1, Task(60.0, 10.0, 0)))
+    assert v == unc.sample(episode_rng(1, Task(60.0, 10.0, 0))).as_dict()
 
 
 @pytest.mark.parametrize(

@@ -18,15 +18,16 @@ mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("pyarrow")
 
 from pushsafe.cli import main  # noqa: E402
+from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
 from pushsafe.sim.control import InteractionController  # noqa: E402
-from pushsafe.sim.episode import EpisodeConfig, EpisodeOutcome  # noqa: E402
+from pushsafe.sim.episode import EpisodeConfig  # noqa: E402
 from pushsafe.sim.scene import build_scene  # noqa: E402
-from pushsafe.sweep.core import SweepSpec, Task, read_episodes, run_sweep  # noqa: E402
-from pushsafe.sweep.sim_backend import (  # noqa: E402
+from pushsafe.sweep.backends.sim import (  # noqa: E402
     BatchController,
     SimBackend,
     perturb_model,
 )
+from pushsafe.sweep.core import SweepSpec, Task, read_episodes, run_sweep  # noqa: E402
 from pushsafe.sweep.uncertainty import (  # noqa: E402
     Uncertainty,
     load_uncertainty,
@@ -151,20 +152,20 @@ def test_perturbations_reach_the_model(paper, wide):
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
     crane = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "crane")
     tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "tip")
-    assert m.body_mass[body] == pytest.approx(paper.mass * v["mass_scale"])
-    assert np.allclose(m.body_ipos[body], [0, v["com_offset_y"], v["com_offset_z"]])
-    assert np.allclose(m.actuator_ctrlrange[:, 1], paper.t_max * v["thrust_scale"])
-    assert np.allclose(m.actuator_dynprm[:, 0], v["motor_time_constant"])
-    assert m.geom_friction[tip, 0] == v["friction"]
-    beta = math.radians(60.0 + v["surface_angle_error_deg"])
+    assert m.body_mass[body] == pytest.approx(paper.mass * v.mass_scale)
+    assert np.allclose(m.body_ipos[body], [0, v.com_offset_y, v.com_offset_z])
+    assert np.allclose(m.actuator_ctrlrange[:, 1], paper.t_max * v.thrust_scale)
+    assert np.allclose(m.actuator_dynprm[:, 0], v.motor_time_constant)
+    assert m.geom_friction[tip, 0] == v.friction
+    beta = math.radians(60.0 + v.surface_angle_error_deg)
     assert np.allclose(m.body_quat[crane], [math.cos(beta / 2), -math.sin(beta / 2), 0, 0])
     # approach: on the normal, at the sampled speed, reaching the stand-off at the switch
     n = np.array(plan.scene.normal)
-    assert np.allclose(plan.velocity, v["approach_speed"] * n)
+    assert np.allclose(plan.velocity, v.approach_speed * n)
     behind = np.array(plan.scene.standoff_position) - plan.start
-    assert behind @ n == pytest.approx(v["approach_speed"] * plan.config.t_switch, abs=0.005)
+    assert behind @ n == pytest.approx(v.approach_speed * plan.config.t_switch, abs=0.005)
     # gusts: along y only by default, piecewise constant over 0.5 s, of the sampled size
-    assert (plan.gust[:, 0] == 0).all() and 0 < np.std(plan.gust[:, 1]) < 3 * v["gust_std"]
+    assert (plan.gust[:, 0] == 0).all() and 0 < np.std(plan.gust[:, 1]) < 3 * v.gust_std
     assert len(np.unique(plan.gust[:, 1])) == pytest.approx(plan.config.duration / 0.5, abs=2)
     # the controller still plans with the nominal scene and platform
     assert plan.scene.beta0 == pytest.approx(math.radians(60.0))

@@ -7,9 +7,33 @@ one line on stderr with exit code 2.
 
 from __future__ import annotations
 
+__all__ = [
+    "DomainError",
+    "InputFileError",
+    "MissingExtraError",
+    "OutputError",
+    "PlatformError",
+    "PushsafeError",
+    "require",
+]
+
 
 class PushsafeError(ValueError):
-    """Base class of every input or domain error pushsafe raises."""
+    """Base class of every input or domain error pushsafe raises.
+
+    Parameters
+    ----------
+    message
+        One line saying what is wrong, naming the input.
+    param
+        The library parameter the error is about (``"duration"``, ``"seed"``,
+        ``"out"``), or ``None``. The library speaks parameter names; the CLI maps
+        ``param`` to its option (``--duration``) when it prints the error.
+    """
+
+    def __init__(self, message: str = "", *, param: str | None = None) -> None:
+        super().__init__(message)
+        self.param = param
 
 
 class PlatformError(PushsafeError):
@@ -26,6 +50,11 @@ class DomainError(PushsafeError):
 
 class InputFileError(PushsafeError):
     """An input file (cases, zone table, outcomes, log) cannot be used."""
+
+
+class OutputError(PushsafeError):
+    """An output file or folder cannot be written (read-only, full, a folder where a file is
+    wanted); nothing was left half-written."""
 
 
 class MissingExtraError(PushsafeError, ImportError):

@@ -31,14 +31,8 @@ from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 from .errors import InputFileError
+from .outcomes import Outcome
 from .zones import Zone, ZoneSource
-
-
-class Outcome(StrEnum):
-    """What happened when a case was flown."""
-
-    SUCCESS = "success"
-    FAILED = "failed"
 
 
 class Status(StrEnum):
@@ -185,6 +179,12 @@ class Plan:
             d["order"] = "" if c.order is None else c.order
             w.writerow([_fmt(d[k]) for k in cols])
         return buf.getvalue()
+
+    def plot(self, path, *, svg: bool = True) -> list:
+        """Draw the paper's Fig. "evaluation" for this plan (see :mod:`pushsafe.viz.model`)."""
+        from .viz.model import evaluation_figure
+
+        return evaluation_figure(self, path, svg=svg)
 
     def to_table(self) -> str:
         rows = [("beta", "phi", "zone", "risk", "order", "status", "note")]

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ._util import read_toml
 from .errors import PlatformError
-from .tomlio import read_toml
 
 #: Names of the presets shipped with the package.
 PRESETS = ("x500-paper",)

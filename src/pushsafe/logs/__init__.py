@@ -24,6 +24,7 @@ writers
     Write episodes (MCAP bag, CSV) in the formats the readers accept.
 """
 
-from .series import Attitude, LogWarning, Motors, WrenchSeries, quat_to_roll
+from ..geometry import quat_to_roll
+from .series import Attitude, LogWarning, Motors, WrenchSeries
 
 __all__ = ["Attitude", "LogWarning", "Motors", "WrenchSeries", "quat_to_roll"]

@@ -43,10 +43,9 @@ from typing import Any
 
 import numpy as np
 
+from .._util import json_ready, true_runs
 from ..errors import InputFileError, PushsafeError
-from ..jsonsafe import json_ready
 from ..platform import Rotor
-from ..runs import true_runs
 from .series import LogWarning
 from .ulog import FlightLog
 

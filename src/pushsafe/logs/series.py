@@ -24,39 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import quat_to_roll
+
 
 class LogWarning(UserWarning):
     """Something in a log is suspicious but usable (corruption flag, dropouts, fallbacks)."""
-
-
-def quat_to_roll(quat: np.ndarray) -> np.ndarray:
-    """Roll angle (rad) of body-to-world quaternions.
-
-    Parameters
-    ----------
-    quat : array_like, shape ``(..., 4)``
-        ``w, x, y, z`` (need not be normalised).
-
-    Returns
-    -------
-    ndarray, shape ``(...)``
-        Roll in ``(-pi, pi]``, rad.
-    """
-    q = np.asarray(quat, dtype=float)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        q = q / n
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-
-
-def roll_to_quat(roll: np.ndarray) -> np.ndarray:
-    """Quaternions ``(w, x, y, z)`` of pure rolls (rad) about body ``x``, shape ``(..., 4)``."""
-    r = np.asarray(roll, dtype=float)
-    out = np.zeros(r.shape + (4,))
-    out[..., 0] = np.cos(r / 2)
-    out[..., 1] = np.sin(r / 2)
-    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -56,10 +56,9 @@ from typing import Any
 
 import numpy as np
 
+from .._util import json_ready, true_runs
 from ..errors import DomainError, InputFileError, PushsafeError
-from ..jsonsafe import json_ready
 from ..platform import Platform
-from ..runs import true_runs
 from ..statics import contact_force, equilibrium
 from .series import Attitude, Motors, WrenchSeries
 
@@ -351,6 +350,12 @@ class Validation:
         else:
             out["u_error_rms"] = out["u_error_max_abs"] = None
         return json_ready(out)
+
+    def plot(self, path) -> list:
+        """Draw the validation figure (see :mod:`pushsafe.viz.validation`)."""
+        from ..viz.validation import validation_figure
+
+        return validation_figure(self, path)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (no NaN)."""

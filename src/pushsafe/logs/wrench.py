@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputFileError, PushsafeError, require
-from .series import Attitude, LogWarning, Motors, WrenchSeries, roll_to_quat
+from ..geometry import roll_to_quat
+from .series import Attitude, LogWarning, Motors, WrenchSeries
 
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 ATTITUDE_TYPES = (

@@ -36,14 +36,15 @@ import json
 import math
 import time
 from dataclasses import dataclass, field, replace
-from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._util import atomic_write, json_ready, longest_run
 from ..errors import PushsafeError, require
-from ..jsonsafe import json_ready
+from ..geometry import quat_to_matrix, tilt_towards_surface
+from ..outcomes import EpisodeOutcome
 from ..platform import Platform
 from ..statics import equilibrium
 from .control import Controller, InteractionController
@@ -88,38 +89,6 @@ SETTLE_TIME = 6.0
 MAX_DURATION = 3600.0
 #: The vehicle starts this far behind the stand-off point (along -n), m.
 APPROACH_DISTANCE = 0.1
-
-
-class EpisodeOutcome(StrEnum):
-    """How an episode ended; each value carries a sentence (:attr:`message`)."""
-
-    SUCCESS = "success"
-    ROTOR_SATURATION = "rotor saturation"
-    CONTACT_LOST = "contact lost"
-    TIP_SLIP = "tip slip"
-    CRASH = "crash"
-    DIVERGENCE = "divergence"
-    NOT_SETTLED = "not settled"
-
-    @property
-    def message(self) -> str:
-        """A sentence for the user."""
-        return _MESSAGES[self]
-
-    @property
-    def ok(self) -> bool:
-        return self is EpisodeOutcome.SUCCESS
-
-
-_MESSAGES = {
-    EpisodeOutcome.SUCCESS: "the push settled in quasi-static equilibrium and held",
-    EpisodeOutcome.ROTOR_SATURATION: "a rotor command stayed beyond its thrust limit",
-    EpisodeOutcome.CONTACT_LOST: "the tip lost contact with the board",
-    EpisodeOutcome.TIP_SLIP: "the tip slipped along the board",
-    EpisodeOutcome.CRASH: "the frame, a propeller or the link hit the board",
-    EpisodeOutcome.DIVERGENCE: "the simulation diverged (non-finite or runaway state)",
-    EpisodeOutcome.NOT_SETTLED: "the push did not settle within the episode",
-}
 
 
 def check_duration(duration: float) -> float:
@@ -354,31 +323,38 @@ class Episode:
         """:meth:`to_dict` as indented JSON."""
         return json.dumps(self.to_dict(), indent=2, allow_nan=False)
 
-    def write(self, out: str | Path, render: bool = True) -> dict[str, Any]:
-        """Write ``episode.json``, ``timeseries.csv``, ``plots.png`` and ``scene.png`` to ``out``.
+    def plot(self, path: str | Path) -> list[Path]:
+        """Draw the paper's Fig. "plots" for this episode (see :mod:`pushsafe.viz.episode`)."""
+        from ..viz.episode import episode_figure
 
-        The folder must exist. Returns the names of the files written and,
-        under ``"render"``, why no scene image was made (``None`` if it was).
-        """
-        from .plots import episode_figure, render_scene
+        return episode_figure(self, path)
 
-        out = Path(out)
-        files = {
-            "episode": "episode.json",
-            "timeseries": "timeseries.csv",
-            "plots": "plots.png",
-        }
-        self.series.write_csv(out / files["timeseries"])
-        episode_figure(self, out / files["plots"])
-        why = "not requested"
-        if render and self.final_qpos is not None and self.scene_xml:
-            why = render_scene(self.scene_xml, self.final_qpos, out / "scene.png")
-            if why is None:
-                files["scene"] = "scene.png"
-        d = self.to_dict()
-        d["files"] = files
-        (out / files["episode"]).write_text(json.dumps(json_ready(d), indent=2, allow_nan=False))
-        return {"files": files, "render": why}
+
+def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[str, Any]:
+    """Write ``episode.json``, ``timeseries.csv``, ``plots.png`` and ``scene.png`` to ``out``.
+
+    The folder must exist. Returns the names of the files written and,
+    under ``"render"``, why no scene image was made (``None`` if it was).
+    """
+    from .render import render_scene
+
+    out = Path(out)
+    files = {
+        "episode": "episode.json",
+        "timeseries": "timeseries.csv",
+        "plots": "plots.png",
+    }
+    ep.series.write_csv(out / files["timeseries"])
+    ep.plot(out / files["plots"])
+    why = "not requested"
+    if render and ep.final_qpos is not None and ep.scene_xml:
+        why = render_scene(ep.scene_xml, ep.final_qpos, out / "scene.png")
+        if why is None:
+            files["scene"] = "scene.png"
+    d = ep.to_dict()
+    d["files"] = files
+    atomic_write(out / files["episode"], json.dumps(json_ready(d), indent=2, allow_nan=False))
+    return {"files": files, "render": why}
 
 
 # -- running ------------------------------------------------------------------
@@ -537,10 +513,7 @@ def _series(platform, scene, states, commands, sensors, refs, tare, nq, nv, n) -
     qvel = states[:, 1 + nq : 1 + nq + nv]
     act = states[:, 1 + nq + nv : 1 + nq + nv + n]
     pos, quat = qpos[:, 0:3], qpos[:, 3:7]
-    w, x, y, z = quat.T
-    zb_y = 2 * (y * z - w * x)
-    zb_z = 1 - 2 * (x * x + y * y)
-    roll = np.degrees(np.arctan2(zb_y, zb_z))
+    roll = np.degrees(tilt_towards_surface(quat))
     wrench = sensors[:, SENSOR_FT : SENSOR_FT + 6] - tare
     # The sensor reads the force the crane exerts on the board (board frame, z along n):
     # the push the board feels along n is its negative.
@@ -552,7 +525,7 @@ def _series(platform, scene, states, commands, sensors, refs, tare, nq, nv, n) -
     dist = platform.tip_distance - TIP_RADIUS + s_spring
     ly = dist * math.sin(a)
     lz = platform.b1 + dist * math.cos(a)
-    rot = _rotations(quat)
+    rot = quat_to_matrix(quat)
     tip = pos + rot[:, :, 1] * ly[:, None] + rot[:, :, 2] * lz[:, None]
     return Series(
         time=t,
@@ -569,31 +542,6 @@ def _series(platform, scene, states, commands, sensors, refs, tare, nq, nv, n) -
         contact=contact,
         tip=tip,
     )
-
-
-def _rotations(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat.T
-    r = np.empty((len(quat), 3, 3))
-    r[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    r[:, 0, 1] = 2 * (x * y - w * z)
-    r[:, 0, 2] = 2 * (x * z + w * y)
-    r[:, 1, 0] = 2 * (x * y + w * z)
-    r[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    r[:, 1, 2] = 2 * (y * z - w * x)
-    r[:, 2, 0] = 2 * (x * z - w * y)
-    r[:, 2, 1] = 2 * (y * z + w * x)
-    r[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return r
-
-
-def _longest_run(mask: np.ndarray) -> tuple[int, int]:
-    """Length and end index (exclusive) of the longest run of True in ``mask``."""
-    if not mask.any():
-        return 0, 0
-    idx = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    starts, stops = idx[0::2], idx[1::2]
-    j = int(np.argmax(stops - starts))
-    return int(stops[j] - starts[j]), int(stops[j])
 
 
 def judge(
@@ -627,7 +575,7 @@ def judge(
     sat_rotors: list[int] = []
     first_sat_end = None
     for i in range(over.shape[1]):
-        run, end = _longest_run(over[:, i])
+        run, end = longest_run(over[:, i])
         if run >= need:
             sat_rotors.append(i + 1)
             first_sat_end = end if first_sat_end is None else min(first_sat_end, end)

@@ -8,7 +8,7 @@ from typing import Any
 
 from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
-from .episode import Episode, EpisodeConfig, run_episode
+from .episode import Episode, EpisodeConfig, run_episode, write_episode
 
 
 def case_folder_name(case: PlannedCase) -> str:
@@ -70,7 +70,7 @@ class SimulationExecutor:
         if self.out is not None:
             folder = Path(self.out) / case_folder_name(case)
             folder.mkdir(parents=True, exist_ok=True)
-            written = ep.write(folder, render=self.render)
+            written = write_episode(ep, folder, render=self.render)
             details["folder"] = str(folder)
             if written["render"] not in (None, "not requested"):
                 self.render_notes.append(written["render"])

@@ -86,6 +86,14 @@ class SweepAnalysis:
     outcomes: tuple[tuple[str, str, int], ...] = ()
     notes: tuple[str, ...] = field(default=())
 
+    def plot(self, platform, out, *, model: str = "consistent", criterion: str = "all") -> list:
+        """Draw ``pfailure_map.png`` and ``pfailure_lambda.png`` into the folder ``out``."""
+        from ..viz.sweep import lambda_figure, pfail_map_figure
+
+        out = Path(out)
+        figs = pfail_map_figure(self, platform, out / "pfailure_map.png", model, criterion)
+        return figs + lambda_figure(self, out / "pfailure_lambda.png")
+
     def to_dict(self) -> dict[str, Any]:
         def pooled(kn):
             k, n = kn
@@ -260,99 +268,7 @@ def analyse(
     )
 
 
-# -- figures and report ---------------------------------------------------------------
-def pfail_map_figure(
-    an: SweepAnalysis, platform: Platform, path: Path, model="consistent", criterion="all"
-) -> Path:
-    """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it."""
-    from ..plots import _plt, _save
-
-    plt = _plt()
-    betas = sorted({p.beta_deg for p in an.points})
-    phis = sorted({p.phi_deg for p in an.points})
-    grid = np.full((len(phis), len(betas)), np.nan)
-    for p in an.points:
-        grid[phis.index(p.phi_deg), betas.index(p.beta_deg)] = p.p_failure
-    fig, ax = plt.subplots(figsize=(7, 5.5))
-
-    def edges(v):
-        v = np.asarray(v, float)
-        if v.size == 1:
-            return np.array([v[0] - 0.5, v[0] + 0.5])
-        mid = 0.5 * (v[1:] + v[:-1])
-        return np.r_[v[0] - (mid[0] - v[0]), mid, v[-1] + (v[-1] - mid[-1])]
-
-    mesh = ax.pcolormesh(edges(betas), edges(phis), grid, cmap="magma_r", vmin=0, vmax=1)
-    fig.colorbar(mesh, ax=ax, label="P(failure)")
-    bf = np.linspace(max(min(betas), 0.5), max(betas), 200)
-    zis = zone_intervals(platform, np.radians(bf), an.eta, model, criterion)
-    for zone, c, lab in (
-        (Zone.SAFE, "#1b5e20", "end of safe zone"),
-        (Zone.CRITICAL, "#0d47a1", "end of critical zone"),
-    ):
-        pts = [
-            (b, math.degrees(hi))
-            for b, zi in zip(bf, zis, strict=True)
-            for lo, hi, z in zi.pieces()[:-1]
-            if z is zone
-        ]
-        if pts:
-            arr = np.array(pts)
-            ax.plot(arr[:, 0], arr[:, 1], ".", ms=2, c=c)
-            ax.plot([], [], "o", c=c, label=f"{lab} (eta = {an.eta:g})")
-    ax.plot([0, 90], [0, 90], "k-", lw=1, label="phi0 = beta0")
-    ax.set(
-        xlim=(edges(betas)[0], edges(betas)[-1]),
-        ylim=(edges(phis)[0], edges(phis)[-1]),
-        xlabel="beta0 (deg)",
-        ylabel="phi0 (deg)",
-        title=f"Measured P(failure), {platform.name}",
-    )
-    ax.legend(fontsize=7, loc="upper left")
-    return _save(fig, path, svg=False)[0]
-
-
-def lambda_figure(an: SweepAnalysis, path: Path) -> Path | None:
-    """P(failure) against lambda in the critical zone, with the logistic fit."""
-    from ..plots import _plt, _save
-
-    crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]
-    if not crit:
-        return None
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    lam = np.array([p.risk for p in crit])
-    pf = np.array([p.p_failure for p in crit])
-    ci = np.array([wilson(p.failures, p.n) for p in crit])
-    ax.errorbar(
-        lam,
-        pf,
-        yerr=[pf - ci[:, 0], ci[:, 1] - pf],
-        fmt="o",
-        ms=3,
-        alpha=0.6,
-        label="grid points (95 % CI)",
-    )
-    if an.logistic is not None:
-        a, b = an.logistic
-        x = np.linspace(0, 1, 200)
-        ax.plot(x, 1 / (1 + np.exp(-(a + b * x))), "r-", label="logistic fit")
-    for v, lab in ((an.lambda_5, "5 %"), (an.lambda_50, "50 %")):
-        if v is not None and 0 <= v <= 1.2:
-            ax.axvline(v, ls="--", c="grey", lw=1)
-            ax.text(v, 0.95, f" {lab}: {v:.2f}", fontsize=8)
-    ax.axvline(0.5, ls=":", c="k", lw=1)
-    ax.set(
-        xlim=(0, 1.05),
-        ylim=(-0.02, 1.02),
-        xlabel="risk lambda",
-        ylabel="P(failure)",
-        title=f"Critical zone (eta = {an.eta:g})",
-    )
-    ax.legend(fontsize=8, loc="center left")
-    return _save(fig, path, svg=False)[0]
-
-
+# -- report ----------------------------------------------------------------------------
 def _eta_text(eta: float) -> str:
     return ">= 0.90 (end of the scan)" if eta >= 0.9 else f"{eta:.2f}"
 
@@ -361,8 +277,10 @@ def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict)
     """``report.md`` with the numbers and the figures, and ``analysis.json``."""
     import json
 
-    fig1 = pfail_map_figure(an, platform, out / "pfailure_map.png")
-    fig2 = lambda_figure(an, out / "pfailure_lambda.png")
+    from ..viz.sweep import lambda_figure, pfail_map_figure
+
+    fig1 = pfail_map_figure(an, platform, out / "pfailure_map.png")[0]
+    fig2 = next(iter(lambda_figure(an, out / "pfailure_lambda.png")), None)
     (out / "analysis.json").write_text(json.dumps(an.to_dict(), indent=2, default=float))
 
     def pct(kn):

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import PushsafeError, require
 from ..platform import Platform
-from .uncertainty import QUANTITIES, Uncertainty
+from .uncertainty import Sample, Uncertainty
 
 
 class SweepError(PushsafeError):
@@ -328,7 +328,7 @@ def _dispatch(chunks, backend, platform, uncertainty, seed, scheduler, workers, 
             cluster.close()
 
 
-def base_row(task: Task, seed: int, values: dict[str, float], backend: str) -> dict[str, Any]:
+def base_row(task: Task, seed: int, values: Sample, backend: str) -> dict[str, Any]:
     """The columns every backend writes first: the task and the sampled values."""
     row: dict[str, Any] = {
         "beta_deg": float(task.beta_deg),
@@ -337,8 +337,7 @@ def base_row(task: Task, seed: int, values: dict[str, float], backend: str) -> d
         "seed": int(seed),
         "backend": backend,
     }
-    for k in QUANTITIES:
-        row[k] = float(values[k])
+    row.update((k, float(x)) for k, x in values.as_dict().items())
     return row
 
 

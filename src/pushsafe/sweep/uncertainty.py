@@ -18,13 +18,13 @@ entry is refused with one line naming the table, the key and what is allowed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .._util import read_toml
 from ..errors import PushsafeError
-from ..tomlio import read_toml
 
 
 class UncertaintyError(PushsafeError):
@@ -50,6 +50,41 @@ QUANTITIES: dict[str, tuple[str, float, tuple[float, float], str]] = {
     "approach_speed": ("m/s", 0.3, (0.02, 2.0), "speed along the normal at contact"),
     "gust_std": ("N", 0.0, (0.0, 10.0), "std of a lateral gust force on the vehicle"),
 }
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One episode's values of every quantity of :data:`QUANTITIES` (units there).
+
+    Nominal where the uncertainty file leaves a quantity out; a NaN
+    ``motor_time_constant`` means "the platform's own".
+    """
+
+    mass_scale: float = 1.0
+    com_offset_y: float = 0.0
+    com_offset_z: float = 0.0
+    thrust_scale: float = 1.0
+    motor_time_constant: float = math.nan
+    attitude_bias_deg: float = 0.0
+    attitude_noise_deg: float = 0.0
+    surface_angle_error_deg: float = 0.0
+    friction: float = 1.2
+    approach_speed: float = 0.3
+    gust_std: float = 0.0
+
+    @classmethod
+    def nominal(cls) -> Sample:
+        """Every quantity at its nominal value."""
+        return cls(**{k: v[1] for k, v in QUANTITIES.items()})
+
+    def as_dict(self) -> dict[str, float]:
+        """``{quantity: value}`` in the order of :data:`QUANTITIES`."""
+        return asdict(self)
+
+    def replace(self, **values: float) -> Sample:
+        """A copy with some quantities changed."""
+        return type(self)(**(asdict(self) | values))
+
 
 _DIST_KEYS = {
     "normal": ("mean", "std"),
@@ -101,17 +136,17 @@ class Uncertainty:
     def names(self) -> list[str]:
         return [d.name for d in self.distributions]
 
-    def sample(self, rng: np.random.Generator) -> dict[str, float]:
+    def sample(self, rng: np.random.Generator) -> Sample:
         """Every quantity of :data:`QUANTITIES`: drawn if uncertain, else nominal.
 
         Draws happen in the sorted order of the names, so a sample depends only
         on the generator and the file, not on the file's table order.
         """
-        values = {k: v[1] for k, v in QUANTITIES.items()}
+        values = {}
         for d in sorted(self.distributions, key=lambda d: d.name):
             lo, hi = QUANTITIES[d.name][2]
             values[d.name] = float(np.clip(d.sample(rng), lo, hi))
-        return values
+        return Sample.nominal().replace(**values)
 
     def to_dict(self) -> dict:
         return {"source": self.source, "quantities": [d.describe() for d in self.distributions]}

@@ -10,24 +10,11 @@ from pathlib import Path
 
 import click
 
-from .cli_common import (
-    cases_option,
-    echo_json,
-    format_option,
-    get_platform,
-    load_cases,
-    model_options,
-    parse_float_list,
-    platform_option,
-    prepare_out_dir,
-    zone_source,
-    zones_option,
-)
-from .errors import PushsafeError
-from .planning import Plan, make_plan, paper_cases, read_outcomes, write_plan
-from .platform import Platform
-from .statics import equilibrium
-from .zones import (
+from ..errors import PushsafeError
+from ..planning import Plan, make_plan, paper_cases, read_outcomes, write_plan
+from ..platform import Platform
+from ..statics import equilibrium
+from ..zones import (
     PAPER_TABLE,
     ModelZones,
     TableZones,
@@ -41,6 +28,19 @@ from .zones import (
     write_zone_table_csv,
     zone_at,
     zone_intervals,
+)
+from ._options import (
+    cases_option,
+    echo_json,
+    format_option,
+    get_platform,
+    load_cases,
+    model_options,
+    parse_float_list,
+    platform_option,
+    prepare_out_dir,
+    zone_source,
+    zones_option,
 )
 
 ASSESS_BETAS = (10.0, 30.0, 60.0, 80.0, 90.0)
@@ -161,7 +161,7 @@ def _emit_plan(plan: Plan, fmt: str) -> None:
 @click.option("--no-figures", is_flag=True, help="Skip the figures (faster).")
 def assess(platform_spec, eta, model, criterion, out_dir, no_figures):
     """The main job: zones, Table 1 comparison, the paper's plan, files and figures."""
-    from . import plots
+    from ..viz import model as plots
 
     platform = get_platform(platform_spec)
     zis = _zones_list(platform, ASSESS_BETAS, eta, model, criterion)
@@ -328,7 +328,5 @@ def plan(
     _emit_plan(p, fmt)
 
 
-def register(cli: click.Group) -> None:
-    """Add the assessment commands to the ``pushsafe`` group."""
-    for cmd in (assess, point, zones, plan):
-        cli.add_command(cmd)
+#: The commands this module adds to the ``pushsafe`` group.
+COMMANDS = [assess, point, zones, plan]

@@ -76,10 +76,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import require
-from ..platform import Platform
-from ..sim.control import InteractionController
-from ..sim.episode import (
+from ...errors import require
+from ...platform import Platform
+from ...sim.control import InteractionController
+from ...sim.episode import (
     DIVERGENCE_DISTANCE,
     HOLD_WINDOW,
     PERTURBATION,
@@ -91,7 +91,7 @@ from ..sim.episode import (
     check_angles,
     judge,
 )
-from ..sim.scene import (
+from ...sim.scene import (
     BOARD_HALF,
     SENSOR_TOUCH_FRAME,
     SENSOR_TOUCH_LINK,
@@ -100,8 +100,8 @@ from ..sim.scene import (
     Scene,
     build_scene,
 )
-from .core import Task, base_row, iter_tasks_rng
-from .uncertainty import Uncertainty
+from ..core import Task, base_row, iter_tasks_rng
+from ..uncertainty import Sample, Uncertainty
 
 #: Seconds each push gets after its roll ramp, to settle and hold (the hold
 #: window is the last ``HOLD_WINDOW`` = 1.5 s of it), by default.
@@ -125,7 +125,7 @@ class EpisodePlan:
     """Everything an episode needs, drawn and computed before it flies."""
 
     task: Task
-    values: dict[str, float]
+    values: Sample
     config: EpisodeConfig
     scene: Scene  # nominal: what the controller plans with
     judge_scene: Scene  # with the true board normal (slip is measured along the board)
@@ -158,7 +158,7 @@ def plan_episode(
     scene: Scene,
     task: Task,
     rng: np.random.Generator,
-    values: dict[str, float],
+    values: Sample,
     duration: float | None,
     settle: float,
     gust_axes: str = "y",
@@ -171,22 +171,22 @@ def plan_episode(
     # fixed order of draws: perturbation, gusts, attitude noise
     perturb = rng.uniform(-PERTURBATION, PERTURBATION, 3)
     n_gust = int(math.ceil(cfg.duration / GUST_PERIOD)) + 1
-    gusts = values["gust_std"] * rng.standard_normal((n_gust, 2))
-    noise = values["attitude_noise_deg"] * rng.standard_normal(n_ctrl)
+    gusts = values.gust_std * rng.standard_normal((n_gust, 2))
+    noise = values.attitude_noise_deg * rng.standard_normal(n_ctrl)
     k = np.arange(n_ctrl)
     gust = gusts[np.minimum((k * dt_c / GUST_PERIOD + 1e-9).astype(int), n_gust - 1)]
     if "x" not in gust_axes:
         gust[:, 0] = 0.0
     if "y" not in gust_axes:
         gust[:, 1] = 0.0
-    delta = np.radians(values["attitude_bias_deg"] + noise)
+    delta = np.radians(values.attitude_bias_deg + noise)
     # the controller sees Rx(-delta) R: its roll reads roll + delta
     att_w = np.array([math.cos(0.5 * x) for x in delta])
     att_x = np.array([-math.sin(0.5 * x) for x in delta])
     n = np.array(scene.normal)
-    va = values["approach_speed"]
+    va = values.approach_speed
     start = np.array(scene.standoff_position) - va * cfg.t_switch * n + perturb
-    beta_true = scene.beta0 + math.radians(values["surface_angle_error_deg"])
+    beta_true = scene.beta0 + math.radians(values.surface_angle_error_deg)
     n_true = (0.0, math.sin(beta_true), math.cos(beta_true))
     return EpisodePlan(
         task=task,
@@ -202,8 +202,8 @@ def plan_episode(
         gust=gust,
         att_w=att_w,
         att_x=att_x,
-        bias=math.radians(values["attitude_bias_deg"]),
-        t_max_true=platform.t_max * values["thrust_scale"],
+        bias=math.radians(values.attitude_bias_deg),
+        t_max_true=platform.t_max * values.thrust_scale,
     )
 
 
@@ -214,17 +214,17 @@ def perturb_model(base_model, plan: EpisodePlan, platform: Platform):
     m = copy.copy(base_model)
     obj = mujoco.mjtObj
     vid = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "vehicle")
-    m.body_mass[vid] = m.body_mass[vid] * v["mass_scale"]
-    m.body_ipos[vid] = (0.0, v["com_offset_y"], v["com_offset_z"])
+    m.body_mass[vid] = m.body_mass[vid] * v.mass_scale
+    m.body_ipos[vid] = (0.0, v.com_offset_y, v.com_offset_z)
     m.actuator_ctrlrange[:, 1] = plan.t_max_true
-    if math.isfinite(v["motor_time_constant"]):
-        m.actuator_dynprm[:, 0] = v["motor_time_constant"]
+    if math.isfinite(v.motor_time_constant):
+        m.actuator_dynprm[:, 0] = v.motor_time_constant
     for g in ("tip", "board"):
-        m.geom_friction[mujoco.mj_name2id(m, obj.mjOBJ_GEOM, g), 0] = v["friction"]
-    if v["surface_angle_error_deg"] != 0.0:
+        m.geom_friction[mujoco.mj_name2id(m, obj.mjOBJ_GEOM, g), 0] = v.friction
+    if v.surface_angle_error_deg != 0.0:
         # the board (and its crane) turned about the contact point, as build_scene places it
         cid = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "crane")
-        beta = plan.scene.beta0 + math.radians(v["surface_angle_error_deg"])
+        beta = plan.scene.beta0 + math.radians(v.surface_angle_error_deg)
         n = np.array((0.0, math.sin(beta), math.cos(beta)))
         m.body_pos[cid] = np.array(plan.scene.contact_point) + (2 * BOARD_HALF[2] + 0.06) * n
         m.body_quat[cid] = (math.cos(-beta / 2), math.sin(-beta / 2), 0.0, 0.0)
@@ -787,6 +787,45 @@ class SimBackend:
     gust_axes: str = "y"
     noslip_iterations: int = NOSLIP_ITERATIONS
     name: str = "sim"
+    default_chunk: int = 64
+    columns: tuple[str, ...] = (
+        "outcome",
+        "reason",
+        "f_e_measured",
+        "f_e_predicted",
+        "max_thrust_share",
+        "roll_measured_deg",
+        "saturated_rotors",
+        "tip_slip_m",
+        "contact_gap_share",
+        "sim_seconds",
+    )
+
+    @classmethod
+    def from_settings(
+        cls,
+        *,
+        model: str = "consistent",
+        duration: float | None = None,
+        batched: bool = True,
+        **_ignored,
+    ) -> SimBackend:
+        """The backend with the CLI's settings (``model`` is the statics' and not used here)."""
+        return cls(duration=duration, batched=batched)
+
+    def options(self) -> dict:
+        """Settings stored in ``sweep.json`` (``--resume`` refuses a change)."""
+        return {
+            "duration": self.duration,
+            "settle": self.settle,
+            "gust_axes": self.gust_axes,
+            "noslip_iterations": self.noslip_iterations,
+        }
+
+    def check(self, spec) -> None:
+        """Every grid point's episode must fit in ``duration`` (approach, ramp, hold)."""
+        for f in {f for f in spec.phis_deg if any(0 <= f < b for b in spec.betas_deg)}:
+            episode_duration(f, self.duration, self.settle)
 
     def plans(
         self, platform: Platform, uncertainty: Uncertainty, tasks: Sequence[Task], seed: int

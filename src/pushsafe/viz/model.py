@@ -1,4 +1,4 @@
-"""Figures: the paper's Fig. "fe", Fig. "zones", Fig. "evaluation", and the envelope map.
+"""Figures of the static model: Fig. "fe", Fig. "zones", Fig. "evaluation", the envelope map.
 
 Every function takes the model's objects, computes nothing new beyond
 calling the pure model, and writes PNG (and SVG when the path list asks for
@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .planning import Outcome, Plan, Status
-from .platform import Platform
-from .statics import equilibrium
-from .zones import (
+from ..planning import Outcome, Plan, Status
+from ..platform import Platform
+from ..statics import equilibrium
+from ..zones import (
     CODE_CRITICAL,
     CODE_FAILURE,
     CODE_SAFE,
@@ -26,6 +26,7 @@ from .zones import (
     classify,
     zone_intervals,
 )
+from ._mpl import pyplot, save
 
 ZONE_COLORS = {
     Zone.SAFE: "#4caf50",
@@ -34,26 +35,6 @@ ZONE_COLORS = {
     Zone.OUT_OF_DOMAIN: "#9e9e9e",
 }
 DEFAULT_BETAS_DEG = (10, 30, 60, 80, 90)
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: str | Path, svg: bool) -> list[Path]:
-    path = Path(path)
-    out = [path.with_suffix(".png")]
-    fig.savefig(out[0], dpi=130, bbox_inches="tight")
-    if svg:
-        out.append(path.with_suffix(".svg"))
-        fig.savefig(out[1], bbox_inches="tight")
-    _plt().close(fig)
-    return out
 
 
 def _title(platform: Platform, model: str, eta: float | None = None, criterion: str | None = None):
@@ -72,7 +53,7 @@ def fe_figure(
     svg: bool = True,
 ) -> list[Path]:
     """Fig. "fe": ``f_e`` and ``T_sum`` against ``phi0`` for several ``beta0``."""
-    plt = _plt()
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     for b in betas_deg:
         phi = np.linspace(0, math.radians(b), 400, endpoint=False)
@@ -90,7 +71,7 @@ def fe_figure(
     ax2.set_ylim(top=2.5 * platform.n_rotors * platform.t_max)
     ax2.legend(fontsize=8)
     fig.suptitle(platform.name, fontsize=10)
-    return _save(fig, path, svg)
+    return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
 def zones_figure(
@@ -103,7 +84,7 @@ def zones_figure(
     svg: bool = True,
 ) -> list[Path]:
     """Fig. "zones": every rotor's thrust against ``phi0`` with the zones shaded."""
-    plt = _plt()
+    plt = pyplot()
     n = len(betas_deg)
     fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.6), sharey=True, squeeze=False)
     idx = set(checked_rotors(platform, criterion).tolist())
@@ -142,7 +123,7 @@ def zones_figure(
         _title(platform, model, eta, criterion) + " (dotted: rotors not checked)", fontsize=10
     )
     fig.tight_layout(rect=(0, 0.08, 1, 0.95))
-    return _save(fig, path, svg)
+    return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
 def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Path]:
@@ -151,7 +132,7 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
     Done cases are marked by outcome (circle success, cross failed), cases not
     run are hollow.
     """
-    plt = _plt()
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(
         1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [3, 2]}, layout="constrained"
     )
@@ -211,7 +192,7 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
     ax2.legend(fontsize=7, loc="lower right")
     ax2.set(xlim=(0, 1.15), xlabel="risk lambda", title="(b) critical cases, bottom to top")
     fig.suptitle(plan.zones_description, fontsize=9)
-    return _save(fig, path, svg)
+    return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
 def envelope_figure(
@@ -228,7 +209,7 @@ def envelope_figure(
 
     Table 1's points are overlaid when ``table`` is given.
     """
-    plt = _plt()
+    plt = pyplot()
     from matplotlib.colors import ListedColormap
 
     betas = np.linspace(0.5, 90, n)
@@ -299,4 +280,4 @@ def envelope_figure(
     )
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
-    return _save(fig, path, svg)
+    return save(fig, path, formats=("png", "svg") if svg else ("png",))

@@ -10,10 +10,10 @@ from typing import Any
 
 import click
 
-from .errors import PushsafeError
-from .platform import PRESETS, Platform, load_platform
-from .statics import MODELS
-from .zones import CRITERIA
+from ..errors import PushsafeError
+from ..platform import PRESETS, Platform, load_platform
+from ..statics import MODELS
+from ..zones import CRITERIA
 
 
 def platform_option(f):
@@ -87,14 +87,14 @@ def zones_option(f):
 
 def load_cases(spec: str):
     """The cases named by ``--cases``."""
-    from .planning import paper_cases, read_cases
+    from ..planning import paper_cases, read_cases
 
     return paper_cases() if spec == "paper" else read_cases(spec)
 
 
 def zone_source(platform: Platform, zones_spec: str | None, eta, model, criterion):
     """A zone table (``--zones``) or the model's zones, checked."""
-    from .zones import ModelZones, check_criterion, check_eta, read_zone_table
+    from ..zones import ModelZones, check_criterion, check_eta, read_zone_table
 
     if zones_spec:
         return read_zone_table(zones_spec)

@@ -7,23 +7,11 @@ from pathlib import Path
 
 import click
 
-from .cli_common import get_platform, model_options, platform_option
-from .errors import PushsafeError
-from .sim.episode import check_duration
-from .zones import check_criterion, check_eta
-
-
-def _backend(name: str, model: str, duration: float | None, batched: bool):
-    if name == "sim":
-        from .errors import require
-
-        require("mujoco", "sim")
-        from .sweep.sim_backend import SimBackend
-
-        return SimBackend(duration=duration, batched=batched)
-    from .sweep.backends import StaticBackend
-
-    return StaticBackend(model=model)
+from ..errors import PushsafeError
+from ..sim.episode import check_duration
+from ..sweep.backends import BACKENDS, make_backend
+from ..zones import check_criterion, check_eta
+from ._options import get_platform, model_options, platform_option
 
 
 @click.command()
@@ -54,10 +42,10 @@ def _backend(name: str, model: str, duration: float | None, batched: bool):
 )
 @click.option(
     "--backend",
-    type=click.Choice(["sim", "static"]),
+    type=click.Choice(list(BACKENDS)),
     default="sim",
     show_default=True,
-    help="'sim' flies each episode in MuJoCo; 'static' uses the perturbed statics (fast).",
+    help="; ".join(f"'{e.name}' {e.summary}" for e in BACKENDS.values()) + ".",
 )
 @click.option(
     "--duration",
@@ -120,9 +108,9 @@ def sweep(
     """Fly many simulated pushes per grid point and map P(failure) beside the zones."""
     from tqdm import tqdm
 
-    from .sweep.analysis import analyse, write_report
-    from .sweep.core import SweepSpec, check_scheduler, parse_range, read_episodes, run_sweep
-    from .sweep.uncertainty import load_uncertainty
+    from ..sweep.analysis import analyse, write_report
+    from ..sweep.core import SweepSpec, check_scheduler, parse_range, read_episodes, run_sweep
+    from ..sweep.uncertainty import load_uncertainty
 
     platform = get_platform(platform_spec)
     check_eta(eta)
@@ -147,12 +135,7 @@ def sweep(
         raise PushsafeError(f"--target {target:g}: must be in (0, 1)")
     check_scheduler(scheduler)
     unc = load_uncertainty(unc_spec)
-    be = _backend(backend, model, duration, batched)
-    if backend == "sim":
-        from .sweep.sim_backend import episode_duration
-
-        for f in {f for f in phis if any(0 <= f < b for b in betas)}:
-            episode_duration(f, duration, be.settle)  # a too short --duration fails here
+    be = make_backend(backend, model=model, duration=duration, batched=batched)
     spec = SweepSpec(
         betas_deg=tuple(betas),
         phis_deg=tuple(phis),
@@ -161,21 +144,13 @@ def sweep(
         backend=backend,
         platform=platform.to_dict(),
         uncertainty=unc.to_dict(),
-        options={"model": model, "duration": duration if backend == "sim" else None}
-        | (
-            {
-                "settle": be.settle,
-                "gust_axes": be.gust_axes,
-                "noslip_iterations": be.noslip_iterations,
-            }
-            if backend == "sim"
-            else {}
-        ),
+        options={"model": model} | be.options(),
     )
+    be.check(spec)  # e.g. a too short --duration fails here, before any work
     total = len(spec.tasks())
     if total == 0:
         raise PushsafeError("the grid has no point with phi0 < beta0")
-    chunk = chunk_size or (64 if backend == "sim" else 256)
+    chunk = chunk_size or be.default_chunk
     bar = tqdm(total=total, unit="episode", file=sys.stderr, desc="sweep", dynamic_ncols=True)
 
     first = [True]
@@ -221,6 +196,5 @@ def sweep(
     click.echo(f"Wrote {run.out}/episodes/*.parquet, analysis.json, report.md and figures")
 
 
-def register(cli: click.Group) -> None:
-    """Add ``sweep`` to the ``pushsafe`` group."""
-    cli.add_command(sweep)
+#: The commands this module adds to the ``pushsafe`` group.
+COMMANDS = [sweep]

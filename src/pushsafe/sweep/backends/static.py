@@ -1,4 +1,4 @@
-"""Sweep backends: the static model under uncertainty (fast), and the simulator.
+"""Sweep backend ``static``: the static model under uncertainty (fast).
 
 ``static``: each sample perturbs the platform and the operating point, and
 the perturbed quasi-static equilibrium decides the outcome. What it models:
@@ -15,11 +15,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from ..platform import Platform, Rotor
-from ..sim.episode import EpisodeOutcome
-from ..statics import Allocator, equilibrium
-from .core import Task, base_row, iter_tasks_rng
-from .uncertainty import Uncertainty
+from ...outcomes import EpisodeOutcome
+from ...platform import Platform, Rotor
+from ...statics import Allocator, equilibrium
+from ..core import Task, base_row, iter_tasks_rng
+from ..uncertainty import Sample, Uncertainty
 
 #: The static backend speaks the simulator's outcome words, so backends compare.
 SUCCESS = EpisodeOutcome.SUCCESS.value
@@ -27,14 +27,14 @@ SATURATION = EpisodeOutcome.ROTOR_SATURATION.value
 CONTACT_LOST = EpisodeOutcome.CONTACT_LOST.value
 
 
-def perturbed_platform(platform: Platform, values: dict[str, float]) -> Platform:
+def perturbed_platform(platform: Platform, values: Sample) -> Platform:
     """The platform as sampled: mass, thrust limit and CoM offset applied."""
-    dy, dz = values["com_offset_y"], values["com_offset_z"]
+    dy, dz = values.com_offset_y, values.com_offset_z
     rotors = tuple(Rotor(r.px, r.py - dy, r.km) for r in platform.rotors)
     return replace(
         platform,
-        mass=platform.mass * values["mass_scale"],
-        t_max=platform.t_max * values["thrust_scale"],
+        mass=platform.mass * values.mass_scale,
+        t_max=platform.t_max * values.thrust_scale,
         rotors=rotors,
         b1=max(platform.b1 - dz, 0.0),
     )
@@ -46,6 +46,27 @@ class StaticBackend:
 
     model: str = "consistent"
     name: str = "static"
+    default_chunk: int = 256
+    columns: tuple[str, ...] = (
+        "outcome",
+        "reason",
+        "f_e_predicted",
+        "f_e_measured",
+        "max_thrust_share",
+        "roll_true_deg",
+    )
+
+    @classmethod
+    def from_settings(cls, *, model: str = "consistent", **_ignored) -> StaticBackend:
+        """The backend for the per-rotor ``model``; other settings do not apply."""
+        return cls(model=model)
+
+    def options(self) -> dict:
+        """Settings stored in ``sweep.json``."""
+        return {"duration": None}
+
+    def check(self, spec) -> None:
+        """Nothing beyond the spec's own checks."""
 
     def run(
         self, platform: Platform, uncertainty: Uncertainty, tasks: Sequence[Task], seed: int
@@ -54,9 +75,9 @@ class StaticBackend:
         nominal_alloc = Allocator(platform)
         for task, rng, v in iter_tasks_rng(tasks, seed, uncertainty):
             row = base_row(task, seed, v, self.name)
-            beta = math.radians(min(task.beta_deg + v["surface_angle_error_deg"], 90.0))
-            noise = rng.normal(0.0, v["attitude_noise_deg"]) if v["attitude_noise_deg"] else 0.0
-            phi = math.radians(task.phi_deg - v["attitude_bias_deg"] - noise)
+            beta = math.radians(min(task.beta_deg + v.surface_angle_error_deg, 90.0))
+            noise = rng.normal(0.0, v.attitude_noise_deg) if v.attitude_noise_deg else 0.0
+            phi = math.radians(task.phi_deg - v.attitude_bias_deg - noise)
             nominal = equilibrium(
                 platform,
                 math.radians(task.beta_deg),

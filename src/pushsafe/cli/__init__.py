@@ -1,15 +1,21 @@
 """The ``pushsafe`` command line: a thin layer over the library.
 
-Angles are degrees here and radians inside. Every error is one line on
-stderr and exit code 2.
+One module per command group (``assess``, ``sim``, ``logs``, ``sweep``, ...),
+each defining its click commands at module level and listing them in
+``COMMANDS``; shared options live in :mod:`pushsafe.cli._options`. Angles are
+degrees here and radians inside. Every error is one line on stderr and exit
+code 2.
 """
 
 from __future__ import annotations
 
 import click
 
-from . import __version__, cli_logs, cli_sim, cli_sweep
-from .errors import PushsafeError
+from .. import __version__
+from ..errors import PushsafeError
+from . import assess, logs, sim, sweep
+
+__all__ = ["cli", "main"]
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -21,12 +27,9 @@ def cli() -> None:
     """
 
 
-from . import cli_assess  # noqa: E402  (commands attach themselves to `cli`)
-
-cli_assess.register(cli)
-cli_sim.register(cli)
-cli_logs.register(cli)
-cli_sweep.register(cli)
+for _module in (assess, sim, logs, sweep):
+    for _command in _module.COMMANDS:
+        cli.add_command(_command)
 
 
 def main(argv: list[str] | None = None) -> int:

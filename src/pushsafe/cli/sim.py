@@ -13,7 +13,10 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .cli_common import (
+from ..errors import MissingExtraError, PushsafeError, require
+from ..sim.episode import check_duration
+from ..sim.render import choose_headless_gl
+from ._options import (
     cases_option,
     echo_json,
     format_option,
@@ -25,9 +28,6 @@ from .cli_common import (
     zone_source,
     zones_option,
 )
-from .errors import MissingExtraError, PushsafeError, require
-from .sim.episode import check_duration
-from .sim.gl import choose_headless_gl
 
 
 def _need_mujoco() -> None:
@@ -128,7 +128,12 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     formats = _export_formats(exports, out_dir)
     if out_dir is not None:
         _out_is_usable(out_dir)
-    from .sim.episode import EpisodeConfig, check_angles, run_episode  # no mujoco import yet
+    from ..sim.episode import (  # no mujoco import yet
+        EpisodeConfig,
+        check_angles,
+        run_episode,
+        write_episode,
+    )
 
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
@@ -137,7 +142,7 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     d = ep.to_dict()
     if out_dir is not None:
         out = prepare_out_dir(out_dir)
-        written = ep.write(out, render=not no_render)
+        written = write_episode(ep, out, render=not no_render)
         d["files"] = {k: str(out / v) for k, v in written["files"].items()}
         if written["render"] not in (None, "not requested"):
             click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
@@ -189,7 +194,7 @@ def campaign(
     A failed critical case stops the campaign (the paper's rule); so does a failed
     safe case (the model then disagrees with the vehicle).
     """
-    from .planning import make_plan, run_campaign
+    from ..planning import make_plan, run_campaign
 
     _check_duration(duration)
     _check_seed(seed)
@@ -201,8 +206,8 @@ def campaign(
     _need_mujoco()
     from tqdm import tqdm
 
-    from .sim.episode import EpisodeConfig
-    from .sim.executor import SimulationExecutor, case_folder_name
+    from ..sim.episode import EpisodeConfig
+    from ..sim.executor import SimulationExecutor, case_folder_name
 
     for pc in plan.to_run():  # validate the timing of every case before writing anything
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
@@ -244,7 +249,7 @@ def campaign(
 
 
 def _evaluation_figure(plan, path: Path) -> Path:
-    from .plots import evaluation_figure
+    from ..viz.model import evaluation_figure
 
     evaluation_figure(plan, path, svg=False)
     return path
@@ -275,7 +280,7 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
     simulator's own sensor, in ``timeseries.csv``, reports the reaction: the
     push on ``-z``.)
     """
-    from .logs import writers
+    from ..logs import writers
 
     s = ep.series
     on_board = -np.asarray(s.wrench)
@@ -308,7 +313,5 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
     return files
 
 
-def register(cli: click.Group) -> None:
-    """Add the simulator commands to the ``pushsafe`` group."""
-    cli.add_command(simulate)
-    cli.add_command(campaign)
+#: The commands this module adds to the ``pushsafe`` group.
+COMMANDS = [simulate, campaign]

@@ -1,0 +1,137 @@
+"""Small utilities shared across pushsafe: JSON-safe values, TOML presets, runs of True,
+and atomic file writes."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import tempfile
+import tomllib
+from collections.abc import Iterator
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import OutputError, PushsafeError
+
+__all__ = ["atomic_path", "atomic_write", "json_ready", "longest_run", "read_toml", "true_runs"]
+
+
+def json_ready(obj: Any) -> Any:
+    """Nested dicts/lists made JSON-safe: NaN/inf -> None, NumPy scalars -> Python."""
+    if isinstance(obj, dict):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def read_toml(
+    spec: str | Path, presets: dict[str, str], what: str, error: type[PushsafeError]
+) -> tuple[dict, str]:
+    """Parse a preset (``presets`` maps names to files in ``pushsafe.presets``) or a file.
+
+    Returns the parsed data and its source (the preset name or the path).
+
+    Raises
+    ------
+    error
+        One line naming the file: missing, unreadable or not TOML.
+    """
+    name = str(spec)
+    if name in presets:
+        text = resources.files("pushsafe.presets").joinpath(presets[name]).read_text()
+        source = name
+    else:
+        path = Path(name)
+        if not path.is_file():
+            known = ", ".join(presets)
+            raise error(f"{what} {name!r} is neither a preset ({known}) nor a file")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise error(f"{what} file {name}: cannot be read ({exc})") from None
+        source = str(path)
+    try:
+        return tomllib.loads(text), source
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} file {source}: not valid TOML ({exc})") from None
+
+
+def true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and stop indices (stop exclusive) of every run of True in ``mask``.
+
+    Examples
+    --------
+    >>> true_runs(np.array([0, 1, 1, 0, 1], bool))
+    (array([1, 4]), array([3, 5]))
+    """
+    m = np.asarray(mask, dtype=bool).ravel()
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], m, [False]]).astype(np.int8)))
+    return edges[0::2], edges[1::2]
+
+
+def longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """Length and end index (exclusive) of the longest run of True in ``mask``; ``(0, 0)`` if none.
+
+    Examples
+    --------
+    >>> longest_run(np.array([1, 1, 0, 1, 1, 1, 0], bool))
+    (3, 6)
+    """
+    start, stop = true_runs(mask)
+    if not start.size:
+        return 0, 0
+    j = int(np.argmax(stop - start))
+    return int(stop[j] - start[j]), int(stop[j])
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success rename it onto ``path``.
+
+    Whatever writes to the temporary path (a figure library, a bag writer) either
+    completes and replaces ``path`` in one rename, or leaves ``path`` as it was.
+    Any OS error (read-only folder, full disk, a folder where a file is wanted) is
+    raised as :class:`~pushsafe.errors.OutputError`, one line naming ``path``.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, a file is wanted", param="out")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write there ({exc.strerror})", param="out") from None
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
+    finally:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+
+
+def atomic_write(path: str | Path, data: str | bytes) -> Path:
+    """Write ``data`` (text as UTF-8) to ``path`` atomically; see :func:`atomic_path`."""
+    with atomic_path(path) as tmp:
+        try:
+            with open(tmp, "wb") as fh:
+                fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
+    return Path(path)
