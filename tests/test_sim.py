@@ -332,8 +332,9 @@ def test_mirrored_push_is_the_mirror_image(paper):
 
 
 def test_bad_config_names_the_input():
-    with pytest.raises(ValueError, match="--duration -1"):
+    with pytest.raises(ValueError, match="duration = -1") as info:
         EpisodeConfig(duration=-1)
+    assert info.value.param == "duration"  # the library speaks parameters; the CLI maps them
 
 
 # -- executor and CLI -------------------------------------------------------------------

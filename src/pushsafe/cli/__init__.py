@@ -9,13 +9,16 @@ code 2.
 
 from __future__ import annotations
 
+import functools
+import re
+
 import click
 
 from .. import __version__
 from ..errors import PushsafeError
 from . import assess, logs, sim, sweep
 
-__all__ = ["cli", "main"]
+__all__ = ["cli", "flag_for", "main", "with_flag"]
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -27,9 +30,62 @@ def cli() -> None:
     """
 
 
+def flag_for(ctx: click.Context | None, param: str) -> str:
+    """The command-line option of the library parameter ``param`` in this command.
+
+    Matches an option's destination (``platform_spec``) or its name
+    (``--platform`` for ``platform``); otherwise ``--`` + the name with dashes.
+    """
+    if ctx is not None:
+        for p in ctx.command.params:
+            names = {p.name} | {o.lstrip("-").replace("-", "_") for o in p.opts}
+            if param in names and isinstance(p, click.Option):
+                return max(p.opts, key=len)
+            if param in names:  # an argument: its metavar
+                return p.human_readable_name
+    return "--" + param.replace("_", "-")
+
+
+def with_flag(message: str, param: str, flag: str) -> str:
+    """``message`` speaking of ``flag`` where the library spoke of ``param``.
+
+    >>> with_flag("duration = 0 s: must be in (0, 600]", "duration", "--duration")
+    '--duration 0 s: must be in (0, 600]'
+    >>> with_flag("must be >= 0", "seed", "--seed")
+    '--seed: must be >= 0'
+    """
+    m = re.match(rf"{re.escape(param)}\b( = | )?", message)
+    if m:
+        return flag + (" " if m.group(1) else "") + message[m.end() :]
+    return f"{flag}: {message}"
+
+
+def _speak_flags(command: click.Command) -> click.Command:
+    """Wrap a command (and a group's subcommands) so library errors name their option."""
+    if isinstance(command, click.Group):
+        for sub in command.commands.values():
+            _speak_flags(sub)
+        return command
+    callback = command.callback
+
+    @functools.wraps(callback)
+    def wrapped(*args, **kwargs):
+        try:
+            return callback(*args, **kwargs)
+        except PushsafeError as exc:
+            if exc.param:
+                ctx = click.get_current_context(silent=True)
+                exc.args = (with_flag(str(exc), exc.param, flag_for(ctx, exc.param)),)
+                exc.param = None
+            raise
+
+    command.callback = wrapped
+    return command
+
+
 for _module in (assess, sim, logs, sweep):
     for _command in _module.COMMANDS:
-        cli.add_command(_command)
+        cli.add_command(_speak_flags(_command))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -95,7 +95,8 @@ def check_duration(duration: float) -> float:
     """Return ``duration`` if it is a finite number of seconds in ``(0, MAX_DURATION]``."""
     if not (math.isfinite(duration) and 0 < duration <= MAX_DURATION):
         raise PushsafeError(
-            f"--duration {duration:g}: must be a number of seconds in (0, {MAX_DURATION:g}]"
+            f"duration = {duration:g}: must be a number of seconds in (0, {MAX_DURATION:g}]",
+            param="duration",
         )
     return duration
 
