@@ -17,7 +17,16 @@ import numpy as np
 
 from .errors import OutputError, PushsafeError
 
-__all__ = ["atomic_path", "atomic_write", "json_ready", "longest_run", "read_toml", "true_runs"]
+__all__ = [
+    "atomic_path",
+    "atomic_write",
+    "json_ready",
+    "longest_run",
+    "prepare_out_dir",
+    "read_toml",
+    "staged_dir",
+    "true_runs",
+]
 
 
 def json_ready(obj: Any) -> Any:
@@ -135,3 +144,58 @@ def atomic_write(path: str | Path, data: str | bytes) -> Path:
         except OSError as exc:
             raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
     return Path(path)
+
+
+def prepare_out_dir(path: str | Path, *, param: str = "out") -> Path:
+    """Create the output folder (and parents) and check that it can be written, before any work.
+
+    Raises
+    ------
+    OutputError
+        One line naming ``path`` and the reason (read-only, not a folder, ...).
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{param} = {path}: exists and is not a folder", param=param)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe-", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(
+            f"{param} = {path}: cannot write there ({exc.strerror or exc})", param=param
+        ) from None
+    return p
+
+
+@contextlib.contextmanager
+def staged_dir(out: str | Path) -> Iterator[Path]:
+    """Yield a staging folder inside ``out``; on success move everything in it into ``out``.
+
+    All or nothing: if the body raises (a full disk while writing a figure, say),
+    the staging folder is removed and ``out`` keeps what it had. An OS error
+    becomes one :class:`~pushsafe.errors.OutputError` naming the file.
+    """
+    import shutil
+
+    out = Path(out)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".pushsafe-staging-", dir=out))
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot write there ({exc.strerror})", param="out") from None
+    try:
+        try:
+            yield tmp
+        except OSError as exc:
+            where = exc.filename or out
+            raise OutputError(
+                f"{where}: cannot be written ({exc.strerror or exc})", param="out"
+            ) from None
+        for f in sorted(tmp.iterdir()):
+            target = out / f.name
+            if target.is_dir() and not f.is_dir():
+                raise OutputError(f"{target}: is a folder, a file is wanted", param="out")
+            os.replace(f, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -24,13 +24,15 @@ import csv
 import io
 import json
 import math
+import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-from .errors import InputFileError
+from ._util import atomic_write
+from .errors import InputFileError, OutputError
 from .outcomes import Outcome
 from .zones import Zone, ZoneSource
 
@@ -480,8 +482,30 @@ def run_campaign(
             on_result(plan.find(pc.case.beta_deg, pc.case.phi_deg), plan)
 
 
-def write_plan(plan: Plan, path: str | Path) -> None:
-    """Write a plan as CSV or JSON, by the file's suffix."""
+def check_plan_path(path: str | Path) -> Path:
+    """Check, before any work, that a plan can be written to ``path`` (``.csv`` or ``.json``).
+
+    Raises
+    ------
+    OutputError
+        One line naming ``path``: a folder, a missing or read-only folder, another suffix.
+    """
     path = Path(path)
+    if path.is_dir():
+        raise OutputError(
+            f"out = {path}: is a folder; give a file name ending in .csv or .json", param="out"
+        )
+    if path.suffix.lower() not in (".csv", ".json"):
+        raise OutputError(f"out = {path}: the plan is written as .csv or .json", param="out")
+    if not path.parent.is_dir():
+        raise OutputError(f"out = {path}: folder {path.parent} does not exist", param="out")
+    if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise OutputError(f"out = {path}: cannot write there (permission denied)", param="out")
+    return path
+
+
+def write_plan(plan: Plan, path: str | Path) -> Path:
+    """Write a plan as CSV or JSON, by the file's suffix, atomically (all or nothing)."""
+    path = check_plan_path(path)
     text = plan.to_json() if path.suffix.lower() == ".json" else plan.to_csv()
-    path.write_text(text)
+    return atomic_write(path, text)

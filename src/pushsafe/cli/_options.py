@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
+from .._util import prepare_out_dir as _prepare_out_dir
 from ..errors import PushsafeError
 from ..platform import PRESETS, Platform, load_platform
 from ..statics import MODELS
@@ -131,18 +131,5 @@ def echo_json(obj: Any) -> None:
 
 
 def prepare_out_dir(path: str | Path) -> Path:
-    """Create the output folder (and parents) or raise one clear line."""
-    p = Path(path)
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PushsafeError(f"--out {path}: cannot create the folder ({exc.strerror})") from None
-    if not p.is_dir():
-        raise PushsafeError(f"--out {path}: is not a folder")
-    return p
-
-
-def fail(message: str) -> None:
-    """Print one error line and exit with code 2."""
-    click.echo(f"pushsafe: error: {message}", err=True)
-    sys.exit(2)
+    """Create the output folder (and parents), checked writable; one clear line if not."""
+    return _prepare_out_dir(path)
