@@ -14,7 +14,9 @@ The conventions are those of ``MODEL.md``:
 Every rotor's thrust comes from the allocation ``A t = [T_sum, tau_x, 0, 0]``:
 the exact inverse for a quadrotor, the minimum-norm solution when every
 ``km`` is zero and there are four rotors, and the allocation that minimises
-the largest rotor thrust (a linear programme) for more rotors. Model
+the largest rotor thrust (a linear programme) for more rotors; the latter is
+solved once per platform as a piecewise-linear function of ``tau_x / T_sum``
+(see :class:`MinMaxTable`), not per operating point. Model
 ``"consistent"`` is that allocation; model ``"paper"`` reproduces the printed
 eqs. (tout)/(tin), whose roll term has ``2 |r^B|`` where ``4 |r^B|`` follows
 from the paper's own definitions: it allocates twice the roll torque, which
@@ -27,7 +29,8 @@ Signed angles (``beta``, ``phi`` of one sign) are mirror images: the same
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
+from itertools import combinations, product
 
 import numpy as np
 
@@ -127,6 +130,195 @@ def roll_torque(platform: Platform, beta, phi) -> np.ndarray:
     return _forces(platform, *domain(beta, phi))[2]
 
 
+#: Largest rotor count for which the min-max allocation is tabulated exactly
+#: (candidate bases grow like ``C(n, m-1) 2^(n-m+1)``; more rotors use the LP per point).
+MAX_EXACT_ROTORS = 12
+
+
+@dataclass(frozen=True)
+class MinMaxTable:
+    """The min-max allocation of one platform as a function of one ratio.
+
+    Write each thrust as ``t = T_min + u (T_sum - n T_min)`` and the roll
+    torque as ``tau' = tau_x - T_min sum(py)``. When the pitch and yaw rows of
+    ``A 1`` vanish (always when ``T_min = 0``), ``A t = [T_sum, tau_x, 0, 0]``
+    with ``t >= T_min`` becomes ``A u = [1, r, 0, 0]``, ``u >= 0`` with
+    ``r = tau' / (T_sum - n T_min)``: the problem is positively homogeneous and
+    the smallest largest share ``g(r) = min max u`` is convex and piecewise
+    linear on the feasible interval ``[r[0], r[-1]]``.
+
+    ``g`` is found exactly, without a solver: every vertex of ``{u >= 0,
+    u <= s, A u = [1, r, 0, 0]}`` is a basis with ``m - 1`` free rotors and
+    every other rotor at ``0`` or at ``s``, so it is linear in ``r`` over an
+    interval of ``r``. ``g`` is the lower envelope of those segments; it is
+    traced from ``r[0]`` by always following the optimal basis of smallest
+    slope, and its kinks are kept.
+
+    **Tie-break** (the optimum is often a whole face, e.g. for symmetric
+    layouts): at every kink and at both ends the allocation is the barycentre
+    of the vertices of the optimal face there; between two kinks it is the
+    linear interpolation of the two. This is optimal (``g`` is linear between
+    kinks and the constraints are convex), unique, continuous in ``r``,
+    depends only on the feasible set (so mirrored angles give mirrored
+    thrusts) and is unchanged by renumbering the rotors.
+
+    Attributes
+    ----------
+    r : ndarray, shape ``(K + 1,)``
+        Kinks of ``g`` and the two ends of the feasible interval, m (N*m/N).
+    u : ndarray, shape ``(K + 1, n)``
+        The allocation shares at ``r`` (each row sums to 1).
+    g : ndarray, shape ``(K + 1,)``
+        ``max(u)`` at ``r``.
+    """
+
+    r: np.ndarray
+    u: np.ndarray
+    g: np.ndarray
+
+    def pieces(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(C, D)`` with ``u = C[j] + D[j] r`` on ``[r[j], r[j+1]]``, shapes ``(K, n)``."""
+        if self.r.size < 2:
+            return self.u[:1], np.zeros_like(self.u[:1])
+        d = (self.u[1:] - self.u[:-1]) / (self.r[1:] - self.r[:-1])[:, None]
+        return self.u[:-1] - d * self.r[:-1, None], d
+
+    def shares(self, r: np.ndarray) -> np.ndarray:
+        """Allocation shares at ``r`` (clamped to the feasible interval), shape ``(..., n)``."""
+        r = np.clip(r, self.r[0], self.r[-1])
+        if self.r.size < 2:
+            return np.broadcast_to(self.u[0], r.shape + self.u.shape[1:]).copy()
+        j = np.clip(np.searchsorted(self.r, r, side="right") - 1, 0, self.r.size - 2)
+        lam = (r - self.r[j]) / (self.r[j + 1] - self.r[j])
+        u0 = np.take(self.u, j, axis=0)  # a copy, also for 0-d j
+        u0 += lam[..., None] * (np.take(self.u, j + 1, axis=0) - u0)
+        return u0
+
+
+_TOL_U = 1e-12  # shares are fractions of T_sum: absolute tolerance
+_TOL_R = 1e-12  # ratio r in units of the largest rotor offset
+
+
+def _vertex_candidates(a: np.ndarray):
+    """Every basis of the scaled min-max LP.
+
+    Returns ``s0, s1, u0, u1, lo, hi, dual``: the basis's largest share
+    ``s = s0 + r s1`` and shares ``u = u0 + r u1``, primal feasible for ``r`` in
+    ``[lo, hi]`` (possibly empty: ``lo > hi``), and whether it is dual feasible.
+    A dual-feasible basis is optimal wherever it is primal feasible and its
+    line ``s0 + r s1`` is a lower bound of ``g`` everywhere (weak duality).
+    """
+    m, n = a.shape
+    mats, tops, frees = [], [], []
+    for free in combinations(range(n), m - 1):
+        rest = [i for i in range(n) if i not in free]
+        for bits in product((0, 1), repeat=len(rest)):
+            top = [i for i, bit in zip(rest, bits, strict=True) if bit]
+            if top:  # else s would not appear: singular
+                mats.append(np.column_stack([a[:, top].sum(axis=1), a[:, list(free)]]))
+                tops.append(top)
+                frees.append(list(free))
+    mats = np.array(mats)
+    ok = np.linalg.cond(mats) < 1e10
+    mats = mats[ok]
+    tops = [t for t, k in zip(tops, ok, strict=True) if k]
+    frees = [f for f, k in zip(frees, ok, strict=True) if k]
+    nk = mats.shape[0]
+    rhs = np.zeros((nk, m, 2))
+    rhs[:, 0, 0] = rhs[:, 1, 1] = 1.0
+    x = np.linalg.solve(mats, rhs)
+    # dual: a_i . y = 0 on the free rotors and sum over the top rotors = 1
+    e0 = np.zeros((nk, m, 1))
+    e0[:, 0, 0] = 1.0
+    ay = np.einsum("mn,km->kn", a, np.linalg.solve(np.swapaxes(mats, 1, 2), e0)[..., 0])
+    u0 = np.zeros((nk, n))
+    u1 = np.zeros((nk, n))
+    at_top = np.zeros((nk, n), bool)
+    at_zero = np.ones((nk, n), bool)
+    for k, (top, free) in enumerate(zip(tops, frees, strict=True)):
+        u0[k, top], u1[k, top] = x[k, 0, 0], x[k, 0, 1]
+        u0[k, free], u1[k, free] = x[k, 1:, 0], x[k, 1:, 1]
+        at_top[k, top] = True
+        at_zero[k, top] = at_zero[k, free] = False
+    dual = np.all(np.where(at_top, ay >= -1e-10, True) & np.where(at_zero, ay <= 1e-10, True), 1)
+    s0, s1 = x[:, 0, 0], x[:, 0, 1]
+    # primal feasibility: u >= 0 and s - u >= 0, each  c0 + r c1 >= 0
+    c0 = np.hstack([u0, s0[:, None] - u0])
+    c1 = np.hstack([u1, s1[:, None] - u1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = -(c0 + _TOL_U) / c1
+    flat = np.abs(c1) <= 1e-14
+    lo = np.max(np.where(c1 > 1e-14, bound, -np.inf), axis=1)
+    hi = np.min(np.where(c1 < -1e-14, bound, np.inf), axis=1)
+    lo[np.any(flat & (c0 < -_TOL_U), axis=1)] = np.inf
+    return s0, s1, u0, u1, lo, hi, dual
+
+
+def _face_barycentre(u: np.ndarray) -> np.ndarray:
+    """Mean of the distinct rows of ``u`` (rows closer than 1e-9 are one vertex)."""
+    d = np.max(np.abs(u[:, None, :] - u[None, :, :]), axis=-1)
+    first = ~np.any(np.tril(d < 1e-9, k=-1), axis=1)
+    return u[first].mean(axis=0)
+
+
+@lru_cache(maxsize=128)
+def _min_max_table_cached(px: tuple, py: tuple, km: tuple) -> MinMaxTable | None:
+    pxa, pya, kma = np.array(px), np.array(py), np.array(km)
+    scale = max(float(np.max(np.abs(np.concatenate([pxa, pya])))), 1e-12)
+    a = allocation_rows(pxa / scale, pya / scale, kma / scale)
+    s0, s1, u0, u1, lo, hi, dual = _vertex_candidates(a)
+    some = lo <= hi
+    if not np.any(some & dual):  # pragma: no cover - a valid layout always has one
+        return None
+    r_lo, r_hi = float(lo[some].min()), float(hi[some].max())
+    opt = some & dual  # each is optimal on its own [lo, hi]; together they cover g
+    pts = np.clip(np.concatenate([[r_lo, r_hi], lo[opt], hi[opt]]), r_lo, r_hi)
+    pts = np.sort(pts)
+    pts = pts[np.concatenate([[True], np.diff(pts) > 1e-10])]
+    if r_hi - pts[-1] > 0:
+        pts[-1] = r_hi
+
+    def g(r):  # max over the dual lines: exact on the feasible interval
+        return np.max(s0[dual][None, :] + np.asarray(r)[:, None] * s1[dual][None, :], axis=1)
+
+    # keep the kinks: drop a point where g (convex) lies on the chord of its neighbours
+    gp = g(pts)
+    keep = [0]
+    for i in range(1, pts.size - 1):
+        k = keep[-1]
+        lam = (pts[i] - pts[k]) / (pts[i + 1] - pts[k])
+        if gp[k] + lam * (gp[i + 1] - gp[k]) - gp[i] > _TOL_U:
+            keep.append(i)
+    keep.append(pts.size - 1)
+    pts, gs = pts[keep], gp[keep]
+    shares = []
+    for rk, gk in zip(pts, gs, strict=True):
+        face = (lo <= rk + _TOL_R) & (hi >= rk - _TOL_R) & (s0 + s1 * rk <= gk + _TOL_U)
+        u = _face_barycentre(u0[face] + rk * u1[face])
+        shares.append(np.clip(u, 0.0, None))
+    us = np.array(shares)
+    return MinMaxTable(r=pts * scale, u=us, g=us.max(axis=1))
+
+
+def min_max_table(platform: Platform) -> MinMaxTable | None:
+    """The exact min-max allocation table of a platform (cached), or ``None``.
+
+    ``None`` when the platform has four rotors or fewer, more than
+    :data:`MAX_EXACT_ROTORS`, or ``T_min > 0`` with a layout whose ``sum(px)``
+    or ``sum(km)`` is not zero (then the thrust floor adds a pitch / yaw
+    offset, the problem is not homogeneous in one ratio and the allocation
+    falls back to a linear programme per point).
+    """
+    p = platform
+    if not 4 < p.n_rotors <= MAX_EXACT_ROTORS:
+        return None
+    if p.t_min > 0:
+        scale = max(float(np.max(np.abs(np.concatenate([p.px, p.py])))), 1e-12)
+        if abs(p.px.sum()) > 1e-12 * p.n_rotors * scale or abs(p.km.sum()) > 1e-12 * p.n_rotors:
+            return None
+    return _min_max_table_cached(tuple(p.px), tuple(p.py), tuple(p.km))
+
+
 @dataclass(frozen=True, eq=False)
 class Allocator:
     """Maps a body wrench ``[T, tau_x, tau_y, (tau_z)]`` to rotor thrusts.
@@ -183,6 +375,51 @@ class Allocator:
         if self.is_linear:
             p = self.pinv
             return t_sum[..., None] * p[:, 0] + tau_x[..., None] * p[:, 1]
+        if self.table is not None:
+            return self._table_thrust(t_sum, tau_x)
+        return self.lp_thrust(t_sum, tau_x)
+
+    @cached_property
+    def table(self) -> MinMaxTable | None:
+        """The exact min-max table (:func:`min_max_table`); ``None`` for a linear allocation."""
+        return None if self.is_linear else min_max_table(self.platform)
+
+    def shifted(self, t_sum, tau_x) -> tuple[np.ndarray, np.ndarray]:
+        """``T' = T_sum - n T_min`` and ``tau' = tau_x - T_min sum(py)`` (see :class:`MinMaxTable`)."""
+        p = self.platform
+        return t_sum - p.n_rotors * p.t_min, tau_x - p.t_min * float(p.py.sum())
+
+    def feasible_ratio(self) -> tuple[float, float]:
+        """The interval of ``r = tau' / T'`` (m) where every rotor can stay above ``T_min``."""
+        tb = self.table
+        return float(tb.r[0]), float(tb.r[-1])
+
+    def _table_thrust(self, t_sum: np.ndarray, tau_x: np.ndarray) -> np.ndarray:
+        tb = self.table
+        p = self.platform
+        tp, taup = self.shifted(t_sum, tau_x)
+        scale = max(float(np.max(np.abs(np.concatenate([p.px, p.py])))), 1e-12)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = taup / tp
+            feasible = (tp > 0) & (r >= tb.r[0] - _TOL_R * scale) & (r <= tb.r[-1] + _TOL_R * scale)
+        out = tb.shares(np.where(feasible, r, tb.r[0]))
+        out *= tp[..., None]
+        out += p.t_min
+        if not np.all(feasible):
+            # No allocation keeps every rotor above T_min (or an input is NaN):
+            # the minimum-norm one, as the linear programme reports.
+            pinv = self.pinv
+            lin = t_sum[..., None] * pinv[:, 0] + tau_x[..., None] * pinv[:, 1]
+            out = np.where(feasible[..., None], out, lin)
+        return out
+
+    def lp_thrust(self, t_sum, tau_x) -> np.ndarray:
+        """Min-max thrusts by a linear programme per point (reference; slow).
+
+        Ties between optimal allocations are broken by the solver, not as in
+        :class:`MinMaxTable`; only the largest thrust is comparable.
+        """
+        t_sum, tau_x = np.broadcast_arrays(np.asarray(t_sum, float), np.asarray(tau_x, float))
         out = np.full(t_sum.shape + (self.platform.n_rotors,), np.nan)
         flat_t, flat_tau, flat_out = t_sum.ravel(), tau_x.ravel(), out.reshape(-1, out.shape[-1])
         for k in range(flat_t.size):

@@ -16,10 +16,18 @@ levels ``T_min``, ``eta T_max`` and ``T_max``.
 For a linear allocation (every quadrotor) each ``t_i(phi0) sin(beta0 - phi0)``
 is a trigonometric polynomial of degree two in ``phi0``, so every root is an
 eigenvalue of a 4x4 companion matrix on the unit circle: all roots are found,
-none missed, then polished by Newton's method to machine precision. For the
-min-max allocation of more rotors, a bracketing bisection (to 1e-13 rad) on a
-400-point scan of ``[0, beta0)`` is used instead; there a zone narrower than
-``beta0 / 400`` could be missed (not seen in the tests, but not excluded).
+none missed, then polished by Newton's method to machine precision. The
+min-max allocation of more rotors is piecewise linear in ``(T_sum, tau_x)``
+(:class:`~pushsafe.statics.MinMaxTable`): on each piece, and on the
+minimum-norm fallback where no allocation keeps every rotor above ``T_min``,
+``t_i`` is again linear in ``(T_sum, tau_x)``, and the ends of the pieces
+(``tau_x / T_sum`` = constant) are roots of the same kind. So the same
+companion-matrix roots give every boundary, exactly, for any rotor count up to
+:data:`~pushsafe.statics.MAX_EXACT_ROTORS`. Only beyond that (or for
+``T_min > 0`` with ``sum(px)`` or ``sum(km)`` not zero, see
+:func:`~pushsafe.statics.min_max_table`) a bracketing bisection (to 1e-13 rad)
+on a 400-point scan of ``[0, beta0)`` with a linear programme per point is
+used; there a zone narrower than ``beta0 / 400`` could be missed.
 
 Risk in the critical zone (paper Sec. V-B): ``lambda = phi0 / phi_u`` with
 ``phi_u`` the upper end of the critical interval that holds ``phi0``.
@@ -289,10 +297,15 @@ def _trig_coefficients(platform: Platform, alloc: Allocator, beta0, rotor, level
 
     ``H = a0 + a1 cos(phi) + b1 sin(phi) + a2 cos(2 phi) + b2 sin(2 phi)``.
     """
-    p = platform
     pinv = alloc.pinv
-    p0 = pinv[rotor, 0]
-    p1 = pinv[rotor, 1] * k_model
+    return _linear_trig_coefficients(
+        platform, beta0, pinv[rotor, 0], pinv[rotor, 1] * k_model, level
+    )
+
+
+def _linear_trig_coefficients(platform: Platform, beta0, p0, p1, level):
+    """As :func:`_trig_coefficients` for ``t = p0 T_sum + p1 tau_x`` (``tau_x`` unscaled)."""
+    p = platform
     sb, cb = np.sin(beta0), np.cos(beta0)
     a0_ = p0 * p.total_weight * sb
     b_ = p1 * p.m_e * p.g * p.b2 * sb - level
@@ -356,6 +369,66 @@ def _breakpoints_linear(platform, alloc, betas, idx, eta, model) -> list[np.ndar
     return [np.unique(r[m]) for r, m in zip(roots, inside, strict=True)]
 
 
+def _breakpoints_min_max(platform, alloc, betas, idx, eta, model) -> list[np.ndarray]:
+    """Exact zone end points for the tabulated min-max allocation (see module docstring)."""
+    p = platform
+    k_model = roll_factor(model)
+    levels = np.array(_levels(p, eta))
+    tb = alloc.table
+    n, tmin, sum_py = p.n_rotors, p.t_min, float(p.py.sum())
+    r_lo, r_hi = float(tb.r[0]), float(tb.r[-1])
+    c, d = tb.pieces()
+    ra = tb.r[:-1] if tb.r.size > 1 else tb.r[:1]
+    rb = tb.r[1:] if tb.r.size > 1 else tb.r[:1]
+    # one linear function  p0 T_sum + p1 tau_alloc + e  per (piece, checked rotor); the
+    # shift t = T_min + u T' with T' = T - n T_min, tau' = tau - T_min sum(py) gives e
+    cc, dd = c[:, idx], d[:, idx]
+    e = tmin * (1 - n * cc - sum_py * dd)
+    pa, pb = np.broadcast_to(ra[:, None], cc.shape), np.broadcast_to(rb[:, None], cc.shape)
+    p0 = [cc.ravel(), alloc.pinv[idx, 0]]
+    p1 = [dd.ravel(), alloc.pinv[idx, 1]]
+    off = [e.ravel(), np.zeros(idx.size)]
+    lo_r = [pa.ravel(), np.full(idx.size, np.nan)]  # NaN: the infeasible (min-norm) region
+    hi_r = [pb.ravel(), np.full(idx.size, np.nan)]
+    nf = sum(x.size for x in p0)
+    p0 = np.repeat(np.concatenate(p0), levels.size)
+    p1 = np.repeat(np.concatenate(p1), levels.size)
+    lev = np.tile(levels, nf) - np.repeat(np.concatenate(off), levels.size)
+    lo_r = np.repeat(np.concatenate(lo_r), levels.size)
+    hi_r = np.repeat(np.concatenate(hi_r), levels.size)
+    # region ends: tau' = r T' at r = r_lo, r_hi (and T' = 0 when T_min > 0), kept always
+    ends = [(-rr, 1.0, tmin * (sum_py - n * rr)) for rr in (r_lo, r_hi)]
+    if tmin > 0:
+        ends.append((1.0, 0.0, n * tmin))
+    p0 = np.concatenate([p0, [x[0] for x in ends]])
+    p1 = np.concatenate([p1, [x[1] for x in ends]])
+    lev = np.concatenate([lev, [x[2] for x in ends]])
+    lo_r = np.concatenate([lo_r, np.full(len(ends), -np.inf)])
+    hi_r = np.concatenate([hi_r, np.full(len(ends), np.inf)])
+
+    nb, nfun = betas.size, p0.size
+    b_rep = np.repeat(betas, nfun)
+    coef = _linear_trig_coefficients(
+        p, b_rep, np.tile(p0, nb), np.tile(p1, nb) * k_model, np.tile(lev, nb)
+    )
+    roots = _trig_roots(coef).reshape(nb, nfun, 4)
+    # keep a root only where its linear function is the allocation's
+    bb = betas[:, None, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inside = (roots > 0) & (roots < bb * (1 - 1e-13))  # phi0 -> beta0: T_sum -> inf
+        _, t_sum, tau = _forces(p, bb, roots, 1.0, True, mask=False)
+        tp, taup = alloc.shifted(t_sum, k_model * tau)
+        r = taup / tp
+        tol = 1e-9 * max(float(np.max(np.abs(np.concatenate([p.px, p.py])))), 1e-12)
+        feasible = (tp > 0) & (r >= r_lo - tol) & (r <= r_hi + tol)
+        lo_b, hi_b = lo_r[None, :, None], hi_r[None, :, None]
+        on_piece = feasible & (r >= lo_b - tol) & (r <= hi_b + tol)
+        infeasible = (tp <= tol) | (r <= r_lo + tol) | (r >= r_hi - tol)
+        region = np.where(np.isnan(lo_b), infeasible, on_piece | np.isinf(lo_b))
+    keep = inside & region
+    return [np.unique(rt[k]) for rt, k in zip(roots, keep, strict=True)]
+
+
 def _breakpoints_scan(platform, alloc, betas, idx, eta, model, n_scan=400) -> list[np.ndarray]:
     out = []
     for b in betas:
@@ -415,6 +488,8 @@ def zone_intervals(
     alloc = Allocator(platform)
     if alloc.is_linear:
         bps = _breakpoints_linear(platform, alloc, betas, idx, eta, model)
+    elif alloc.table is not None:
+        bps = _breakpoints_min_max(platform, alloc, betas, idx, eta, model)
     else:
         bps = _breakpoints_scan(platform, alloc, betas, idx, eta, model)
 
