@@ -11,6 +11,16 @@ Both sides do the same work in the same run on the paper's platform:
   ``pushsafe.zones.classify``. Baseline: a Python loop with ``math`` over the
   whole grid (``--loop-rows`` can limit it to a slice, scaled per point).
 
+Then the same two jobs on a hexarotor (``examples/hexarotor.toml``), whose
+allocation minimises the largest rotor thrust. Vectorised: the exact
+piecewise-linear min-max table (built once per platform, timed as part of the
+first call) with the companion-matrix roots. Baseline: the previous method, a
+linear programme per point (``scipy.optimize.linprog``): a 400-point scan plus
+bisection per beta0 for the intervals and one LP per map point, run on a small
+subset (``--hex-lp-beta``, ``--hex-lp-points``) and scaled per beta0 / point.
+Same answer: the interval ends agree within 1e-9 rad and the map codes are
+equal on the subset.
+
 Prints the timings and ratios; the last line is ``speedup_vs_python_loop=<map ratio>``.
 Run: ``python benchmarks/bench_zones.py [--n-beta 1000] [--n-map 1000]``.
 """
@@ -20,13 +30,16 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
 
-from pushsafe import paper_platform
-from pushsafe.statics import Allocator
-from pushsafe.zones import classify, zone_intervals
+from pushsafe import load_platform, paper_platform
+from pushsafe.statics import Allocator, _forces, domain
+from pushsafe.zones import CODE_CRITICAL, CODE_FAILURE, CODE_SAFE, classify, zone_intervals
+
+HEX = Path(__file__).resolve().parents[1] / "examples" / "hexarotor.toml"
 
 
 def python_thrusts(p, pinv, beta0, phi0):
@@ -76,6 +89,82 @@ def python_intervals(p, pinv, eta, beta0, n_scan=200):
     return pieces
 
 
+def lp_codes(p, alloc, eta, beta, phi):
+    """Zone codes with one linear programme per point (the method before the table)."""
+    dom = domain(beta, phi)
+    _, t_sum, tau = _forces(p, *dom)
+    t = alloc.lp_thrust(t_sum, tau)
+    with np.errstate(invalid="ignore"):
+        hi, lo = t.max(-1), t.min(-1)
+        code = np.where(
+            (lo < p.t_min) | (hi > p.t_max),
+            CODE_FAILURE,
+            np.where(hi > eta * p.t_max, CODE_CRITICAL, CODE_SAFE),
+        )
+    return np.where(dom[3], code, -1)
+
+
+def lp_ends(p, alloc, eta, beta0, n_scan=400):
+    """Interval ends by a scan + bisection (to 1e-13 rad) on LP thrusts."""
+    grid = np.linspace(0.0, beta0, n_scan + 1)[:-1]
+    c = lp_codes(p, alloc, eta, np.full(grid.shape, beta0), grid)
+    ends = []
+    for j in np.flatnonzero(c[1:] != c[:-1]):
+        lo, hi, clo = grid[j], grid[j + 1], c[j]
+        while hi - lo > 1e-13:
+            mid = 0.5 * (lo + hi)
+            if lp_codes(p, alloc, eta, np.array([beta0]), np.array([mid]))[0] == clo:
+                lo = mid
+            else:
+                hi = mid
+        ends.append(0.5 * (lo + hi))
+    return ends
+
+
+def hexarotor(args, eta):
+    """The min-max cases; returns (intervals ratio, map ratio)."""
+    from pushsafe.statics import _min_max_table_cached
+
+    p = load_platform(HEX)
+    _min_max_table_cached.cache_clear()  # the first call pays for the table
+    betas = np.radians(np.linspace(0.5, 90, args.n_beta))
+    t0 = time.perf_counter()
+    zis = zone_intervals(p, betas, eta)
+    t_vec = time.perf_counter() - t0
+    alloc = Allocator(p)
+    sub = np.linspace(0, args.n_beta - 1, args.hex_lp_beta).astype(int)
+    t0 = time.perf_counter()
+    old = [lp_ends(p, alloc, eta, float(betas[k])) for k in sub]
+    t_lp = (time.perf_counter() - t0) * args.n_beta / sub.size
+    worst = 0.0
+    for k, ends in zip(sub, old, strict=True):
+        ours = [hi for _, hi, _ in zis[k].pieces()[:-1]]
+        assert len(ours) == len(ends), (zis[k], ends)
+        worst = max([worst] + [abs(a - b) for a, b in zip(ours, ends, strict=True)])
+    assert worst < 1e-9, worst
+    r_int = t_lp / t_vec
+    print(
+        f"hexarotor intervals, {args.n_beta} beta0: exact {t_vec * 1e3:.1f} ms (table included), "
+        f"LP scan {t_lp:.1f} s (from {sub.size} beta0), ratio {r_int:.0f}x "
+        f"(max end-point difference {worst:.1e} rad)"
+    )
+    n = args.n_map
+    bg, fg = np.meshgrid(np.radians(np.linspace(0.05, 90, n)), np.radians(np.linspace(0, 90, n)))
+    t_map, codes = best_of(lambda: classify(p, bg, fg, eta), 3)
+    rng = np.random.default_rng(0)
+    pick = rng.choice(bg.size, args.hex_lp_points, replace=False)
+    t0 = time.perf_counter()
+    ref = lp_codes(p, alloc, eta, bg.ravel()[pick], fg.ravel()[pick])
+    t_lp_map = (time.perf_counter() - t0) * bg.size / pick.size
+    assert np.array_equal(ref, codes.ravel()[pick])
+    r_map = t_lp_map / t_map
+    print(
+        f"hexarotor map, {n} x {n}: exact {t_map * 1e3:.1f} ms, LP per point {t_lp_map:.0f} s "
+        f"(from {pick.size} points, same codes), ratio {r_map:.0f}x"
+    )
+    return r_int, r_map
+
+
 def best_of(fn, repeat):
     best = math.inf
     for _ in range(repeat):
@@ -92,6 +181,8 @@ def main() -> None:
     ap.add_argument(
         "--loop-rows", type=int, default=None, help="map rows the Python loop does (default: all)"
     )
+    ap.add_argument("--hex-lp-beta", type=int, default=4, help="beta0 the LP baseline does")
+    ap.add_argument("--hex-lp-points", type=int, default=2000, help="map points the LP does")
     args = ap.parse_args()
     p = paper_platform()
     eta = 0.7
@@ -134,6 +225,9 @@ def main() -> None:
         f"map, {n} x {n}: vectorised {t_map * 1e3:.1f} ms, python loop {t_loop * 1e3:.1f} ms "
         f"for {rows} rows -> {t_loop_full:.2f} s for all, ratio {r_map:.1f}x"
     )
+    h_int, h_map = hexarotor(args, eta)
+    print(f"hexarotor_intervals_speedup_vs_lp={h_int:.0f}")
+    print(f"hexarotor_map_speedup_vs_lp={h_map:.0f}")
     print(f"intervals_speedup_vs_python_loop={r_int:.1f}")
     print(f"speedup_vs_python_loop={r_map:.1f}")
 

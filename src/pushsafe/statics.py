@@ -204,7 +204,7 @@ def _vertex_candidates(a: np.ndarray):
 
     Returns ``s0, s1, u0, u1, lo, hi, dual``: the basis's largest share
     ``s = s0 + r s1`` and shares ``u = u0 + r u1``, primal feasible for ``r`` in
-    ``[lo, hi]`` (possibly empty: ``lo > hi``), and whether it is dual feasible.
+    ``[lo, hi]`` (empty where ``lo > hi`` beyond rounding), and whether it is dual feasible.
     A dual-feasible basis is optimal wherever it is primal feasible and its
     line ``s0 + r s1`` is a lower bound of ``g`` everywhere (weak duality).
     """
@@ -246,7 +246,7 @@ def _vertex_candidates(a: np.ndarray):
     c0 = np.hstack([u0, s0[:, None] - u0])
     c1 = np.hstack([u1, s1[:, None] - u1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        bound = -(c0 + _TOL_U) / c1
+        bound = -c0 / c1
     flat = np.abs(c1) <= 1e-14
     lo = np.max(np.where(c1 > 1e-14, bound, -np.inf), axis=1)
     hi = np.min(np.where(c1 < -1e-14, bound, np.inf), axis=1)
@@ -267,7 +267,7 @@ def _min_max_table_cached(px: tuple, py: tuple, km: tuple) -> MinMaxTable | None
     scale = max(float(np.max(np.abs(np.concatenate([pxa, pya])))), 1e-12)
     a = allocation_rows(pxa / scale, pya / scale, kma / scale)
     s0, s1, u0, u1, lo, hi, dual = _vertex_candidates(a)
-    some = lo <= hi
+    some = lo <= hi + _TOL_R
     if not np.any(some & dual):  # pragma: no cover - a valid layout always has one
         return None
     r_lo, r_hi = float(lo[some].min()), float(hi[some].max())
@@ -294,8 +294,14 @@ def _min_max_table_cached(px: tuple, py: tuple, km: tuple) -> MinMaxTable | None
     shares = []
     for rk, gk in zip(pts, gs, strict=True):
         face = (lo <= rk + _TOL_R) & (hi >= rk - _TOL_R) & (s0 + s1 * rk <= gk + _TOL_U)
-        u = _face_barycentre(u0[face] + rk * u1[face])
-        shares.append(np.clip(u, 0.0, None))
+        u = np.clip(_face_barycentre(u0[face] + rk * u1[face]), 0.0, None)
+        # undo the rounding of the clip and of near-degenerate vertices: the least
+        # correction of the positive shares that restores A u = [1, r, 0, 0]
+        b = np.zeros(a.shape[0])
+        b[0], b[1] = 1.0, rk
+        pos = u > 1e-9
+        u[pos] += np.linalg.lstsq(a[:, pos], b - a @ u, rcond=None)[0]
+        shares.append(u)
     us = np.array(shares)
     return MinMaxTable(r=pts * scale, u=us, g=us.max(axis=1))
 
@@ -385,7 +391,7 @@ class Allocator:
         return None if self.is_linear else min_max_table(self.platform)
 
     def shifted(self, t_sum, tau_x) -> tuple[np.ndarray, np.ndarray]:
-        """``T' = T_sum - n T_min`` and ``tau' = tau_x - T_min sum(py)`` (see :class:`MinMaxTable`)."""
+        """``T' = T_sum - n T_min`` and ``tau' = tau_x - T_min sum(py)`` (:class:`MinMaxTable`)."""
         p = self.platform
         return t_sum - p.n_rotors * p.t_min, tau_x - p.t_min * float(p.py.sum())
 
