@@ -732,20 +732,3 @@ def _parse_zone_table(text: str, source: str) -> TableZones:
     if not rows:
         raise InputFileError(f"zone table {source}: has no data rows")
     return TableZones(rows=tuple(rows), source=source)
-
-
-def write_zone_table_csv(zones: list[ZoneIntervals], path: str | Path) -> None:
-    """Write exact zone intervals as CSV: one row per interval (degrees)."""
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["beta_deg", "zone", "phi_from_deg", "phi_to_deg"])
-        for zi in zones:
-            for lo, hi, z in zi.pieces():
-                w.writerow(
-                    [
-                        f"{math.degrees(zi.beta0):.10g}",
-                        z.value,
-                        f"{math.degrees(lo):.10f}",
-                        f"{math.degrees(hi):.10f}",
-                    ]
-                )
