@@ -98,6 +98,18 @@ def test_explicit_hexarotor_layout(tmp_path):
             lambda t: t.replace("max_per_rotor = 8.8", "max_per_rotor = 5"),
             ["max_per_rotor", "hover", "N"],
         ),
+        (
+            lambda t: t.replace("max_per_rotor = 8.8", "max_per_rotor = 8.8\nmin_per_rotor = 6.0"),
+            ["min_per_rotor", "too large to hover", "< 5.39"],
+        ),
+        (
+            lambda t: t + "\n[simulation]\ninertia = [0.02, 0.02, 0.5]\n",
+            ["simulation.inertia", "Ixx + Iyy", "Izz"],
+        ),
+        (
+            lambda t: t + "\n[simulation]\ninertia = [0.02, 0.0, 0.03]\n",
+            ["simulation.inertia", "positive"],
+        ),
         (lambda t: t.replace("g = 9.8", "g = 0"), ["g = 0", "m/s^2"]),
         (lambda t: t + "\n[extra]\nx = 1\n", ["unknown key", "extra"]),
         (lambda t: t.replace("[thrust]", "[thrust\n"), ["not valid TOML"]),
@@ -137,3 +149,22 @@ def test_mirrored_platform(paper):
     m = paper.mirrored()
     assert [r.py for r in m.rotors] == [-r.py for r in paper.rotors]
     assert [r.km for r in m.rotors] == [-r.km for r in paper.rotors]
+
+
+def test_inertia_triangle_limit_is_accepted(tmp_path):
+    # a thin flat plate: Izz = Ixx + Iyy exactly is a physical body (the limit case)
+    p = load_platform(write(tmp_path, GOOD + "\n[simulation]\ninertia = [0.01, 0.02, 0.03]\n"))
+    assert p.simulation.inertia == (0.01, 0.02, 0.03)
+
+
+def test_min_thrust_just_below_hover_share_is_accepted(tmp_path):
+    share = 2.2 * 9.8 / 4
+    p = load_platform(
+        write(
+            tmp_path,
+            GOOD.replace(
+                "max_per_rotor = 8.8", f"max_per_rotor = 8.8\nmin_per_rotor = {share - 1e-3}"
+            ),
+        )
+    )
+    assert p.t_min * p.n_rotors < p.total_weight

@@ -74,6 +74,23 @@ class SimulationParams:
     tip_distance: float | None = None
     motor_time_constant: float = 0.03
 
+    def __post_init__(self) -> None:
+        iv = tuple(float(x) for x in self.inertia)
+        if len(iv) != 3 or not all(math.isfinite(x) and x > 0 for x in iv):
+            raise PlatformError(
+                f"simulation.inertia = {list(self.inertia)!r} must be three positive numbers "
+                "[Ixx, Iyy, Izz] in kg*m^2"
+            )
+        names = ("Ixx", "Iyy", "Izz")
+        for k in range(3):
+            i, j = (k + 1) % 3, (k + 2) % 3
+            if iv[i] + iv[j] < iv[k] * (1 - 1e-9):
+                raise PlatformError(
+                    f"simulation.inertia = {list(iv)!r} kg*m^2 is not a rigid body's: "
+                    f"{names[i]} + {names[j]} = {iv[i] + iv[j]:g} < {names[k]} = {iv[k]:g}; "
+                    "each principal moment must be at most the sum of the other two"
+                )
+
 
 @dataclass(frozen=True)
 class Platform:
@@ -133,6 +150,13 @@ class Platform:
             raise PlatformError(
                 f"thrust.min_per_rotor = {self.t_min:g} N must be below "
                 f"thrust.max_per_rotor = {self.t_max:g} N"
+            )
+        if self.t_min * self.n_rotors >= self.total_weight:
+            raise PlatformError(
+                f"thrust.min_per_rotor = {self.t_min:g} N is too large to hover: "
+                f"{self.n_rotors} rotors at their minimum give {self.t_min * self.n_rotors:.3g} N, "
+                f"the weight is {self.total_weight:.3g} N; allowed range < "
+                f"{self.total_weight / self.n_rotors:.4g} N"
             )
 
     # -- derived quantities -------------------------------------------------
