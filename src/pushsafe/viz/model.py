@@ -35,6 +35,13 @@ ZONE_COLORS = {
     Zone.OUT_OF_DOMAIN: "#9e9e9e",
 }
 DEFAULT_BETAS_DEG = (10, 30, 60, 80, 90)
+#: Panel (b) of Fig. "evaluation": a critical case's state, in colours unlike the zones'.
+STATE_STYLES = {
+    "flown: success": {"color": "#1e88e5"},
+    "failed": {"color": "#212121"},
+    "to run": {"color": "#ffffff"},
+    "not run (stopped)": {"color": "#d9d9d9", "hatch": "//"},
+}
 
 
 def _title(platform: Platform, model: str, eta: float | None = None, criterion: str | None = None):
@@ -95,14 +102,19 @@ def zones_figure(
             ax.axvspan(math.degrees(lo), math.degrees(hi), color=ZONE_COLORS[z], alpha=0.18, lw=0)
         phi = np.linspace(0, math.radians(b), 500, endpoint=False)
         eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi, model)
-        seen: list[np.ndarray] = []
+        curves: list[tuple[np.ndarray, list[int]]] = []  # coincident rotors share one curve
         for i in range(platform.n_rotors):
             t = eq.thrust[:, i]
-            if any(np.allclose(t, s, equal_nan=True) for s in seen):
-                continue  # symmetric pair: same curve
-            seen.append(t)
-            style = "-" if i in idx else ":"
-            ax.plot(np.degrees(phi), t, style, lw=1.6, label=f"rotor {labels[i]}")
+            same = [c for c in curves if np.allclose(t, c[0], equal_nan=True)]
+            if same:
+                same[0][1].append(i)
+            else:
+                curves.append((t, [i]))
+        for t, members in curves:
+            style = "-" if any(i in idx for i in members) else ":"
+            name = "rotor " if len(members) == 1 else "rotors "
+            name += ", ".join(labels[i] for i in members)
+            ax.plot(np.degrees(phi), t, style, lw=1.6, label=name)
         ax.axhline(eta * platform.t_max, ls="--", c="k", lw=1)
         ax.axhline(platform.t_max, ls="--", c="r", lw=1)
         ax.set(title=f"beta0 = {b:g} deg", xlabel="phi0 (deg)", xlim=(0, b))
@@ -119,8 +131,11 @@ def zones_figure(
     ]
     lbls += ["safe", "critical", "failure"]
     fig.legend(handles, lbls, loc="lower center", ncol=len(lbls), fontsize=8, frameon=False)
+    dotted = len(idx) < platform.n_rotors
     fig.suptitle(
-        _title(platform, model, eta, criterion) + " (dotted: rotors not checked)", fontsize=10
+        _title(platform, model, eta, criterion)
+        + (" (dotted: rotors not checked)" if dotted else ""),
+        fontsize=10,
     )
     fig.tight_layout(rect=(0, 0.08, 1, 0.95))
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
@@ -172,24 +187,46 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
     ax1.grid(alpha=0.3)
     crit = sorted((pc for pc in plan.cases if pc.risk is not None), key=lambda c: c.risk)
     ys = np.arange(len(crit))
-    colors = []
-    for pc in crit:
+    from matplotlib.patches import Patch
+
+    # panel (b) shows where each critical case stands, in colours of its own (not the zones')
+    def state(pc) -> str:
         if pc.status is Status.DONE:
-            colors.append("#e53935" if pc.outcome is Outcome.FAILED else "#4caf50")
-        elif pc.status is Status.TO_RUN:
-            colors.append("#ff9800")
-        else:
-            colors.append("#bdbdbd")
+            return "failed" if pc.outcome is Outcome.FAILED else "flown: success"
+        return "to run" if pc.status is Status.TO_RUN else "not run (stopped)"
+
     if crit:
-        ax2.barh(ys, [pc.risk for pc in crit], color=colors, edgecolor="k")
-        ax2.set_yticks(ys, [pc.case.label() for pc in crit], fontsize=8)
         for y, pc in zip(ys, crit, strict=True):
-            ax2.text(pc.risk + 0.01, y, f"{pc.risk:.2f}", va="center", fontsize=8)
+            st = STATE_STYLES[state(pc)]
+            ax2.barh(y, pc.risk, color=st["color"], hatch=st.get("hatch"), edgecolor="k")
+            ax2.text(
+                pc.risk + 0.015,
+                y,
+                f"{pc.risk:.2f}",
+                va="center",
+                fontsize=8,
+                bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.5},
+                zorder=4,
+            )
+        ax2.set_yticks(ys, [pc.case.label() for pc in crit], fontsize=8)
     else:
         ax2.set_yticks([])
         ax2.text(0.55, 0.5, "no critical cases", ha="center", va="center", fontsize=9)
-    ax2.axvline(0.5, ls="--", c="k", lw=1, label="lambda = 0.5 (paper's advice)")
-    ax2.legend(fontsize=7, loc="lower right")
+    line = ax2.axvline(0.5, ls="--", c="k", lw=1, zorder=1)
+    shown = [k for k in STATE_STYLES if any(state(pc) == k for pc in crit)]
+    handles = [
+        Patch(facecolor=STATE_STYLES[k]["color"], hatch=STATE_STYLES[k].get("hatch"), edgecolor="k")
+        for k in shown
+    ] + [line]
+    ax2.legend(
+        handles,
+        shown + ["lambda = 0.5 (paper's advice)"],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=2,
+        frameon=False,
+    )
     ax2.set(xlim=(0, 1.15), xlabel="risk lambda", title="(b) critical cases, bottom to top")
     fig.suptitle(plan.zones_description, fontsize=9)
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
