@@ -4,26 +4,45 @@ edge is it?
 
 The pure model lives in :mod:`pushsafe.statics` (equilibrium, allocation),
 :mod:`pushsafe.zones` (safe / critical / failure zones, risk) and
-:mod:`pushsafe.planning` (risk-ordered campaigns); the CLI, figures and the
-simulator are built on them.
+:mod:`pushsafe.planning` (risk-ordered campaigns); :mod:`pushsafe.assessment`
+turns them into result objects. The simulator (:mod:`pushsafe.sim`), flight
+logs (:mod:`pushsafe.logs`), sweeps (:mod:`pushsafe.sweep`), figures
+(:mod:`pushsafe.viz`) and the CLI (:mod:`pushsafe.cli`) are built on them;
+``docs/architecture.md`` says where each piece goes.
 """
 
-from .errors import DomainError, PlatformError, PushsafeError
+from .assessment import ZoneSettings, assess, assess_point, zones_for
+from .errors import DomainError, OutputError, PlatformError, PushsafeError
+from .outcomes import EpisodeOutcome, Outcome
+from .planning import make_plan, paper_cases
 from .platform import Platform, Rotor, load_platform, paper_platform
 from .statics import Allocator, Equilibrium, equilibrium
+from .zones import Zone, ZoneIntervals, zone_intervals
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Allocator",
     "DomainError",
+    "EpisodeOutcome",
     "Equilibrium",
+    "Outcome",
+    "OutputError",
     "Platform",
     "PlatformError",
     "PushsafeError",
     "Rotor",
+    "Zone",
+    "ZoneIntervals",
+    "ZoneSettings",
+    "__version__",
+    "assess",
+    "assess_point",
     "equilibrium",
     "load_platform",
+    "make_plan",
+    "paper_cases",
     "paper_platform",
-    "__version__",
+    "zone_intervals",
+    "zones_for",
 ]

@@ -36,6 +36,26 @@ from .errors import InputFileError, OutputError
 from .outcomes import Outcome
 from .zones import Zone, ZoneSource
 
+__all__ = [
+    "Outcome",
+    "Case",
+    "CaseResult",
+    "check_plan_path",
+    "Executor",
+    "make_plan",
+    "paper_cases",
+    "Plan",
+    "PlannedCase",
+    "PromptExecutor",
+    "read_cases",
+    "read_outcomes",
+    "record",
+    "RecordedExecutor",
+    "run_campaign",
+    "Status",
+    "write_plan",
+]
+
 
 class Status(StrEnum):
     """Where a case stands in the campaign."""

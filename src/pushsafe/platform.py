@@ -23,6 +23,20 @@ import numpy as np
 from ._util import read_toml
 from .errors import PlatformError
 
+__all__ = [
+    "allocation_rows",
+    "DEFAULT_KM",
+    "load_platform",
+    "paper_platform",
+    "Platform",
+    "platform_from_dict",
+    "PRESETS",
+    "Rotor",
+    "SimulationParams",
+    "symmetric_quad",
+]
+
+
 #: Names of the presets shipped with the package.
 PRESETS = ("x500-paper",)
 

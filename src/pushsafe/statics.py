@@ -37,6 +37,24 @@ import numpy as np
 from .errors import DomainError, PushsafeError
 from .platform import Platform, allocation_rows
 
+__all__ = [
+    "forces",
+    "Allocator",
+    "check_model",
+    "contact_force",
+    "domain",
+    "domain_message",
+    "Equilibrium",
+    "equilibrium",
+    "MAX_EXACT_ROTORS",
+    "min_max_table",
+    "MinMaxTable",
+    "MODELS",
+    "roll_factor",
+    "roll_torque",
+]
+
+
 MODELS = ("consistent", "paper")
 
 _BETA_MAX = np.pi / 2 * (1 + 1e-12)
@@ -96,10 +114,11 @@ def roll_factor(model: str) -> float:
     return 2.0 if check_model(model) == "paper" else 1.0
 
 
-def _forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
-    """``f_e``, ``T_sum`` and ``tau_x`` from magnitudes; NaN outside the domain.
+def forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
+    """``f_e``, ``T_sum`` and ``tau_x`` from the output of :func:`domain`; NaN outside it.
 
-    ``mask=False`` skips the NaN masking (callers that mask themselves).
+    The arguments are :func:`domain`'s four arrays; ``mask=False`` skips the
+    NaN masking (for callers that already kept only valid points).
     """
     gt = platform.total_weight
     p = platform
@@ -118,7 +137,7 @@ def _forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
 
 def contact_force(platform: Platform, beta, phi) -> tuple[np.ndarray, np.ndarray]:
     """``f_e`` and ``T_sum`` (N) at signed angles; NaN outside the domain."""
-    f_e, t_sum, _ = _forces(platform, *domain(beta, phi))
+    f_e, t_sum, _ = forces(platform, *domain(beta, phi))
     return f_e, t_sum
 
 
@@ -127,7 +146,7 @@ def roll_torque(platform: Platform, beta, phi) -> np.ndarray:
 
     ``tau_x = m_e g l_Ge - f_e l_e``, signed by the push side; NaN outside the domain.
     """
-    return _forces(platform, *domain(beta, phi))[2]
+    return forces(platform, *domain(beta, phi))[2]
 
 
 #: Largest rotor count for which the min-max allocation is tabulated exactly
@@ -543,7 +562,7 @@ def equilibrium(
     valid = dom[3]
     if beta_a.ndim == 0 and phi_a.ndim == 0 and not bool(valid):
         raise DomainError(domain_message(float(beta_a), float(phi_a)))
-    f_e, t_sum, tau = _forces(platform, *dom)
+    f_e, t_sum, tau = forces(platform, *dom)
     alloc = allocator or Allocator(platform)
     thrust = alloc.thrust(t_sum, roll_factor(model) * tau)
     b, f = np.broadcast_arrays(beta_a, phi_a)

@@ -48,13 +48,42 @@ from .errors import DomainError, InputFileError, PushsafeError
 from .platform import Platform
 from .statics import (
     Allocator,
-    _forces,
     check_model,
     domain,
     domain_message,
     equilibrium,
+    forces,
     roll_factor,
 )
+
+__all__ = [
+    "check_criterion",
+    "check_eta",
+    "checked_rotors",
+    "classify",
+    "classify_thrust",
+    "CODE_CRITICAL",
+    "CODE_FAILURE",
+    "CODE_OUT_OF_DOMAIN",
+    "CODE_SAFE",
+    "CRITERIA",
+    "format_runs",
+    "integer_degree_zones",
+    "integer_ranges",
+    "Interval",
+    "ModelZones",
+    "PAPER_TABLE",
+    "read_zone_table",
+    "TABLE_COLUMNS",
+    "TableRow",
+    "TableZones",
+    "Zone",
+    "zone_at",
+    "zone_intervals",
+    "ZoneIntervals",
+    "ZoneSource",
+]
+
 
 CRITERIA = ("all", "outer")
 
@@ -181,7 +210,7 @@ def classify(
         return code[0] if scalar else code
     # Linear allocation: t_i = P_i0 T_sum + P_i1 tau_x, one pass per distinct
     # checked rotor row (a symmetric quadrotor has two), no (..., n) temporaries.
-    _, t_sum, tau = _forces(platform, *dom, mask=False)
+    _, t_sum, tau = forces(platform, *dom, mask=False)
     tau *= roll_factor(model)
     p = platform
     code = None
@@ -416,7 +445,7 @@ def _breakpoints_min_max(platform, alloc, betas, idx, eta, model) -> list[np.nda
     bb = betas[:, None, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         inside = (roots > 0) & (roots < bb * (1 - 1e-13))  # phi0 -> beta0: T_sum -> inf
-        _, t_sum, tau = _forces(p, bb, roots, 1.0, True, mask=False)
+        _, t_sum, tau = forces(p, bb, roots, 1.0, True, mask=False)
         tp, taup = alloc.shifted(t_sum, k_model * tau)
         r = taup / tp
         tol = 1e-9 * max(float(np.max(np.abs(np.concatenate([p.px, p.py])))), 1e-12)

@@ -15,6 +15,20 @@ from ..platform import PRESETS, Platform, load_platform
 from ..statics import MODELS
 from ..zones import CRITERIA
 
+__all__ = [
+    "cases_option",
+    "echo_json",
+    "format_option",
+    "get_platform",
+    "load_cases",
+    "model_options",
+    "parse_float_list",
+    "platform_option",
+    "prepare_out_dir",
+    "zone_source",
+    "zones_option",
+]
+
 
 def platform_option(f):
     """``--platform P``: a preset name or a TOML path (default ``x500-paper``)."""

@@ -26,6 +26,14 @@ from ._options import (
     zones_option,
 )
 
+__all__ = [
+    "assess",
+    "COMMANDS",
+    "plan",
+    "point",
+    "zones",
+]
+
 
 def _emit_plan(plan: Plan, fmt: str) -> None:
     if fmt == "json":

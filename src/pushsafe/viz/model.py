@@ -28,6 +28,17 @@ from ..zones import (
 )
 from ._mpl import pyplot, save
 
+__all__ = [
+    "DEFAULT_BETAS_DEG",
+    "envelope_figure",
+    "evaluation_figure",
+    "fe_figure",
+    "STATE_STYLES",
+    "ZONE_COLORS",
+    "zones_figure",
+]
+
+
 ZONE_COLORS = {
     Zone.SAFE: "#4caf50",
     Zone.CRITICAL: "#ff9800",
