@@ -62,7 +62,7 @@ def test_thrusts_balance_every_force_and_torque(p, bf, mirrored):
 
 
 def test_paper_variant_does_not_balance_the_torque(paper):
-    """The printed per-rotor formula leaves a roll torque unbalanced (MODEL.md)."""
+    """The printed per-rotor formula leaves a roll torque unbalanced (docs/model.md)."""
     beta, phi = math.radians(60), math.radians(10)
     eq = equilibrium(paper, beta, phi, model="paper")
     force, moment = world_residual(paper, beta, phi, eq)
@@ -71,7 +71,7 @@ def test_paper_variant_does_not_balance_the_torque(paper):
 
 
 def closed_form(p, beta, phi):
-    """MODEL.md's closed forms for the symmetric quadrotor: (T_in, T_out) both variants."""
+    """docs/model.md's closed forms for the symmetric quadrotor: (T_in, T_out) both variants."""
     gt, r = p.total_weight, p.lever_arm
     alpha = beta - phi
     l_e = p.b1 * math.sin(alpha)

@@ -117,7 +117,7 @@ def test_vector_and_scalar_agree(paper):
 
 
 def test_papers_formula_with_t_out_reproduces_modelmd_boundaries(paper):
-    """MODEL.md records the printed formula + T_out criterion boundaries: 1.4 ... 20.2 deg."""
+    """docs/model.md records the printed formula + T_out criterion boundaries: 1.4 ... 20.2 deg."""
     zis = zone_intervals(paper, np.radians([10, 30, 60, 80, 90]), 0.7, "paper", "outer")
     got = [math.degrees(zi.safe[0][1]) for zi in zis]
     np.testing.assert_allclose(got, [1.4, 4.8, 11.5, 17.0, 20.2], atol=0.05)

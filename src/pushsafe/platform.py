@@ -5,7 +5,7 @@ preset (``x500-paper``, the paper's platform). Every value is checked at the
 boundary; a bad file is refused with one line naming the key, the value, the
 unit and the allowed range.
 
-Body frame (see ``MODEL.md``): right-handed, ``x`` along the contact line,
+Body frame (see ``docs/model.md``): right-handed, ``x`` along the contact line,
 ``y`` towards the surface, ``z`` up (FLU with the link on the vehicle's left
 side). Rotor ``i`` sits at ``(px_i, py_i)`` in that frame, thrusts along
 ``z_B`` and makes a yaw moment ``km_i * t_i`` (sign = spin direction).

@@ -1,7 +1,7 @@
 """Static equilibrium of the pushing vehicle and the rotor allocation.
 
 Pure, vectorised functions of ``(platform, beta, phi)``; angles in radians.
-The conventions are those of ``MODEL.md``:
+The conventions are those of ``docs/model.md``:
 
 * ``f_e = G_t sin(phi0) / sin(beta0 - phi0)`` (contact force along the surface normal),
 * ``T_sum = G_t sin(beta0) / sin(beta0 - phi0)`` (total thrust),
