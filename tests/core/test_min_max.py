@@ -28,7 +28,7 @@ from pushsafe.zones import (
     zone_intervals,
 )
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "hexarotor.toml"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "hexarotor.toml"
 many = st.sampled_from([5, 6, 7, 8])
 angles = st.tuples(st.floats(0.02, math.pi / 2), st.floats(0.0, 0.98)).map(
     lambda bf: (bf[0], bf[0] * bf[1])
