@@ -67,7 +67,7 @@ def read_toml(
             known = ", ".join(presets)
             raise error(f"{what} {name!r} is neither a preset ({known}) nor a file")
         try:
-            text = path.read_text(encoding="utf-8")
+            text = path.read_text(encoding="utf-8-sig")  # a BOM from an editor is fine
         except (OSError, UnicodeDecodeError) as exc:
             raise error(f"{what} file {name}: cannot be read ({exc})") from None
         source = str(path)

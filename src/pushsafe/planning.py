@@ -293,7 +293,16 @@ def read_cases(path: str | Path) -> list[Case]:
     """Read cases from a CSV with columns ``beta_deg,phi_deg`` (others ignored)."""
     path = Path(path)
     recs = _csv_records(path, "cases file", ("beta_deg", "phi_deg"))
-    return [_case(r, path, "cases file", n) for n, r in enumerate(recs, start=1)]
+    cases: list[Case] = []
+    for n, r in enumerate(recs, start=1):
+        c = _case(r, path, "cases file", n)
+        if c in cases:
+            raise InputFileError(
+                f"cases file {path}: row {n}: {c.label()} repeats row {cases.index(c) + 1}; "
+                "list each case once"
+            )
+        cases.append(c)
+    return cases
 
 
 def read_outcomes(path: str | Path) -> dict[Case, Outcome]:

@@ -159,3 +159,12 @@ def test_read_cases_and_outcomes(tmp_path):
         read_cases(c)
     with pytest.raises(InputFileError, match="cannot be read"):
         read_cases(tmp_path / "missing.csv")
+
+
+def test_a_repeated_case_is_refused_with_its_rows(tmp_path):
+    from pushsafe.planning import read_cases
+
+    p = tmp_path / "cases.csv"
+    p.write_text("\ufeffbeta_deg,phi_deg\n60,10\n90,5\n60,10\n")  # BOM from a spreadsheet
+    with pytest.raises(InputFileError, match=r"row 3: \(60, 10\) repeats row 1"):
+        read_cases(p)
