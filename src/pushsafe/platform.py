@@ -509,3 +509,65 @@ def load_platform(spec: str | Path = "x500-paper") -> Platform:
 def paper_platform() -> Platform:
     """The paper's platform (preset ``x500-paper``)."""
     return load_platform("x500-paper")
+
+
+@dataclass(frozen=True)
+class ThrustCurve:
+    """A rotor's thrust against its normalised command: ``r = (1 - k) u + k u^2``.
+
+    ``u`` is the normalised command (0 idle, 1 full) and ``r = thrust / thrust_max``;
+    ``k = 0`` is the proportional reading. This is PX4's ``THR_MDL_FAC`` model.
+
+    Parameters
+    ----------
+    k
+        Curve factor, in ``[0, 1]`` (dimensionless).
+    param
+        Name of the parameter ``k`` came from, used in the error message.
+
+    Raises
+    ------
+    PushsafeError
+        If ``k`` is not a number in ``[0, 1]``.
+
+    Examples
+    --------
+    >>> c = ThrustCurve(0.5)
+    >>> float(c.ratio(0.5)), float(c.command(c.ratio(0.5)))
+    (0.375, 0.5)
+    """
+
+    k: float = 0.0
+    param: str = field(default="thrust_curve", compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        from .errors import PushsafeError
+
+        if not (isinstance(self.k, (int, float)) and math.isfinite(self.k) and 0 <= self.k <= 1):
+            raise PushsafeError(
+                f"{self.param} = {self.k!r} is out of range; allowed [0, 1]", param=self.param
+            )
+
+    @property
+    def proportional(self) -> bool:
+        """Whether ``k == 0`` (thrust proportional to the command)."""
+        return self.k == 0
+
+    def ratio(self, u: np.ndarray | float) -> np.ndarray:
+        """Relative thrust ``thrust / thrust_max`` of the normalised command ``u``."""
+        u = np.asarray(u, dtype=float)
+        return (1.0 - self.k) * u + self.k * u * u
+
+    def command(self, ratio: np.ndarray | float) -> np.ndarray:
+        """Normalised command ``u >= 0`` giving the relative thrust ``ratio`` (the inverse)."""
+        r = np.asarray(ratio, dtype=float)
+        k = self.k
+        if k == 0:
+            return r
+        return (-(1.0 - k) + np.sqrt((1.0 - k) ** 2 + 4.0 * k * r)) / (2.0 * k)
+
+    def describe(self, what: str = "thrust / T_max") -> str:
+        """One line naming the model, e.g. ``thrust / T_max = (1 - 0.3) u + 0.3 u^2``."""
+        if self.proportional:
+            return f"proportional: {what} = normalised command u"
+        return f"{what} = (1 - {self.k:g}) u + {self.k:g} u^2"

@@ -36,18 +36,32 @@ from __future__ import annotations
 import json
 import math
 import re
+import tomllib
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._util import json_ready, true_runs
-from ..errors import InputFileError, PushsafeError
-from ..platform import Rotor
+from ..errors import InputFileError, PlatformError, PushsafeError
+from ..platform import Rotor, ThrustCurve, platform_from_dict
 from .series import LogWarning
-from .ulog import FlightLog
+from .ulog import FlightLog, ULogNames
+
+__all__ = [
+    "HOVER_SOURCES",
+    "LINK_SIDES",
+    "PLACEHOLDERS",
+    "GeometryIdentification",
+    "HoverIdentification",
+    "fill_placeholders",
+    "identify_geometry",
+    "identify_hover",
+    "parse_values",
+    "parse_window",
+]
 
 HOVER_SOURCES = ("hover_thrust_estimate", "thrust_setpoint", "MPC_THR_HOVER")
 LINK_SIDES = ("left", "right", "front", "back")
@@ -82,7 +96,7 @@ class HoverIdentification:
     max_per_rotor : float
         ``T_sum_max / n_rotors``, N.
     n_rotors : int
-        Rotor count. rotors_from : str -- ``"CA_ROTOR_COUNT"`` or ``"--rotors"``.
+        Rotor count. rotors_from : str -- ``"CA_ROTOR_COUNT"`` or ``"rotors"``.
     thrust_model : str
         How normalised thrust was turned into thrust.
     thr_mdl_fac : float or None
@@ -91,8 +105,15 @@ class HoverIdentification:
         First and last time of the samples used, s (log clock).
     file_corruption, truncated, dropouts : bool, bool, int
         Health of the log.
+    log : str
+        The log file.
     notes : tuple of str
-        Warnings raised while identifying.
+        What was tried and not used (warnings go to ``warnings``, not here).
+    log_start_s : float
+        First time stamp of the log, s (log clock): ``window_s`` minus this is
+        seconds from the log start.
+    dropout_total_s : float
+        Total duration of the logging dropouts, s.
     """
 
     hover_ratio: float
@@ -118,6 +139,8 @@ class HoverIdentification:
     dropouts: int
     log: str
     notes: tuple[str, ...] = field(default_factory=tuple)
+    log_start_s: float = 0.0
+    dropout_total_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (SI units, no NaN)."""
@@ -125,6 +148,12 @@ class HoverIdentification:
         d["window_s"] = list(self.window_s) if self.window_s else None
         d["notes"] = list(self.notes)
         return json_ready(d)
+
+    def to_table(self) -> str:
+        """Human-readable summary (see :func:`.report.hover_table`)."""
+        from .report import hover_table
+
+        return hover_table(self)
 
 
 def _hold(t_src: np.ndarray, v: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -178,16 +207,78 @@ def _runs(
     return out
 
 
-def _curve(u: np.ndarray | float, k: float) -> np.ndarray:
-    """Relative thrust of a normalised signal: ``(1-k) u + k u^2``."""
-    u = np.asarray(u, dtype=float)
-    return (1.0 - k) * u + k * u * u
+def parse_window(value: str | tuple[float, float] | None) -> tuple[float, float] | None:
+    """A time window ``"T0:T1"`` (s) or a pair as ``(t0, t1)`` with ``t0 < t1``; None stays None.
+
+    Raises
+    ------
+    PushsafeError
+        Malformed, not finite, or ``t0 >= t1`` (``param="window"``).
+
+    Examples
+    --------
+    >>> parse_window("10:25.5")
+    (10.0, 25.5)
+    """
+    if value is None:
+        return None
+    if isinstance(value, str):
+        a, sep, b = value.partition(":")
+        parts = (a, b) if sep else (a,)
+    else:
+        parts = tuple(value)
+    try:
+        t = tuple(float(x) for x in parts)
+    except (TypeError, ValueError):
+        t = ()
+    if len(t) != 2 or not all(math.isfinite(x) for x in t) or not t[0] < t[1]:
+        raise PushsafeError(
+            f"window {value!r}: expected T0:T1 in seconds with T0 < T1", param="window"
+        )
+    return t  # type: ignore[return-value]
+
+
+def parse_values(items: tuple[str, ...] | list[str] | dict[str, float] = ()) -> dict[str, float]:
+    """``("vehicle.mass=2.0", ...)`` -> ``{"vehicle.mass": 2.0}``; a dict is checked as is.
+
+    Raises
+    ------
+    PushsafeError
+        Not ``KEY=NUMBER`` or an unknown key (``param="values"``).
+    """
+    allowed = [k for k, _ in PLACEHOLDERS] + ["thrust.max_per_rotor"]
+    if isinstance(items, dict):
+        raw = [(f"{k}={v}", str(k), v) for k, v in items.items()]
+    else:
+        raw = [(i, *i.partition("=")[::2]) for i in items]
+    out: dict[str, float] = {}
+    for item, key, value in raw:
+        key = key.strip()
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise PushsafeError(f"values {item!r}: expected KEY=NUMBER", param="values") from None
+        if key not in allowed:
+            raise PushsafeError(
+                f"values {item!r}: unknown key {key!r}; allowed: {', '.join(allowed)}",
+                param="values",
+            )
+        out[key] = v
+    return out
+
+
+def _open(log: FlightLog | str | Path, names, allow_damaged: bool) -> FlightLog:
+    if isinstance(log, FlightLog):
+        return log
+    return FlightLog(log, ULogNames.with_overrides(names), allow_damaged=allow_damaged)
 
 
 def identify_hover(
-    log: FlightLog,
+    log: FlightLog | str | Path,
     mass: float,
     *,
+    names: tuple[str, ...] = (),
+    allow_damaged: bool = False,
     g: float = 9.81,
     rotors: int | None = None,
     thrust_curve: float | None = None,
@@ -196,17 +287,21 @@ def identify_hover(
     max_az: float = 0.5,
     min_duration: float = 1.0,
     max_spread: float = 0.1,
-    window: tuple[float, float] | None = None,
+    window: str | tuple[float, float] | None = None,
 ) -> HoverIdentification:
     """``C_h`` and ``T_max`` from a hover flight.
 
     Parameters
     ----------
     log
-        The flight log.
+        The flight log, or the path of a ``.ulg`` file.
     mass
         Mass that flew, kg (with the link if it was mounted: the weight the
         hover thrust carried).
+    names
+        ``KEY=NAME`` topic/field overrides when ``log`` is a path.
+    allow_damaged
+        Use a truncated or corrupt-flagged log (when ``log`` is a path).
     g
         Gravity, m/s^2.
     rotors
@@ -222,31 +317,35 @@ def identify_hover(
         Thrust set-point fallback: shortest hover window, s, and largest
         relative spread ``std/mean`` of the set-point within it.
     window
-        Only samples within ``(t0, t1)``, s on the log clock; the attitude
-        topic (logged throughout a flight) must cover it.
+        Only samples within ``(t0, t1)`` or ``"T0:T1"``, s on the log clock; the
+        attitude topic (logged throughout a flight) must cover it.
 
     Raises
     ------
     PushsafeError
-        For a bad argument; :class:`InputFileError` for an unusable log.
+        For a bad argument (``param`` names it); :class:`InputFileError` for an
+        unusable log.
     """
     if not (math.isfinite(mass) and mass > 0):
-        raise PushsafeError(f"--mass = {mass:g} kg must be a positive number")
+        raise PushsafeError(f"mass = {mass:g} kg: must be > 0 kg", param="mass")
     if not (math.isfinite(g) and 0 < g < 100):
-        raise PushsafeError(f"--g = {g:g} m/s^2 is out of range; allowed (0, 100) m/s^2")
-    if thrust_curve is not None and not 0 <= thrust_curve <= 1:
-        raise PushsafeError(f"--thrust-curve = {thrust_curve:g} is out of range; allowed [0, 1]")
+        raise PushsafeError(f"g = {g:g} m/s^2 is out of range; allowed (0, 100) m/s^2", param="g")
+    curve = ThrustCurve(0.0 if thrust_curve is None else thrust_curve)
+    window = parse_window(window)
+    if rotors is not None and rotors < 1:
+        raise PushsafeError(f"rotors = {rotors}: must be at least 1", param="rotors")
+    log = _open(log, names, allow_damaged)
     params = log.parameters
     if "CA_ROTOR_COUNT" in params and int(params["CA_ROTOR_COUNT"]) > 0:
         n = int(params["CA_ROTOR_COUNT"])
         n_from = "CA_ROTOR_COUNT"
         if rotors is not None and rotors != n:
-            raise PushsafeError(f"--rotors {rotors} disagrees with CA_ROTOR_COUNT = {n} in the log")
+            raise PushsafeError(
+                f"rotors = {rotors} disagrees with CA_ROTOR_COUNT = {n} in the log", param="rotors"
+            )
     else:
         n = 4 if rotors is None else rotors
-        n_from = "--rotors" if rotors is not None else "--rotors (default 4)"
-    if n < 1:
-        raise PushsafeError(f"--rotors = {n} must be at least 1")
+        n_from = "rotors" if rotors is not None else "rotors (default 4)"
     fac = params.get("THR_MDL_FAC")
     fac = None if fac is None else float(fac)
     notes: list[str] = []
@@ -312,9 +411,7 @@ def identify_hover(
             "value, not a measurement"
         )
         warnings.warn(msg, LogWarning, stacklevel=2)
-        notes.append(msg)
-    k = thrust_curve if thrust_curve is not None else 0.0
-    ratios = _curve(values, k)
+    ratios = curve.ratio(values)
     c_h = float(np.mean(ratios))
     if not 0 < c_h < 1:
         raise log._fail(f"the hover thrust {c_h:g} is outside (0, 1)")
@@ -323,7 +420,7 @@ def identify_hover(
         if fac:
             model += f" (PX4 linearises with THR_MDL_FAC = {fac:g}; not applied again)"
     else:
-        model = f"thrust / thrust_max = (1 - {k:g}) u + {k:g} u^2 (--thrust-curve)"
+        model = curve.describe("thrust / thrust_max") + " (thrust_curve)"
     weight = mass * g
     t_sum_max = weight / c_h
     sampled = source != HOVER_SOURCES[2]
@@ -352,6 +449,8 @@ def identify_hover(
         dropouts=health["dropouts"],
         log=str(log.path),
         notes=tuple(notes),
+        log_start_s=float(log.t_start),
+        dropout_total_s=float(health["dropout_total_s"]),
     )
 
 
@@ -387,11 +486,17 @@ class GeometryIdentification:
     link_side : str
         Side of the vehicle the link and the surface are on.
     placeholders : tuple of str
-        TOML keys still to fill in.
+        TOML keys the log cannot give.
+    name : str
+        Platform name written into the TOML.
     log : str
         The log file.
     notes : tuple of str
         Warnings.
+    values : dict
+        Values given for placeholders (``{"vehicle.mass": 2.1}``), checked.
+    files : tuple of str
+        Files written (the TOML), if any.
     """
 
     rotors: tuple[Rotor, ...]
@@ -402,6 +507,8 @@ class GeometryIdentification:
     name: str
     log: str
     notes: tuple[str, ...] = ()
+    values: dict[str, float] = field(default_factory=dict)
+    files: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -416,22 +523,46 @@ class GeometryIdentification:
                 "ct": list(self.ct),
                 "conversion": "px = PX, py = -PY, km = -KM (FRD -> FLU), then turned for link_side",
                 "placeholders": list(self.placeholders),
+                "values": dict(self.values),
+                "missing": self.missing(),
                 "notes": list(self.notes),
+                "files": list(self.files),
             }
         )
 
-    def to_toml(self, values: dict[str, float] | None = None) -> str:
-        """Platform TOML text; keys not in ``values`` are ``# FILL IN:`` placeholders.
+    def to_table(self) -> str:
+        """Human-readable rotor layout (see :func:`.report.geometry_table`)."""
+        from .report import geometry_table
 
-        ``values`` maps TOML paths (``"vehicle.mass"``) to numbers.
+        return geometry_table(self)
+
+    def write(self, out: str | Path, *, force: bool = False) -> GeometryIdentification:
+        """Write the platform TOML to ``out`` atomically (replace a file only with ``force``).
+
+        Returns
+        -------
+        GeometryIdentification
+            This result with :attr:`files` set.
+
+        Raises
+        ------
+        OutputError
+            One line naming the path and the reason; an existing file is intact.
         """
-        vals = dict(values or {})
-        unknown = sorted(set(vals) - {k for k, _ in PLACEHOLDERS} - {"thrust.max_per_rotor"})
-        if unknown:
-            raise PushsafeError(
-                f"--set {unknown[0]}: unknown key; allowed: "
-                + ", ".join([k for k, _ in PLACEHOLDERS] + ["thrust.max_per_rotor"])
-            )
+        from .._util import atomic_write
+        from .report import check_out_file
+
+        p = check_out_file(out, force=force)
+        atomic_write(p, self.to_toml())
+        return replace(self, files=(str(p),))
+
+    def to_toml(self, values: dict[str, float] | None = None) -> str:
+        """Platform TOML text; keys not given are ``# FILL IN:`` placeholders.
+
+        ``values`` maps TOML paths (``"vehicle.mass"``) to numbers; None uses
+        :attr:`values`.
+        """
+        vals = parse_values(self.values if values is None else values)
         meaning = dict(PLACEHOLDERS)
 
         def line(key: str) -> str:
@@ -460,7 +591,8 @@ class GeometryIdentification:
             out += [
                 "",
                 "[[vehicle.rotors]]",
-                f"# CA_ROTOR{i}: PX = {px4[0]:.6g}, PY = {px4[1]:.6g}, KM = {px4[2]:.6g} (FRD)",
+                f"# rotor {i + 1} = CA_ROTOR{i}: PX = {px4[0]:.6g}, PY = {px4[1]:.6g}, "
+                f"KM = {px4[2]:.6g} (FRD)",
                 # PX4 stores float32: 7 significant digits carry all of it
                 f"px = {r.px:.7g}  # m",
                 f"py = {r.py:.7g}  # m",
@@ -488,8 +620,8 @@ class GeometryIdentification:
         return "\n".join(out) + "\n"
 
     def missing(self, values: dict[str, float] | None = None) -> list[str]:
-        """TOML keys still to fill in once ``values`` are given."""
-        vals = values or {}
+        """TOML keys still to fill in once ``values`` (default :attr:`values`) are given."""
+        vals = self.values if values is None else values
         miss = [k for k in self.placeholders if k not in vals]
         if "thrust.max_per_rotor" in vals and "thrust.hover_ratio" in miss:
             miss.remove("thrust.hover_ratio")
@@ -532,24 +664,85 @@ def _rotate(px: float, py: float, side: str) -> tuple[float, float]:
     return py, -px  # back: new y = -old x, new x = old y
 
 
-def identify_geometry(log: FlightLog, link_side: str = "left") -> GeometryIdentification:
+#: Stand-in values used only to check a partly filled platform with the platform loader.
+_STAND_INS = {
+    "vehicle.mass": 1e-3,
+    "manipulator.mass": 0.0,
+    "manipulator.b1": 0.0,
+    "manipulator.b2": 0.0,
+    "thrust.hover_ratio": 0.5,
+}
+
+
+def _check_values(g: GeometryIdentification) -> None:
+    """Load the TOML with the platform loader's checks, gaps filled with harmless stand-ins.
+
+    With every value given, any failure is reported; with gaps, only failures
+    that name a given key (a stand-in must not be blamed on the user).
+    """
+    if not g.values:
+        return
+    missing = g.missing()
+    filled = {**{k: v for k, v in _STAND_INS.items() if k in missing}, **g.values}
+    text = fill_placeholders(g.to_toml(), filled)
+    try:
+        platform_from_dict(tomllib.loads(text), source=g.log)
+    except PlatformError as exc:
+        given = [k for k in g.values if k in str(exc)]
+        if missing and not given:
+            return
+        raise PushsafeError(
+            f"values {', '.join(given) or 'given'}: the platform does not pass its checks: {exc}",
+            param="values",
+        ) from None
+
+
+def identify_geometry(
+    log: FlightLog | str | Path,
+    *,
+    link_side: str = "left",
+    values: tuple[str, ...] | list[str] | dict[str, float] = (),
+    allow_damaged: bool = False,
+    out: str | Path | None = None,
+    force: bool = False,
+) -> GeometryIdentification:
     """Rotor layout from ``CA_ROTOR_COUNT`` and ``CA_ROTOR{i}_PX/_PY/_KM``.
 
     Parameters
     ----------
     log
-        The flight log.
+        The flight log, or the path of a ``.ulg`` file.
     link_side
         Side of the vehicle the link (and the surface) is on: ``left``
         (pushsafe's FLU frame as is), ``right``, ``front`` or ``back``.
+    values
+        Values the log cannot give (``"vehicle.mass=2.1"`` strings or a dict),
+        checked by the platform loader (:func:`pushsafe.platform.platform_from_dict`).
+    allow_damaged
+        Use a truncated or corrupt-flagged log (when ``log`` is a path).
+    out
+        Write the platform TOML here (checked before the log is read; atomic).
+    force
+        Replace an existing ``out``.
 
     Raises
     ------
     InputFileError
         If the parameters are missing (logs before PX4's control allocation).
+    PushsafeError
+        A bad ``link_side`` or ``values``; :class:`~pushsafe.errors.OutputError`
+        when ``out`` cannot be written.
     """
+    from .report import check_out_file
+
     if link_side not in LINK_SIDES:
-        raise PushsafeError(f"--link-side {link_side!r}; allowed: {', '.join(LINK_SIDES)}")
+        raise PushsafeError(
+            f"link_side {link_side!r}: allowed {', '.join(LINK_SIDES)}", param="link_side"
+        )
+    vals = parse_values(values)
+    if out is not None:
+        check_out_file(out, force=force)
+    log = _open(log, (), allow_damaged)
     p = log.parameters
     if "CA_ROTOR_COUNT" not in p:
         ca = sorted(k for k in p if k.startswith("CA_"))
@@ -580,7 +773,7 @@ def identify_geometry(log: FlightLog, link_side: str = "left") -> GeometryIdenti
     info = log.ulog.msg_info_dict
     hw = str(info.get("ver_hw", "")).strip()
     name = f"{hw or 'vehicle'} ({log.path.stem})"
-    return GeometryIdentification(
+    g = GeometryIdentification(
         rotors=tuple(flu),
         rotors_px4=tuple(frd),
         ct=tuple(ct),
@@ -589,17 +782,7 @@ def identify_geometry(log: FlightLog, link_side: str = "left") -> GeometryIdenti
         name=name,
         log=str(log.path),
         notes=tuple(notes),
+        values=vals,
     )
-
-
-def write_text(path: str | Path, text: str, force: bool = False) -> Path:
-    """Write ``text`` to a new file (or over an existing one with ``force``)."""
-    p = Path(path)
-    if p.exists() and not force:
-        raise PushsafeError(f"--out {p}: already exists; give --force to replace it")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise PushsafeError(f"--out {p}: cannot write ({exc.strerror})") from None
-    return p
+    _check_values(g)
+    return g if out is None else g.write(out, force=force)

@@ -1,12 +1,107 @@
-"""Figures, tables and the Markdown report of a validation or an identification."""
+"""Tables and the Markdown report of a validation or an identification, and the checked,
+atomic writing of their files (figures are drawn by :mod:`pushsafe.viz.validation`)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .identify import GeometryIdentification, HoverIdentification
-from .validate import Validation
+from .._util import atomic_path
+from ..errors import OutputError
+from .sources import describe_health
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .identify import GeometryIdentification, HoverIdentification
+    from .validate import Validation
+
+__all__ = [
+    "check_out_dir",
+    "check_out_file",
+    "geometry_table",
+    "hover_table",
+    "validation_table",
+    "write_files",
+    "write_validation_report",
+]
+
+
+def check_out_dir(path: str | Path, *, param: str = "out") -> Path:
+    """Make sure files can be written into the folder ``path`` (created if missing).
+
+    Called before any work, so that a read-only or missing place fails at once.
+
+    Parameters
+    ----------
+    path
+        The output folder.
+    param
+        The parameter it came from, for the error.
+
+    Raises
+    ------
+    OutputError
+        One line naming the folder and the reason.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{param} {p}: is not a folder", param=param)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe.", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(
+            f"{param} {p}: cannot write there ({exc.strerror})", param=param
+        ) from None
+    return p
+
+
+def check_out_file(path: str | Path, *, force: bool = False, param: str = "out") -> Path:
+    """Make sure the file ``path`` can be written (its folder writable; replaced only with force).
+
+    Raises
+    ------
+    OutputError
+        The file exists (without ``force``), is a folder, or its folder cannot be written.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{param} {p}: is a folder, a file is wanted", param=param)
+    if p.exists() and not force:
+        raise OutputError(f"{param} {p}: already exists; set force to replace it", param=param)
+    check_out_dir(p.parent if str(p.parent) else ".", param=param)
+    return p
+
+
+def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
+    """Write several files together, each atomically: all are replaced, or none is.
+
+    Every file's content goes to a temporary file beside it first; the renames
+    happen only once all were written.
+
+    Raises
+    ------
+    OutputError
+        One line naming the file that could not be written and the reason.
+    """
+    with contextlib.ExitStack() as stack:
+        tmps = {Path(p): stack.enter_context(atomic_path(p)) for p in files}
+        for (path, data), tmp in zip(files.items(), tmps.values(), strict=True):
+            try:
+                with open(tmp, "wb") as fh:
+                    fh.write(data)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise OutputError(
+                    f"{path}: cannot be written ({exc.strerror})", param=param
+                ) from None
+    return list(tmps)
 
 
 def _f(v: float | None, fmt: str = ".3f") -> str:
@@ -19,6 +114,14 @@ def _pct(v: float | None) -> str:
 
 def hover_table(r: HoverIdentification) -> str:
     """Human-readable summary of a hover identification."""
+    if r.window_s is None:
+        window = "-"
+    else:
+        a, b = (x - r.log_start_s for x in r.window_s)
+        window = (
+            f"{a:.3f} .. {b:.3f} s from the log start "
+            f"(log clock {r.window_s[0]:.3f} .. {r.window_s[1]:.3f} s)"
+        )
     rows = [
         ("log", r.log),
         ("source", f"{r.source} ({r.source_detail})"),
@@ -34,10 +137,17 @@ def hover_table(r: HoverIdentification) -> str:
         ("rotors", f"{r.n_rotors} (from {r.rotors_from})"),
         ("max_per_rotor T_max", f"{r.max_per_rotor:.3f} N"),
         ("thrust model", r.thrust_model),
-        ("window", "-" if r.window_s is None else f"{r.window_s[0]:.3f} .. {r.window_s[1]:.3f} s"),
+        ("samples from", window),
         (
             "log health",
-            f"file_corruption={r.file_corruption}, truncated={r.truncated}, dropouts={r.dropouts}",
+            describe_health(
+                {
+                    "file_corruption": r.file_corruption,
+                    "truncated": r.truncated,
+                    "dropouts": r.dropouts,
+                    "dropout_total_s": r.dropout_total_s,
+                }
+            ),
         ),
     ]
     w = max(len(k) for k, _ in rows)
@@ -51,12 +161,14 @@ def geometry_table(g: GeometryIdentification) -> str:
     lines = [
         f"log: {g.log}",
         f"link side: {g.link_side}; px = PX, py = -PY, km = -KM (PX4 FRD -> pushsafe FLU)",
-        f"{'rotor':>5} {'px (m)':>9} {'py (m)':>9} {'km':>8}   {'PX4 PX':>8} {'PY':>8} {'KM':>8}",
+        "rotor i is PX4's CA_ROTOR{i-1}, motor channel i-1",
+        f"{'rotor':>5} {'px (m)':>9} {'py (m)':>9} {'km':>8}   "
+        f"{'CA_ROTOR':>8} {'PX':>8} {'PY':>8} {'KM':>8}",
     ]
-    for i, (r, p) in enumerate(zip(g.rotors, g.rotors_px4, strict=True)):
+    for i, (r, p) in enumerate(zip(g.rotors, g.rotors_px4, strict=True), start=1):
         lines.append(
             f"{i:>5} {r.px:>9.4f} {r.py:>9.4f} {r.km:>8.4f}   "
-            f"{p[0]:>8.4f} {p[1]:>8.4f} {p[2]:>8.4f}"
+            f"{i - 1:>8} {p[0]:>8.4f} {p[1]:>8.4f} {p[2]:>8.4f}"
         )
     return "\n".join(lines)
 
@@ -67,7 +179,7 @@ def validation_table(v: Validation) -> str:
     lines = [
         f"platform: {v.platform}; beta = {v.beta_deg:g} deg; model: {v.model}",
         f"wrench: {v.sources['wrench']}; attitude: {v.sources['attitude']}",
-        f"time offset: {v.offset_s:.6g} s ({v.offset_method})",
+        f"time offset: {v.offset_s:.3f} s ({v.offset_method})",
         f"{'win':>3} {'t0 (s)':>9} {'t1 (s)':>9} {'roll (deg)':>10} {'f_meas (N)':>10} "
         f"{'f_pred (N)':>10} {'err (N)':>8} {'err (%)':>8}",
     ]
@@ -91,19 +203,39 @@ def validation_table(v: Validation) -> str:
     if s.get("u_error_rms") is not None:
         lines.append(f"rotor command error rms {s['u_error_rms']:.4f} ({v.thrust_model})")
     if v.health:
-        lines.append(f"ULog health: {v.health}")
+        lines.append(f"log health: {v.health_text}")
     return "\n".join(lines)
 
 
-def write_validation_report(v: Validation, out_dir: Path) -> dict[str, Path]:
-    """Write ``validation.png``, ``validation.json`` and ``report.md`` into ``out_dir``."""
-    out_dir = Path(out_dir)
-    fig = v.plot(out_dir / "validation.png")[0]
-    js = out_dir / "validation.json"
-    js.write_text(json.dumps(v.to_dict(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    md = out_dir / "report.md"
-    md.write_text(_markdown(v, fig.name), encoding="utf-8")
-    return {"figure": fig, "json": js, "report": md}
+def write_validation_report(v: Validation, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``validation.png``, ``validation.json`` and ``report.md`` into ``out_dir``.
+
+    The folder is checked first; the three files are drawn in memory, then
+    written together and atomically (:func:`write_files`).
+
+    Raises
+    ------
+    OutputError
+        One line naming the path and the reason; the previous files are intact.
+    """
+    from dataclasses import replace
+
+    from ..viz.validation import validation_png
+
+    out = check_out_dir(out_dir)
+    paths = {"figure": out / "validation.png", "json": out / "validation.json"}
+    paths["report"] = out / "report.md"
+    listed = replace(v, files={k: str(p) for k, p in paths.items()})
+    write_files(
+        {
+            paths["figure"]: validation_png(v),
+            paths["json"]: (json.dumps(listed.to_dict(), indent=2, allow_nan=False) + "\n").encode(
+                "utf-8"
+            ),
+            paths["report"]: _markdown(v, paths["figure"].name).encode("utf-8"),
+        }
+    )
+    return paths
 
 
 def _markdown(v: Validation, fig_name: str) -> str:
@@ -115,7 +247,7 @@ def _markdown(v: Validation, fig_name: str) -> str:
         f"- Surface orientation: beta0 = {abs(v.beta_deg):g} deg; per-rotor model: {v.model}",
         f"- Wrench: `{v.sources['wrench']}`; attitude: `{v.sources['attitude']}`"
         + (f"; motors: `{v.sources['motors']}`" if "motors" in v.sources else ""),
-        f"- Time offset: {v.offset_s:.6g} s ({v.offset_method})",
+        f"- Time offset: {v.offset_s:.3f} s ({v.offset_method})",
         f"- Sensor to surface: rotation rpy = {tuple(v.mapping.rpy_deg)} deg, normal axis "
         f"{v.mapping.normal_axis}",
         f"- Windows: normal force > {v.window_options.min_force:g} N, |rate| < "
@@ -123,7 +255,7 @@ def _markdown(v: Validation, fig_name: str) -> str:
         f"- Rotor commands: {v.thrust_model}",
     ]
     if v.health:
-        out.append(f"- ULog health: {v.health}")
+        out.append(f"- Log health: {v.health_text}")
     out += [
         "",
         f"![measured roll, measured and predicted normal force]({fig_name})",

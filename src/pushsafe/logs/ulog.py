@@ -26,6 +26,8 @@ import numpy as np
 from ..errors import InputFileError, PushsafeError, require
 from .series import Attitude, LogWarning, Motors
 
+__all__ = ["FlightLog", "ULogNames"]
+
 
 @dataclass(frozen=True)
 class ULogNames:
@@ -68,10 +70,11 @@ class ULogNames:
             key, sep, value = item.partition("=")
             key, value = key.strip(), value.strip()
             if not sep or not value:
-                raise PushsafeError(f"--name {item!r}: expected KEY=NAME")
+                raise PushsafeError(f"names {item!r}: expected KEY=NAME", param="names")
             if key not in allowed:
                 raise PushsafeError(
-                    f"--name {item!r}: unknown key {key!r}; keys: {', '.join(allowed)}"
+                    f"names {item!r}: unknown key {key!r}; keys: {', '.join(allowed)}",
+                    param="names",
                 )
             kw[key] = value
         return cls(**kw)
@@ -79,6 +82,11 @@ class ULogNames:
     def to_dict(self) -> dict[str, str]:
         """The names as a plain dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def overrides(self) -> dict[str, str]:
+        """The names that differ from PX4's defaults, ``{key: name}``."""
+        default = ULogNames()
+        return {k: v for k, v in self.to_dict().items() if getattr(default, k) != v}
 
 
 class FlightLog:
@@ -102,7 +110,7 @@ class FlightLog:
     """
 
     def __init__(
-        self, path: str | Path, names: ULogNames | None = None, allow_damaged: bool = False
+        self, path: str | Path, names: ULogNames | None = None, *, allow_damaged: bool = False
     ) -> None:
         pyulog = require("pyulog", "logs")
         self.path = Path(path)
@@ -126,14 +134,33 @@ class FlightLog:
             self._data.setdefault(d.name, d)  # instance 0 comes first
         if not self._data:
             raise InputFileError(f"{self.path}: the ULog holds no logged data (damaged file?)")
+        stamps = [
+            np.asarray(d.data["timestamp"], dtype=np.float64)
+            for d in self.ulog.data_list
+            if len(d.data.get("timestamp", ()))
+        ]
+        #: Log start (the file header's time stamp) and last time stamp of any topic,
+        #: s on the log clock (some topics carry unset, zero stamps: not used).
+        self.t_start = float(self.ulog.start_timestamp) * 1e-6
+        self.t_end = max([float(t.max()) * 1e-6 for t in stamps] + [self.t_start])
         self.cut_at = _end_inside_message(self.path)
         damaged = self.file_corruption or self.cut_at is not None
         if damaged and not allow_damaged:
             raise InputFileError(
-                f"{self.path}: {self.health_note()}; pass --allow-damaged to use what could be read"
+                f"{self.path}: {self.health_note()}; allow damaged logs (allow_damaged) "
+                "to use what could be read"
             )
         if damaged or self.ulog.dropouts:
             warnings.warn(f"{self.path}: {self.health_note()}", LogWarning, stacklevel=2)
+        for key, name in self.names.overrides().items():
+            is_topic = not any(key.endswith(s) for s in ("_q", "_field", "_thrust", "_var"))
+            if is_topic and key != "hover_valid" and name not in self._data:
+                warnings.warn(
+                    f"{self.path}: names {key}={name}: no such topic in the log; "
+                    "what needs it falls back or fails",
+                    LogWarning,
+                    stacklevel=2,
+                )
 
     # -- file health ------------------------------------------------------
     @property
@@ -243,24 +270,44 @@ class FlightLog:
         t = t_us[order] * 1e-6
         return t, {k: v[order] for k, v in out.items()}
 
-    def check_coverage(self, topic: str, t: np.ndarray, t0: float, t1: float) -> None:
-        """Raise unless ``t`` (s) spans ``[t0, t1]`` without a gap longer than 1 s.
+    def span(self, t0: float, t1: float) -> str:
+        """``t0 .. t1`` (log clock, s) as seconds from the log start, with the clock time.
 
-        This is how a truncated log is caught: pyulog loads it silently.
+        For example ``"0.000 .. 10.000 s from the log start (log clock 1710773350.434 ..
+        1710773360.434 s)"``.
+        """
+        a, b = t0 - self.t_start, t1 - self.t_start
+        return f"{a:.3f} .. {b:.3f} s from the log start (log clock {t0:.3f} .. {t1:.3f} s)"
+
+    def check_coverage(self, topic: str, t: np.ndarray, t0: float, t1: float) -> None:
+        """Raise unless ``t`` (s, log clock) spans ``[t0, t1]`` without a gap longer than 1 s.
+
+        This is how a truncated log is caught: pyulog loads it silently. A window
+        outside the whole log is said to be so (a wrong window or offset), not
+        blamed on the file.
         """
         tol = 0.5
         if t.size == 0 or t[0] > t0 + tol or t[-1] < t1 - tol:
-            have = f"{t[0]:.3f} .. {t[-1]:.3f} s" if t.size else "nothing"
-            raise self._fail(
-                f"topic {topic!r} covers {have} but {t0:.3f} .. {t1:.3f} s is needed "
-                "(truncated or damaged file?)"
-            )
+            have = self.span(float(t[0]), float(t[-1])) if t.size else "nothing"
+            need = self.span(t0, t1)
+            if t1 < self.t_start + tol or t0 > self.t_end - tol:
+                hint = (
+                    f"the window lies outside the log, which spans "
+                    f"{self.t_end - self.t_start:.3f} s: wrong window or time offset?"
+                )
+            elif t.size and (t[0] > self.t_start + 1.0 or t[-1] < self.t_end - 1.0):
+                hint = "the topic stops or starts inside the log: truncated or damaged file?"
+            else:
+                hint = (
+                    "the window reaches past the start or end of the log: wrong window or offset?"
+                )
+            raise self._fail(f"topic {topic!r} covers {have} but {need} is needed ({hint})")
         inside = t[(t >= t0) & (t <= t1)]
         if inside.size > 1:
             gap = float(np.max(np.diff(inside)))
             if gap > 1.0:
                 raise self._fail(
-                    f"topic {topic!r} has a {gap:.2f} s gap within {t0:.3f} .. {t1:.3f} s"
+                    f"topic {topic!r} has a {gap:.2f} s gap within {self.span(t0, t1)}"
                 )
 
     # -- what pushsafe needs ------------------------------------------------

@@ -46,21 +46,45 @@ normalised values under the proportional assumption
 curve ``k``); platform rotor ``i`` is compared with log channel
 ``motor_order[i]`` (default ``i``, the ``CA_ROTOR`` order that
 ``identify geometry`` keeps).
+
+:func:`validate` works on series already read; :func:`validate_logs` reads
+the files (the attitude source through :func:`.sources.open_source`), parses
+the text forms of the options, validates and writes the report.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._util import json_ready, true_runs
 from ..errors import DomainError, InputFileError, PushsafeError
-from ..platform import Platform
+from ..platform import Platform, ThrustCurve, load_platform
 from ..statics import contact_force, equilibrium
 from .series import Attitude, Motors, WrenchSeries
+from .sources import LogSource, describe_health, open_source
+
+__all__ = [
+    "AXES",
+    "OFFSET_METHODS",
+    "ContactWindow",
+    "SensorMapping",
+    "Validation",
+    "ValidationSeries",
+    "WindowOptions",
+    "contact_onset",
+    "contact_windows",
+    "find_offset",
+    "parse_motor_order",
+    "parse_rpy",
+    "roll_onset",
+    "validate",
+    "validate_logs",
+]
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 OFFSET_METHODS = ("auto", "onset")
@@ -93,9 +117,14 @@ class SensorMapping:
 
     def __post_init__(self) -> None:
         if self.normal_axis not in AXES:
-            raise PushsafeError(f"--normal-axis {self.normal_axis!r}; allowed: {', '.join(AXES)}")
+            raise PushsafeError(
+                f"normal_axis {self.normal_axis!r}: allowed {', '.join(AXES)}", param="normal_axis"
+            )
         if len(self.rpy_deg) != 3 or not all(math.isfinite(v) for v in self.rpy_deg):
-            raise PushsafeError(f"--sensor-rpy {self.rpy_deg!r}: three finite angles in deg")
+            raise PushsafeError(
+                f"sensor_rpy {self.rpy_deg!r}: expected three finite angles in deg",
+                param="sensor_rpy",
+            )
 
     def normal(self, force: np.ndarray) -> np.ndarray:
         """Normal force, N, shape ``(N,)``, from sensor-frame forces ``(N, 3)``."""
@@ -130,11 +159,11 @@ class WindowOptions:
     smooth_s: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("min_force", "max_rate", "min_duration_s", "smooth_s"):
+        units = {"min_force": "N", "max_rate": "N/s", "min_duration_s": "s", "smooth_s": "s"}
+        for name, unit in units.items():
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                option = "--" + name.removesuffix("_s").replace("_", "-")
-                raise PushsafeError(f"{option} = {v!r} must be a positive number ({name})")
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise PushsafeError(f"{name} = {v!r} {unit}: must be > 0 {unit}", param=name)
 
     def to_dict(self) -> dict[str, float]:
         """JSON-ready dict."""
@@ -180,7 +209,15 @@ def _grid(t: np.ndarray, f: np.ndarray, smooth_s: float):
 def contact_windows(
     t: np.ndarray, f_n: np.ndarray, opts: WindowOptions | None = None
 ) -> list[tuple[float, float]]:
-    """Quasi-static contact windows ``(t_start, t_end)``, s (see the module docstring)."""
+    """Quasi-static contact windows ``(t_start, t_end)``, s (see the module docstring).
+
+    Parameters
+    ----------
+    t, f_n
+        Time, s, and normal force, N.
+    opts
+        Window thresholds (defaults of :class:`WindowOptions`).
+    """
     o = opts or WindowOptions()
     if t.size < 3:
         return []
@@ -197,7 +234,15 @@ def contact_windows(
 def contact_onset(
     t: np.ndarray, f_n: np.ndarray, opts: WindowOptions | None = None
 ) -> float | None:
-    """First time the smoothed normal force exceeds ``min_force``, s; or None."""
+    """First time the smoothed normal force exceeds ``min_force``, s; or None.
+
+    Parameters
+    ----------
+    t, f_n
+        Time, s, and normal force, N.
+    opts
+        Window thresholds (``min_force`` and ``smooth_s`` are used).
+    """
     o = opts or WindowOptions()
     tg, ma, _, _ = _grid(t, f_n, o.smooth_s)
     with np.errstate(invalid="ignore"):
@@ -206,7 +251,15 @@ def contact_onset(
 
 
 def roll_onset(att: Attitude, threshold_deg: float = 2.0) -> float | None:
-    """First time the roll leaves its initial value by more than ``threshold_deg``, s."""
+    """First time the roll leaves its initial value by more than ``threshold_deg``, s.
+
+    Parameters
+    ----------
+    att
+        The attitude.
+    threshold_deg
+        Departure from the median roll of the first second, deg.
+    """
     roll = np.degrees(att.roll)
     base = float(np.median(roll[att.t <= att.t[0] + 1.0]))
     away = np.flatnonzero(np.abs(roll - base) > threshold_deg)
@@ -273,7 +326,17 @@ class ContactWindow:
 
 @dataclass(frozen=True, eq=False)
 class ValidationSeries:
-    """The aligned time series behind a validation (for the figure), wrench clock."""
+    """The aligned time series behind a validation (for the figure), wrench clock.
+
+    Attributes
+    ----------
+    t_wrench, f_normal
+        Wrench time, s, and normal force, N.
+    t_attitude, roll_deg
+        Attitude time, s (shifted onto the wrench clock), and roll, deg.
+    t_motors, u_motors
+        Motor time, s, and normalised commands in platform rotor order; None without motors.
+    """
 
     t_wrench: np.ndarray
     f_normal: np.ndarray
@@ -310,6 +373,8 @@ class Validation:
         ULog corruption flag and dropouts (empty without a ULog).
     series : ValidationSeries
         Aligned series (not in :meth:`to_dict`).
+    files : dict
+        Files written by :meth:`write` or :func:`validate_logs` (``figure``, ``json``, ``report``).
     """
 
     windows: tuple[ContactWindow, ...]
@@ -324,6 +389,12 @@ class Validation:
     thrust_model: str
     health: dict[str, Any]
     series: ValidationSeries = field(repr=False, compare=False)
+    files: dict[str, str] = field(default_factory=dict, compare=False)
+
+    @property
+    def health_text(self) -> str:
+        """The log's health in words (see :func:`.sources.describe_health`)."""
+        return describe_health(self.health)
 
     def stats(self) -> dict[str, Any]:
         """Error statistics over the windows with a prediction."""
@@ -351,11 +422,49 @@ class Validation:
             out["u_error_rms"] = out["u_error_max_abs"] = None
         return json_ready(out)
 
-    def plot(self, path) -> list:
-        """Draw the validation figure (see :mod:`pushsafe.viz.validation`)."""
+    def plot(self, path: str | Path | None = None):
+        """Draw the validation figure (see :func:`pushsafe.viz.validation.validation_figure`).
+
+        Parameters
+        ----------
+        path
+            Where to save the PNG; None returns the open matplotlib figure.
+
+        Returns
+        -------
+        list of Path or Figure
+            The files written, or the figure when ``path`` is None.
+        """
         from ..viz.validation import validation_figure
 
         return validation_figure(self, path)
+
+    def to_table(self) -> str:
+        """Human-readable per-window table and error statistics."""
+        from .report import validation_table
+
+        return validation_table(self)
+
+    def write(self, out: str | Path) -> Validation:
+        """Write ``validation.png``, ``validation.json`` and ``report.md`` into the folder ``out``.
+
+        All three are written together and atomically: on any error (read-only
+        folder, full disk) none of the previous files changes.
+
+        Returns
+        -------
+        Validation
+            This validation with :attr:`files` set.
+
+        Raises
+        ------
+        OutputError
+            One line naming the path and the reason.
+        """
+        from .report import write_validation_report
+
+        paths = write_validation_report(self, out)
+        return replace(self, files={k: str(v) for k, v in paths.items()})
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (no NaN)."""
@@ -371,8 +480,10 @@ class Validation:
                 "sources": dict(self.sources),
                 "thrust_model": self.thrust_model,
                 "health": dict(self.health),
+                "health_text": self.health_text if self.health else None,
                 "stats": self.stats(),
                 "windows": [w.to_dict() for w in self.windows],
+                **({"files": dict(self.files)} if self.files else {}),
             }
         )
 
@@ -404,19 +515,42 @@ def find_offset(
     """Seconds to add to the attitude clock to reach the wrench clock, and how.
 
     See the module docstring for the methods.
+
+    Parameters
+    ----------
+    wrench, f_n
+        The wrench record and its normal force, N.
+    attitude
+        The attitude, on its own clock.
+    method
+        Seconds (a number or its text), ``"auto"`` or ``"onset"``.
+    utc_offset
+        Seconds from the attitude clock to UTC (a ULog's GPS), for ``"auto"``.
+    opts
+        Window thresholds (for ``"onset"``).
+    onset_roll_deg
+        Roll departure that marks the roll onset, deg.
+
+    Raises
+    ------
+    PushsafeError
+        A malformed ``method`` (``param="offset"``); :class:`InputFileError`
+        when no offset can be found.
     """
     if not isinstance(method, str):
         v = float(method)
         if not math.isfinite(v):
-            raise PushsafeError(f"--offset {method!r} must be finite")
-        return v, "given (--offset)"
+            raise PushsafeError(f"offset {method!r}: must be finite", param="offset")
+        return v, "given"
     if method not in OFFSET_METHODS:
         try:
-            return find_offset(wrench, f_n, attitude, float(method))
+            v = float(method)
         except ValueError:
             raise PushsafeError(
-                f"--offset {method!r}: a number of seconds, 'auto' or 'onset'"
+                f"offset {method!r}: expected a number of seconds, 'auto' or 'onset'",
+                param="offset",
             ) from None
+        return find_offset(wrench, f_n, attitude, v)
     tw, ta = wrench.t, attitude.t
     if method == "onset":
         on_w = contact_onset(tw, f_n, opts)
@@ -428,7 +562,7 @@ def find_offset(
         if on_a is None:
             raise InputFileError(
                 f"{attitude.source}: no roll onset (roll never leaves its initial value by "
-                f"{onset_roll_deg:g} deg); give --offset"
+                f"{onset_roll_deg:g} deg); give the offset in seconds"
             )
         return on_w - on_a, f"onset (contact at {on_w:.3f} s, roll step at {on_a:.3f} s)"
     overlap = min(tw[-1], ta[-1]) - max(tw[0], ta[0])
@@ -437,10 +571,108 @@ def find_offset(
     if utc_offset is not None and tw[0] > 1e9:
         return utc_offset, "auto: ULog GPS time (UTC) to the wrench's Unix time"
     raise InputFileError(
-        f"{wrench.source} ({tw[0]:.3f} .. {tw[-1]:.3f} s) and {attitude.source} "
+        f"offset: {wrench.source} ({tw[0]:.3f} .. {tw[-1]:.3f} s) and {attitude.source} "
         f"({ta[0]:.3f} .. {ta[-1]:.3f} s) are on different clocks and cannot be aligned "
-        "automatically; give --offset SECONDS (added to the attitude times) or --offset onset"
+        "automatically; give the offset in seconds (added to the attitude times) or 'onset'",
+        param="offset",
     )
+
+
+def parse_rpy(value: str | tuple[float, float, float] | list[float]) -> tuple[float, float, float]:
+    """Sensor rotation ``"R,P,Y"`` (deg) as a tuple of three finite floats.
+
+    Parameters
+    ----------
+    value
+        Text ``"R,P,Y"`` or a sequence of three numbers, deg.
+
+    Raises
+    ------
+    PushsafeError
+        Not three finite numbers (``param="sensor_rpy"``).
+
+    Examples
+    --------
+    >>> parse_rpy("0, 90,0")
+    (0.0, 90.0, 0.0)
+    """
+    parts = value.split(",") if isinstance(value, str) else list(value)
+    try:
+        rpy = tuple(float(x) for x in parts)
+    except (TypeError, ValueError):
+        rpy = ()
+    if len(rpy) != 3 or not all(math.isfinite(v) for v in rpy):
+        raise PushsafeError(
+            f"sensor_rpy {value!r}: expected three finite angles R,P,Y in deg",
+            param="sensor_rpy",
+        )
+    return rpy  # type: ignore[return-value]
+
+
+def parse_motor_order(
+    value: str | tuple[int, ...] | list[int] | None, n_rotors: int
+) -> tuple[int, ...] | None:
+    """Log channel of each platform rotor, from ``"2,0,3,1"`` or a sequence; None stays None.
+
+    Parameters
+    ----------
+    value
+        Channels (0-based, as the flight controller numbers them), one per rotor.
+    n_rotors
+        Rotor count of the platform.
+
+    Raises
+    ------
+    PushsafeError
+        Not integers, negative, the wrong count, or a channel given twice
+        (``param="motor_order"``).
+
+    Examples
+    --------
+    >>> parse_motor_order("2,0,3,1", 4)
+    (2, 0, 3, 1)
+    """
+    if value is None:
+        return None
+    text = value if isinstance(value, str) else ",".join(str(v) for v in value)
+    try:
+        order = tuple(int(x) for x in text.split(","))
+    except ValueError:
+        raise PushsafeError(
+            f"motor_order = {text}: expected I,J,... integers (log channels from 0)",
+            param="motor_order",
+        ) from None
+    if len(order) != n_rotors:
+        raise PushsafeError(
+            f"motor_order = {text}: lists {len(order)} channels; "
+            f"the platform has {n_rotors} rotors",
+            param="motor_order",
+        )
+    if min(order) < 0:
+        raise PushsafeError(
+            f"motor_order = {text}: channels are numbered from 0", param="motor_order"
+        )
+    dup = sorted({c for c in order if order.count(c) > 1})
+    if dup:
+        raise PushsafeError(
+            f"motor_order = {text}: channel {dup[0]} is given for more than one rotor",
+            param="motor_order",
+        )
+    return order
+
+
+def _check_motor_range(mot: Motors, order: tuple[int, ...], windows) -> None:
+    """Refuse normalised commands outside [0, 1] inside the contact windows."""
+    for a, b in windows:
+        sel = (mot.t >= a) & (mot.t <= b)
+        u = mot.u[sel][:, list(order)]
+        bad = np.isfinite(u) & ((u < -1e-9) | (u > 1 + 1e-9))
+        if np.any(bad):
+            r, c = (int(x[0]) for x in np.nonzero(bad))
+            raise InputFileError(
+                f"{mot.source}: channel {order[c]} (rotor {c + 1}) reads {u[r, c]:g} at "
+                f"{mot.t[sel][r]:.3f} s (wrench clock), outside [0, 1]: not a normalised command"
+            )
 
 
 def validate(
@@ -456,7 +688,7 @@ def validate(
     offset: float | str = "auto",
     utc_offset: float | None = None,
     thrust_curve: float | None = None,
-    motor_order: tuple[int, ...] | None = None,
+    motor_order: tuple[int, ...] | str | None = None,
     coverage_check=None,
     health: dict[str, Any] | None = None,
 ) -> Validation:
@@ -480,12 +712,14 @@ def validate(
         Seconds, ``"auto"`` or ``"onset"``; ``utc_offset`` (from a ULog's
         GPS) helps ``"auto"``.
     thrust_curve
-        ``k`` in ``thrust/T_max = (1-k) u + k u^2``; None: proportional.
+        ``k`` in ``thrust/T_max = (1-k) u + k u^2`` (:class:`~pushsafe.platform.ThrustCurve`);
+        None: proportional.
     motor_order
-        Log channel of each platform rotor.
+        Log channel of each platform rotor (see :func:`parse_motor_order`).
     coverage_check
-        ``f(topic, t, t0, t1)`` that raises for a log that does not cover a
-        window (a ULog's :meth:`~.ulog.FlightLog.check_coverage`, on its own clock).
+        A :class:`~.sources.LogSource` (its ``check_coverage``) or a function
+        ``f(source, t, t0, t1)`` that raises for a log that does not cover a
+        window, on the log's own clock.
     health
         File health to report.
 
@@ -498,10 +732,13 @@ def validate(
     opts = window_options or WindowOptions()
     if not math.isfinite(beta_deg) or not 0 < abs(beta_deg) <= 90:
         raise DomainError(
-            f"--beta = {beta_deg:g} deg is out of range; allowed 0 < |beta| <= 90 deg"
+            f"beta_deg = {beta_deg:g} deg is out of range; allowed 0 < |beta| <= 90 deg",
+            param="beta_deg",
         )
-    if thrust_curve is not None and not 0 <= thrust_curve <= 1:
-        raise PushsafeError(f"--thrust-curve = {thrust_curve:g} is out of range; allowed [0, 1]")
+    curve = ThrustCurve(0.0 if thrust_curve is None else thrust_curve)
+    n = platform.n_rotors
+    given_order = parse_motor_order(motor_order, n)
+    order = tuple(range(n)) if given_order is None else given_order
     beta0 = math.radians(abs(beta_deg))
     f_n = mapping.normal(wrench.force)
     windows = contact_windows(wrench.t, f_n, opts)
@@ -511,38 +748,33 @@ def validate(
         raise InputFileError(
             f"{wrench.source}: no quasi-static contact window (normal force {lo:.3g} .. "
             f"{hi:.3g} N; a window needs > {opts.min_force:g} N, |rate| < {opts.max_rate:g} N/s "
-            f"for {opts.min_duration_s:g} s; if pushes read negative, use --normal-axis -"
-            f"{mapping.normal_axis.lstrip('-')})"
+            f"for {opts.min_duration_s:g} s; if pushes read negative, set the normal axis to "
+            f"-{mapping.normal_axis.lstrip('-')})"
         )
     off, how = find_offset(wrench, f_n, attitude, offset, utc_offset=utc_offset, opts=opts)
     att = attitude.shifted(off)
     t0, t1 = windows[0][0], windows[-1][1]
-    if coverage_check is not None:
+    if isinstance(coverage_check, LogSource):
+        coverage_check.check_coverage(attitude.t, t0 - off, t1 - off)
+    elif coverage_check is not None:
         coverage_check(attitude.source, attitude.t, t0 - off, t1 - off)
     _check_cover(attitude.source, att.t, t0, t1, "the attitude")
     mot = None
-    n = platform.n_rotors
-    order = tuple(range(n)) if motor_order is None else tuple(motor_order)
-    if len(order) != n:
-        raise PushsafeError(
-            f"--motor-order lists {len(order)} channels; the platform has {n} rotors"
-        )
     if motors is not None:
-        if max(order) >= motors.u.shape[1] or min(order) < 0:
+        have = motors.u.shape[1]
+        if given_order is None and have < n:
+            raise InputFileError(
+                f"{motors.source}: {have} motor channel(s), the platform has {n} rotors"
+            )
+        if max(order) >= have:
             raise PushsafeError(
-                f"--motor-order {','.join(map(str, order))}: the log has channels "
-                f"0..{motors.u.shape[1] - 1}"
+                f"motor_order = {','.join(map(str, order))}: the log has channels 0..{have - 1}",
+                param="motor_order",
             )
         mot = motors.shifted(off)
         _check_cover(motors.source, mot.t, t0, t1, "the motor commands")
+        _check_motor_range(mot, order, windows)
     roll_t = np.degrees(np.unwrap(att.roll))
-    k = thrust_curve if thrust_curve is not None else 0.0
-
-    def to_u(thrust_ratio: np.ndarray) -> np.ndarray:
-        if k == 0:
-            return thrust_ratio
-        # invert (1-k) u + k u^2 = r for u >= 0
-        return (-(1 - k) + np.sqrt((1 - k) ** 2 + 4 * k * thrust_ratio)) / (2 * k)
 
     out = []
     for i, (a, b) in enumerate(windows, start=1):
@@ -565,7 +797,7 @@ def validate(
             try:
                 eq = equilibrium(platform, beta0, phi0, model)
                 thrust = [float(x) for x in np.asarray(eq.thrust)]
-                u_pred = [float(x) for x in to_u(np.asarray(thrust) / platform.t_max)]
+                u_pred = [float(x) for x in curve.command(np.asarray(thrust) / platform.t_max)]
             except DomainError as exc:  # pragma: no cover - guarded by phi0 < beta0
                 note = str(exc)
         u_log = None
@@ -595,10 +827,6 @@ def validate(
                 note=note,
             )
         )
-    if thrust_curve is None:
-        tm = "proportional: normalised command u = thrust / T_max"
-    else:
-        tm = f"thrust / T_max = (1 - {k:g}) u + {k:g} u^2"
     sources = {"wrench": wrench.source, "attitude": attitude.source}
     if motors is not None:
         sources["motors"] = motors.source
@@ -620,7 +848,117 @@ def validate(
         mapping=mapping,
         window_options=opts,
         sources=sources,
-        thrust_model=tm,
+        thrust_model=curve.describe("thrust / T_max"),
         health=dict(health or {}),
         series=series,
     )
+
+
+def validate_logs(
+    wrench: str | Path,
+    source: str | Path | LogSource,
+    platform: str | Path | Platform,
+    beta_deg: float,
+    *,
+    source_kind: str | None = None,
+    motors: str | Path | None = None,
+    model: str = "consistent",
+    offset: float | str = "auto",
+    wrench_topic: str | None = None,
+    attitude_topic: str | None = None,
+    columns: tuple[str, ...] | dict[str, str] = (),
+    names: tuple[str, ...] = (),
+    normal_axis: str = "z",
+    sensor_rpy: str | tuple[float, float, float] = (0.0, 0.0, 0.0),
+    min_force: float = 0.5,
+    max_rate: float = 0.25,
+    min_duration_s: float = 1.0,
+    smooth_s: float = 0.2,
+    thrust_curve: float | None = None,
+    motor_order: str | tuple[int, ...] | None = None,
+    allow_damaged: bool = False,
+    out: str | Path | None = None,
+) -> Validation:
+    """Read a push's files, validate the model against them, and write the report.
+
+    Parameters
+    ----------
+    wrench
+        Force/torque record: ROS 1 ``.bag``, ROS 2 bag folder, ``.mcap`` or ``.csv``.
+    source
+        The attitude: a PX4 ULog (its motor commands too), a bag or a CSV, or
+        an opened :class:`~.sources.LogSource` (see :func:`.sources.open_source`).
+    platform
+        Preset name, TOML path or :class:`~pushsafe.platform.Platform`.
+    beta_deg
+        Surface orientation, deg.
+    source_kind
+        ``"ulog"`` or ``"file"``; None decides by the suffix (``.ulg``).
+    motors
+        Motor-commands CSV for a bag / CSV attitude.
+    model, offset, thrust_curve
+        As in :func:`validate`.
+    wrench_topic, attitude_topic
+        Bag topics (None: the only topic of the right type).
+    columns
+        CSV column overrides, ``KEY=NAME`` strings or a dict.
+    names
+        ULog topic/field overrides, ``KEY=NAME`` strings.
+    normal_axis, sensor_rpy
+        :class:`SensorMapping`; ``sensor_rpy`` may be the text ``"R,P,Y"``.
+    min_force, max_rate, min_duration_s, smooth_s
+        :class:`WindowOptions`.
+    motor_order
+        Log channel of each platform rotor, ``"2,0,3,1"`` or a sequence.
+    allow_damaged
+        Use a truncated or corrupt-flagged ULog, with a warning.
+    out
+        Folder for ``validation.png``, ``validation.json`` and ``report.md``. It is
+        checked to be writable before any file is read, and written atomically.
+
+    Raises
+    ------
+    PushsafeError
+        A bad option (``param`` names it); :class:`InputFileError` for an
+        unusable file; :class:`~pushsafe.errors.OutputError` when ``out``
+        cannot be written.
+    """
+    from .report import check_out_dir
+    from .wrench import parse_columns, read_wrench
+
+    out_dir = None if out is None else check_out_dir(out)
+    mapping = SensorMapping(parse_rpy(sensor_rpy), normal_axis)
+    opts = WindowOptions(min_force, max_rate, min_duration_s, smooth_s)
+    if thrust_curve is not None:
+        ThrustCurve(thrust_curve)
+    cols = parse_columns(columns)
+    plat = platform if isinstance(platform, Platform) else load_platform(platform)
+    parse_motor_order(motor_order, plat.n_rotors)
+    if not isinstance(source, LogSource):
+        source = open_source(
+            source,
+            kind=source_kind,
+            motors=motors,
+            attitude_topic=attitude_topic,
+            columns=cols,
+            names=names,
+            allow_damaged=allow_damaged,
+        )
+    w = read_wrench(wrench, wrench_topic, cols)
+    result = validate(
+        w,
+        source.attitude(),
+        plat,
+        beta_deg,
+        motors=source.motors(plat.n_rotors),
+        model=model,
+        mapping=mapping,
+        window_options=opts,
+        offset=offset,
+        utc_offset=source.utc_offset(),
+        thrust_curve=thrust_curve,
+        motor_order=motor_order,
+        coverage_check=source,
+        health=source.health(),
+    )
+    return result if out_dir is None else result.write(out_dir)

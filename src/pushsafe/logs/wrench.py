@@ -17,7 +17,8 @@ Comma separated, one header row, ``#`` comment lines allowed. Wrench:
 ``time_s,fx,fy,fz[,tx,ty,tz]`` (s, N, N*m, sensor frame). Attitude:
 ``time_s,qw,qx,qy,qz`` (body to world) or ``time_s,roll_deg``. Motor commands:
 ``time_s,u1,...,un`` (normalised 0..1, platform rotor order). Other column
-names are mapped with ``columns={"fx": "Fx [N]", ...}``.
+names are mapped with ``columns={"fx": "Fx [N]", ...}``. A UTF-8 byte-order mark
+at the start of a CSV file is accepted.
 """
 
 from __future__ import annotations
@@ -34,6 +35,16 @@ import numpy as np
 from ..errors import InputFileError, PushsafeError, require
 from ..geometry import roll_to_quat
 from .series import Attitude, LogWarning, Motors, WrenchSeries
+
+__all__ = [
+    "ATTITUDE_TYPES",
+    "WRENCH_TYPE",
+    "file_kind",
+    "parse_columns",
+    "read_attitude",
+    "read_motors_csv",
+    "read_wrench",
+]
 
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 ATTITUDE_TYPES = (
@@ -189,7 +200,7 @@ def _read_csv(
 ) -> dict[str, np.ndarray]:
     """Named float columns of a CSV file; checks header, field counts and values."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
         raise InputFileError(f"{path}: not a text CSV file (binary or damaged content)") from None
     except OSError as exc:
@@ -239,16 +250,30 @@ def _read_csv(
     return out
 
 
-def parse_columns(items: list[str] | tuple[str, ...] = ()) -> dict[str, str]:
-    """``("fx=Fx [N]", ...)`` -> ``{"fx": "Fx [N]"}``, checking the keys."""
+def parse_columns(items: list[str] | tuple[str, ...] | dict[str, str] = ()) -> dict[str, str]:
+    """``("fx=Fx [N]", ...)`` -> ``{"fx": "Fx [N]"}``, checking the keys.
+
+    Parameters
+    ----------
+    items
+        ``KEY=NAME`` strings, or a dict ``{KEY: NAME}`` (checked the same way).
+
+    Raises
+    ------
+    PushsafeError
+        A malformed item or an unknown key (``param="columns"``).
+    """
     allowed = set(WRENCH_COLUMNS) | set(QUAT_COLUMNS) | set(ROLL_COLUMNS)
+    if isinstance(items, dict):
+        items = [f"{k}={v}" for k, v in items.items()]
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         key, value = key.strip(), value.strip()
         if not sep or not value or key not in allowed:
             raise PushsafeError(
-                f"--column {item!r}: expected KEY=NAME with KEY one of {', '.join(sorted(allowed))}"
+                f"columns {item!r}: expected KEY=NAME with KEY one of {', '.join(sorted(allowed))}",
+                param="columns",
             )
         out[key] = value
     return out
@@ -332,7 +357,7 @@ def _check_quat(q: np.ndarray, path: Path) -> None:
 
 def _peek_header(path: Path) -> list[str]:
     try:
-        with path.open(encoding="utf-8") as fh:
+        with path.open(encoding="utf-8-sig") as fh:
             for ln in fh:
                 if ln.strip() and not ln.lstrip().startswith("#"):
                     return [h.strip() for h in next(csv.reader(io.StringIO(ln)))]
@@ -342,7 +367,14 @@ def _peek_header(path: Path) -> list[str]:
 
 
 def read_motors_csv(path: str | Path) -> Motors:
-    """Normalised rotor commands from ``time_s,u1,...,un`` (0..1, platform rotor order)."""
+    """Normalised rotor commands from ``time_s,u1,...,un`` (0..1, platform rotor order).
+
+    Raises
+    ------
+    InputFileError
+        Not a CSV, no ``u1`` column, or a value outside ``[0, 1]`` (naming the
+        column, the data row and the value).
+    """
     p = Path(path)
     if file_kind(p) != "csv":
         raise InputFileError(f"{p}: motor commands are read from a CSV file (time_s,u1,...,un)")
@@ -355,4 +387,12 @@ def read_motors_csv(path: str | Path) -> Motors:
             f"{p}: no motor columns u1, u2, ...; columns present: {', '.join(names) or 'none'}"
         )
     d = _read_csv(p, ("time_s", *us), (), {})
-    return Motors(d["time_s"], np.column_stack([d[k] for k in us]), f"{p} (u = thrust / T_max)")
+    u = np.column_stack([d[k] for k in us])
+    bad = (u < 0) | (u > 1)
+    if np.any(bad):
+        row, col = (int(x[0]) for x in np.nonzero(bad))
+        raise InputFileError(
+            f"{p}: column {us[col]}, data row {row + 1}: value {u[row, col]:g} is outside "
+            "[0, 1] (a normalised rotor command: 0 idle, 1 full)"
+        )
+    return Motors(d["time_s"], u, f"{p} (u = thrust / T_max)")

@@ -5,19 +5,32 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ._mpl import pyplot, save
+from ._mpl import DPI, pyplot, save
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..logs.validate import Validation
 
-__all__ = ["validation_figure"]
+__all__ = ["validation_figure", "validation_png"]
 
 
-def validation_figure(v: Validation, path: str | Path) -> list[Path]:
+def validation_figure(v: Validation, path: str | Path | None = None):
     """The figure in the style of the paper's Fig. "plots": roll, f_e measured vs f_e*.
 
     A third panel shows the logged vs predicted normalised rotor commands when
     the motors were logged. Time is relative to the start of the wrench record.
+
+    Parameters
+    ----------
+    v
+        The validation.
+    path
+        Where to save it (PNG, atomically; see :func:`._mpl.save`); None returns
+        the open figure, for the caller to save and close.
+
+    Returns
+    -------
+    list of Path or matplotlib.figure.Figure
+        The files written, or the figure when ``path`` is None.
     """
     plt = pyplot()
     s = v.series
@@ -88,4 +101,17 @@ def validation_figure(v: Validation, path: str | Path) -> list[Path]:
     axes[-1].set_xlim(0, float(s.t_wrench[-1] - t0))
     fig.suptitle(f"beta0 = {abs(v.beta_deg):g} deg, {v.platform}", fontsize=9)
     fig.tight_layout()
-    return save(fig, path)
+    return fig if path is None else save(fig, path)
+
+
+def validation_png(v: Validation) -> bytes:
+    """The validation figure as PNG bytes (for writing it together with other files)."""
+    import io
+
+    fig = validation_figure(v)
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight")
+    finally:
+        pyplot().close(fig)
+    return buf.getvalue()

@@ -5,8 +5,6 @@ Every bag here is written by the test itself with rosbags; nothing needs ../shar
 
 from __future__ import annotations
 
-import contextlib
-import io
 import shutil
 from pathlib import Path
 
@@ -15,9 +13,9 @@ import pytest
 
 pytest.importorskip("rosbags")
 
-from pushsafe.cli import main  # noqa: E402
 from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
 from pushsafe.geometry import quat_to_roll, roll_to_quat  # noqa: E402
+from pushsafe.logs.validate import validate_logs  # noqa: E402
 from pushsafe.logs.wrench import (  # noqa: E402
     file_kind,
     read_attitude,
@@ -45,23 +43,15 @@ def synthetic(n: int = 600, dt: float = 0.01, force: float = 5.0, roll_deg: floa
     return t, w, roll_to_quat(roll)
 
 
-def run_cli(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(args)
-    return rc, out.getvalue(), err.getvalue()
-
-
-def assert_one_line_error(args: list[str], path: Path, *needles: str) -> str:
-    rc, _, err = run_cli(args)
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    assert str(path) in lines[0]
+def assert_one_line_error(wrench: Path, attitude: Path, path: Path, *needles: str, **kw) -> str:
+    """validate_logs on these files raises one InputFileError line naming ``path``."""
+    with pytest.raises(InputFileError) as info:
+        validate_logs(wrench, attitude, "x500-paper", 60.0, **kw)
+    line = str(info.value)
+    assert "\n" not in line and str(path) in line, line
     for n in needles:
-        assert n in lines[0], lines[0]
-    return lines[0]
+        assert n in line, line
+    return line
 
 
 # -- roll convention ----------------------------------------------------------------
@@ -185,11 +175,7 @@ def test_zero_header_stamps_fall_back_to_record_time(tmp_path):
     assert ws.t.size == 20
 
 
-# -- damaged files, through the CLI -----------------------------------------------------
-def _validate_args(wrench: Path, attitude: Path) -> list[str]:
-    return ["validate", "--wrench", str(wrench), "--attitude", str(attitude), "--beta", "60"]
-
-
+# -- damaged files, through the library's one call ---------------------------------------
 @pytest.fixture
 def good_pair(tmp_path):
     t, w, q = synthetic()
@@ -200,19 +186,19 @@ def good_pair(tmp_path):
 def test_missing_metadata(good_pair):
     tmp, bag, *_ = good_pair
     (bag / "metadata.yaml").unlink()
-    assert_one_line_error(_validate_args(bag, bag), bag, "metadata.yaml")
+    assert_one_line_error(bag, bag, bag, "metadata.yaml")
 
 
 def test_wrong_type_on_wrench_topic(good_pair):
     tmp, bag, *_ = good_pair
-    args = _validate_args(bag, bag) + ["--wrench-topic", "/vehicle/attitude"]
-    assert_one_line_error(args, bag, "expected geometry_msgs/msg/WrenchStamped")
+    assert_one_line_error(
+        bag, bag, bag, "expected geometry_msgs/msg/WrenchStamped", wrench_topic="/vehicle/attitude"
+    )
 
 
 def test_missing_topic_lists_topics(good_pair):
     tmp, bag, *_ = good_pair
-    args = _validate_args(bag, bag) + ["--wrench-topic", "/force"]
-    line = assert_one_line_error(args, bag, "'/force'")
+    line = assert_one_line_error(bag, bag, bag, "'/force'", wrench_topic="/force")
     assert "/ft_sensor/wrench" in line and "/vehicle/attitude" in line
 
 
@@ -237,7 +223,7 @@ def test_damaged_bags(tmp_path, storage, damage):
     else:
         new = data[: len(data) // 2] + rng.bytes(len(data) - len(data) // 2)
     target.write_bytes(new)
-    assert_one_line_error(_validate_args(p, p), p)
+    assert_one_line_error(p, p, p)
 
 
 @pytest.mark.parametrize(
@@ -257,7 +243,7 @@ def test_damaged_csv(tmp_path, content, needle):
     att = write_attitude_csv(tmp_path / "a.csv", t, q)
     p = tmp_path / "w.csv"
     p.write_text(content)
-    assert_one_line_error(_validate_args(p, att), p, needle)
+    assert_one_line_error(p, att, p, needle)
 
 
 def test_random_and_half_overwritten_csv(tmp_path):
@@ -271,7 +257,7 @@ def test_random_and_half_overwritten_csv(tmp_path):
     ]:
         p = tmp_path / name
         p.write_bytes(data)
-        assert_one_line_error(_validate_args(p, att), p)
+        assert_one_line_error(p, att, p)
 
 
 def test_file_kind_rejects(tmp_path):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 
@@ -14,7 +12,8 @@ from hypothesis import strategies as st
 
 pytest.importorskip("rosbags")
 
-from pushsafe.cli import main  # noqa: E402
+from logsynth import PLATFORM, push, ramp, strict_json  # noqa: E402
+
 from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
 from pushsafe.geometry import roll_to_quat  # noqa: E402
 from pushsafe.logs.series import Attitude, Motors, WrenchSeries  # noqa: E402
@@ -25,67 +24,11 @@ from pushsafe.logs.validate import (  # noqa: E402
     contact_windows,
     validate,
 )
-from pushsafe.logs.writers import write_attitude_csv, write_episode_mcap, write_wrench_csv  # noqa: E402
-from pushsafe.platform import load_platform  # noqa: E402
 from pushsafe.statics import contact_force, equilibrium  # noqa: E402
-
-PLATFORM = load_platform("x500-paper")
-
-
-def _ramp(t, t0, t1, tau=0.3):
-    """0 before t0, 1 between t0 + tau and t1, smooth ramps in between."""
-    up = np.clip((t - t0) / tau, 0, 1)
-    down = np.clip((t1 - t) / tau, 0, 1)
-    s = np.minimum(up, down)
-    return 0.5 - 0.5 * np.cos(np.pi * s)
-
-
-def push(
-    beta_deg=60.0,
-    pushes=((10.0, 6.0, 16.0),),
-    t_end=22.0,
-    dt=0.002,
-    noise=0.05,
-    roll_noise_deg=0.1,
-    t0=0.0,
-    seed=0,
-):
-    """Time, sensor wrench (N, 6) with the normal force on +z, body quaternion.
-
-    ``pushes``: (phi0 deg, contact start, contact end); the roll steps to -phi0
-    one second before each contact and back one second after it.
-    """
-    rng = np.random.default_rng(seed)
-    t = np.arange(0.0, t_end, dt)
-    f = np.zeros_like(t)
-    roll = np.zeros_like(t)
-    for phi, a, b in pushes:
-        fe = float(contact_force(PLATFORM, math.radians(beta_deg), math.radians(phi))[0])
-        f += fe * _ramp(t, a, b)
-        roll += -math.radians(phi) * _ramp(t, a - 1.0, b + 1.0, tau=0.5)
-    f += rng.normal(0, noise, t.size)
-    roll += rng.normal(0, math.radians(roll_noise_deg), t.size)
-    w = np.zeros((t.size, 6))
-    w[:, 2] = f
-    return t + t0, w, roll_to_quat(roll)
 
 
 def series(t, w, q, src="synthetic"):
     return WrenchSeries(t, w[:, :3], w[:, 3:], src), Attitude(t, q, src)
-
-
-def run_cli(args):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(args)
-    return rc, out.getvalue(), err.getvalue()
-
-
-def _strict_json(text):
-    def bad(c):
-        raise ValueError(f"non-finite JSON constant {c}")
-
-    return json.loads(text, parse_constant=bad)
 
 
 # -- the library ----------------------------------------------------------------------
@@ -105,7 +48,7 @@ def test_recovers_the_force_of_a_clean_push():
     assert np.allclose(win.u_pred, np.asarray(eq.thrust) / PLATFORM.t_max)
     s = v.stats()
     assert s["n_windows"] == 1 and s["f_error_rms_N"] < 0.02 * fe
-    _strict_json(json.dumps(v.to_dict(), allow_nan=False))
+    strict_json(json.dumps(v.to_dict(), allow_nan=False))
 
 
 def test_two_pushes_two_windows():
@@ -135,7 +78,7 @@ def test_sensor_mapping(rpy, axis):
 def test_no_window_says_why():
     t, w, q = push()
     w[:, 2] *= -1  # this sensor reads a push as negative
-    with pytest.raises(InputFileError, match=r"no quasi-static contact window.*--normal-axis -z"):
+    with pytest.raises(InputFileError, match=r"no quasi-static contact window.*normal axis to -z"):
         validate(*series(t, w, q), PLATFORM, 60.0)
 
 
@@ -146,18 +89,19 @@ def test_outside_the_domain_is_reported_not_predicted():
     assert win.f_pred is None and win.u_pred is None and "domain" in win.note
     d = v.to_dict()
     assert d["stats"]["n_predicted"] == 0 and d["stats"]["f_error_rms_N"] is None
-    _strict_json(json.dumps(d, allow_nan=False))
+    strict_json(json.dumps(d, allow_nan=False))
 
 
 def test_clock_offsets():
     t, w, q = push()
     ws = WrenchSeries(t + 5000.0, w[:, :3], w[:, 3:], "w")
     at = Attitude(t, q, "a")
-    with pytest.raises(InputFileError, match="different clocks.*--offset"):
+    with pytest.raises(InputFileError, match="^offset: .*different clocks") as info:
         validate(ws, at, PLATFORM, 60.0)
+    assert info.value.param == "offset"
     v = validate(ws, at, PLATFORM, 60.0, offset=5000.0)
     assert v.offset_s == 5000.0 and abs(v.windows[0].f_rel_error) < 0.005
-    with pytest.raises(PushsafeError, match="--offset"):
+    with pytest.raises(PushsafeError, match="^offset 'soon'"):
         validate(ws, at, PLATFORM, 60.0, offset="soon")
 
 
@@ -165,8 +109,8 @@ def test_onset_alignment():
     # roll step at contact: onset alignment recovers the clock offset
     t = np.arange(0, 20, 0.002)
     fe = float(contact_force(PLATFORM, math.radians(60), math.radians(10))[0])
-    f = fe * _ramp(t, 6.0, 15.0, tau=0.2)
-    roll = -math.radians(10) * _ramp(t, 6.0, 15.0, tau=0.2)
+    f = fe * ramp(t, 6.0, 15.0, tau=0.2)
+    roll = -math.radians(10) * ramp(t, 6.0, 15.0, tau=0.2)
     ws = WrenchSeries(t + 300.0, np.column_stack([0 * t, 0 * t, f]), np.zeros((t.size, 3)), "w")
     v = validate(ws, Attitude(t, roll_to_quat(roll), "a"), PLATFORM, 60.0, offset="onset")
     assert v.offset_s == pytest.approx(300.0, abs=0.1)
@@ -195,8 +139,17 @@ def test_motor_commands_compared():
     win = v.windows[0]
     assert np.allclose(win.u_logged, u[0], atol=1e-12)
     assert v.stats()["u_error_rms"] < 0.005
-    with pytest.raises(PushsafeError, match="motor-order"):
-        validate(ws, at, PLATFORM, 60.0, motors=Motors(t, u, "m"), motor_order=(0, 1))
+    for order, why in [((0, 1), "lists 2 channels"), ((0, 0, 1, 2), "channel 0 is given for more")]:
+        with pytest.raises(PushsafeError, match=f"^motor_order = .*: {why}") as info:
+            validate(ws, at, PLATFORM, 60.0, motors=Motors(t, u, "m"), motor_order=order)
+        assert info.value.param == "motor_order"
+    # too few channels, no order given: the file is named, no order blamed
+    with pytest.raises(InputFileError, match="^m: 3 motor channel") as info:
+        validate(ws, at, PLATFORM, 60.0, motors=Motors(t, u[:, :3], "m"))
+    assert "motor_order" not in str(info.value)
+    # commands outside [0, 1] in a window are refused
+    with pytest.raises(InputFileError, match="reads 5 at .* outside \\[0, 1\\]"):
+        validate(ws, at, PLATFORM, 60.0, motors=Motors(t, 5 + 0 * u, "m"))
     # a thrust curve maps thrust ratio r to u with (1-k) u + k u^2 = r
     v2 = validate(ws, at, PLATFORM, 60.0, thrust_curve=0.3)
     r = np.asarray(v2.windows[0].thrust_pred) / PLATFORM.t_max
@@ -213,82 +166,15 @@ def test_gap_splits_windows():
 
 
 def test_window_options_checked():
-    with pytest.raises(PushsafeError, match="--min-force"):
+    with pytest.raises(PushsafeError, match="^min_force = -1 N") as info:
         WindowOptions(min_force=-1)
-    with pytest.raises(PushsafeError, match="normal-axis"):
+    assert info.value.param == "min_force"
+    with pytest.raises(PushsafeError, match="^normal_axis 'w'") as info:
         SensorMapping((0, 0, 0), "w")
+    assert info.value.param == "normal_axis"
 
 
 # -- the command ----------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def episode(tmp_path_factory):
-    d = tmp_path_factory.mktemp("episode")
-    t, w, q = push(dt=0.005)
-    return {
-        "bag": write_episode_mcap(d / "ep", t, w, q),
-        "wcsv": write_wrench_csv(d / "w.csv", t, w),
-        "acsv": write_attitude_csv(d / "a.csv", t, q),
-        "dir": d,
-    }
-
-
-def test_cli_json_from_one_bag(episode):
-    rc, out, err = run_cli(
-        [
-            "validate",
-            "--wrench",
-            str(episode["bag"]),
-            "--attitude",
-            str(episode["bag"]),
-            "--beta",
-            "60",
-            "--format",
-            "json",
-        ]
-    )
-    assert rc == 0, err
-    d = _strict_json(out)
-    assert d["stats"]["n_windows"] == 1
-    assert abs(d["windows"][0]["f_rel_error"]) < 0.005
-    assert d["offset_method"].startswith("auto")
-
-
-def test_cli_table_and_report_from_csv(episode, tmp_path):
-    out_dir = tmp_path / "rep"
-    rc, out, err = run_cli(
-        [
-            "validate",
-            "--wrench",
-            str(episode["wcsv"]),
-            "--attitude",
-            str(episode["acsv"]),
-            "--beta",
-            "60",
-            "--out",
-            str(out_dir),
-        ]
-    )
-    assert rc == 0, err
-    assert "f_pred (N)" in out and "error over 1 window" in out
-    png = out_dir / "validation.png"
-    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
-    md = (out_dir / "report.md").read_text()
-    assert "](validation.png)" in md and "| 1 |" in md
-    _strict_json((out_dir / "validation.json").read_text())
-
-
-def test_cli_argument_errors(episode):
-    bag = str(episode["bag"])
-    for args, needle in [
-        (["--wrench", bag, "--beta", "60"], "exactly one of --ulog"),
-        (["--wrench", bag, "--attitude", bag, "--beta", "0"], "--beta"),
-        (["--wrench", bag, "--attitude", bag, "--beta", "60", "--sensor-rpy", "1,2"], "three"),
-        (["--wrench", bag, "--attitude", bag, "--beta", "60", "--column", "q=w"], "--column"),
-    ]:
-        rc, _, err = run_cli(["validate", *args])
-        assert rc == 2 and len(err.strip().splitlines()) == 1 and needle in err, err
-
-
 def test_gps_utc_offset_aligns_boot_time_with_unix_time():
     t, w, q = push()
     boot_to_utc = 1.7e9 + 123.456
@@ -308,7 +194,7 @@ def test_gps_utc_offset_aligns_boot_time_with_unix_time():
 def test_one_plateau_one_window(level, start, length, seed):
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, start + length + 3.0, 0.005)
-    f = level * _ramp(t, start, start + length) + rng.normal(0, 0.02, t.size)
+    f = level * ramp(t, start, start + length) + rng.normal(0, 0.02, t.size)
     wins = contact_windows(t, f)
     assert len(wins) == 1
     a, b = wins[0]
