@@ -571,3 +571,6 @@ class ThrustCurve:
         if self.proportional:
             return f"proportional: {what} = normalised command u"
         return f"{what} = (1 - {self.k:g}) u + {self.k:g} u^2"
+
+
+__all__ = [*__all__, "ThrustCurve"]

@@ -26,6 +26,8 @@ import numpy as np
 
 from ..geometry import quat_to_roll
 
+__all__ = ["Attitude", "LogWarning", "Motors", "WrenchSeries"]
+
 
 class LogWarning(UserWarning):
     """Something in a log is suspicious but usable (corruption flag, dropouts, fallbacks)."""

@@ -14,6 +14,17 @@ import numpy as np
 
 from ..errors import PushsafeError, require
 
+__all__ = [
+    "DEFAULT_ATTITUDE_TOPIC",
+    "DEFAULT_WRENCH_TOPIC",
+    "STORAGES",
+    "write_attitude_csv",
+    "write_episode_bag",
+    "write_episode_mcap",
+    "write_motors_csv",
+    "write_wrench_csv",
+]
+
 DEFAULT_WRENCH_TOPIC = "/ft_sensor/wrench"
 DEFAULT_ATTITUDE_TOPIC = "/vehicle/attitude"
 STORAGES = ("mcap", "sqlite3", "ros1")
