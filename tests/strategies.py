@@ -8,7 +8,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 from pushsafe.errors import PlatformError
-from pushsafe.platform import Platform, Rotor, symmetric_quad
+from pushsafe.platform import Platform, Rotor, can_hover, symmetric_quad
 
 
 @st.composite
@@ -33,8 +33,10 @@ def platforms(draw, n_rotors=None, km_zero=None, t_max=None):
     weight = (mass + m_e) * 9.81
     tm = draw(st.floats(1.3, 3.0)) * weight / n if t_max is None else t_max
     try:
-        return Platform(
+        p = Platform(
             name="random", g=9.81, mass=mass, rotors=tuple(rotors), m_e=m_e, b1=b1, b2=b2, t_max=tm
         )
     except PlatformError:
         assume(False)
+    assume(can_hover(p))  # what the platform file check refuses (pushsafe.platform.can_hover)
+    return p

@@ -24,6 +24,8 @@ from ._util import read_toml
 from .errors import PlatformError
 
 __all__ = [
+    "ThrustCurve",
+    "can_hover",
     "allocation_rows",
     "DEFAULT_KM",
     "load_platform",
@@ -470,7 +472,7 @@ def platform_from_dict(data: dict[str, Any], source: str = "<dict>") -> Platform
         )
     sim = replace(sim, **kw)
 
-    return Platform(
+    platform = Platform(
         name=name,
         g=g,
         mass=mass,
@@ -484,6 +486,32 @@ def platform_from_dict(data: dict[str, Any], source: str = "<dict>") -> Platform
         source=source,
         simulation=sim,
     )
+    if not can_hover(platform):
+        raise PlatformError(
+            "vehicle.rotors: the layout cannot hover with every rotor within "
+            f"[min_per_rotor, max_per_rotor] = [{t_min:g}, {t_max:g}] N: no thrusts in that "
+            "range give the weight with zero roll, pitch and yaw torque"
+        )
+    return platform
+
+
+def can_hover(platform: Platform) -> bool:
+    """Whether rotor thrusts within ``[T_min, T_max]`` give ``[G_t, 0, 0, 0]`` (a hover).
+
+    The exact solve for a square allocation, a small linear programme otherwise.
+    """
+    p = platform
+    a = allocation_rows(p.px, p.py, p.km)
+    w = np.zeros(a.shape[0])
+    w[0] = p.total_weight
+    tol = 1e-9 * p.t_max
+    if a.shape[0] == a.shape[1]:
+        t = np.linalg.solve(a, w)
+        return bool(np.all(t >= p.t_min - tol) and np.all(t <= p.t_max + tol))
+    from scipy.optimize import linprog
+
+    res = linprog(np.zeros(p.n_rotors), A_eq=a, b_eq=w, bounds=[(p.t_min, p.t_max)] * p.n_rotors)
+    return bool(res.status == 0)
 
 
 def load_platform(spec: str | Path = "x500-paper") -> Platform:
@@ -571,6 +599,3 @@ class ThrustCurve:
         if self.proportional:
             return f"proportional: {what} = normalised command u"
         return f"{what} = (1 - {self.k:g}) u + {self.k:g} u^2"
-
-
-__all__ = [*__all__, "ThrustCurve"]

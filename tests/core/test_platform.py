@@ -168,3 +168,21 @@ def test_min_thrust_just_below_hover_share_is_accepted(tmp_path):
         )
     )
     assert p.t_min * p.n_rotors < p.total_weight
+
+
+def test_a_layout_that_cannot_hover_is_refused(tmp_path):
+    # five rotors, yaw moments alternating: the two clockwise ones sit behind the centre, so
+    # zero pitch and zero yaw together need a negative thrust
+    rotors = [
+        (0.10, 0.07, 1),
+        (-0.15, 0.48, -1),
+        (-0.5, 0.0, 1),
+        (-0.15, -0.48, -1),
+        (0.10, -0.07, 1),
+    ]
+    text = GOOD.replace(
+        "lever_arm = 0.266",
+        "".join(f"[[vehicle.rotors]]\npx = {x}\npy = {y}\nkm = {0.03 * s}\n" for x, y, s in rotors),
+    )
+    with pytest.raises(PlatformError, match="cannot hover"):
+        load_platform(write(tmp_path, text))
