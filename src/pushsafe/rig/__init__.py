@@ -1,0 +1,116 @@
+"""A campaign console for the person at the rig, in the browser, that loses nothing.
+
+:func:`open_console` checks everything (cases, zones, the ``--db`` file, the
+bind address and token) before anything listens; :meth:`Console.serve` then
+runs the page and its JSON API with uvicorn until Ctrl-C.
+
+* :mod:`.store`: the SQLite file (WAL, one committed transaction per record);
+* :mod:`.campaign`: plan, stop rule, set-points and record checks;
+* :mod:`.app`: the Starlette application and the server.
+
+Needs ``pip install 'pushsafe[rig]'`` (Starlette and uvicorn).
+"""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..planning import Case
+from ..platform import Platform
+from ..zones import ZoneSource
+from .app import check_bind, create_app, is_loopback, listen, serve
+from .campaign import Campaign
+from .store import RigStore
+
+__all__ = ["Campaign", "Console", "RigStore", "create_app", "open_console"]
+
+
+@dataclass
+class Console:
+    """A console ready to serve: the app, its store and the listening socket."""
+
+    campaign: Campaign
+    store: RigStore
+    app: object
+    sock: socket.socket
+    host: str
+    token: str | None
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}/"
+
+    def serve(self) -> None:
+        """Serve until interrupted; the store is closed afterwards."""
+        try:
+            serve(self.app, self.sock)
+        finally:
+            self.store.close()
+
+
+def open_console(
+    platform: Platform,
+    cases: Sequence[Case],
+    zones: ZoneSource,
+    db: str | Path,
+    *,
+    eta: float = 0.7,
+    model: str = "consistent",
+    criterion: str = "all",
+    uncertainty: str | Path | None = None,
+    samples: int | None = None,
+    host: str = "127.0.0.1",
+    port: int = 8000,
+    token: str | None = None,
+) -> Console:
+    """Check the inputs, open (or create) the campaign file and bind the socket.
+
+    Parameters
+    ----------
+    platform, cases, zones
+        The campaign.
+    db
+        SQLite file of the records; resumed when it exists (and refused if it
+        was made for another platform, other cases or other zones).
+    eta, model, criterion
+        Settings of the set-point model.
+    uncertainty
+        Uncertainty TOML: P(failure) of each case (static backend, ``samples``
+        per case) is shown beside the plan. ``None``: not shown.
+    host, port
+        Where to listen (loopback by default; ``port = 0`` picks a free one).
+    token
+        Required for a non-loopback ``host``; every write then carries it.
+
+    Raises
+    ------
+    PushsafeError
+        One line for any input that cannot be used; nothing listens then.
+    """
+    check_bind(host, token)
+    campaign = Campaign(platform, list(cases), zones, eta, model, criterion)
+    campaign.plan([])  # the cases and zones work before a file is made
+    if uncertainty is not None:
+        campaign.with_failure_probability(uncertainty, samples)
+    sock = listen(host, port)  # before the file: a port in use leaves no new file behind
+    try:
+        store = RigStore(db, campaign.fingerprint())
+    except BaseException:
+        sock.close()
+        raise
+    try:
+        campaign.plan(store.records())
+        app = create_app(campaign, store, token=token, loopback=is_loopback(host))
+    except BaseException:
+        store.close()
+        sock.close()
+        raise
+    return Console(campaign, store, app, sock, host, token)

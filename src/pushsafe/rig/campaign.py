@@ -1,0 +1,287 @@
+"""A campaign at the rig: the plan, the next case's set-points, and what may be recorded.
+
+:class:`Campaign` joins the library pieces the console needs and nothing else:
+:func:`~pushsafe.planning.make_plan` and :func:`~pushsafe.planning.record`
+(order and stop rule), :func:`~pushsafe.design.design_at_roll` (set-points)
+and, where an uncertainty description is given,
+:func:`~pushsafe.sweep.pfail.failure_probability` (static backend).
+Records are replayed in recording order onto the plan, so the state after a
+restart is the state before it.
+
+Only the *next* case of the plan may be recorded: the stop rule depends on
+the order, and a stale page (or a double click) must not record the case
+after it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..design import design_at_roll
+from ..errors import PushsafeError
+from ..jsonsafe import json_ready
+from ..planning import Case, CaseResult, Outcome, Plan, PlannedCase, make_plan, record
+from ..platform import Platform
+from ..zones import ZoneSource
+from .store import Record
+
+#: Largest note kept with a record, characters.
+NOTE_MAX = 500
+#: Largest measured force accepted, N (a typing slip, not a push, above it).
+FORCE_MAX = 10_000.0
+_FIELDS = {"beta_deg", "phi_deg", "outcome", "f_measured_n", "note"}
+
+
+class RigInputError(PushsafeError):
+    """A record is malformed (HTTP 400)."""
+
+
+class RigConflict(PushsafeError):
+    """A well-formed record for a case that is not to be run now (HTTP 409)."""
+
+
+@dataclass(frozen=True)
+class NewRecord:
+    """A checked record, ready to store."""
+
+    beta_deg: float
+    phi_deg: float
+    outcome: Outcome
+    f_measured_n: float | None
+    note: str
+
+
+def _number(doc: dict, key: str, required: bool = True) -> float | None:
+    v = doc.get(key)
+    if v is None and not required:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise RigInputError(f"{key} = {v!r}: must be a finite number")
+    return float(v)
+
+
+def parse_record(doc: Any) -> NewRecord:
+    """Check a ``POST /api/outcomes`` body; raise :class:`RigInputError` naming the field."""
+    if not isinstance(doc, dict):
+        raise RigInputError("the body must be a JSON object")
+    extra = sorted(set(doc) - _FIELDS)
+    if extra:
+        raise RigInputError(f"unknown field {extra[0]!r}; allowed: {', '.join(sorted(_FIELDS))}")
+    beta = _number(doc, "beta_deg")
+    phi = _number(doc, "phi_deg")
+    word = doc.get("outcome")
+    if word not in ("success", "failed"):
+        raise RigInputError(f"outcome = {word!r}; allowed: success, failed")
+    force = _number(doc, "f_measured_n", required=False)
+    if force is not None and not 0 <= force <= FORCE_MAX:
+        raise RigInputError(f"f_measured_n = {force:g} N: allowed 0 to {FORCE_MAX:g} N")
+    note = doc.get("note", "")
+    if note is None:
+        note = ""
+    if not isinstance(note, str):
+        raise RigInputError("note must be text")
+    note = note.strip()
+    if len(note) > NOTE_MAX:
+        raise RigInputError(f"note has {len(note)} characters; at most {NOTE_MAX}")
+    if any(ord(c) < 32 or ord(c) == 127 for c in note):
+        raise RigInputError("note must be one line of text (no control characters)")
+    return NewRecord(abs(beta), abs(phi), Outcome(word), force, note)
+
+
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) < 1e-9
+
+
+@dataclass
+class Campaign:
+    """The cases of one campaign, where their zones come from, and the vehicle.
+
+    Attributes
+    ----------
+    platform : Platform
+        The vehicle (for set-points and the file's fingerprint).
+    cases : sequence of Case
+        The planned cases.
+    zones : ZoneSource
+        Model zones or a zone table.
+    eta, model, criterion
+        Settings of the set-point model (forces and rotor shares).
+    pfail : dict
+        ``(beta_deg, phi_deg) -> FailureEstimate`` where an uncertainty
+        description was given (see :meth:`with_failure_probability`).
+    """
+
+    platform: Platform
+    cases: Sequence[Case]
+    zones: ZoneSource
+    eta: float = 0.7
+    model: str = "consistent"
+    criterion: str = "all"
+    pfail: dict = field(default_factory=dict)
+    pfail_model: str = ""
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What a campaign file must have been made for."""
+        phys = {k: v for k, v in self.platform.to_dict().items() if k != "source"}
+        return {
+            "platform": json_ready(phys),
+            "cases": [[c.beta_deg, c.phi_deg] for c in self.cases],
+            "zones": self.zones.description,
+        }
+
+    def with_failure_probability(
+        self, uncertainty, samples: int | None = None, seed: int = 0
+    ) -> Campaign:
+        """P(failure) of every case in the domain (static backend), kept for the page."""
+        from ..sweep.pfail import DEFAULT_SAMPLES, failure_probability
+        from ..sweep.uncertainty import load_uncertainty
+
+        unc = load_uncertainty(uncertainty)
+        n = DEFAULT_SAMPLES if samples is None else samples
+        est = {}
+        for c in self.cases:
+            if 0 < c.beta_deg <= 90 and 0 <= c.phi_deg < c.beta_deg:
+                est[(c.beta_deg, c.phi_deg)] = failure_probability(
+                    self.platform,
+                    c.beta_deg,
+                    c.phi_deg,
+                    unc,
+                    samples=n,
+                    seed=seed,
+                    model=self.model,
+                )
+        self.pfail = est
+        self.pfail_model = next(iter(est.values())).model_text() if est else ""
+        return self
+
+    # -- plan -------------------------------------------------------------------
+    def plan(self, records: Sequence[Record]) -> Plan:
+        """The plan with every record applied in recording order (stop rule included)."""
+        plan = make_plan(self.cases, self.zones)
+        for r in records:
+            details = {"id": r.id, "f_measured_n": r.f_measured_n, "note": r.note}
+            plan = record(plan, Case(r.beta_deg, r.phi_deg), CaseResult(r.outcome, details=details))
+        return plan
+
+    def check_next(self, records: Sequence[Record], rec: NewRecord) -> None:
+        """Raise :class:`RigConflict` unless ``rec`` is for the plan's next case."""
+        plan = self.plan(records)
+        todo = plan.to_run()
+        label = Case(rec.beta_deg, rec.phi_deg).label()
+        if not todo:
+            why = "the campaign is stopped" if _stopped(plan) else "every case is done"
+            raise RigConflict(f"case {label} is not to be run now: {why}")
+        nxt = todo[0]
+        if not (_same(nxt.case.beta_deg, rec.beta_deg) and _same(nxt.case.phi_deg, rec.phi_deg)):
+            try:
+                pc = plan.find(rec.beta_deg, rec.phi_deg)
+                where = pc.status_text
+            except KeyError:
+                where = "not in the plan"
+            raise RigConflict(
+                f"case {label} is not to be run now ({where}); the next case is {nxt.case.label()}"
+            )
+
+    # -- what the page shows ----------------------------------------------------------
+    def setpoints(self, pc: PlannedCase) -> dict[str, Any]:
+        """The next case as the rig sets it up."""
+        c = pc.case
+        doc: dict[str, Any] = {
+            "beta_deg": c.beta_deg,
+            "phi_deg": c.phi_deg,
+            "phi_ref_deg": c.phi_deg,
+            "alpha_deg": c.beta_deg - c.phi_deg,
+            "zone": pc.zone.value,
+            "risk": pc.risk,
+            "order": pc.order,
+            "p_failure": self._pfail(c),
+        }
+        try:
+            d = design_at_roll(
+                self.platform, c.beta_deg, c.phi_deg, self.eta, self.model, self.criterion
+            )
+        except PushsafeError as exc:
+            doc.update(f_e_n=None, t_sum_n=None, rotor_thrust_n=None, setpoint_note=str(exc))
+            return doc
+        doc.update(
+            f_e_n=d.force_n,
+            t_sum_n=d.t_sum_n,
+            rotor_thrust_n=list(d.rotor_thrust_n),
+            rotor_share_of_t_max=list(d.rotor_share),
+            rotor_labels=list(d.rotor_labels),
+            t_max_n=d.t_max_n,
+            model_zone=d.zone.value,
+            setpoint_note=(
+                f"forces from the {self.model} model of {self.platform.name}; phi_ref is the "
+                "roll reference, alpha the joint lock angle (alpha = beta - phi)"
+            ),
+        )
+        return doc
+
+    def _pfail(self, c: Case) -> dict | None:
+        e = self.pfail.get((c.beta_deg, c.phi_deg))
+        return None if e is None else e.to_dict()
+
+    def state(self, records: Sequence[Record]) -> dict[str, Any]:
+        """The ``GET /api/state`` document."""
+        plan = self.plan(records)
+        by_case = {(r.beta_deg, r.phi_deg): r for r in records}
+        cases = []
+        for pc in plan.cases:
+            d = pc.to_dict()
+            r = by_case.get((pc.case.beta_deg, pc.case.phi_deg))
+            d["p_failure"] = self._pfail(pc.case)
+            d["f_measured_n"] = None if r is None else r.f_measured_n
+            d["record_note"] = "" if r is None else r.note
+            cases.append(d)
+        todo = plan.to_run()
+        return json_ready(
+            {
+                "platform": self.platform.name,
+                "zones": plan.zones_description,
+                "settings": {"eta": self.eta, "model": self.model, "rotors": self.criterion},
+                "p_failure_model": self.pfail_model or None,
+                "cases": cases,
+                "next": self.setpoints(todo[0]) if todo else None,
+                "stopped": _stopped(plan),
+                "finished": not todo,
+                "records": len(records),
+                "last": records[-1].to_dict() if records else None,
+            }
+        )
+
+
+def _stopped(plan: Plan) -> bool:
+    """A failure was recorded: by the stop rule, the campaign is over."""
+    return any(pc.outcome is Outcome.FAILED for pc in plan.cases)
+
+
+def outcomes_csv(records: Sequence[Record]) -> str:
+    """The records as a ``plan --outcomes`` file (extra columns are ignored there)."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["beta_deg", "phi_deg", "outcome", "f_measured_n", "note", "recorded_at"])
+    for r in records:
+        w.writerow(
+            [
+                _exact(r.beta_deg),
+                _exact(r.phi_deg),
+                r.outcome.value,
+                "" if r.f_measured_n is None else _exact(r.f_measured_n),
+                r.note,
+                r.recorded_at,
+            ]
+        )
+    return buf.getvalue()
+
+
+def _exact(v: float) -> str:
+    """``30`` for 30.0, and every digit where fewer would change the number."""
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v))

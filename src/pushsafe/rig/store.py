@@ -1,0 +1,262 @@
+"""The campaign's SQLite file: every outcome recorded at the rig, nothing lost.
+
+Each record (and each undo) is one committed transaction in WAL mode with
+``synchronous = FULL``: once the server has answered, the record is on disk,
+and a ``kill -9`` of the server (or a power cut) at any moment loses no
+acknowledged record. Undo does not delete: it marks the last record undone,
+so the file keeps the whole history of the campaign.
+
+The file remembers what it was made for (the platform's physics, the cases,
+the zone source): opening it for anything else is refused with one line.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from ..errors import PushsafeError
+from ..planning import Outcome
+
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS records (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    beta_deg REAL NOT NULL,
+    phi_deg REAL NOT NULL,
+    outcome TEXT NOT NULL CHECK (outcome IN ('success', 'failed')),
+    f_measured_n REAL,
+    note TEXT NOT NULL DEFAULT '',
+    recorded_at TEXT NOT NULL,
+    undone_at TEXT
+);
+"""
+
+
+class RigStoreError(PushsafeError):
+    """The campaign file cannot be used as asked."""
+
+
+@dataclass(frozen=True)
+class Record:
+    """One outcome recorded at the rig.
+
+    Attributes
+    ----------
+    id : int
+        Row id (increasing in recording order).
+    beta_deg, phi_deg : float
+        The case, deg (magnitudes).
+    outcome : Outcome
+        Success or failed.
+    f_measured_n : float or None
+        Contact force measured at the rig, N.
+    note : str
+        The person's note.
+    recorded_at : str
+        UTC time, ISO 8601.
+    """
+
+    id: int
+    beta_deg: float
+    phi_deg: float
+    outcome: Outcome
+    f_measured_n: float | None
+    note: str
+    recorded_at: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "beta_deg": self.beta_deg,
+            "phi_deg": self.phi_deg,
+            "outcome": self.outcome.value,
+            "f_measured_n": self.f_measured_n,
+            "note": self.note,
+            "recorded_at": self.recorded_at,
+        }
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+#: what each fingerprint key is called in a refusal
+_WHAT = {"platform": "another platform", "cases": "other cases", "zones": "other zones"}
+
+
+class RigStore:
+    """Records of one campaign in a SQLite file.
+
+    Parameters
+    ----------
+    path
+        The ``--db`` file; created (with its fingerprint) when absent.
+    fingerprint
+        ``{"platform": ..., "cases": ..., "zones": ...}``: JSON-ready values
+        saying what the campaign is; an existing file must match them.
+
+    Raises
+    ------
+    RigStoreError
+        If the file is not a campaign database, cannot be written, or was
+        made for another platform, other cases or other zones.
+    """
+
+    def __init__(self, path: str | Path, fingerprint: dict[str, Any]) -> None:
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise RigStoreError(f"--db {path}: folder {self.path.parent} does not exist")
+        if self.path.is_dir():
+            raise RigStoreError(f"--db {path}: is a folder, not a database file")
+        self._lock = threading.Lock()
+        try:
+            self._db = sqlite3.connect(
+                self.path, isolation_level=None, check_same_thread=False, timeout=10.0
+            )
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._db.executescript(_SCHEMA)
+            self._check_fingerprint(fingerprint)
+        except sqlite3.DatabaseError as exc:
+            self._close_quietly()
+            raise RigStoreError(f"--db {path}: not a pushsafe campaign database ({exc})") from None
+        except RigStoreError:
+            self._close_quietly()
+            raise
+
+    def _close_quietly(self) -> None:
+        db = getattr(self, "_db", None)
+        if db is not None:
+            db.close()
+
+    def _check_fingerprint(self, fingerprint: dict[str, Any]) -> None:
+        want = {k: json.dumps(v, sort_keys=True) for k, v in fingerprint.items()}
+        want["schema"] = str(SCHEMA_VERSION)
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                have = dict(self._db.execute("SELECT key, value FROM meta").fetchall())
+                if not have:
+                    self._db.executemany(
+                        "INSERT INTO meta (key, value) VALUES (?, ?)",
+                        list(want.items()) + [("created_at", _now())],
+                    )
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        if not have:
+            return
+        if have.get("schema") != want["schema"]:
+            raise RigStoreError(
+                f"--db {self.path}: schema {have.get('schema')!r}; this pushsafe writes "
+                f"{SCHEMA_VERSION}"
+            )
+        for key, value in want.items():
+            if key != "schema" and have.get(key) != value:
+                was, now = _summary(key, have.get(key)), _summary(key, value)
+                diff = f"{was}, now {now}" if was != now else f"{was}, with other values"
+                raise RigStoreError(
+                    f"--db {self.path} was made for {_WHAT.get(key, key)} ({diff}); "
+                    "use a new --db for this campaign"
+                )
+
+    # -- reading ------------------------------------------------------------------
+    def records(self) -> list[Record]:
+        """Records not undone, in recording order."""
+        with self._lock:
+            return self._records()
+
+    def _records(self) -> list[Record]:
+        rows = self._db.execute(
+            "SELECT id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at "
+            "FROM records WHERE undone_at IS NULL ORDER BY id"
+        ).fetchall()
+        return [Record(r[0], r[1], r[2], Outcome(r[3]), r[4], r[5], r[6]) for r in rows]
+
+    def history(self) -> list[dict[str, Any]]:
+        """Every record ever made, undone ones included (``undone_at`` set)."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at, "
+                "undone_at FROM records ORDER BY id"
+            ).fetchall()
+        keys = ("id", "beta_deg", "phi_deg", "outcome", "f_measured_n", "note")
+        return [dict(zip(keys + ("recorded_at", "undone_at"), r, strict=True)) for r in rows]
+
+    # -- writing ------------------------------------------------------------------
+    def add(
+        self,
+        beta_deg: float,
+        phi_deg: float,
+        outcome: Outcome,
+        f_measured_n: float | None = None,
+        note: str = "",
+        check: Callable[[list[Record]], None] | None = None,
+    ) -> Record:
+        """Record one outcome in one committed transaction.
+
+        ``check(records)`` runs inside the transaction, on the records as they
+        are on disk, and may raise to refuse the record (nothing is written).
+        """
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                if check is not None:
+                    check(self._records())
+                at = _now()
+                cur = self._db.execute(
+                    "INSERT INTO records (beta_deg, phi_deg, outcome, f_measured_n, note, "
+                    "recorded_at) VALUES (?, ?, ?, ?, ?, ?)",
+                    (beta_deg, phi_deg, outcome.value, f_measured_n, note, at),
+                )
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return Record(cur.lastrowid, beta_deg, phi_deg, outcome, f_measured_n, note, at)
+
+    def undo_last(self) -> Record | None:
+        """Mark the last record undone (one transaction); ``None`` if there is none."""
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                recs = self._records()
+                if recs:
+                    self._db.execute(
+                        "UPDATE records SET undone_at = ? WHERE id = ?", (_now(), recs[-1].id)
+                    )
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+        return recs[-1] if recs else None
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+
+
+def _summary(key: str, value: str | None) -> str:
+    """A short reading of a fingerprint value for a refusal."""
+    if value is None:
+        return "none"
+    try:
+        v = json.loads(value)
+    except ValueError:
+        return value
+    if key == "platform" and isinstance(v, dict):
+        return str(v.get("name", "?"))
+    if key == "cases" and isinstance(v, list):
+        head = f", first ({v[0][0]:g}, {v[0][1]:g})" if v else ""
+        return f"{len(v)} case{'s' if len(v) != 1 else ''}{head}"
+    return str(v)

@@ -1,0 +1,101 @@
+"""Helpers for the rig tests: a real uvicorn server in a thread or a subprocess, and HTTP calls."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+import urllib.error
+import urllib.request
+from contextlib import contextmanager
+
+
+def call(base: str, method: str, path: str, body=None, headers=None, raw: bytes | None = None):
+    """``(status, parsed JSON or text, headers)`` of one request."""
+    h = {"Accept": "application/json"}
+    data = raw
+    if body is not None:
+        data = json.dumps(body).encode()
+        h["Content-Type"] = "application/json"
+    h.update(headers or {})
+    req = urllib.request.Request(base + path, data=data, method=method, headers=h)
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            status, text, hdrs = r.status, r.read().decode(), r.headers
+    except urllib.error.HTTPError as e:
+        status, text, hdrs = e.code, e.read().decode(), e.headers
+    if "json" in (hdrs.get("content-type") or ""):
+        return status, json.loads(text), hdrs
+    return status, text, hdrs
+
+
+@contextmanager
+def thread_server(console):
+    """Serve a :class:`pushsafe.rig.Console` with uvicorn in a thread; yields the base URL."""
+    import uvicorn
+
+    config = uvicorn.Config(console.app, log_level="warning", access_log=False, lifespan="off")
+    server = uvicorn.Server(config)
+    t = threading.Thread(target=server.run, kwargs={"sockets": [console.sock]}, daemon=True)
+    t.start()
+    deadline = time.monotonic() + 20
+    while not server.started:
+        if time.monotonic() > deadline or not t.is_alive():
+            raise RuntimeError("the rig server did not start")
+        time.sleep(0.02)
+    try:
+        yield console.url.rstrip("/")
+    finally:
+        server.should_exit = True
+        t.join(timeout=10)
+        console.store.close()
+
+
+class RigProcess:
+    """``pushsafe rig`` in a subprocess on a free loopback port."""
+
+    def __init__(self, *args: str) -> None:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "pushsafe", "rig", "--port", "0", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        line = self.proc.stdout.readline()
+        if "http://" not in line:
+            self.proc.kill()
+            raise RuntimeError(f"rig did not start: {line!r} {self.proc.stderr.read()!r}")
+        self.url = line.split()[2].rstrip("/").split("#")[0]
+        deadline = time.monotonic() + 20
+        while True:
+            try:
+                if call(self.url, "GET", "/api/state")[0] == 200:
+                    break
+            except OSError:
+                pass
+            if time.monotonic() > deadline:
+                self.kill()
+                raise RuntimeError("rig did not answer")
+            time.sleep(0.05)
+
+    def kill(self) -> None:
+        """``kill -9``: no shutdown, no flush, nothing."""
+        self.proc.kill()
+        self.proc.wait(timeout=10)
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+
+    def stop(self) -> None:
+        self.proc.terminate()
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:  # pragma: no cover
+            self.proc.kill()
+            self.proc.wait()
+        self.proc.stdout.close()
+        self.proc.stderr.close()

@@ -1,0 +1,307 @@
+"""The rig console: store, plan and stop rule over HTTP, bad input, safety, kill -9 and resume."""
+
+from __future__ import annotations
+
+import sqlite3
+import threading
+import time
+
+import pytest
+
+pytest.importorskip("starlette", reason="the rig console needs pushsafe[rig]")
+pytest.importorskip("uvicorn", reason="the rig console needs pushsafe[rig]")
+
+from rigserver import RigProcess, call, thread_server  # noqa: E402
+
+from pushsafe.cli import main  # noqa: E402
+from pushsafe.errors import PushsafeError  # noqa: E402
+from pushsafe.planning import Case, make_plan, paper_cases, read_outcomes  # noqa: E402
+from pushsafe.platform import load_platform  # noqa: E402
+from pushsafe.rig import open_console  # noqa: E402
+from pushsafe.zones import ModelZones, Zone, read_zone_table  # noqa: E402
+
+TOKEN = "a-token-of-twenty-chars"
+
+
+@pytest.fixture
+def console(paper, tmp_path):
+    return open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "c.sqlite", port=0)
+
+
+@pytest.fixture
+def base(console):
+    with thread_server(console) as url:
+        yield url
+
+
+def record(base, case, outcome="success", **extra):
+    body = {"beta_deg": case["beta_deg"], "phi_deg": case["phi_deg"], "outcome": outcome}
+    body.update(extra)
+    return call(base, "POST", "/api/outcomes", body)
+
+
+def test_state_is_the_plan_with_setpoints(base, paper):
+    status, s, headers = call(base, "GET", "/api/state")
+    assert status == 200
+    assert "default-src 'none'" in headers["content-security-policy"]
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    assert [(c["beta_deg"], c["phi_deg"]) for c in s["cases"]] == [
+        (pc.case.beta_deg, pc.case.phi_deg) for pc in plan.cases
+    ]
+    for c in s["cases"]:
+        assert {"beta_deg", "phi_deg", "zone", "risk", "order", "status", "outcome"} <= set(c)
+    first = plan.to_run()[0]
+    n = s["next"]
+    assert (n["beta_deg"], n["phi_deg"]) == (first.case.beta_deg, first.case.phi_deg)
+    assert n["phi_ref_deg"] == n["phi_deg"]
+    assert n["alpha_deg"] == pytest.approx(n["beta_deg"] - n["phi_deg"])
+    # the set-points balance: rotor thrusts add up to T_sum, and f_e is the design force
+    assert sum(n["rotor_thrust_n"]) == pytest.approx(n["t_sum_n"])
+    from pushsafe.design import design
+
+    again = design(paper, n["beta_deg"], n["f_e_n"])
+    assert again.phi_deg == pytest.approx(n["phi_deg"])
+    assert s["stopped"] is False and s["records"] == 0
+
+
+def test_records_follow_the_plan_and_the_stop_rule(base):
+    s = call(base, "GET", "/api/state")[1]
+    seen = []
+    while s["next"] is not None and s["next"]["zone"] == "safe":
+        nxt = s["next"]
+        status, s, _ = record(base, nxt, f_measured_n=1.5, note="fine")
+        assert status == 201
+        seen.append((nxt["beta_deg"], nxt["phi_deg"]))
+        # the same case again is stale: 409, nothing written
+        again = record(base, nxt)
+        assert again[0] == 409 and "not to be run now" in again[1]["error"]
+    crit = s["next"]
+    assert crit["zone"] == "critical"
+    status, s, _ = record(base, crit, outcome="failed", note="rotor 2 saturated")
+    assert status == 201 and s["stopped"] is True and s["next"] is None
+    by = {(c["beta_deg"], c["phi_deg"]): c for c in s["cases"]}
+    assert by[(crit["beta_deg"], crit["phi_deg"])]["outcome"] == "failed"
+    riskier = [
+        c for c in s["cases"] if c["zone"] == "critical" and c["outcome"] == "not_run_stopped"
+    ]
+    assert riskier, "the cases after a failed critical case are not run"
+    for c in riskier:
+        assert c["risk"] >= crit["risk"]
+    # a stopped campaign takes no more records
+    assert record(base, riskier[0])[0] == 409
+    assert len(seen) == s["records"] - 1
+
+
+def test_undo_restores_the_state_and_keeps_history(base, console):
+    s0 = call(base, "GET", "/api/state")[1]
+    assert call(base, "DELETE", "/api/outcomes/last")[0] == 409
+    s1 = record(base, s0["next"])[1]
+    s2 = record(base, s1["next"], outcome="failed")[1]
+    assert s2["stopped"]
+    status, back, _ = call(base, "DELETE", "/api/outcomes/last")
+    assert status == 200 and back["cases"] == s1["cases"] and back["next"] == s1["next"]
+    back0 = call(base, "DELETE", "/api/outcomes/last")[1]
+    assert back0["cases"] == s0["cases"]
+    hist = console.store.history()
+    assert len(hist) == 2 and all(h["undone_at"] for h in hist)
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        {"phi_deg": 5, "outcome": "success"},
+        {"beta_deg": "90", "phi_deg": 5, "outcome": "success"},
+        {"beta_deg": True, "phi_deg": 5, "outcome": "success"},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "maybe"},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "success", "f_measured_n": -1},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "success", "f_measured_n": "3 N"},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "success", "note": "a\nb"},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "success", "note": "x" * 501},
+        {"beta_deg": 90, "phi_deg": 5, "outcome": "success", "pilot": "me"},
+        [90, 5, "success"],
+    ],
+)
+def test_bad_records_are_400_and_write_nothing(base, console, body):
+    status, doc, _ = call(base, "POST", "/api/outcomes", body)
+    assert status == 400 and isinstance(doc["error"], str) and doc["error"]
+    assert console.store.history() == []
+
+
+def test_non_json_and_foreign_writes_are_refused(base, console):
+    assert call(base, "POST", "/api/outcomes", raw=b"{not json")[0] == 400
+    st = call(
+        base, "POST", "/api/outcomes", raw=b'{"a": 1}', headers={"Content-Type": "text/plain"}
+    )
+    assert st[0] == 400 and "application/json" in st[1]["error"]
+    s = call(base, "GET", "/api/state")[1]
+    body = {
+        "beta_deg": s["next"]["beta_deg"],
+        "phi_deg": s["next"]["phi_deg"],
+        "outcome": "success",
+    }
+    foreign = call(base, "POST", "/api/outcomes", body, headers={"Origin": "http://evil.example"})
+    assert foreign[0] == 403
+    assert call(base, "GET", "/api/state", headers={"Host": "evil.example"})[0] == 400
+    assert console.store.history() == []
+
+
+def test_concurrent_records_of_one_case_write_once(base, console):
+    nxt = call(base, "GET", "/api/state")[1]["next"]
+    codes = []
+
+    def go():
+        codes.append(record(base, nxt)[0])
+
+    threads = [threading.Thread(target=go) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(codes) == [201] + [409] * 5
+    assert len(console.store.records()) == 1
+
+
+def test_outcomes_csv_replays_to_the_same_plan(base, paper, tmp_path):
+    s = call(base, "GET", "/api/state")[1]
+    for _ in range(3):
+        s = record(base, s["next"], note='with, a "comma"')[1]
+    status, text, headers = call(base, "GET", "/api/outcomes.csv")
+    assert status == 200 and headers["content-type"].startswith("text/csv")
+    f = tmp_path / "o.csv"
+    f.write_text(text)
+    plan = make_plan(paper_cases(), ModelZones(paper), read_outcomes(f))
+    assert [pc.to_dict()["status"] for pc in plan.cases] == [c["status"] for c in s["cases"]]
+    code = main(["plan", "--outcomes", str(f), "--format", "json"])
+    assert code == 0
+
+
+def test_token_guards_every_write(paper, tmp_path):
+    with pytest.raises(PushsafeError, match="--token"):
+        open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "t.sqlite", host="0.0.0.0")
+    with pytest.raises(PushsafeError, match="at least 16"):
+        open_console(
+            paper, paper_cases(), ModelZones(paper), tmp_path / "t.sqlite", port=0, token="short"
+        )
+    c = open_console(
+        paper, paper_cases(), ModelZones(paper), tmp_path / "t.sqlite", port=0, token=TOKEN
+    )
+    with thread_server(c) as base:
+        nxt = call(base, "GET", "/api/state")[1]["next"]
+        assert record(base, nxt)[0] == 401
+        body = {"beta_deg": nxt["beta_deg"], "phi_deg": nxt["phi_deg"], "outcome": "success"}
+        wrong = call(base, "POST", "/api/outcomes", body, headers={"X-Pushsafe-Token": "x" * 20})
+        assert wrong[0] == 401
+        ok = call(base, "POST", "/api/outcomes", body, headers={"X-Pushsafe-Token": TOKEN})
+        assert ok[0] == 201
+        assert call(base, "DELETE", "/api/outcomes/last")[0] == 401
+
+
+def test_a_db_for_another_campaign_is_refused(paper, tmp_path):
+    db = tmp_path / "c.sqlite"
+    c = open_console(paper, paper_cases(), ModelZones(paper), db, port=0)
+    c.store.close()
+    c.sock.close()
+    heavier = load_platform("x500-paper")
+    from dataclasses import replace
+
+    heavier = replace(heavier, mass=heavier.mass + 0.5)
+    with pytest.raises(PushsafeError, match="another platform"):
+        open_console(heavier, paper_cases(), ModelZones(heavier), db, port=0)
+    with pytest.raises(PushsafeError, match="other cases"):
+        open_console(paper, paper_cases()[:5], ModelZones(paper), db, port=0)
+    with pytest.raises(PushsafeError, match="other zones"):
+        open_console(paper, paper_cases(), read_zone_table("paper"), db, port=0)
+    junk = tmp_path / "junk.sqlite"
+    junk.write_text("not a database, just text\n" * 10)
+    with pytest.raises(PushsafeError, match="not a pushsafe campaign database"):
+        open_console(paper, paper_cases(), ModelZones(paper), junk, port=0)
+    with pytest.raises(PushsafeError, match="does not exist"):
+        open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "no" / "c.sqlite", port=0)
+
+
+def test_cli_refusals_are_one_line_exit_2(tmp_path, capsys):
+    db = tmp_path / "c.sqlite"
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n30,5\n")
+    assert main(["rig", "--db", str(db), "--host", "0.0.0.0"]) == 2
+    for argv in (
+        ["rig", "--db", str(db), "--port", "70000"],
+        ["rig", "--db", str(db), "--cases", str(tmp_path / "missing.csv")],
+    ):
+        assert main(argv) == 2
+    c = open_console(load_platform(), [Case(30, 5)], ModelZones(load_platform()), db, port=0)
+    c.store.close()
+    c.sock.close()
+    assert main(["rig", "--db", str(db), "--port", "0"]) == 2
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln]
+    assert len(lines) == 4 and all(ln.startswith("pushsafe") for ln in lines)
+    assert "Traceback" not in err and "other cases" in lines[-1]
+
+
+def test_the_file_is_wal_and_records_are_durable(console, base):
+    s = call(base, "GET", "/api/state")[1]
+    record(base, s["next"])
+    with sqlite3.connect(console.store.path) as db:
+        assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        assert db.execute("SELECT COUNT(*) FROM records").fetchone()[0] == 1
+
+
+@pytest.mark.slow
+def test_kill_9_loses_no_acknowledged_record_and_restart_resumes(tmp_path):
+    db = str(tmp_path / "k.sqlite")
+    cases = tmp_path / "many.csv"  # enough safe cases that the client never runs out
+    cases.write_text("beta_deg,phi_deg\n" + "".join(f"90,{k / 10:g}\n" for k in range(1, 151)))
+    args = ("--db", db, "--cases", str(cases))
+    rig = RigProcess(*args)
+    try:
+        s = call(rig.url, "GET", "/api/state")[1]
+        for _ in range(3):
+            status, s, _ = record(rig.url, s["next"], f_measured_n=2.0)
+            assert status == 201
+    finally:
+        rig.kill()  # right after the last acknowledgement
+    rig = RigProcess(*args)
+    ok: list[dict] = []
+    try:
+        after = call(rig.url, "GET", "/api/state")[1]
+        assert after["records"] == 3 and after["last"] == s["last"]
+        assert after["cases"] == s["cases"]
+
+        # now kill it while a client records as fast as it can
+        def client():
+            st = after
+            while st["next"] is not None:
+                try:
+                    status, st, _ = record(rig.url, st["next"])
+                except OSError:
+                    return
+                assert status == 201
+                ok.append(st["last"])
+
+        t = threading.Thread(target=client)
+        t.start()
+        time.sleep(0.5)
+        rig.kill()
+        t.join(timeout=20)
+    finally:
+        if rig.proc.poll() is None:
+            rig.kill()
+    assert ok, "the client recorded nothing before the kill"
+    assert 3 + len(ok) < 150, "the kill came after the campaign was over"
+    rig = RigProcess(*args)
+    try:
+        final = call(rig.url, "GET", "/api/state")[1]
+        # every acknowledged record survived; at most the one in flight was also committed
+        assert 3 + len(ok) <= final["records"] <= 3 + len(ok) + 1
+        with sqlite3.connect(db) as con:
+            have = {r[0] for r in con.execute("SELECT id FROM records WHERE undone_at IS NULL")}
+        assert {r["id"] for r in ok} <= have
+    finally:
+        rig.stop()
+
+
+def test_zone_of_next_matches_the_model(base, paper):
+    n = call(base, "GET", "/api/state")[1]["next"]
+    mz = ModelZones(paper)
+    assert Zone(n["zone"]) is mz.zone_of(n["beta_deg"], n["phi_deg"])
