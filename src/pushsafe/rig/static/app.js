@@ -56,7 +56,7 @@
     }
     const risk = n.risk === null ? "" : `, λ = ${fmt(n.risk, 2)}`;
     $("next-case").textContent =
-      `Case ${n.order}: β₀ = ${n.beta_deg}°, φ₀ = ${n.phi_deg}° — ${n.zone} zone${risk}`;
+      `Case ${n.order}: β₀ = ${n.beta_deg}°, φ₀ = ${n.phi_deg}° — ${n.zone.replace(/_/g, " ")} zone${risk}`;
     $("next-case").className = "case zone-" + n.zone;
     const dl = $("setpoints");
     dl.replaceChildren();
@@ -99,7 +99,7 @@
         tr.className = "is-next";
       }
       const cells = [
-        c.order ?? "", c.beta_deg, c.phi_deg, c.zone, c.risk === null ? "" : fmt(c.risk, 2),
+        c.order ?? "", c.beta_deg, c.phi_deg, c.zone.replace(/_/g, " "), c.risk === null ? "" : fmt(c.risk, 2),
         c.p_failure ? pfailText(c.p_failure) : "", c.status,
         c.f_measured_n === null ? "" : fmt(c.f_measured_n, 2), c.record_note || c.note || "",
       ];
