@@ -155,12 +155,22 @@ def test_design_at_roll_agrees_with_statics(paper):
 
 def test_envelope_safe_below_critical_and_grows_with_eta(paper):
     env = force_envelope(paper, np.arange(5, 91, 5))
-    ok = np.isfinite(env["max_force_safe_n"])
+    ok = np.isfinite(env.max_force_safe_n)
     assert ok.all()
-    assert np.all(env["max_force_safe_n"] < env["max_force_critical_n"])
+    assert np.all(env.max_force_safe_n < env.max_force_critical_n)
     wider = force_envelope(paper, np.arange(5, 91, 5), eta=0.85)
-    assert np.all(wider["max_force_safe_n"] > env["max_force_safe_n"])
-    assert np.allclose(wider["max_force_critical_n"], env["max_force_critical_n"])
+    assert np.all(wider.max_force_safe_n > env.max_force_safe_n)
+    assert np.allclose(wider.max_force_critical_n, env.max_force_critical_n)
+    doc = env.to_dict()
+    assert len(doc["beta_deg"]) == len(doc["max_force_safe_n"]) == 18
+
+
+def test_envelope_figure_is_written(paper, tmp_path):
+    env = force_envelope(paper, np.arange(2, 91, 2), model="paper")  # NaN where no safe ramp
+    files = env.plot(tmp_path / "fig_force", marks=[(60, 4.0)])
+    assert [f.suffix for f in files] == [".png", ".svg"]
+    assert all(f.stat().st_size > 5_000 for f in files)
+    assert "<svg" in files[1].read_text()
 
 
 # -- P(failure) at a point ----------------------------------------------------------

@@ -78,9 +78,11 @@ def roll_for_force(platform: Platform, beta, force) -> np.ndarray:
 def check_force(force: float) -> float:
     """Return ``force`` (N) if it is a finite positive number, else raise one line."""
     if isinstance(force, bool) or not isinstance(force, (int, float)):
-        raise PushsafeError(f"--force {force!r}: must be a number of newtons")
+        raise PushsafeError(f"force = {force!r}: must be a number of newtons", param="force")
     if not math.isfinite(force) or force <= 0:
-        raise PushsafeError(f"--force {force:g} N: the contact force must be a positive number")
+        raise PushsafeError(
+            f"force = {force:g} N: the contact force must be a positive number", param="force"
+        )
     return float(force)
 
 
@@ -88,7 +90,8 @@ def check_beta(beta_deg: float) -> float:
     """Return ``beta_deg`` if ``0 < |beta| <= 90`` deg, else raise one line."""
     if not (math.isfinite(beta_deg) and 0 < abs(beta_deg) <= 90):
         raise DomainError(
-            f"--beta {beta_deg:g} deg: the surface orientation must satisfy 0 < |beta| <= 90 deg"
+            f"beta = {beta_deg:g} deg: the surface orientation must satisfy 0 < |beta| <= 90 deg",
+            param="beta",
         )
     return float(beta_deg)
 
@@ -530,7 +533,7 @@ def design_table(
     bs = [check_beta(float(b)) for b in betas_deg]
     fs = [check_force(f) for f in forces_n]
     if not bs or not fs:
-        raise PushsafeError("--beta and --force need at least one value each")
+        raise PushsafeError("beta and force need at least one value each", param="beta")
     bb, ff = np.meshgrid(np.array(bs), np.array(fs), indexing="ij")
     phi0 = roll_for_force(platform, np.radians(np.abs(bb)), ff)
     pts = _points(platform, bb.ravel(), phi0.ravel(), ff.ravel(), eta, model, criterion)
@@ -547,30 +550,81 @@ def design_table(
     )
 
 
+@dataclass(frozen=True)
+class ForceEnvelope:
+    """Largest safe and critical force against ``beta0`` (the figure the paper lacks).
+
+    Attributes
+    ----------
+    beta_deg : ndarray
+        Surface orientations, deg.
+    max_force_safe_n, max_force_critical_n : ndarray
+        Ramp limits, N (NaN where the ramp starts outside that zone).
+    platform : str
+        Platform name.
+    eta, model, criterion
+        The zone settings.
+    """
+
+    beta_deg: np.ndarray
+    max_force_safe_n: np.ndarray
+    max_force_critical_n: np.ndarray
+    limits: tuple[ForceLimits, ...]
+    platform: str
+    eta: float
+    model: str
+    criterion: str
+
+    def to_dict(self) -> dict[str, Any]:
+        from ._util import json_ready
+
+        return json_ready(
+            {
+                "platform": self.platform,
+                "eta": self.eta,
+                "model": self.model,
+                "rotors": self.criterion,
+                "beta_deg": self.beta_deg.tolist(),
+                "max_force_safe_n": self.max_force_safe_n.tolist(),
+                "max_force_critical_n": self.max_force_critical_n.tolist(),
+            }
+        )
+
+    def plot(self, path, *, marks=(), formats=("png", "svg")):
+        """Draw it (:func:`pushsafe.viz.design.force_envelope_figure`); the files written."""
+        from .viz.design import force_envelope_figure
+
+        return force_envelope_figure(self, path, marks=marks, formats=formats)
+
+
 def force_envelope(
     platform: Platform,
     betas_deg=None,
     eta: float = 0.7,
     model: str = "consistent",
     criterion: str = "all",
-) -> dict[str, np.ndarray]:
-    """Largest safe and critical force against ``beta0`` (the figure the paper lacks).
+) -> ForceEnvelope:
+    """Largest safe and critical force (ramp limits) against ``beta0``.
 
-    Returns
-    -------
-    dict
-        ``beta_deg``, ``max_force_safe_n``, ``max_force_critical_n`` (NaN where
-        the ramp starts outside that zone), arrays of one length.
+    Parameters
+    ----------
+    betas_deg : array_like, optional
+        Surfaces, deg; default 0.5 to 90 deg in steps of 0.5 deg.
     """
     _settings(eta, model, criterion)
-    b = np.linspace(1.0, 90.0, 179) if betas_deg is None else np.asarray(betas_deg, float)
+    b = np.arange(0.5, 90.0 + 1e-9, 0.5) if betas_deg is None else np.asarray(betas_deg, float)
     lims = force_limits(platform, list(b), eta, model, criterion)
 
     def arr(key):
         return np.array([np.nan if getattr(x, key) is None else getattr(x, key) for x in lims])
 
-    return {
-        "beta_deg": b,
-        "max_force_safe_n": arr("max_force_safe_n"),
-        "max_force_critical_n": arr("max_force_critical_n"),
-    }
+    return ForceEnvelope(
+        b,
+        arr("max_force_safe_n"),
+        arr("max_force_critical_n"),
+        tuple(lims),
+        platform.name,
+        eta,
+        model,
+        criterion,
+    )

@@ -20,9 +20,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._util import json_ready
 from ..design import design_at_roll
 from ..errors import PushsafeError
-from ..jsonsafe import json_ready
 from ..planning import Case, CaseResult, Outcome, Plan, PlannedCase, make_plan, record
 from ..platform import Platform
 from ..zones import ZoneSource

@@ -23,13 +23,12 @@ from typing import Any
 from ..errors import PushsafeError
 from ..platform import Platform
 from .analysis import wilson
+from .backends import make_backend
 from .core import Task
 from .uncertainty import Uncertainty, load_uncertainty
 
 #: Samples per point unless asked otherwise (quick with the static backend).
 DEFAULT_SAMPLES = 40
-
-BACKENDS = ("static", "sim")
 
 
 @dataclass(frozen=True)
@@ -103,21 +102,6 @@ class FailureEstimate:
         }
 
 
-def _backend(name: str, model: str):
-    if name == "static":
-        from .backends import StaticBackend
-
-        return StaticBackend(model=model)
-    if name == "sim":
-        from ..errors import require
-
-        require("mujoco", "sim")
-        from .sim_backend import SimBackend
-
-        return SimBackend()
-    raise PushsafeError(f"backend {name!r} is unknown; allowed: {', '.join(BACKENDS)}")
-
-
 def failure_probability(
     platform: Platform,
     beta_deg: float,
@@ -141,7 +125,8 @@ def failure_probability(
         An :class:`~pushsafe.sweep.uncertainty.Uncertainty`, a TOML path, or
         ``None`` for the shipped default description.
     backend
-        ``"static"`` (default, fast) or ``"sim"`` (MuJoCo; needs ``pushsafe[sim]``).
+        A key of :data:`pushsafe.sweep.backends.BACKENDS`: ``"static"`` (default,
+        fast) or ``"sim"`` (MuJoCo; needs ``pushsafe[sim]``).
     samples
         Episodes, at least 1 (default :data:`DEFAULT_SAMPLES`).
     seed
@@ -155,9 +140,9 @@ def failure_probability(
         For a bad count, seed, backend or point, or an invalid uncertainty file.
     """
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise PushsafeError(f"--samples {samples!r}: must be a whole number >= 1")
+        raise PushsafeError(f"samples = {samples!r}: must be a whole number >= 1", param="samples")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise PushsafeError(f"--seed {seed!r}: must be a whole number >= 0")
+        raise PushsafeError(f"seed = {seed!r}: must be a whole number >= 0", param="seed")
     b, f = abs(float(beta_deg)), abs(float(phi_deg))
     if not (math.isfinite(b) and math.isfinite(f) and 0 < b <= 90 and 0 <= f < b):
         raise PushsafeError(
@@ -165,7 +150,7 @@ def failure_probability(
             "need 0 <= phi0 < beta0 <= 90"
         )
     unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
-    runner = _backend(backend, model)
+    runner = make_backend(backend, model=model)
     rows = runner.run(platform, unc, [Task(b, f, i) for i in range(samples)], seed)
     words = [str(r["outcome"]) for r in rows]
     k = sum(w != "success" for w in words)
