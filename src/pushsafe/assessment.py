@@ -378,7 +378,7 @@ class Assessment:
         figures: bool = True,
         progress: Callable[[str], None] | None = None,
     ) -> list[Path]:
-        """Write ``zones.json``, ``zones.csv``, ``plan.csv`` and the figures into ``out``.
+        """Write ``zones.json``, ``zones.csv``, ``plan.csv``, the figures and ``report.html``.
 
         All or nothing: the files are made in a staging folder inside ``out`` and
         moved into place only when every one was written, so a full disk or a
@@ -390,6 +390,8 @@ class Assessment:
         progress
             Called with each file's name before it is made (figures can take seconds).
         """
+        from .design import force_envelope
+        from .report_html import write_report
         from .viz import model as viz
 
         out = prepare_out_dir(out)
@@ -413,6 +415,10 @@ class Assessment:
                 viz.envelope_figure(
                     p, tmp / "fig_envelope.png", s.eta, s.model, s.rotors, self.zones.table
                 )
+                say("fig_force.png")
+                force_envelope(p, None, s.eta, s.model, s.rotors).plot(tmp / "fig_force.png")
+            say("report.html")
+            write_report(self, tmp / "report.html", sorted(tmp.glob("fig_*.png")))
             names = sorted(f.name for f in tmp.iterdir())
         return [out / n for n in names]
 
