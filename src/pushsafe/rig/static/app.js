@@ -68,7 +68,7 @@
     ];
     if (n.p_failure) rows.push(["P(failure), simulated", pfailText(n.p_failure)]);
     for (const [k, v] of rows) {
-      const d = el("div", null, "sp");
+      const d = el("div", null, k.startsWith("P(failure)") ? "sp sp-small" : "sp");
       d.append(el("dt", k), el("dd", v));
       dl.append(d);
     }
