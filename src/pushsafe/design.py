@@ -50,6 +50,23 @@ from .zones import Zone, ZoneIntervals, check_criterion, check_eta, zone_interva
 if TYPE_CHECKING:  # pragma: no cover
     from .sweep.pfail import FailureEstimate
 
+__all__ = [
+    "DesignPoint",
+    "DesignTable",
+    "ForceEnvelope",
+    "ForceLimits",
+    "check_beta",
+    "check_force",
+    "design",
+    "design_at_roll",
+    "design_for",
+    "design_table",
+    "force_envelope",
+    "force_limits",
+    "limits_text",
+    "roll_for_force",
+]
+
 ForceInterval = tuple[float, float]
 
 

@@ -26,6 +26,8 @@ from .zones import Zone, format_runs, integer_degree_zones
 if TYPE_CHECKING:  # pragma: no cover
     from .assessment import Assessment
 
+__all__ = ["CAPTIONS", "build_report", "write_report"]
+
 #: What each figure shows, by file stem (others get their stem as caption).
 CAPTIONS = {
     "fig_fe": "Contact force f_e and total thrust T_sum against the roll phi0 (paper Fig. fe).",

@@ -13,6 +13,8 @@ from ._options import (
     platform_option,
 )
 
+__all__ = ["COMMANDS", "design"]
+
 
 @click.command()
 @click.option("--beta", "betas", required=True, metavar="B[,B2,...]", help="beta0, deg (signed).")

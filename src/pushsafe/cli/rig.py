@@ -14,6 +14,8 @@ from ._options import (
     zones_option,
 )
 
+__all__ = ["COMMANDS", "rig"]
+
 
 @click.command()
 @cases_option

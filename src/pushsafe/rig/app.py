@@ -28,6 +28,17 @@ from ..errors import PushsafeError, require
 from .campaign import Campaign, RigConflict, RigInputError, outcomes_csv, parse_record
 from .store import RigStore
 
+__all__ = [
+    "BODY_MAX",
+    "TOKEN_HEADER",
+    "TOKEN_MIN",
+    "check_bind",
+    "create_app",
+    "is_loopback",
+    "listen",
+    "serve",
+]
+
 #: Largest request body accepted, bytes.
 BODY_MAX = 16_384
 #: Shortest token accepted for a non-loopback bind, characters.

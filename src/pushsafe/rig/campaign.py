@@ -28,6 +28,17 @@ from ..platform import Platform
 from ..zones import ZoneSource
 from .store import Record
 
+__all__ = [
+    "FORCE_MAX",
+    "NOTE_MAX",
+    "Campaign",
+    "NewRecord",
+    "RigConflict",
+    "RigInputError",
+    "outcomes_csv",
+    "parse_record",
+]
+
 #: Largest note kept with a record, characters.
 NOTE_MAX = 500
 #: Largest measured force accepted, N (a typing slip, not a push, above it).

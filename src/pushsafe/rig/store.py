@@ -24,6 +24,8 @@ from typing import Any
 from ..errors import PushsafeError
 from ..planning import Outcome
 
+__all__ = ["SCHEMA_VERSION", "Record", "RigStore", "RigStoreError"]
+
 SCHEMA_VERSION = 1
 
 _SCHEMA = """

@@ -27,6 +27,8 @@ from .backends import make_backend
 from .core import Task
 from .uncertainty import Uncertainty, load_uncertainty
 
+__all__ = ["DEFAULT_SAMPLES", "FailureEstimate", "failure_probability"]
+
 #: Samples per point unless asked otherwise (quick with the static backend).
 DEFAULT_SAMPLES = 40
 

@@ -15,6 +15,8 @@ from .model import ZONE_COLORS
 if TYPE_CHECKING:  # pragma: no cover
     from ..design import ForceEnvelope
 
+__all__ = ["force_envelope_figure"]
+
 _ORDER = (Zone.SAFE, Zone.CRITICAL, Zone.FAILURE)
 
 
