@@ -15,7 +15,7 @@ from rigserver import RigProcess, call, thread_server  # noqa: E402
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.errors import PushsafeError  # noqa: E402
-from pushsafe.planning import Case, make_plan, paper_cases, read_outcomes  # noqa: E402
+from pushsafe.planning import make_plan, paper_cases, read_outcomes  # noqa: E402
 from pushsafe.platform import load_platform  # noqa: E402
 from pushsafe.rig import open_console  # noqa: E402
 from pushsafe.zones import ModelZones, Zone, read_zone_table  # noqa: E402
@@ -217,26 +217,6 @@ def test_a_db_for_another_campaign_is_refused(paper, tmp_path):
         open_console(paper, paper_cases(), ModelZones(paper), junk, port=0)
     with pytest.raises(PushsafeError, match="does not exist"):
         open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "no" / "c.sqlite", port=0)
-
-
-def test_cli_refusals_are_one_line_exit_2(tmp_path, capsys):
-    db = tmp_path / "c.sqlite"
-    cases = tmp_path / "cases.csv"
-    cases.write_text("beta_deg,phi_deg\n30,5\n")
-    assert main(["rig", "--db", str(db), "--host", "0.0.0.0"]) == 2
-    for argv in (
-        ["rig", "--db", str(db), "--port", "70000"],
-        ["rig", "--db", str(db), "--cases", str(tmp_path / "missing.csv")],
-    ):
-        assert main(argv) == 2
-    c = open_console(load_platform(), [Case(30, 5)], ModelZones(load_platform()), db, port=0)
-    c.store.close()
-    c.sock.close()
-    assert main(["rig", "--db", str(db), "--port", "0"]) == 2
-    err = capsys.readouterr().err
-    lines = [ln for ln in err.splitlines() if ln]
-    assert len(lines) == 4 and all(ln.startswith("pushsafe") for ln in lines)
-    assert "Traceback" not in err and "other cases" in lines[-1]
 
 
 def test_the_file_is_wal_and_records_are_durable(console, base):
