@@ -112,5 +112,5 @@ def test_write_is_all_or_nothing(paper, tmp_path, monkeypatch):
 
 def test_write_lists_what_it_wrote(paper, tmp_path):
     written = assess(paper).write(tmp_path / "o", figures=False)
-    assert [p.name for p in written] == ["plan.csv", "zones.csv", "zones.json"]
+    assert [p.name for p in written] == ["plan.csv", "report.html", "zones.csv", "zones.json"]
     assert all(p.is_file() for p in written)
