@@ -285,3 +285,20 @@ def test_zone_of_next_matches_the_model(base, paper):
     n = call(base, "GET", "/api/state")[1]["next"]
     mz = ModelZones(paper)
     assert Zone(n["zone"]) is mz.zone_of(n["beta_deg"], n["phi_deg"])
+
+
+def test_a_write_that_cannot_reach_the_file_is_503_not_a_record(console, base):
+    nxt = call(base, "GET", "/api/state")[1]["next"]
+    console.store._db.close()  # the file becomes unwritable under the running server
+    status, doc, _ = record(base, nxt)
+    assert status == 503 and doc["error"].startswith("not recorded")
+    status, doc, _ = call(base, "DELETE", "/api/outcomes/last")
+    assert status == 503 and doc["error"].startswith("not undone")
+
+
+def test_an_unopenable_db_is_one_line(paper, tmp_path):
+    d = tmp_path / "ro"
+    d.mkdir()
+    (d / "c.sqlite").mkdir()  # a folder where the file should be
+    with pytest.raises(PushsafeError, match="is a folder"):
+        open_console(paper, paper_cases(), ModelZones(paper), d / "c.sqlite", port=0)

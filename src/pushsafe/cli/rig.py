@@ -32,7 +32,12 @@ __all__ = ["COMMANDS", "rig"]
 @click.option("--samples", type=int, default=40, show_default=True, help="Episodes per case.")
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
 @click.option("--port", type=int, default=8000, show_default=True, help="Port (0: any free one).")
-@click.option("--token", default=None, help="Secret every write must carry (needed off loopback).")
+@click.option(
+    "--token",
+    default=None,
+    envvar="PUSHSAFE_RIG_TOKEN",
+    help="Secret every write must carry (needed off loopback; or $PUSHSAFE_RIG_TOKEN).",
+)
 @platform_option
 @model_options
 def rig(

@@ -21,6 +21,7 @@ import hmac
 import ipaddress
 import json
 import socket
+import sqlite3
 from importlib import resources
 from typing import Any
 
@@ -168,13 +169,19 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(400, str(exc))
         except RigConflict as exc:
             return error(409, str(exc))
+        except sqlite3.Error as exc:  # full disk, file gone: say so, nothing was recorded
+            return error(503, f"not recorded: the campaign file cannot be written ({exc})")
         return respond(state(), 201)
 
     async def undo_last(request: Request) -> Response:
         refused = refuse_write(request)
         if refused is not None:
             return refused
-        if store.undo_last() is None:
+        try:
+            undone = store.undo_last()
+        except sqlite3.Error as exc:
+            return error(503, f"not undone: the campaign file cannot be written ({exc})")
+        if undone is None:
             return error(409, "nothing to undo: no outcome is recorded")
         return respond(state())
 

@@ -128,6 +128,9 @@ class RigStore:
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.executescript(_SCHEMA)
             self._check_fingerprint(fingerprint)
+        except sqlite3.OperationalError as exc:
+            self._close_quietly()
+            raise RigStoreError(f"--db {path}: cannot be opened for writing ({exc})") from None
         except sqlite3.DatabaseError as exc:
             self._close_quietly()
             raise RigStoreError(f"--db {path}: not a pushsafe campaign database ({exc})") from None
