@@ -84,7 +84,9 @@
         el("span", `${fmt(100 * share, 0)} %`, "val"));
       rotors.append(row);
     });
-    $("setpoint-note").textContent = n.setpoint_note || "";
+    const differs = n.model_zone && n.model_zone !== n.zone
+      ? ` The model puts this case in the ${n.model_zone} zone; the plan follows ${s.zones}.` : "";
+    $("setpoint-note").textContent = (n.setpoint_note || "") + differs;
   }
 
   function renderPlan(s) {
