@@ -125,12 +125,19 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a result is a normal file
         os.replace(tmp_path, path)
     except OSError as exc:
         raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
     finally:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def atomic_write(path: str | Path, data: str | bytes) -> Path:
