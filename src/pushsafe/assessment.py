@@ -408,13 +408,12 @@ class Assessment:
                 say("fig_fe.png")
                 viz.fe_figure(p, tmp / "fig_fe.png")
                 say("fig_zones.png")
-                viz.zones_figure(p, tmp / "fig_zones.png", s.eta, s.model, s.rotors)
+                zone_kw = {"eta": s.eta, "model": s.model, "criterion": s.rotors}
+                viz.zones_figure(p, tmp / "fig_zones.png", **zone_kw)
                 say("fig_evaluation.png")
                 self.plan.plot(tmp / "fig_evaluation.png")
                 say("fig_envelope.png")
-                viz.envelope_figure(
-                    p, tmp / "fig_envelope.png", s.eta, s.model, s.rotors, self.zones.table
-                )
+                viz.envelope_figure(p, tmp / "fig_envelope.png", **zone_kw, table=self.zones.table)
                 say("fig_force.png")
                 force_envelope(p, None, s.eta, s.model, s.rotors).plot(tmp / "fig_force.png")
             say("report.html")

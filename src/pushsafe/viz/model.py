@@ -67,6 +67,7 @@ def _title(platform: Platform, model: str, eta: float | None = None, criterion: 
 def fe_figure(
     platform: Platform,
     path: str | Path,
+    *,
     betas_deg: Sequence[float] = DEFAULT_BETAS_DEG,
     svg: bool = True,
 ) -> list[Path]:
@@ -95,6 +96,7 @@ def fe_figure(
 def zones_figure(
     platform: Platform,
     path: str | Path,
+    *,
     eta: float = 0.7,
     model: str = "consistent",
     criterion: str = "all",
@@ -152,7 +154,7 @@ def zones_figure(
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
-def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Path]:
+def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list[Path]:
     """Fig. "evaluation": (a) planned cases coloured by zone, (b) risk of the critical cases.
 
     Done cases are marked by outcome (circle success, cross failed), cases not
@@ -246,6 +248,7 @@ def evaluation_figure(plan: Plan, path: str | Path, svg: bool = True) -> list[Pa
 def envelope_figure(
     platform: Platform,
     path: str | Path,
+    *,
     eta: float = 0.7,
     model: str = "consistent",
     criterion: str = "all",
