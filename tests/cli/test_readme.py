@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import shlex
+import warnings
 
 from conftest import REPO
 
@@ -35,19 +36,78 @@ def test_readme_quick_start_has_two_commands_and_ci_runs_the_test_one():
     assert test_cmd in ci
 
 
-def test_readme_tour_commands_run(tmp_path, monkeypatch, capsys):
-    """Every `pushsafe ...` line of the README's CLI tour runs and exits 0."""
-    text = (REPO / "README.md").read_text()
-    tour = text.split("## CLI tour", 1)[1].split("\n## ", 1)[0]
-    cmds = [ln.strip() for ln in re.findall(r"^\$ (pushsafe .*)$", tour, flags=re.M)]
-    assert len(cmds) >= 4
+def shown_commands(path) -> list[str]:
+    """Every ``pushsafe ...`` command a Markdown file shows (``$ pushsafe`` or a code line)."""
+    text = (REPO / path).read_text()
+    cmds = []
+    for block in re.findall(r"```[a-z]*\n(.*?)```", text, flags=re.S):
+        for ln in block.splitlines():
+            ln = ln.strip().removeprefix("$ ")
+            ln = re.split(r"\s+#\s", ln, maxsplit=1)[0].strip()
+            # a synopsis ("[--g 9.81]", "(A | B)", "LOG.ulg --mass M") is not a command
+            synopsis = any(c in ln for c in "[(|") or "..." in ln or re.search(r" [A-Z]\b", ln)
+            if ln.startswith("pushsafe ") and not synopsis:
+                cmds.append(ln)
+    return cmds
+
+
+DOCS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md"))]
+#: Commands that run in a few seconds: the test runs them and wants exit code 0.
+QUICK = ("assess", "point", "zones", "plan", "design")
+
+
+def _parse(argv: list[str]) -> None:
+    """Resolve ``argv`` down to its command and parse every option (types, choices, names)."""
+    import click
+
+    from pushsafe.cli import cli
+
+    def rest(ctx):
+        with warnings.catch_warnings():  # click 8.2 deprecates protected_args (9.0: in args)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return [*ctx.protected_args, *ctx.args]
+
+    ctx = cli.make_context("pushsafe", list(argv))
+    cmd: click.Command = cli
+    args = rest(ctx)
+    while isinstance(cmd, click.Group):
+        name, cmd, args = cmd.resolve_command(ctx, args)
+        ctx = cmd.make_context(name, args, parent=ctx)
+        args = rest(ctx)
+
+
+def _placeholders(cmds: list[str], where) -> None:
+    """Empty stand-ins for the files the docs name (``flight.ulg``, ``my.toml``, ...)."""
+    for cmd in cmds:
+        for word in shlex.split(cmd):
+            if re.fullmatch(r"[\w./-]+\.(ulg|bag|mcap|csv|toml|sqlite)", word) and "/" not in word:
+                p = where / word
+                if not p.exists():
+                    p.write_text("beta_deg,phi_deg\n60,10\n" if word.endswith(".csv") else "")
+
+
+def test_every_command_the_docs_show_parses(tmp_path, monkeypatch):
+    """Each command in the README and docs/ names only options that exist, with valid values."""
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "outcomes.csv").write_text("beta_deg,phi_deg,outcome\n60,15,failed\n")
+    cmds = [c for d in DOCS for c in shown_commands(d)]
+    assert len(cmds) >= 20
+    _placeholders(cmds, tmp_path)
     for cmd in cmds:
         argv = shlex.split(cmd)[1:]
-        if argv[0] in ("simulate", "campaign", "identify", "validate", "sweep"):
-            continue  # exercised by their own test files (optional extras)
-        code, _, err = run(capsys, *argv)
+        try:
+            _parse(argv)
+        except Exception as exc:  # noqa: BLE001 - any parse error is the finding
+            raise AssertionError(f"{cmd}: {type(exc).__name__}: {exc}") from None
+
+
+def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
+    """Every assess/point/zones/plan/design command of the README runs and exits 0."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "outcomes.csv").write_text("beta_deg,phi_deg,outcome\n60,15,failed\n")
+    cmds = [c for c in shown_commands("README.md") if shlex.split(c)[1] in QUICK]
+    assert len(cmds) >= 8
+    for cmd in cmds:
+        code, _, err = run(capsys, *shlex.split(cmd)[1:])
         assert code == 0, (cmd, err)
 
 
