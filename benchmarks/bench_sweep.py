@@ -116,7 +116,7 @@ def main() -> None:
         for label, be in (("batched", SimBackend()), ("one by one", SimBackend(batched=False))):
             with tempfile.TemporaryDirectory() as tmp:
                 t0 = time.perf_counter()
-                run_sweep(spec, p, unc, be, tmp, "local", 2, chunk_size=32)
+                run_sweep(spec, p, unc, be, tmp, workers=2, chunk_size=32)
                 walls[label] = time.perf_counter() - t0
             print(
                 f"sweep of {total} episodes end to end ({label}, local, 2 workers): "

@@ -207,13 +207,22 @@ def test_sim_sweep_same_rows_for_any_scheduler(paper, unc, tmp_path):
     for i, (sched, workers, chunk) in enumerate(
         [("local", 1, 4), ("local", 2, 1), ("dask-local", 2, 3)]
     ):
-        run_sweep(sp, paper, unc, SHORT, tmp_path / f"s{i}", sched, workers, chunk_size=chunk)
+        run_sweep(
+            sp,
+            paper,
+            unc,
+            SHORT,
+            tmp_path / f"s{i}",
+            scheduler=sched,
+            workers=workers,
+            chunk_size=chunk,
+        )
         tables.append(rows_of(read_episodes(tmp_path / f"s{i}")))
     assert len(tables[0]) == 4
     assert tables[0] == tables[1] == tables[2]
     # and the one-by-one path writes the same rows
     slow = SimBackend(settle=SHORT.settle, batched=False)
-    run_sweep(sp, paper, unc, slow, tmp_path / "one", "local", 1, chunk_size=4)
+    run_sweep(sp, paper, unc, slow, tmp_path / "one", workers=1, chunk_size=4)
     assert rows_of(read_episodes(tmp_path / "one")) == tables[0]
 
 
@@ -234,11 +243,11 @@ def test_sim_sweep_resumes_after_an_interruption(paper, unc, tmp_path):
     sp = spec(paper, unc, SHORT)
     out = tmp_path / "cut"
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(sp, paper, unc, Interrupted(SHORT), out, "local", 1, chunk_size=2)
+        run_sweep(sp, paper, unc, Interrupted(SHORT), out, workers=1, chunk_size=2)
     assert read_episodes(out).num_rows == 2  # the finished chunk was kept
-    run = run_sweep(sp, paper, unc, SHORT, out, "local", 1, resume=True, chunk_size=2)
+    run = run_sweep(sp, paper, unc, SHORT, out, workers=1, resume=True, chunk_size=2)
     assert (run.ran, run.skipped) == (2, 2)
-    run_sweep(sp, paper, unc, SHORT, tmp_path / "whole", "local", 1, chunk_size=4)
+    run_sweep(sp, paper, unc, SHORT, tmp_path / "whole", workers=1, chunk_size=4)
     assert rows_of(read_episodes(out)) == rows_of(read_episodes(tmp_path / "whole"))
 
 

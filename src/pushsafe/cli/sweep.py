@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+import shlex
 import sys
-from pathlib import Path
 
 import click
 
-from ..errors import PushsafeError
-from ..sim.episode import check_duration
+from ..platform import load_platform
 from ..sweep.backends import BACKENDS, make_backend
-from ..zones import check_criterion, check_eta
-from ._options import get_platform, model_options, platform_option
+from ._options import model_options, platform_option
+
+__all__ = ["COMMANDS", "sweep"]
 
 
 @click.command()
@@ -32,7 +32,9 @@ from ._options import get_platform, model_options, platform_option
     help="phi0 grid, deg; points with phi0 >= beta0 are skipped.",
 )
 @click.option("--samples", type=int, default=20, show_default=True, help="Episodes per grid point.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of every episode's draws, >= 0."
+)
 @click.option(
     "--uncertainty",
     "unc_spec",
@@ -62,7 +64,11 @@ from ._options import get_platform, model_options, platform_option
     help="Sim backend: step many episodes together (same results, faster).",
 )
 @click.option(
-    "--scheduler", default="local", show_default=True, metavar="local|dask-local|tcp://HOST:PORT"
+    "--scheduler",
+    default="local",
+    show_default=True,
+    metavar="local|dask-local|tcp://HOST:PORT",
+    help="Where chunks run: this machine's cores, a local Dask cluster, or a Dask scheduler.",
 )
 @click.option("--workers", type=int, default=None, help="Worker processes (default: all cores).")
 @click.option(
@@ -70,7 +76,7 @@ from ._options import get_platform, model_options, platform_option
     "chunk_size",
     type=int,
     default=None,
-    help="Episodes per chunk (written as one Parquet file).",
+    help="Episodes per chunk, >= 1, written as one Parquet file (default: the backend's).",
 )
 @click.option(
     "--target",
@@ -82,7 +88,19 @@ from ._options import get_platform, model_options, platform_option
 @click.option(
     "--resume", is_flag=True, help="Continue the sweep in --out; run only what is missing."
 )
-@click.option("--out", "out_dir", default="pushsafe-sweep", show_default=True, metavar="DIR")
+@click.option(
+    "--out",
+    "out_dir",
+    default="pushsafe-sweep",
+    show_default=True,
+    metavar="DIR",
+    help="The sweep's folder (episodes, sweep.json, report.md, figures).",
+)
+@click.option(
+    "--progress/--no-progress",
+    default=None,
+    help="Show a progress bar on stderr (default: when stderr is a terminal).",
+)
 @platform_option
 @model_options
 def sweep(
@@ -100,45 +118,27 @@ def sweep(
     target,
     resume,
     out_dir,
+    progress,
     platform_spec,
     eta,
     model,
     criterion,
 ):
-    """Fly many simulated pushes per grid point and map P(failure) beside the zones."""
-    from tqdm import tqdm
+    """Fly many simulated pushes per grid point and map P(failure) beside the zones.
 
-    from ..sweep.analysis import analyse, write_report
-    from ..sweep.core import SweepSpec, check_scheduler, parse_range, read_episodes, run_sweep
+    Ctrl-C stops the sweep at once and keeps every finished chunk; the line it
+    prints gives the command that resumes it.
+    """
+    from ..sweep.analysis import run_and_report
+    from ..sweep.core import SweepInterrupted, SweepSpec, parse_range
     from ..sweep.uncertainty import load_uncertainty
 
-    platform = get_platform(platform_spec)
-    check_eta(eta)
-    check_criterion(criterion)
-    betas = parse_range(beta_spec, "--beta")
-    phis = parse_range(phi_spec, "--phi")
-    if any(not 0 < b <= 90 for b in betas):
-        raise PushsafeError(f"--beta {beta_spec}: every beta0 must be in (0, 90] deg")
-    if any(not 0 <= f < 90 for f in phis):
-        raise PushsafeError(f"--phi {phi_spec}: every phi0 must be in [0, 90) deg")
-    if seed < 0:
-        raise PushsafeError(f"--seed {seed}: must be >= 0")
-    if Path(out_dir).exists() and not Path(out_dir).is_dir():
-        raise PushsafeError(f"--out {out_dir}: exists and is not a folder")
-    if samples < 1:
-        raise PushsafeError(f"--samples {samples}: must be >= 1")
-    if duration is not None:
-        check_duration(duration)
-    if workers is not None and workers < 1:
-        raise PushsafeError(f"--workers {workers}: must be >= 1")
-    if not 0 < target < 1:
-        raise PushsafeError(f"--target {target:g}: must be in (0, 1)")
-    check_scheduler(scheduler)
+    platform = load_platform(platform_spec)
     unc = load_uncertainty(unc_spec)
     be = make_backend(backend, model=model, duration=duration, batched=batched)
     spec = SweepSpec(
-        betas_deg=tuple(betas),
-        phis_deg=tuple(phis),
+        betas_deg=parse_range(beta_spec, "beta"),
+        phis_deg=parse_range(phi_spec, "phi"),
         samples=samples,
         seed=seed,
         backend=backend,
@@ -146,54 +146,69 @@ def sweep(
         uncertainty=unc.to_dict(),
         options={"model": model} | be.options(),
     )
-    be.check(spec)  # e.g. a too short --duration fails here, before any work
-    total = len(spec.tasks())
-    if total == 0:
-        raise PushsafeError("the grid has no point with phi0 < beta0")
-    chunk = chunk_size or be.default_chunk
-    bar = tqdm(total=total, unit="episode", file=sys.stderr, desc="sweep", dynamic_ncols=True)
-
-    first = [True]
-
-    def progress(done, _total):
-        if first[0]:  # episodes already there (--resume) do not count towards the rate
-            first[0] = False
-            bar.initial = bar.n = done
-            bar.refresh()
-            return
-        bar.update(done - bar.n)
-
+    bar = _Bar(sys.stderr.isatty() if progress is None else progress)
     try:
-        run = run_sweep(
-            spec, platform, unc, be, out_dir, scheduler, workers, resume, chunk, progress
+        report = run_and_report(
+            spec, platform, unc, be, out_dir, eta=eta, target=target, model=model,
+            criterion=criterion, scheduler=scheduler, workers=workers, resume=resume,
+            chunk_size=chunk_size, progress=bar,
+        )  # fmt: skip
+    except SweepInterrupted as stop:
+        bar.close()
+        click.echo(
+            f"pushsafe: interrupted: {stop.stored} of {stop.total} episodes stored in "
+            f"{stop.out}; resume with: {_resume_command(click.get_current_context())}",
+            err=True,
         )
+        raise click.exceptions.Exit(130) from None
     finally:
         bar.close()
-    table = read_episodes(run.out)
-    an = analyse(table, platform, eta, target, model, criterion)
-    report = write_report(
-        an,
-        platform,
-        run.out,
-        {
-            "backend": backend,
-            "episodes": table.num_rows,
-            "samples": samples,
-            "seed": seed,
-            "uncertainty": unc.source,
-            "model": model,
-            "rotors": criterion,
-        },
-    )
-    click.echo(
-        f"sweep: {run.ran} episodes run, {run.skipped} already done, "
-        f"{run.episodes_per_second:.1f} episodes/s ({scheduler})"
-    )
-    measured = report.read_text().split("## What the sweep measured", 1)[1]
-    for line in measured.split("\n\n|", 1)[0].splitlines():
-        if line.startswith("- "):
-            click.echo(line)
-    click.echo(f"Wrote {run.out}/episodes/*.parquet, analysis.json, report.md and figures")
+    for line in report.summary_lines():
+        click.echo(line)
+
+
+class _Bar:
+    """The progress callback: a tqdm bar on stderr, opened at the first report (after
+    every check passed), or nothing when ``enabled`` is false."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.bar = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:  # episodes already there (resume) do not count towards the rate
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, initial=done, unit="episode", file=sys.stderr, desc="sweep",
+                dynamic_ncols=True,
+            )  # fmt: skip
+            return
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _resume_command(ctx: click.Context) -> str:
+    """The command line that resumes this sweep: every option given, ``--out`` and ``--resume``."""
+    words = [ctx.command_path]
+    for p in ctx.command.params:
+        if not isinstance(p, click.Option) or p.name in ("resume", "progress"):
+            continue
+        value = ctx.params.get(p.name)
+        given = ctx.get_parameter_source(p.name) is not click.core.ParameterSource.DEFAULT
+        if not (given or p.name == "out_dir") or value is None:
+            continue
+        if p.is_flag and p.secondary_opts:
+            words.append(p.opts[0] if value else p.secondary_opts[0])
+        else:
+            words += [max(p.opts, key=len), str(value)]
+    return shlex.join([*words[0].split(), *words[1:], "--resume"])
 
 
 #: The commands this module adds to the ``pushsafe`` group.

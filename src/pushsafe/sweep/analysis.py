@@ -6,27 +6,66 @@
   grid points at ``phi0 = 0`` ask for ``f_e = 0``, no push at all: they are
   reported on their own and left out of the pooled numbers and the eta scan;
 * the largest ``eta`` whose safe zone keeps the pooled ``P(failure)`` at or
-  under a target (default 1 %);
+  under a target (default 1 %), and the largest one shown with 95 % confidence
+  (see :func:`analyse` for the rule; the second is never above the first);
 * the ``lambda`` at which the fitted ``P(failure)`` crosses 5 % and 50 %.
 """
 
 from __future__ import annotations
 
+import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._util import atomic_write, json_ready
+from ..errors import PushsafeError
 from ..platform import Platform
-from ..zones import Zone, zone_intervals
+from ..zones import Zone, check_criterion, check_eta, zone_intervals
+from .core import SweepRun, SweepSpec, read_episodes, run_sweep
 
+if TYPE_CHECKING:  # pragma: no cover
+    from .backends import Backend
+    from .uncertainty import Uncertainty
+
+__all__ = [
+    "ETA_SCAN",
+    "GridPoint",
+    "SweepAnalysis",
+    "SweepReport",
+    "analyse",
+    "check_target",
+    "run_and_report",
+    "wilson",
+    "write_report",
+]
+
+#: z of a two-sided 95 % normal interval.
 Z95 = 1.959963984540054
+
+#: The safety factors scanned for the largest eta meeting the target.
+ETA_SCAN = tuple(float(e) for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2))
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion ``k / n``."""
+    """95 % Wilson score interval of a binomial proportion ``k / n``.
+
+    Parameters
+    ----------
+    k, n
+        Failures and episodes.
+    z
+        Normal quantile of the interval (default: 95 %, two-sided).
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``; ``(0, 1)`` when ``n = 0``.
+    """
     if n == 0:
         return (0.0, 1.0)
     p = k / n
@@ -40,7 +79,19 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class GridPoint:
-    """Episodes at one ``(beta0, phi0)``."""
+    """Episodes at one ``(beta0, phi0)``.
+
+    Attributes
+    ----------
+    beta_deg, phi_deg
+        The grid point, degrees.
+    n, failures
+        Episodes flown there and how many did not succeed.
+    zone
+        The model's zone of the point.
+    risk
+        The risk ``lambda`` in the critical zone, else ``None``.
+    """
 
     beta_deg: float
     phi_deg: float
@@ -51,9 +102,11 @@ class GridPoint:
 
     @property
     def p_failure(self) -> float:
+        """Measured failure share, ``failures / n`` (NaN without episodes)."""
         return self.failures / self.n if self.n else math.nan
 
     def to_dict(self) -> dict[str, Any]:
+        """The point as JSON-ready data, with its 95 % interval."""
         lo, hi = wilson(self.failures, self.n)
         return {
             "beta_deg": self.beta_deg,
@@ -69,7 +122,11 @@ class GridPoint:
 
 @dataclass(frozen=True)
 class SweepAnalysis:
-    """The numbers a sweep measured (see module docstring)."""
+    """The numbers a sweep measured (see the module docstring and :func:`analyse`).
+
+    Pooled counts are ``(failures, episodes)``. ``eta_max`` and
+    ``eta_max_confident`` are ``None`` where no scanned eta qualifies.
+    """
 
     points: tuple[GridPoint, ...]
     eta: float
@@ -85,16 +142,58 @@ class SweepAnalysis:
     lambda_50: float | None
     outcomes: tuple[tuple[str, str, int], ...] = ()
     notes: tuple[str, ...] = field(default=())
+    model: str = "consistent"
+    criterion: str = "all"
 
-    def plot(self, platform, out, *, model: str = "consistent", criterion: str = "all") -> list:
-        """Draw ``pfailure_map.png`` and ``pfailure_lambda.png`` into the folder ``out``."""
+    def plot(self, platform: Platform, out: str | Path) -> list[Path]:
+        """Draw ``pfailure_map.png`` and ``pfailure_lambda.png`` into the folder ``out``.
+
+        Returns
+        -------
+        list of Path
+            The files written (no lambda figure without critical-zone points).
+        """
         from ..viz.sweep import lambda_figure, pfail_map_figure
 
         out = Path(out)
-        figs = pfail_map_figure(self, platform, out / "pfailure_map.png", model, criterion)
+        figs = pfail_map_figure(self, platform, out / "pfailure_map.png")
         return figs + lambda_figure(self, out / "pfailure_lambda.png")
 
+    def summary_lines(self) -> list[str]:
+        """What the sweep measured, one finding a line (printed by the CLI, listed in report.md).
+
+        Returns
+        -------
+        list of str
+            Pooled P(failure) in the safe and critical zones and at ``phi0 = 0``, the
+            largest eta meeting the target (estimate and 95 % bound), the lambda
+            crossings, then the notes.
+        """
+        t = f"{100 * self.target:g} %"
+        lines = [
+            f"P(failure) inside the safe zone: {_pct(self.safe_pooled)}",
+            f"P(failure) inside the critical zone: {_pct(self.critical_pooled)}",
+            f"P(failure) at phi0 = 0 (f_e = 0, no push; not counted above): "
+            f"{_pct(self.no_push_pooled)}",
+            f"largest eta whose safe zone keeps P(failure) <= {t} (estimate, and at every "
+            "smaller eta): "
+            + (_eta_text(self.eta_max) if self.eta_max is not None else "none in [0.30, 0.90]"),
+            f"of those, the largest whose 95 % upper bound of P(failure) is <= {t}: "
+            + (
+                _eta_text(self.eta_max_confident)
+                if self.eta_max_confident is not None
+                else "none (more episodes needed to show it)"
+            ),
+            "lambda where the fitted P(failure) crosses 5 %: "
+            + (f"{self.lambda_5:.3f}" if self.lambda_5 is not None else "not found"),
+            "lambda where it crosses 50 %: "
+            + (f"{self.lambda_50:.3f}" if self.lambda_50 is not None else "not found"),
+        ]
+        return lines + [f"note: {n}" for n in self.notes]
+
     def to_dict(self) -> dict[str, Any]:
+        """The analysis as JSON-ready data (``analysis.json``)."""
+
         def pooled(kn):
             k, n = kn
             return {
@@ -107,6 +206,8 @@ class SweepAnalysis:
         return {
             "eta": self.eta,
             "target": self.target,
+            "model": self.model,
+            "rotors": self.criterion,
             "safe_zone": pooled(self.safe_pooled),
             "critical_zone": pooled(self.critical_pooled),
             "phi0_zero_no_push": pooled(self.no_push_pooled),
@@ -140,15 +241,55 @@ def _fit_logistic(x: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
     return (float(res.x[0]), float(res.x[1])) if res.success or res.fun < np.inf else None
 
 
+def check_target(target: float) -> float:
+    """Return ``target`` if it is a P(failure) in ``(0, 1)``, else raise (``param="target"``)."""
+    if not (isinstance(target, (int, float)) and 0 < target < 1):
+        raise PushsafeError(f"target = {target!r}: must be in (0, 1)", param="target")
+    return float(target)
+
+
 def analyse(
     table,
     platform: Platform,
+    *,
     eta: float = 0.7,
     target: float = 0.01,
     model: str = "consistent",
     criterion: str = "all",
 ) -> SweepAnalysis:
-    """Analyse the episodes of a sweep (a ``pyarrow.Table`` from ``read_episodes``)."""
+    """Analyse the episodes of a sweep.
+
+    The eta scan (:data:`ETA_SCAN`, 0.30 to 0.90): the safe zone grows with
+    eta, and pools the episodes of the grid points (``phi0 > 0``) inside it.
+
+    * ``eta_max`` is the largest eta whose pooled P(failure) estimate is at or
+      under ``target`` there **and at every smaller eta** (so a large safe zone
+      cannot hide a failing boundary of a smaller one by pooling);
+    * ``eta_max_confident`` is the largest eta up to ``eta_max`` whose 95 %
+      Wilson upper bound is at or under ``target``. It is never above
+      ``eta_max``; smaller etas need not meet the bound themselves (their safe
+      zones hold fewer episodes, so their bounds are wider).
+
+    An eta whose safe zone holds no episode says nothing and is skipped.
+
+    Parameters
+    ----------
+    table
+        The episodes (a ``pyarrow.Table`` from
+        :func:`~pushsafe.sweep.core.read_episodes`).
+    platform
+        The nominal platform the zones are computed for.
+    eta, target, model, criterion
+        The zones' safety factor, the P(failure) target, the per-rotor model and
+        the rotors checked.
+
+    Returns
+    -------
+    SweepAnalysis
+    """
+    check_eta(eta)
+    check_target(target)
+    check_criterion(criterion)
     cols = table.select(["beta_deg", "phi_deg", "outcome"]).to_pydict()
     b = np.asarray(cols["beta_deg"], float)
     f = np.asarray(cols["phi_deg"], float)
@@ -185,31 +326,26 @@ def analyse(
     no_push = (sum(p.failures for p in zero), sum(p.n for p in zero))
 
     notes = []
-    # eta scan: the safe zone grows with eta. eta_max is the largest eta such that
-    # the pooled safe-zone P(failure) stays <= target at that eta and every smaller
-    # one (pooling alone could let a larger safe set hide a failing boundary); an
-    # eta whose safe zone holds no episode says nothing and does not break the run.
     scan = []
-    eta_max = eta_conf = None
-    ok_pt = ok_conf = True
-    for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2):
-        zs = zone_intervals(platform, np.radians(betas), float(e), model, criterion)
+    eta_max = None
+    for e in ETA_SCAN:
+        zs = zone_intervals(platform, np.radians(betas), e, model, criterion)
         zmap = dict(zip(betas, zs, strict=True))
         sel = [
             p
             for p in points
             if p.phi_deg > 0 and zmap[p.beta_deg].zone_of(math.radians(p.phi_deg)) is Zone.SAFE
         ]
-        k, n = sum(p.failures for p in sel), sum(p.n for p in sel)
-        scan.append((float(e), k, n))
-        if not n:
-            continue
-        ok_pt = ok_pt and k / n <= target
-        ok_conf = ok_conf and wilson(k, n)[1] <= target
-        if ok_pt:
-            eta_max = float(e)
-        if ok_conf:
-            eta_conf = float(e)
+        scan.append((e, sum(p.failures for p in sel), sum(p.n for p in sel)))
+    for e, k, n in scan:  # the estimate, at this eta and every smaller one
+        if n and k / n > target:
+            break
+        if n:
+            eta_max = e
+    eta_conf = None
+    if eta_max is not None:  # the bound, at etas up to eta_max
+        ok = [e for e, k, n in scan if n and e <= eta_max and wilson(k, n)[1] <= target]
+        eta_conf = max(ok) if ok else None
     if eta_max is None:
         notes.append(f"no eta in [0.30, 0.90] keeps the safe zone's P(failure) <= {target:g}")
     elif eta_max >= 0.9:
@@ -265,6 +401,8 @@ def analyse(
         lambda_50=lam50,
         outcomes=outcomes,
         notes=tuple(notes),
+        model=model,
+        criterion=criterion,
     )
 
 
@@ -273,63 +411,141 @@ def _eta_text(eta: float) -> str:
     return ">= 0.90 (end of the scan)" if eta >= 0.9 else f"{eta:.2f}"
 
 
-def write_report(an: SweepAnalysis, platform: Platform, out: Path, header: dict) -> Path:
-    """``report.md`` with the numbers and the figures, and ``analysis.json``."""
-    import json
+def _pct(kn: tuple[int, int]) -> str:
+    k, n = kn
+    if not n:
+        return "no episodes"
+    lo, hi = wilson(k, n)
+    return f"{100 * k / n:.2f} % ({k}/{n}; 95 % CI {100 * lo:.2f}-{100 * hi:.2f} %)"
 
-    from ..viz.sweep import lambda_figure, pfail_map_figure
 
-    fig1 = pfail_map_figure(an, platform, out / "pfailure_map.png")[0]
-    fig2 = next(iter(lambda_figure(an, out / "pfailure_lambda.png")), None)
-    (out / "analysis.json").write_text(json.dumps(an.to_dict(), indent=2, default=float))
+def write_report(
+    an: SweepAnalysis, platform: Platform, out: str | Path, *, header: dict[str, Any]
+) -> list[Path]:
+    """Write the figures, ``analysis.json`` and ``report.md`` into the folder ``out``.
 
-    def pct(kn):
-        k, n = kn
-        if not n:
-            return "no episodes"
-        lo, hi = wilson(k, n)
-        return f"{100 * k / n:.2f} % ({k}/{n}; 95 % CI {100 * lo:.2f}-{100 * hi:.2f} %)"
+    Every file is written atomically: a full disk or a read-only folder raises
+    :class:`~pushsafe.errors.OutputError` and leaves no partial file; the
+    episodes stay, so the sweep can be resumed to write the report again.
 
+    Parameters
+    ----------
+    an
+        The analysis.
+    platform
+        The nominal platform (title, zone boundaries).
+    out
+        The sweep's folder.
+    header
+        ``backend``, ``episodes``, ``samples``, ``seed``, ``uncertainty``: the
+        report's first lines.
+
+    Returns
+    -------
+    list of Path
+        The files written, ``report.md`` last.
+    """
+    out = Path(out)
+    figs = an.plot(platform, out)
+    doc = json.dumps(json_ready(an.to_dict()), indent=2)
+    files = [*figs, atomic_write(out / "analysis.json", doc)]
     lines = [
         f"# Uncertainty sweep: {platform.name}",
         "",
         f"- backend: {header['backend']}; episodes: {header['episodes']}; "
         f"samples per point: {header['samples']}; seed: {header['seed']}",
         f"- uncertainty: {header['uncertainty']}",
-        f"- zones: eta = {an.eta:g}, model = {header['model']}, rotors = {header['rotors']}",
+        f"- zones: eta = {an.eta:g}, model = {an.model}, rotors = {an.criterion}",
         "",
         "## What the sweep measured",
         "",
-        f"- P(failure) inside the safe zone: {pct(an.safe_pooled)}",
-        f"- P(failure) inside the critical zone: {pct(an.critical_pooled)}",
-        f"- P(failure) at phi0 = 0 (f_e = 0, no push; not counted above): {pct(an.no_push_pooled)}",
-        f"- largest eta whose safe zone keeps P(failure) <= {100 * an.target:g} %: "
-        + (_eta_text(an.eta_max) if an.eta_max is not None else "none in [0.30, 0.90]"),
-        f"- largest eta whose safe zone keeps the 95 % upper bound of P(failure) <= "
-        f"{100 * an.target:g} %: "
-        + (
-            _eta_text(an.eta_max_confident)
-            if an.eta_max_confident is not None
-            else "none in [0.30, 0.90] (more episodes needed to show it)"
-        ),
-        "- lambda where the fitted P(failure) crosses 5 %: "
-        + (f"{an.lambda_5:.3f}" if an.lambda_5 is not None else "not found"),
-        "- lambda where it crosses 50 %: "
-        + (f"{an.lambda_50:.3f}" if an.lambda_50 is not None else "not found"),
+        *(f"- {line}" for line in an.summary_lines()),
+        "",
+        "| zone | outcome | episodes |",
+        "|---|---|---|",
+        *(f"| {z} | {o} | {n} |" for z, o, n in an.outcomes),
+        "",
     ]
-    for n in an.notes:
-        lines.append(f"- note: {n}")
-    lines += ["", "| zone | outcome | episodes |", "|---|---|---|"]
-    lines += [f"| {z} | {o} | {n} |" for z, o, n in an.outcomes]
-    lines += ["", f"![P(failure) map]({fig1.name})", ""]
-    if fig2 is not None:
-        lines += [f"![P(failure) against lambda]({fig2.name})", ""]
+    for fig, alt in zip(figs, ("P(failure) map", "P(failure) against lambda"), strict=False):
+        lines += [f"![{alt}]({fig.name})", ""]
     lines += [
         "The paper judged eta = 0.7 and lambda <= 0.5 by eye for one vehicle; these numbers are",
         "the same judgement measured under the uncertainty above. They are only as good as the",
         "uncertainty description and the backend: the static backend sees no dynamics.",
         "",
     ]
-    path = out / "report.md"
-    path.write_text("\n".join(lines))
-    return path
+    files.append(atomic_write(out / "report.md", "\n".join(lines)))
+    return files
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What :func:`run_and_report` did: the run, its analysis and the files written."""
+
+    run: SweepRun
+    analysis: SweepAnalysis
+    files: tuple[Path, ...]
+
+    def summary_lines(self) -> list[str]:
+        """The run, what it measured (:meth:`SweepAnalysis.summary_lines`) and where it is."""
+        r = self.run
+        return [
+            f"sweep: {r.ran} episodes run, {r.skipped} already done, "
+            f"{r.episodes_per_second:.1f} episodes/s ({r.scheduler})",
+            *(f"- {line}" for line in self.analysis.summary_lines()),
+            f"Wrote {r.out}/episodes/*.parquet, analysis.json, report.md and figures",
+        ]
+
+
+def run_and_report(
+    spec: SweepSpec,
+    platform: Platform,
+    uncertainty: Uncertainty,
+    backend: Backend,
+    out: str | Path,
+    *,
+    eta: float = 0.7,
+    target: float = 0.01,
+    model: str = "consistent",
+    criterion: str = "all",
+    scheduler: str = "local",
+    workers: int | None = None,
+    resume: bool = False,
+    chunk_size: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SweepReport:
+    """Run (or resume) a sweep, analyse every stored episode and write the report.
+
+    The analysis settings are checked before the sweep starts. Parameters are
+    those of :func:`~pushsafe.sweep.core.run_sweep` and :func:`analyse`.
+
+    Returns
+    -------
+    SweepReport
+    """
+    check_eta(eta)
+    check_target(target)
+    check_criterion(criterion)
+    run = run_sweep(
+        spec,
+        platform,
+        uncertainty,
+        backend,
+        out,
+        scheduler=scheduler,
+        workers=workers,
+        resume=resume,
+        chunk_size=chunk_size,
+        progress=progress,
+    )
+    table = read_episodes(run.out)
+    an = analyse(table, platform, eta=eta, target=target, model=model, criterion=criterion)
+    header = {
+        "backend": spec.backend,
+        "episodes": table.num_rows,
+        "samples": spec.samples,
+        "seed": spec.seed,
+        "uncertainty": getattr(uncertainty, "source", "?"),
+    }
+    files = write_report(an, platform, run.out, header=header)
+    return SweepReport(run, an, tuple(files))

@@ -18,11 +18,30 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["lambda_figure", "pfail_map_figure"]
 
 
-def pfail_map_figure(
-    an: SweepAnalysis, platform: Platform, path: Path, model="consistent", criterion="all"
-) -> list[Path]:
-    """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it."""
+def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) -> list[Path]:
+    """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it.
+
+    White cells were not flown (``phi0 >= beta0``, outside the model's domain);
+    the legend says so and sits below the axes, off the data.
+
+    Parameters
+    ----------
+    an
+        The analysis (its ``eta``, ``model`` and ``criterion`` give the boundaries).
+    platform
+        The nominal platform.
+    path
+        The PNG to write.
+
+    Returns
+    -------
+    list of Path
+        The file written.
+    """
+    from matplotlib.patches import Patch
+
     plt = pyplot()
+    model, criterion = an.model, an.criterion
     betas = sorted({p.beta_deg for p in an.points})
     phis = sorted({p.phi_deg for p in an.points})
     grid = np.full((len(phis), len(betas)), np.nan)
@@ -63,12 +82,30 @@ def pfail_map_figure(
         ylabel="phi0 (deg)",
         title=f"Measured P(failure), {platform.name}",
     )
-    ax.legend(fontsize=7, loc="upper left")
+    handles, labels = ax.get_legend_handles_labels()
+    if np.isnan(grid).any():
+        handles.append(Patch(facecolor="white", edgecolor="0.4"))
+        labels.append("white: not flown (phi0 >= beta0)")
+    ax.legend(
+        handles,
+        labels,
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.12),
+        ncol=2,
+        frameon=False,
+    )
     return save(fig, path)
 
 
-def lambda_figure(an: SweepAnalysis, path: Path) -> list[Path]:
-    """P(failure) against lambda in the critical zone, with the logistic fit."""
+def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
+    """P(failure) against lambda in the critical zone, with the logistic fit.
+
+    Returns
+    -------
+    list of Path
+        The file written, or none when no grid point lies in the critical zone.
+    """
     from ..sweep.analysis import wilson
 
     crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]

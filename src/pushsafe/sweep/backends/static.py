@@ -21,14 +21,30 @@ from ...statics import Allocator, equilibrium
 from ..core import Task, base_row, iter_tasks_rng
 from ..uncertainty import Sample, Uncertainty
 
-#: The static backend speaks the simulator's outcome words, so backends compare.
-SUCCESS = EpisodeOutcome.SUCCESS.value
-SATURATION = EpisodeOutcome.ROTOR_SATURATION.value
-CONTACT_LOST = EpisodeOutcome.CONTACT_LOST.value
+__all__ = ["StaticBackend", "perturbed_platform"]
+
+# The static backend speaks the simulator's outcome words, so backends compare.
+_SUCCESS = EpisodeOutcome.SUCCESS.value
+_SATURATION = EpisodeOutcome.ROTOR_SATURATION.value
+_CONTACT_LOST = EpisodeOutcome.CONTACT_LOST.value
 
 
 def perturbed_platform(platform: Platform, values: Sample) -> Platform:
-    """The platform as sampled: mass, thrust limit and CoM offset applied."""
+    """The platform as sampled: mass, thrust limit and CoM offset applied.
+
+    Parameters
+    ----------
+    platform
+        The nominal platform.
+    values
+        The sample: ``mass_scale``, ``thrust_scale``, ``com_offset_y`` and
+        ``com_offset_z`` (m; y shifts the rotors, z shortens ``b1``) are used.
+
+    Raises
+    ------
+    ValueError
+        The sampled vehicle is not a valid platform (e.g. it cannot hover).
+    """
     dy, dz = values.com_offset_y, values.com_offset_z
     rotors = tuple(Rotor(r.px, r.py - dy, r.km) for r in platform.rotors)
     return replace(
@@ -42,7 +58,13 @@ def perturbed_platform(platform: Platform, values: Sample) -> Platform:
 
 @dataclass(frozen=True)
 class StaticBackend:
-    """Outcome from the perturbed statics (see module docstring)."""
+    """Outcome from the perturbed statics (see the module docstring).
+
+    Attributes
+    ----------
+    model
+        The per-rotor model of the equilibrium (``"consistent"`` or ``"paper"``).
+    """
 
     model: str = "consistent"
     name: str = "static"
@@ -62,7 +84,7 @@ class StaticBackend:
         return cls(model=model)
 
     def options(self) -> dict:
-        """Settings stored in ``sweep.json``."""
+        """Settings stored in ``sweep.json`` (none change the rows beyond ``model``)."""
         return {"duration": None}
 
     def check(self, spec) -> None:
@@ -71,6 +93,19 @@ class StaticBackend:
     def run(
         self, platform: Platform, uncertainty: Uncertainty, tasks: Sequence[Task], seed: int
     ) -> list[dict[str, Any]]:
+        """One row per task: the sampled values, the outcome and the forces.
+
+        Parameters
+        ----------
+        platform
+            The nominal platform.
+        uncertainty
+            What is sampled per episode.
+        tasks
+            The chunk's episodes.
+        seed
+            The sweep's seed (with the task, it seeds each episode's draws).
+        """
         rows = []
         nominal_alloc = Allocator(platform)
         for task, rng, v in iter_tasks_rng(tasks, seed, uncertainty):
@@ -92,7 +127,7 @@ class StaticBackend:
                 p = None  # the sampled vehicle cannot even hover
             if p is None:
                 row.update(
-                    outcome=SATURATION,
+                    outcome=_SATURATION,
                     reason="cannot hover",
                     f_e_measured=math.nan,
                     max_thrust_share=math.inf,
@@ -100,7 +135,7 @@ class StaticBackend:
                 )
             elif not (0 < beta and 0 <= phi < beta):
                 row.update(
-                    outcome=CONTACT_LOST,
+                    outcome=_CONTACT_LOST,
                     reason="no equilibrium: phi outside [0, beta)",
                     f_e_measured=math.nan,
                     max_thrust_share=math.nan,
@@ -111,7 +146,7 @@ class StaticBackend:
                 share = float(eq.thrust.max() / p.t_max)
                 bad = [i + 1 for i, t in enumerate(eq.thrust) if t > p.t_max or t < p.t_min]
                 row.update(
-                    outcome=SUCCESS if not bad else SATURATION,
+                    outcome=_SUCCESS if not bad else _SATURATION,
                     reason="" if not bad else "rotors " + ",".join(map(str, bad)),
                     f_e_measured=float(eq.f_e),
                     max_thrust_share=share,
