@@ -1,4 +1,4 @@
-"""Helpers of the sweep library tests: a small spec and comparable rows."""
+"""Fixtures of the sweep library tests."""
 
 from __future__ import annotations
 
@@ -6,30 +6,7 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
-from pushsafe.sweep.core import SweepSpec  # noqa: E402
 from pushsafe.sweep.uncertainty import load_uncertainty  # noqa: E402
-
-
-def spec_for(paper, unc, betas=(30.0, 60.0, 90.0), phis=(0.0, 5.0, 10.0, 20.0, 30.0), samples=6):
-    """A static-backend spec on a small grid (14 points)."""
-    return SweepSpec(
-        betas_deg=tuple(betas),
-        phis_deg=tuple(phis),
-        samples=samples,
-        seed=7,
-        backend="static",
-        platform=paper.to_dict(),
-        uncertainty=unc.to_dict(),
-        options={},
-    )
-
-
-def rows(table):
-    """Rows with NaN made comparable (NaN != NaN)."""
-    return [
-        {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in r.items()}
-        for r in table.to_pylist()
-    ]
 
 
 @pytest.fixture(scope="module")

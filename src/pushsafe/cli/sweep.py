@@ -130,22 +130,15 @@ def sweep(
     prints gives the command that resumes it.
     """
     from ..sweep.analysis import run_and_report
-    from ..sweep.core import SweepInterrupted, SweepSpec, parse_range
+    from ..sweep.core import SweepInterrupted, SweepSpec
     from ..sweep.uncertainty import load_uncertainty
 
-    platform = load_platform(platform_spec)
-    unc = load_uncertainty(unc_spec)
+    platform, unc = load_platform(platform_spec), load_uncertainty(unc_spec)
     be = make_backend(backend, model=model, duration=duration, batched=batched)
-    spec = SweepSpec(
-        betas_deg=parse_range(beta_spec, "beta"),
-        phis_deg=parse_range(phi_spec, "phi"),
-        samples=samples,
-        seed=seed,
-        backend=backend,
-        platform=platform.to_dict(),
-        uncertainty=unc.to_dict(),
-        options={"model": model} | be.options(),
-    )
+    spec = SweepSpec.build(
+        betas=beta_spec, phis=phi_spec, samples=samples, seed=seed, platform=platform,
+        uncertainty=unc, backend=be, model=model,
+    )  # fmt: skip
     bar = _Bar(sys.stderr.isatty() if progress is None else progress)
     try:
         report = run_and_report(

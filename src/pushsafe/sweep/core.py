@@ -34,7 +34,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -310,6 +310,43 @@ class SweepSpec:
                 f"{points * self.samples} episodes, more than the limit of {MAX_EPISODES}",
                 param="samples",
             )
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        betas: str | Sequence[float],
+        phis: str | Sequence[float],
+        samples: int,
+        seed: int,
+        platform: Platform,
+        uncertainty: Uncertainty,
+        backend: Backend,
+        model: str = "consistent",
+    ) -> SweepSpec:
+        """The spec of a sweep of ``backend`` over a grid given as text or values.
+
+        Parameters
+        ----------
+        betas, phis
+            Grid axes, degrees: values, or text for :func:`parse_range`
+            (``"10:90:5"``, ``"10,30,60"``, ``"60"``).
+        samples, seed
+            Episodes per grid point; the seed.
+        platform, uncertainty, backend
+            Stored as dicts (the backend's :meth:`~pushsafe.sweep.backends.Backend.options`
+            with the statics ``model``), so a resume can refuse a change.
+        """
+        return cls(
+            betas_deg=tuple(parse_range(betas, "beta") if isinstance(betas, str) else betas),
+            phis_deg=tuple(parse_range(phis, "phi") if isinstance(phis, str) else phis),
+            samples=samples,
+            seed=seed,
+            backend=backend.name,
+            platform=platform.to_dict(),
+            uncertainty=uncertainty.to_dict(),
+            options={"model": model} | backend.options(),
+        )
 
     @property
     def n_points(self) -> int:

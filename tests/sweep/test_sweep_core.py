@@ -6,6 +6,8 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
+from sweepdata import rows, spec_for  # noqa: E402
+
 from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sweep.core import (
     MAX_EPISODES,
@@ -23,8 +25,6 @@ from pushsafe.sweep.uncertainty import (
     UncertaintyError,
     load_uncertainty,
 )
-
-from .conftest import rows, spec_for
 
 
 def test_rng_depends_only_on_the_task():
@@ -287,3 +287,29 @@ def test_a_plain_keyboard_interrupt_in_a_chunk_keeps_the_finished_ones(tmp_path,
     stored = read_episodes(tmp_path / "s").num_rows
     assert info.value.stored == stored == 9  # the 30 and 60 deg points, three chunks
     assert isinstance(info.value, KeyboardInterrupt)
+
+
+def test_spec_build_from_text_equals_the_spec_from_values(paper, unc):
+    backend = StaticBackend()
+    a = SweepSpec.build(
+        betas="30:90:30",
+        phis="0,5,10,20,30",
+        samples=6,
+        seed=7,
+        platform=paper,
+        uncertainty=unc,
+        backend=backend,
+    )
+    assert a.tasks() == spec_for(paper, unc).tasks()
+    assert a.backend == "static" and a.options == {"model": "consistent"} | backend.options()
+    with pytest.raises(SweepError) as info:
+        SweepSpec.build(
+            betas="90:30:10",
+            phis="0",
+            samples=1,
+            seed=0,
+            platform=paper,
+            uncertainty=unc,
+            backend=backend,
+        )
+    assert info.value.param == "beta"

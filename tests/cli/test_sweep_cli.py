@@ -14,17 +14,10 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
+from sweepdata import rows  # noqa: E402
+
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.sweep.core import read_episodes  # noqa: E402
-
-
-def rows(table):
-    """Rows with NaN made comparable (NaN != NaN)."""
-    return [
-        {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in r.items()}
-        for r in table.to_pylist()
-    ]
-
 
 SMALL = ["sweep", "--backend", "static", "--beta", "30:90:30", "--phi", "0:30:5", "--samples", "5"]
 
@@ -194,3 +187,14 @@ def test_kill_9_of_the_main_process_leaves_no_worker(tmp_path):
     while _group(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not _group(proc.pid)
+
+
+def test_progress_bar_only_when_asked_and_never_before_an_error(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main([*SMALL, "--out", str(out), "--workers", "1", "--progress"]) == 0
+    assert "episode" in capsys.readouterr().err  # the bar, forced on
+    assert main([*SMALL, "--out", str(out), "--progress"]) == 2  # already holds a sweep
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("pushsafe: error: --out")
+    assert main([*SMALL, "--out", str(tmp_path / "q"), "--workers", "1", "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""

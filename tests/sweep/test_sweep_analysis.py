@@ -6,12 +6,12 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
+from sweepdata import spec_for  # noqa: E402
+
 from pushsafe.errors import PushsafeError
 from pushsafe.sweep.analysis import analyse, run_and_report, wilson
 from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sweep.core import SweepSpec, read_episodes, run_sweep
-
-from .conftest import spec_for
 
 
 def test_analysis_counts_and_intervals(tmp_path, paper, unc):
