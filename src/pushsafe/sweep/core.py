@@ -667,6 +667,10 @@ class _LocalPool:
         self.pool.shutdown(wait=True)
 
 
+#: Loggers that speak while a Dask sweep is stopped (children have their own levels).
+_DASK_LOGGERS = ("distributed", "tornado")
+
+
 class _Dask:
     """A Dask client on a local cluster started here, or on an existing scheduler."""
 
@@ -695,12 +699,18 @@ class _Dask:
             for i, tasks in enumerate(chunks)
         }
         self.futures = list(futs)
-        for fut in self.distributed.as_completed(self.futures):
-            finished(futs[fut], fut.result())
+        # with_results: the loop thread fetches results, so Ctrl-C finds this thread
+        # waiting on a queue, not inside Dask's sync() (which logs a traceback then)
+        for fut, rows in self.distributed.as_completed(self.futures, with_results=True):
+            finished(futs[fut], rows)
 
     def abort(self) -> None:
-        # Quiet: the workers being stopped mid-task is what was asked for.
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        # Quiet from here on: workers stopped mid-task and result fetches cut off by the
+        # closing client are what was asked for, not errors to show (the loop thread may
+        # log them after close() returns, so the levels are not restored).
+        names = [n for n in logging.root.manager.loggerDict if n.split(".")[0] in _DASK_LOGGERS]
+        for name in {*names, *_DASK_LOGGERS}:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
         with contextlib.suppress(Exception):
             self.client.cancel(self.futures, force=True)
         if self.cluster is not None:
