@@ -1,0 +1,14 @@
+"""Fixtures of the sweep library tests."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("pyarrow")
+
+from pushsafe.sweep.uncertainty import load_uncertainty  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def unc():
+    return load_uncertainty()
