@@ -73,18 +73,12 @@ class ZoneSettings:
     rotors: str = "all"
 
     def __post_init__(self) -> None:
-        try:
-            check_eta(self.eta)
-        except PushsafeError as exc:
-            raise PushsafeError(str(exc), param="eta") from None
+        check_eta(self.eta)
         if self.model not in MODELS:
             raise PushsafeError(
                 f"model = {self.model!r} is unknown; allowed: {', '.join(MODELS)}", param="model"
             )
-        try:
-            check_criterion(self.rotors)
-        except PushsafeError as exc:
-            raise PushsafeError(str(exc), param="rotors") from None
+        check_criterion(self.rotors)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"eta", "model", "rotors"}``."""

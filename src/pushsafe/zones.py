@@ -127,14 +127,16 @@ _FROM_CODE = {
 def check_eta(eta: float) -> float:
     """Return ``eta`` if it lies in ``(0, 0.9]``, else raise."""
     if not (isinstance(eta, (int, float)) and 0 < eta <= 0.9):
-        raise PushsafeError(f"eta = {eta!r} is out of range; allowed (0, 0.9]")
+        raise PushsafeError(f"eta = {eta!r} is out of range; allowed (0, 0.9]", param="eta")
     return float(eta)
 
 
 def check_criterion(criterion: str) -> str:
     """Return ``criterion`` if it is one of :data:`CRITERIA`, else raise."""
     if criterion not in CRITERIA:
-        raise PushsafeError(f"rotors {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}")
+        raise PushsafeError(
+            f"rotors = {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}", param="rotors"
+        )
     return criterion
 
 
