@@ -183,7 +183,7 @@ def test_steady_state_does_not_depend_on_the_feedforward(paper, feedforward):
 
 
 def test_unknown_feedforward_is_refused():
-    with pytest.raises(ValueError, match="feedforward 'x'"):
+    with pytest.raises(ValueError, match="feedforward = 'x'"):
         InteractionController(0.1, feedforward="x")
 
 
@@ -252,19 +252,20 @@ def test_same_seed_same_numbers_other_seed_other_numbers(paper):
 
 def test_force_sensor_reads_the_contact_force(paper):
     """The tared F/T reading along n equals the contact forces MuJoCo puts on the board."""
-    from pushsafe.sim.episode import Simulation
-
-    sim = Simulation.build(paper, math.radians(80), math.radians(10))
-    ep = run_episode(paper, 80, 10, simulation=sim)
+    ep = run_episode(paper, 80, 10)
     assert ep.series.contact[-1]
-    m, d = sim.model, sim.data
+    sc = build_scene(paper, math.radians(80), math.radians(10))
+    m = sc.compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = ep.final_qpos  # the episode's end, in contact (any state shows the invariant)
+    d.act[:] = ep.series.thrust[-1]
     mujoco.mj_forward(m, d)
     empty = mujoco.MjData(m)
     empty.qpos[:] = d.qpos
     empty.qpos[1] -= 1.0  # the vehicle well away from the board
     mujoco.mj_forward(m, empty)
     assert empty.ncon == 0
-    n = np.array(sim.scene.normal)
+    n = np.array(sc.normal)
     board = m.geom("board").id
     pushed = 0.0
     for i in range(d.ncon):

@@ -19,14 +19,11 @@ pytest.importorskip("pyarrow")
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
-from pushsafe.sim.control import InteractionController  # noqa: E402
-from pushsafe.sim.episode import EpisodeConfig  # noqa: E402
+from pushsafe.sim.control import BatchInteractionController, InteractionController  # noqa: E402
+from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
+from pushsafe.sim.rollout import perturb_model  # noqa: E402
 from pushsafe.sim.scene import build_scene  # noqa: E402
-from pushsafe.sweep.backends.sim import (  # noqa: E402
-    BatchController,
-    SimBackend,
-    perturb_model,
-)
+from pushsafe.sweep.backends.sim import SimBackend  # noqa: E402
 from pushsafe.sweep.core import SweepSpec, Task, read_episodes, run_sweep  # noqa: E402
 from pushsafe.sweep.uncertainty import (  # noqa: E402
     Uncertainty,
@@ -68,16 +65,18 @@ def wide():
     """Every quantity uncertain, wider than the default (exercises every perturbation)."""
     return uncertainty_from_dict(
         {
-            "mass_scale": {"dist": "normal", "mean": 1.0, "std": 0.03},
-            "com_offset_y": {"dist": "normal", "mean": 0.0, "std": 0.01},
-            "com_offset_z": {"dist": "normal", "mean": 0.0, "std": 0.01},
+            "mass_scale": {"dist": "truncnorm", "mean": 1.0, "std": 0.03, "low": 0.9, "high": 1.1},
+            "com_offset_y": {"dist": "uniform", "low": -0.02, "high": 0.02},
+            "com_offset_z": {"dist": "uniform", "low": -0.02, "high": 0.02},
             "thrust_scale": {"dist": "uniform", "low": 0.85, "high": 1.0},
             "motor_time_constant": {"dist": "uniform", "low": 0.02, "high": 0.06},
-            "attitude_bias_deg": {"dist": "normal", "mean": 0.0, "std": 1.0},
+            "attitude_bias_deg": {"dist": "uniform", "low": -2.0, "high": 2.0},
             "attitude_noise_deg": {"dist": "fixed", "value": 0.5},
-            "surface_angle_error_deg": {"dist": "normal", "mean": 0.0, "std": 2.0},
+            "surface_angle_error_deg": {"dist": "uniform", "low": -4.0, "high": 4.0},
             "friction": {"dist": "uniform", "low": 0.6, "high": 1.5},
-            "approach_speed": {"dist": "uniform", "low": 0.05, "high": 0.5},
+            "standoff": {"dist": "uniform", "low": 0.02, "high": 0.2},
+            "drag": {"dist": "uniform", "low": 0.0, "high": 1.5},
+            "spring_damping": {"dist": "uniform", "low": 5.0, "high": 100.0},
             "gust_std": {"dist": "fixed", "value": 0.5},
         }
     )
@@ -105,7 +104,7 @@ def test_paths_agree_when_episodes_end_early(paper):
     one = SimBackend(batched=False).run(paper, weak, tasks, 2)
     many = SimBackend().run(paper, weak, tasks, 2)
     assert all(same(a, b) for a, b in zip(one, many, strict=True))
-    assert [r["outcome"] for r in one] == ["divergence", "divergence"]
+    assert [r["outcome"] for r in one] == ["divergence", "divergence"]  # a runaway fall
     assert all(r["sim_seconds"] < 2.0 for r in one)  # stopped in the approach
 
 
@@ -124,7 +123,7 @@ def test_batch_controller_equals_scalar_controller(paper):
             out.append(c)
         return out
 
-    scalar, batch = controllers(), BatchController(controllers())
+    scalar, batch = controllers(), BatchInteractionController(controllers())
     for t in np.arange(0.0, 6.0, 0.008)[::25]:
         qpos = np.zeros((3, 8))
         qpos[:, 0:3] = rng.normal(0, 0.2, (3, 3)) + [0, -1, 1]
@@ -133,7 +132,9 @@ def test_batch_controller_equals_scalar_controller(paper):
         qvel = rng.normal(0, 0.3, (3, 7))
         touch = rng.choice([0.0, 3.0], 3)
         want = [
-            c.update(float(t), qpos[i].tolist(), qvel[i].tolist(), [0] * 6 + [touch[i], 0, 0])
+            c.update(
+                float(t), qpos[i].tolist(), qvel[i].tolist(), [0] * 6 + [touch[i], 0, 0, 0, 0, 0]
+            )
             for i, c in enumerate(scalar)
         ]
         got = batch.update(float(t), qpos, qvel, touch)
@@ -148,7 +149,7 @@ def test_perturbations_reach_the_model(paper, wide):
     plan = plans[0]
     v = plan.values
     base = next(iter(scenes.values())).compile()
-    m = perturb_model(base, plan, paper)
+    m = perturb_model(base, plan)
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
     crane = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "crane")
     tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "tip")
@@ -159,11 +160,15 @@ def test_perturbations_reach_the_model(paper, wide):
     assert m.geom_friction[tip, 0] == v.friction
     beta = math.radians(60.0 + v.surface_angle_error_deg)
     assert np.allclose(m.body_quat[crane], [math.cos(beta / 2), -math.sin(beta / 2), 0, 0])
-    # approach: on the normal, at the sampled speed, reaching the stand-off at the switch
+    spring = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "spring")
+    assert m.dof_damping[m.jnt_dofadr[spring]] == v.spring_damping
+    assert np.allclose(m.dof_damping[m.body_dofadr[body] : m.body_dofadr[body] + 3], v.drag)
+    # the stand-off: the controller's target is the sampled gap in front of the board
     n = np.array(plan.scene.normal)
-    assert np.allclose(plan.velocity, v.approach_speed * n)
-    behind = np.array(plan.scene.standoff_position) - plan.start
-    assert behind @ n == pytest.approx(v.approach_speed * plan.config.t_switch, abs=0.005)
+    assert plan.scene.standoff == v.standoff
+    nominal = build_scene(paper, math.radians(60.0), math.radians(10.0))
+    shift = np.array(nominal.standoff_position) - np.array(plan.scene.standoff_position)
+    assert shift @ n == pytest.approx(v.standoff - nominal.standoff)
     # gusts: along y only by default, piecewise constant over 0.5 s, of the sampled size
     assert (plan.gust[:, 0] == 0).all() and 0 < np.std(plan.gust[:, 1]) < 3 * v.gust_std
     assert len(np.unique(plan.gust[:, 1])) == pytest.approx(plan.config.duration / 0.5, abs=2)
@@ -173,6 +178,18 @@ def test_perturbations_reach_the_model(paper, wide):
     # draws are fixed per task: planning again gives the same episode
     again = be.plans(paper, wide, [Task(60.0, 10.0, 3)], 5)[0][0]
     assert np.array_equal(again.gust, plan.gust) and np.array_equal(again.att_x, plan.att_x)
+
+
+def test_empty_uncertainty_sweep_episode_is_simulate(paper):
+    """Sample 0 of a sweep with nothing uncertain is `pushsafe simulate` at the same seed."""
+    for b, f in ((90.0, 10.0), (60.0, 15.0)):
+        for batched in (True, False):
+            row = SimBackend(batched=batched).run(paper, Uncertainty(), [Task(b, f, 0)], 3)[0]
+            ep = run_episode(paper, b, f, seed=3)
+            assert row["outcome"] == ep.outcome.value
+            assert row["f_e_measured"] == ep.f_e_measured
+            assert row["roll_measured_deg"] == ep.roll_measured_deg
+            assert row["impact_speed_m_s"] == ep.details["impact_speed_m_s"]
 
 
 def test_nominal_pushes_succeed_in_the_safe_zone_and_saturate_beyond(paper):

@@ -28,8 +28,12 @@ roll than the free vehicle, which the free-flight gain leaves lightly damped.
 The wrench is turned into rotor commands by the platform's allocation
 (:class:`Mixer`); the engine clips every command to ``[T_min, T_max]``.
 
-Everything in the control step is plain float arithmetic: a NumPy call on a
-3-vector costs more than the whole law (see ``NOTES.md``).
+The law is written once (:func:`interaction_law`) over a small namespace of
+operations: :class:`InteractionController` runs it on plain floats (a NumPy
+call on a 3-vector costs more than the whole law, see ``NOTES.md``) and
+:class:`BatchInteractionController` on arrays of episodes, with the same
+floating-point operations in the same order, so the two agree bit for bit
+(``tests/test_sweep_sim.py`` checks it).
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import PushsafeError
+from ..geometry import rotation_entries
 from ..platform import Platform
 from ..statics import Allocator, contact_force, roll_torque
 from .scene import SENSOR_TOUCH_TIP, Scene
@@ -143,6 +148,239 @@ def smoothstep(u: float) -> float:
     return u * u * (3.0 - 2.0 * u)
 
 
+@dataclass(frozen=True)
+class InteractionGains:
+    """The numbers the interaction law uses, computed from the scene and the platform.
+
+    Attributes
+    ----------
+    kr, kw : tuple of float
+        Attitude stiffness (N*m/rad) and rate gains (N*m*s/rad), roll, pitch, yaw.
+    kw_contact : float
+        Roll-rate gain in contact, N*m*s/rad.
+    ki : float
+        Roll integral gain, N*m/(rad*s).
+    i_max : float
+        Largest roll integral, rad*s.
+    mass, weight : float
+        Nominal mass of vehicle, link and tip, kg, and its weight, N.
+    kx, kv : float
+        Position and velocity gains, N/m and N*s/m.
+    c_y : float
+        CoM offset of vehicle plus link along body ``y``, m (roll feed-forward).
+    dt : float
+        Control period, s.
+    target : tuple of float
+        Stand-off point, m (world).
+    blend_rate : float
+        Share of the way the contact blend moves per control step.
+    """
+
+    kr: tuple[float, float, float]
+    kw: tuple[float, float, float]
+    kw_contact: float
+    ki: float
+    i_max: float
+    mass: float
+    weight: float
+    kx: float
+    kv: float
+    c_y: float
+    dt: float
+    target: tuple[float, float, float]
+    blend_rate: float
+
+    @classmethod
+    def from_scene(
+        cls, scene: Scene, platform: Platform, control_dt: float, gains: Gains
+    ) -> InteractionGains:
+        """Gains from bandwidths (:class:`Gains`) and the scene's inertia and mass."""
+        g = gains
+        jx, jy, jz = scene.system_inertia
+        w, z = g.attitude_bandwidth, g.attitude_damping
+        wz = w * g.yaw_factor
+        kr = (jx * w * w, jy * w * w, jz * wz * wz)
+        kw = (2 * z * w * jx, 2 * z * w * jy, 2 * z * wz * jz)
+        # in contact the body pivots about the tip: same stiffness, but the
+        # roll-rate gain is raised to damp that (much heavier) pendulum
+        kw_contact = max(kw[0], 2 * g.contact_damping * math.sqrt(kr[0] * scene.pivot_inertia))
+        ki = kr[0] * g.roll_integral
+        mass = platform.mass + platform.m_e + (scene.tip_mass if platform.m_e <= 0 else 0.0)
+        weight = mass * platform.g
+        wp = g.position_bandwidth
+        return cls(
+            kr=kr,
+            kw=kw,
+            kw_contact=kw_contact,
+            ki=ki,
+            i_max=g.integral_limit * weight / ki,
+            mass=mass,
+            weight=weight,
+            kx=mass * wp * wp,
+            kv=2 * g.position_damping * wp * mass,
+            c_y=scene.system_com[1],
+            dt=control_dt,
+            target=tuple(scene.standoff_position),
+            blend_rate=min(1.0, control_dt / g.contact_blend),
+        )
+
+
+#: Points of the feed-forward table along the roll ramp.
+FEEDFORWARD_POINTS = 400
+
+
+@dataclass(frozen=True)
+class FeedforwardTable:
+    """Total thrust and in-contact roll torque along the ramp, from the statics.
+
+    Built once at the switch on :data:`FEEDFORWARD_POINTS` intervals of roll
+    from ``phi_lo`` to ``phi_ref`` and linearly interpolated in the loop.
+    """
+
+    phi_lo: float
+    phi_step: float
+    thrust: tuple[float, ...]
+    torque: tuple[float, ...]
+
+    @classmethod
+    def build(
+        cls,
+        platform: Platform,
+        beta0: float,
+        phi_lo: float,
+        phi_ref: float,
+        *,
+        c_y: float,
+        feedforward: str,
+    ) -> FeedforwardTable:
+        n = FEEDFORWARD_POINTS
+        phis = np.linspace(phi_lo, phi_ref, n + 1)
+        _, t_sum = contact_force(platform, beta0, phis)
+        if feedforward == "none":  # keep the free-flight feed-forward in contact
+            tau = c_y * t_sum
+        else:
+            k = 2.0 if feedforward == "paper" else 1.0
+            tau = k * roll_torque(platform, beta0, phis)
+        return cls(
+            phi_lo,
+            (phi_ref - phi_lo) / n,
+            tuple(float(v) for v in t_sum),
+            tuple(float(v) for v in tau),
+        )
+
+    def lookup(self, phi: float) -> tuple[float, float]:
+        """``(T_sum, tau)`` at roll ``phi`` (rad), clamped to the table."""
+        tg, qg = self.thrust, self.torque
+        if self.phi_step == 0.0:
+            return tg[-1], qg[-1]
+        u = (phi - self.phi_lo) / self.phi_step
+        i = int(u)
+        if i >= FEEDFORWARD_POINTS:
+            return tg[-1], qg[-1]
+        if i < 0:
+            return tg[0], qg[0]
+        f = u - i
+        return tg[i] * (1.0 - f) + tg[i + 1] * f, qg[i] * (1.0 - f) + qg[i + 1] * f
+
+
+class _Scalar:
+    """The law's operations on floats."""
+
+    sqrt = staticmethod(math.sqrt)
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
+
+    @staticmethod
+    def where(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return lo if x < lo else (hi if x > hi else x)
+
+
+class _Array:
+    """The law's operations on arrays (trigonometry per element with :mod:`math`)."""
+
+    sqrt = staticmethod(np.sqrt)
+    where = staticmethod(np.where)
+    clip = staticmethod(np.clip)
+
+    @staticmethod
+    def cos(v):
+        return np.array([math.cos(x) for x in v.tolist()])
+
+    @staticmethod
+    def sin(v):
+        return np.array([math.sin(x) for x in v.tolist()])
+
+
+def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
+    """One step of the interaction law: body wrench ``(T, M_x, M_y, M_z)``.
+
+    Written once for floats (:class:`InteractionController`) and arrays
+    (:class:`BatchInteractionController`); ``ops`` supplies the few operations
+    that differ, ``c`` the gains and the state (``integral``, ``blend``), and
+    its methods ``start_ramp(r12, r22)`` (the roll at the switch),
+    ``reference_roll(t)`` and ``lookup(phi)``. ``t`` is one time for every
+    episode (a batch shares its clock and its switch time).
+    """
+    g = c.g
+    x, y, zz = pos
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_entries(*quat)
+    if t < c.t_switch:
+        tx, ty, tz = g.target
+        fx = -g.kx * (x - tx) - g.kv * vel[0]
+        fy = -g.kx * (y - ty) - g.kv * vel[1]
+        fz = -g.kx * (zz - tz) - g.kv * vel[2] + g.weight
+        fn = ops.sqrt(fx * fx + fy * fy + fz * fz)
+        b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
+        # b2 = b3 x b1c with b1c = (1, 0, 0)
+        b2x, b2y, b2z = 0.0, b3z, -b3y
+        nb = ops.sqrt(b2y * b2y + b2z * b2z)
+        b2y, b2z = b2y / nb, b2z / nb
+        # b1 = b2 x b3
+        b1x = b2y * b3z - b2z * b3y
+        b1y = b2z * b3x - b2x * b3z
+        b1z = b2x * b3y - b2y * b3x
+        d = ((b1x, b2x, b3x), (b1y, b2y, b3y), (b1z, b2z, b3z))
+        thrust = fx * r02 + fy * r12 + fz * r22
+        tau_contact = 0.0
+        attitude = False
+    else:
+        c.start_ramp(r12, r22)
+        phi = c.reference_roll(t)
+        co, si = ops.cos(phi), ops.sin(phi)
+        d = ((1.0, 0.0, 0.0), (0.0, co, si), (0.0, -si, co))
+        thrust, tau_contact = c.lookup(phi)
+        touching = ops.where(touch > 0.0, 1.0, 0.0)
+        c.blend = c.blend + (touching - c.blend) * g.blend_rate
+        attitude = True
+
+    # E = Rd^T R ; e_R = 0.5 vee(E - E^T)
+    rr = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+
+    def e(i: int, j: int):
+        return d[0][i] * rr[0][j] + d[1][i] * rr[1][j] + d[2][i] * rr[2][j]
+
+    ex = 0.5 * (e(2, 1) - e(1, 2))
+    ey = 0.5 * (e(0, 2) - e(2, 0))
+    ez = 0.5 * (e(1, 0) - e(0, 1))
+    c.integral = ops.clip(c.integral + ex * g.dt, -g.i_max, g.i_max)
+    kr, kw = g.kr, g.kw
+    if attitude:
+        b = c.blend
+        ff = ops.where(b > 0.0, (1.0 - b) * g.c_y * thrust + b * tau_contact, g.c_y * thrust)
+        kwx = ops.where(b > 0.0, kw[0] + b * (g.kw_contact - kw[0]), kw[0])
+    else:
+        ff = g.c_y * thrust
+        kwx = kw[0]
+    mx = -kr[0] * ex - kwx * omega[0] - g.ki * c.integral + ff
+    my = -kr[1] * ey - kw[1] * omega[1]
+    mz = -kr[2] * ez - kw[2] * omega[2]
+    return thrust, mx, my, mz
+
+
 class InteractionController:
     """The paper's interaction control: position control to a stand-off, then attitude control.
 
@@ -175,7 +413,8 @@ class InteractionController:
     ) -> None:
         if feedforward not in self.FEEDFORWARDS:
             raise PushsafeError(
-                f"feedforward {feedforward!r} is unknown; allowed: {', '.join(self.FEEDFORWARDS)}"
+                f"feedforward = {feedforward!r}: unknown; allowed: {', '.join(self.FEEDFORWARDS)}",
+                param="feedforward",
             )
         self.feedforward = feedforward
         self.phi_ref = float(phi_ref)
@@ -183,145 +422,180 @@ class InteractionController:
         self.t_ramp = float(t_ramp)
         self.gains = gains
 
-    # -- setup ------------------------------------------------------------
     def reset(self, scene: Scene, platform: Platform, control_dt: float) -> None:
-        g = self.gains
-        jx, jy, jz = scene.system_inertia
-        w, z = g.attitude_bandwidth, g.attitude_damping
-        wz = w * g.yaw_factor
-        self.kr = (jx * w * w, jy * w * w, jz * wz * wz)
-        self.kw = (2 * z * w * jx, 2 * z * w * jy, 2 * z * wz * jz)
-        # in contact the body pivots about the tip: same stiffness, but the
-        # roll-rate gain is raised to damp that (much heavier) pendulum
-        self.kw_contact = max(
-            self.kw[0], 2 * g.contact_damping * math.sqrt(self.kr[0] * scene.pivot_inertia)
-        )
-        self.ki = self.kr[0] * g.roll_integral
-        self.mass = platform.mass + platform.m_e + (scene.tip_mass if platform.m_e <= 0 else 0.0)
-        self.weight = self.mass * platform.g
-        self.i_max = g.integral_limit * self.weight / self.ki
-        wp = g.position_bandwidth
-        self.kx = self.mass * wp * wp
-        self.kv = 2 * g.position_damping * wp * self.mass
-        self.c_y = scene.system_com[1]
-        self.dt = control_dt
-        self.target = scene.standoff_position
+        self.g = InteractionGains.from_scene(scene, platform, control_dt, self.gains)
         self.mix = Mixer(platform)
         self.beta0 = scene.beta0
+        self._platform = platform
         self.integral = 0.0
         self.blend = 0.0
-        self._blend_rate = min(1.0, control_dt / g.contact_blend)
         self.phi_start: float | None = None
-        # Feed-forwards along the ramp from the statics, vectorised once at the
-        # switch on a fine grid of phi and interpolated in the loop.
-        self._n_grid = 400
-        self._platform = platform
+        self.table: FeedforwardTable | None = None
         #: Phase log: ``"position"`` or ``"attitude"``.
         self.phase = "position"
 
-    def _grids(self, phi0: float) -> None:
-        phis = np.linspace(phi0, self.phi_ref, self._n_grid + 1)
-        _, t_sum = contact_force(self._platform, self.beta0, phis)
-        if self.feedforward == "none":  # keep the free-flight feed-forward in contact
-            tau = self.c_y * t_sum
-        else:
-            k = 2.0 if self.feedforward == "paper" else 1.0
-            tau = k * roll_torque(self._platform, self.beta0, phis)
-        self._phi_lo = phi0
-        self._phi_step = (self.phi_ref - phi0) / self._n_grid
-        self._t_grid = [float(v) for v in t_sum]
-        self._tau_grid = [float(v) for v in tau]
+    def start_ramp(self, r12: float, r22: float) -> None:
+        """At the first attitude step: the ramp starts from the roll now, kept in [0, phi_ref]."""
+        if self.phi_start is None:
+            self.phase = "attitude"
+            self.phi_start = min(max(math.atan2(r12, r22), 0.0), self.phi_ref)
+            self.table = FeedforwardTable.build(
+                self._platform,
+                self.beta0,
+                self.phi_start,
+                self.phi_ref,
+                c_y=self.g.c_y,
+                feedforward=self.feedforward,
+            )
 
-    def _lookup(self, phi: float) -> tuple[float, float]:
-        tg, qg = self._t_grid, self._tau_grid
-        if self._phi_step == 0.0:
-            return tg[-1], qg[-1]
-        u = (phi - self._phi_lo) / self._phi_step
-        i = int(u)
-        if i >= self._n_grid:
-            return tg[-1], qg[-1]
-        if i < 0:
-            return tg[0], qg[0]
-        f = u - i
-        return tg[i] * (1.0 - f) + tg[i + 1] * f, qg[i] * (1.0 - f) + qg[i + 1] * f
+    def lookup(self, phi: float) -> tuple[float, float]:
+        return self.table.lookup(phi)
 
     def reference_roll(self, t: float) -> float:
         """Roll reference at time ``t``, rad (0 before the switch: hover)."""
         if t < self.t_switch or self.phi_start is None:
             return 0.0
-        s = smoothstep((t - self.t_switch) / self.t_ramp) if self.t_ramp > 0 else 1.0
-        return self.phi_start + (self.phi_ref - self.phi_start) * s
+        u = _Scalar.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
+        return self.phi_start + (self.phi_ref - self.phi_start) * (u * u * (3.0 - 2.0 * u))
 
-    # -- control step -------------------------------------------------------
     def update(
         self, t: float, qpos: list[float], qvel: list[float], sensors: list[float]
     ) -> list[float]:
-        x, y, zz, qw, qx, qy, qz = qpos[0], qpos[1], qpos[2], qpos[3], qpos[4], qpos[5], qpos[6]
-        # rotation matrix (body to world)
-        r00 = 1 - 2 * (qy * qy + qz * qz)
-        r01 = 2 * (qx * qy - qw * qz)
-        r02 = 2 * (qx * qz + qw * qy)
-        r10 = 2 * (qx * qy + qw * qz)
-        r11 = 1 - 2 * (qx * qx + qz * qz)
-        r12 = 2 * (qy * qz - qw * qx)
-        r20 = 2 * (qx * qz - qw * qy)
-        r21 = 2 * (qy * qz + qw * qx)
-        r22 = 1 - 2 * (qx * qx + qy * qy)
+        w = interaction_law(
+            _Scalar,
+            self,
+            t,
+            qpos[0:3],
+            qpos[3:7],
+            qvel[0:3],
+            qvel[3:6],
+            sensors[SENSOR_TOUCH_TIP],
+        )
+        return self.mix(*w)
 
+
+class BatchInteractionController:
+    """:class:`InteractionController` over arrays of episodes, by the same :func:`interaction_law`.
+
+    Built from scalar controllers already ``reset``; holds their gains and
+    state as arrays of shape ``(N,)``. Every episode of a batch must share
+    ``t_switch`` (one clock).
+    """
+
+    def __init__(self, controllers) -> None:
+        c = list(controllers)
+        self.scalar = c
+        self.n = len(c)
+        ts = {x.t_switch for x in c}
+        if len(ts) != 1:
+            raise PushsafeError("a batch needs one switch time", param="t_switch")
+        self.t_switch = c[0].t_switch
+
+        def arr(f):
+            return np.array([f(x.g) for x in c], float)
+
+        G = InteractionGains
+        self.g = G(
+            kr=tuple(arr(lambda g, i=i: g.kr[i]) for i in range(3)),
+            kw=tuple(arr(lambda g, i=i: g.kw[i]) for i in range(3)),
+            target=tuple(arr(lambda g, i=i: g.target[i]) for i in range(3)),
+            **{
+                k: arr(lambda g, k=k: getattr(g, k))
+                for k in (
+                    "kw_contact",
+                    "ki",
+                    "i_max",
+                    "mass",
+                    "weight",
+                    "kx",
+                    "kv",
+                    "c_y",
+                    "dt",
+                    "blend_rate",
+                )
+            },
+        )
+        self.t_ramp = np.array([x.t_ramp for x in c], float)
+        self.phi_ref = np.array([x.phi_ref for x in c], float)
+        self.integral = np.array([x.integral for x in c], float)
+        self.blend = np.array([x.blend for x in c], float)
+        self.phi_start = np.array([math.nan if x.phi_start is None else x.phi_start for x in c])
+        ng = FEEDFORWARD_POINTS
+        self.t_grid = np.zeros((self.n, ng + 1))
+        self.tau_grid = np.zeros((self.n, ng + 1))
+        self.phi_lo = np.zeros(self.n)
+        self.phi_step = np.zeros(self.n)
+        for i, x in enumerate(c):
+            if x.phi_start is not None:
+                self._take(i)
+        mix = c[0].mix
+        self.has_yaw = mix.has_yaw
+        self.cols = [np.array(col, float) for col in mix._cols]
+        self.active: np.ndarray | None = None
+
+    def _take(self, i: int) -> None:
+        tb = self.scalar[i].table
+        self.t_grid[i] = tb.thrust
+        self.tau_grid[i] = tb.torque
+        self.phi_lo[i] = tb.phi_lo
+        self.phi_step[i] = tb.phi_step
+
+    def start_ramp(self, r12, r22) -> None:
+        new = np.isnan(self.phi_start)
+        if self.active is not None:
+            new &= self.active
+        for i in np.flatnonzero(new):
+            sc = self.scalar[i]
+            sc.start_ramp(float(r12[i]), float(r22[i]))
+            self.phi_start[i] = sc.phi_start
+            self._take(i)
+
+    def reference_roll(self, t: float) -> np.ndarray:
+        u = np.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
+        r = self.phi_start + (self.phi_ref - self.phi_start) * (u * u * (3.0 - 2.0 * u))
+        return np.where((t < self.t_switch) | np.isnan(self.phi_start), 0.0, r)
+
+    def lookup(self, phi: np.ndarray):
+        tg, qg = self.t_grid, self.tau_grid
+        step = self.phi_step
+        safe = np.where(step == 0.0, 1.0, step)
+        u = (phi - self.phi_lo) / safe
+        i = np.trunc(u)
+        f = u - i
+        i = i.astype(np.int64)
+        ng = FEEDFORWARD_POINTS
+        last = (step == 0.0) | (i >= ng)
+        first = (~last) & (i < 0)
+        ii = np.clip(i, 0, ng - 1)
+        rows = np.arange(self.n)
+        th = tg[rows, ii] * (1.0 - f) + tg[rows, ii + 1] * f
+        qh = qg[rows, ii] * (1.0 - f) + qg[rows, ii + 1] * f
+        th = np.where(last, tg[:, -1], np.where(first, tg[:, 0], th))
+        qh = np.where(last, qg[:, -1], np.where(first, qg[:, 0], qh))
+        return th, qh
+
+    def update(self, t: float, qpos, qvel, touch, active=None) -> np.ndarray:
+        """Rotor commands ``(N, n)`` from ``qpos (N, 7+)``, ``qvel (N, 6+)``, tip touch ``(N,)``.
+
+        Rows not ``active`` (finished episodes, whose state may be non-finite)
+        never start their ramp; their commands are not used.
+        """
+        self.active = active
+        with np.errstate(all="ignore"):
+            th, mx, my, mz = interaction_law(
+                _Array,
+                self,
+                t,
+                qpos[:, 0:3].T,
+                qpos[:, 3:7].T,
+                qvel[:, 0:3].T,
+                qvel[:, 3:6].T,
+                touch,
+            )
+        c0, c1, c2 = self.cols[0], self.cols[1], self.cols[2]
         if t < self.t_switch:
-            tx, ty, tz = self.target
-            fx = -self.kx * (x - tx) - self.kv * qvel[0]
-            fy = -self.kx * (y - ty) - self.kv * qvel[1]
-            fz = -self.kx * (zz - tz) - self.kv * qvel[2] + self.weight
-            fn = math.sqrt(fx * fx + fy * fy + fz * fz)
-            b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
-            # b2 = b3 x b1c with b1c = (1, 0, 0)
-            b2x, b2y, b2z = 0.0, b3z, -b3y
-            nb = math.sqrt(b2y * b2y + b2z * b2z)
-            b2y, b2z = b2y / nb, b2z / nb
-            # b1 = b2 x b3
-            b1x = b2y * b3z - b2z * b3y
-            b1y = b2z * b3x - b2x * b3z
-            b1z = b2x * b3y - b2y * b3x
-            d = ((b1x, b2x, b3x), (b1y, b2y, b3y), (b1z, b2z, b3z))
-            thrust = fx * r02 + fy * r12 + fz * r22
-            tau_contact = 0.0
-        else:
-            self.phase = "attitude"
-            if self.phi_start is None:
-                # the ramp starts from the roll at the switch, kept in [0, phi_ref]
-                self.phi_start = min(max(math.atan2(r12, r22), 0.0), self.phi_ref)
-                self._grids(self.phi_start)
-            phi = self.reference_roll(t)
-            c, s = math.cos(phi), math.sin(phi)
-            d = ((1.0, 0.0, 0.0), (0.0, c, s), (0.0, -s, c))
-            thrust, tau_contact = self._lookup(phi)
-            touching = 1.0 if sensors[SENSOR_TOUCH_TIP] > 0.0 else 0.0
-            self.blend += (touching - self.blend) * self._blend_rate
-
-        # E = Rd^T R ; e_R = 0.5 vee(E - E^T)
-        rr = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-
-        def e(i: int, j: int) -> float:
-            return d[0][i] * rr[0][j] + d[1][i] * rr[1][j] + d[2][i] * rr[2][j]
-
-        ex = 0.5 * (e(2, 1) - e(1, 2))
-        ey = 0.5 * (e(0, 2) - e(2, 0))
-        ez = 0.5 * (e(1, 0) - e(0, 1))
-        self.integral += ex * self.dt
-        if self.integral > self.i_max:
-            self.integral = self.i_max
-        elif self.integral < -self.i_max:
-            self.integral = -self.i_max
-        kr, kw = self.kr, self.kw
-        b = self.blend
-        if b > 0.0:
-            ff = (1.0 - b) * self.c_y * thrust + b * tau_contact
-            kwx = kw[0] + b * (self.kw_contact - kw[0])
-        else:
-            ff = self.c_y * thrust
-            kwx = kw[0]
-        mx = -kr[0] * ex - kwx * qvel[3] - self.ki * self.integral + ff
-        my = -kr[1] * ey - kw[1] * qvel[4]
-        mz = -kr[2] * ez - kw[2] * qvel[5]
-        return self.mix(thrust, mx, my, mz)
+            th = np.broadcast_to(th, (self.n,))
+        out = th[:, None] * c0 + mx[:, None] * c1 + my[:, None] * c2
+        if self.has_yaw:
+            out = out + mz[:, None] * self.cols[3]
+        return out

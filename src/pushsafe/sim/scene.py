@@ -24,9 +24,10 @@ What the scene holds (every choice the paper leaves open is documented here):
   mass) placed so that the link CoM is at ``b2`` from the joint.
 * ``tip``: the end effector, a cylinder of radius :data:`TIP_RADIUS` whose
   axis is the body ``x`` axis (perpendicular to the push plane), on a slide
-  joint along the link (the spring behind the tip: :data:`TIP_STIFFNESS`,
-  :data:`TIP_DAMPING`). Its front is at ``platform.tip_distance`` from the
-  joint with the spring relaxed. Friction :data:`FRICTION` (sandpaper).
+  joint along the link (the spring behind the tip, :class:`ScenePhysics`).
+  Its front is at ``platform.tip_distance`` from the joint with the spring
+  relaxed. Contact and friction: :class:`ScenePhysics` (every physical
+  number of the scene is there, each with its reason).
 * ``crane`` (fixed to the world) holding ``board`` through a 6-axis
   force/torque sensor (sensors ``ft_force``, ``ft_torque`` at site ``ft``,
   board frame: local ``z`` along ``n``). The board is a box tilted by
@@ -40,7 +41,7 @@ What the scene holds (every choice the paper leaves open is documented here):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -48,25 +49,110 @@ from ..platform import Platform
 
 #: Where the tip touches the board (world frame), m.
 CONTACT_POINT = (0.0, 0.0, 2.0)
-#: End-effector cylinder radius and half length, m.
+#: End-effector cylinder radius and half length, m (the paper's cylindrical tip).
 TIP_RADIUS = 0.02
 TIP_HALF_LENGTH = 0.05
 #: Mass of the sprung tip, kg (taken out of the link's mass ``m_e``).
 TIP_MASS = 0.02
-#: Spring behind the tip along the link axis, N/m, and its damping, N*s/m.
-TIP_STIFFNESS = 1500.0
-TIP_DAMPING = 20.0
 #: Travel of the spring either way, m.
 TIP_TRAVEL = 0.04
-#: Sliding, torsional and rolling friction of tip and board (sandpaper).
-FRICTION = (1.2, 0.005, 0.0001)
-#: Physics time step, s.
-TIMESTEP = 0.002
 #: Layout of ``MjData.sensordata``: F/T force (3, N) and torque (3, N*m) in the
 #: board frame, then the touch sensors of tip, link and frame (N).
 SENSOR_FT, SENSOR_TOUCH_TIP, SENSOR_TOUCH_LINK, SENSOR_TOUCH_FRAME = 0, 6, 7, 8
-#: Board half sizes (along x, along the surface, thickness), m.
-BOARD_HALF = (0.5, 0.6, 0.012)
+#: Then the tip cylinder's centre in the board frame (3, m; ``z`` along the normal).
+SENSOR_TIP_ON_BOARD = 9
+#: Default gap between tip and board at the stand-off point, m (see :class:`ScenePhysics`).
+STANDOFF = 0.05
+#: Height of the F/T sensor mount (the crane) in front of the board's front face, m.
+CRANE_GAP = 0.06
+
+
+@dataclass(frozen=True)
+class ScenePhysics:
+    """Every physical number of the scene, with the reason it has its value.
+
+    Attributes
+    ----------
+    timestep : float
+        Physics step, s. 1 ms: the stiff contact below needs ``solref``'s time
+        constant at least two steps (MuJoCo's stability rule), and the tip's
+        impact lasts a few milliseconds.
+    contact_timeconst, contact_dampratio : float
+        ``solref`` of the tip-board contact: time constant, s, and damping
+        ratio. Wood and the hard tip are far stiffer (``1e5``-``1e6`` N/m) than
+        the 1.5 kN/m spring behind the tip, so the contact must be the stiff,
+        dissipative element and the spring the compliant one, as the paper's
+        design intends: 2 ms (two steps, the stiffest MuJoCo resolves here),
+        critically damped. Measured (``tests/test_contact.py``): about 1 mm
+        penetration at impact and a restitution set by the spring's damping.
+        MuJoCo's default (20 ms) is as soft as the spring and returned 75-83 %
+        of the impact speed whatever the spring damping.
+    contact_solimp : tuple of float
+        ``solimp`` (``dmin, dmax, width``): 0.95-0.99 impedance within 1 mm, a
+        hard contact.
+    friction : float
+        Sliding friction of sandpaper on wood (dry sandpaper on wood is about
+        0.8-1.5; the sweep samples it). ``condim = 3``: sliding friction only,
+        which is all the contact model uses; the tip's two contact points along
+        the cylinder resist twisting by themselves.
+    noslip_iterations : int
+        Post-solver friction iterations: MuJoCo's soft friction creeps under a
+        steady tangential load (mm/s); with these the tip only slips where the
+        friction cone is exceeded. The same in every episode.
+    tip_stiffness : float
+        Spring behind the tip, N/m (a compliant tip as in the paper's design).
+    tip_damping : float
+        Damping of that spring, N*s/m. The paper gives none: a coil spring in a
+        sliding guide with a sandpaper pad. 35 N*s/m is a damping ratio of about
+        0.3 for the 2.3 kg vehicle on the spring (``c / (2 sqrt(k m))``), a
+        lightly damped guide; more damping means a less elastic impact (the
+        test measures it).
+    drag : float
+        Linear drag on the vehicle's translation, N*s/m (world frame). Rotor
+        drag of a multirotor is close to linear in the airspeed with a
+        mass-normalised coefficient of 0.2-0.5 1/s (Faessler, Franchi and
+        Scaramuzza, RA-L 2018, identified about 0.3-0.4 1/s on a 0.8 kg
+        quadrotor); 0.3 1/s times 2.3 kg is 0.7 N*s/m.
+    board_half : tuple of float
+        Board half sizes (along the contact line, along the surface,
+        thickness), m: 2 m by 3 m, far larger than any drift that still counts
+        as a push; a tip leaving it is its own outcome (``tip off board``).
+    """
+
+    timestep: float = 0.001
+    contact_timeconst: float = 0.002
+    contact_dampratio: float = 1.0
+    contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    friction: float = 1.2
+    noslip_iterations: int = 10
+    tip_stiffness: float = 1500.0
+    tip_damping: float = 35.0
+    drag: float = 0.7
+    board_half: tuple[float, float, float] = (1.0, 1.5, 0.012)
+
+
+#: The default physics.
+PHYSICS = ScenePhysics()
+#: Physics time step, s (the default's).
+TIMESTEP = PHYSICS.timestep
+#: Board half sizes of the default scene, m.
+BOARD_HALF = PHYSICS.board_half
+#: The defaults of the spring behind the tip, N/m and N*s/m.
+TIP_STIFFNESS = PHYSICS.tip_stiffness
+TIP_DAMPING = PHYSICS.tip_damping
+
+
+def crane_pose(contact_point, beta0: float, board_half=BOARD_HALF):
+    """Position (world, m) and MJCF quaternion of the crane holding a board tilted by ``beta0``.
+
+    The board's front face passes through ``contact_point``; the crane (the
+    F/T sensor's mount) sits :data:`CRANE_GAP` behind the board. The one place
+    this offset is written (the sweep turns the board with it).
+    """
+    n = (0.0, math.sin(beta0), math.cos(beta0))
+    off = 2 * board_half[2] + CRANE_GAP
+    pos = tuple(contact_point[i] + off * n[i] for i in range(3))
+    return pos, (math.cos(-beta0 / 2), math.sin(-beta0 / 2), 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -120,13 +206,45 @@ class Scene:
     pivot_inertia: float
 
     standoff_position: tuple[float, float, float]
+    physics: ScenePhysics = PHYSICS
 
     def compile(self):
-        """The compiled ``mujoco.MjModel``."""
-        from ..errors import require
+        """The compiled ``mujoco.MjModel`` (drag set on the vehicle's translation).
+
+        Raises
+        ------
+        PushsafeError
+            One line, if MuJoCo refuses the model.
+        """
+        from ..errors import PushsafeError, require
 
         mujoco = require("mujoco", "sim")
-        return mujoco.MjModel.from_xml_string(self.xml)
+        try:
+            m = mujoco.MjModel.from_xml_string(self.xml)
+        except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError or its own
+            msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise PushsafeError(f"platform: MuJoCo refuses the scene ({msg})") from None
+        set_drag(m, self.physics.drag)
+        return m
+
+    def with_standoff(self, standoff: float) -> Scene:
+        """The same scene with another stand-off gap, m (the compiled model does not change)."""
+        d = standoff - self.standoff
+        pos = tuple(self.standoff_position[i] - d * self.normal[i] for i in range(3))
+        return replace(self, standoff=float(standoff), standoff_position=pos)
+
+
+def set_drag(model, drag: float) -> None:
+    """Linear drag ``drag`` (N*s/m) on the vehicle's translation (its free joint's first 3 dofs).
+
+    MJCF gives a free joint one damping for all six dofs; the rotation is left
+    undamped (the attitude loop's own damping dominates).
+    """
+    import mujoco
+
+    vid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
+    j = int(model.body_dofadr[vid])
+    model.dof_damping[j : j + 3] = drag
 
 
 def _quat_x(angle: float) -> str:
@@ -138,7 +256,14 @@ def _f(v: float) -> str:
     return f"{v:.9g}"
 
 
-def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float = 0.02) -> Scene:
+def build_scene(
+    platform: Platform,
+    beta0: float,
+    phi0: float,
+    *,
+    standoff: float = STANDOFF,
+    physics: ScenePhysics = PHYSICS,
+) -> Scene:
     """Generate the MJCF scene of ``platform`` pushing on a board tilted by ``beta0``.
 
     Parameters
@@ -149,7 +274,11 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
         Surface orientation and the roll the link is locked for, rad
         (magnitudes, inside the statics' domain).
     standoff
-        Gap between tip and board at the stand-off point, m.
+        Gap between tip and board at the stand-off point, m, where the
+        position controller brings the vehicle before the switch to attitude
+        control (default :data:`STANDOFF`).
+    physics
+        The physical numbers (default :data:`PHYSICS`).
 
     Returns
     -------
@@ -234,15 +363,23 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
     span = r_arm + r_prop + 0.03
     frame_box = f"{_f(span)} {_f(span)} 0.09"
 
-    crane_pos = tuple(P[i] + (2 * BOARD_HALF[2] + 0.06) * n[i] for i in range(3))
+    ph = physics
+    bh = ph.board_half
+    crane_pos, _ = crane_pose(P, beta0, bh)
     q_board = _quat_x(-beta0)
+    contact = (
+        f'condim="3" friction="{_f(ph.friction)} 0 0" '
+        f'solref="{_f(ph.contact_timeconst)} {_f(ph.contact_dampratio)}" '
+        f'solimp="{_vec(ph.contact_solimp)}"'
+    )
     link_len = max(L - 2 * TIP_RADIUS - 0.01, 0.01)
 
     deg_b, deg_f = math.degrees(beta0), math.degrees(phi0)
     title = f"pushsafe: {_esc(p.name)} beta0={deg_b:.6g} phi0={deg_f:.6g}"
     xml = f"""<mujoco model="{title}">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{TIMESTEP}" integrator="implicitfast" gravity="0 0 {_f(-p.g)}">
+  <option timestep="{_f(ph.timestep)}" integrator="implicitfast" gravity="0 0 {_f(-p.g)}"
+    noslip_iterations="{int(ph.noslip_iterations)}">
     <flag autoreset="disable"/>
   </option>
   <visual>
@@ -273,11 +410,11 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
         contype="0" conaffinity="0"/>
       <geom name="crane_post" type="capsule" size="0.02" fromto="0 0 0.06 0 0 0.5"
         material="steel" contype="0" conaffinity="0"/>
-      <body name="board" pos="0 0 {_f(-(BOARD_HALF[2] + 0.06))}">
+      <body name="board" pos="0 0 {_f(-(bh[2] + CRANE_GAP))}">
         <inertial pos="0 0 0" mass="1.0" diaginertia="0.07 0.07 0.14"/>
-        <site name="ft" pos="0 0 {_f(BOARD_HALF[2] + 0.0)}" size="0.02" rgba="0.9 0.1 0.1 1"/>
-        <geom name="board" type="box" size="{_vec(BOARD_HALF)}" material="wood"
-          contype="0" conaffinity="1" condim="3" friction="{_vec(FRICTION)}"/>
+        <site name="ft" pos="0 0 {_f(bh[2])}" size="0.02" rgba="0.9 0.1 0.1 1"/>
+        <geom name="board" type="box" size="{_vec(bh)}" material="wood"
+          contype="0" conaffinity="1" {contact}/>
       </body>
     </body>
     <body name="vehicle" pos="{_vec(g_c)}" quat="{_quat_x(-phi0)}">
@@ -296,13 +433,13 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
         <site name="link_touch" type="capsule" size="0.03"
           fromto="0 0 0 0 0 {_f(link_len)}" rgba="0 0 0 0"/>
         <body name="tip" pos="0 0 {_f(z_tip)}">
-          <joint name="spring" type="slide" axis="0 0 1" stiffness="{_f(TIP_STIFFNESS)}"
-            damping="{_f(TIP_DAMPING)}" range="{_f(-TIP_TRAVEL)} {_f(TIP_TRAVEL)}"/>
+          <joint name="spring" type="slide" axis="0 0 1" stiffness="{_f(ph.tip_stiffness)}"
+            damping="{_f(ph.tip_damping)}" range="{_f(-TIP_TRAVEL)} {_f(TIP_TRAVEL)}"/>
           <inertial pos="0 0 0" mass="{_f(m_tip)}"
             diaginertia="{_f(i_tip)} {_f(i_tip)} {_f(i_tip)}"/>
           <geom name="tip" type="cylinder" size="{_f(TIP_RADIUS)} {_f(TIP_HALF_LENGTH)}"
-            quat="0.707106781 0 0.707106781 0" contype="1" conaffinity="0" condim="3"
-            friction="{_vec(FRICTION)}" rgba="0.9 0.55 0.1 1"/>
+            quat="0.707106781 0 0.707106781 0" contype="1" conaffinity="0"
+            {contact} rgba="0.9 0.55 0.1 1"/>
           <site name="tip_touch" type="box" quat="0.707106781 0 0.707106781 0"
             size="{_f(TIP_RADIUS + 0.01)} {_f(TIP_RADIUS + 0.01)} {_f(TIP_HALF_LENGTH + 0.01)}"
             rgba="0 0 0 0"/>
@@ -321,6 +458,7 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
     <touch name="touch_tip" site="tip_touch"/>
     <touch name="touch_link" site="link_touch"/>
     <touch name="touch_frame" site="frame_touch"/>
+    <framepos name="tip_on_board" objtype="geom" objname="tip" reftype="body" refname="board"/>
   </sensor>
 </mujoco>
 """
@@ -339,6 +477,7 @@ def build_scene(platform: Platform, beta0: float, phi0: float, standoff: float =
         contact_point=P,
         contact_position=g_c,
         standoff=standoff,
+        physics=physics,
         tip_mass=m_tip,
         system_com=c,
         system_inertia=(jx, jy, jz),

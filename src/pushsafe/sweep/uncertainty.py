@@ -9,10 +9,14 @@ Each top-level table names one uncertain quantity and its distribution::
     low = 0.85
     high = 1.02
 
-Distributions: ``normal`` (mean, std), ``uniform`` (low, high), ``truncnorm``
-(mean, std, low, high: a normal cut to [low, high]) and ``fixed`` (value).
-Quantities not named keep their nominal value. Every value is checked; a bad
-entry is refused with one line naming the table, the key and what is allowed.
+Distributions: ``uniform`` (low, high), ``truncnorm`` (mean, std, low, high:
+a normal cut to [low, high], drawn exactly by rejection), ``fixed`` (value)
+and ``normal`` (mean, std). Every quantity here has a bounded physical range
+(:data:`QUANTITIES`), and a sample is never clipped into it: a distribution
+whose support leaves the range is refused, so ``normal`` (unbounded) is
+refused with a hint to use ``truncnorm``. Quantities not named keep their
+nominal value. Every value is checked; a bad entry is refused with one line
+naming the table, the key and what is allowed.
 """
 
 from __future__ import annotations
@@ -47,7 +51,9 @@ QUANTITIES: dict[str, tuple[str, float, tuple[float, float], str]] = {
     "attitude_noise_deg": ("deg", 0.0, (0.0, 5.0), "roll estimation noise (std)"),
     "surface_angle_error_deg": ("deg", 0.0, (-15.0, 15.0), "true minus planned beta0"),
     "friction": ("1", 1.2, (0.05, 3.0), "tip-surface friction coefficient"),
-    "approach_speed": ("m/s", 0.3, (0.02, 2.0), "speed along the normal at contact"),
+    "standoff": ("m", 0.05, (0.0, 0.5), "tip-board gap at the stand-off point (position control)"),
+    "drag": ("N*s/m", 0.7, (0.0, 10.0), "linear (rotor) drag on the vehicle's translation"),
+    "spring_damping": ("N*s/m", 35.0, (0.0, 500.0), "damping of the spring behind the tip"),
     "gust_std": ("N", 0.0, (0.0, 10.0), "std of a lateral gust force on the vehicle"),
 }
 
@@ -69,7 +75,9 @@ class Sample:
     attitude_noise_deg: float = 0.0
     surface_angle_error_deg: float = 0.0
     friction: float = 1.2
-    approach_speed: float = 0.3
+    standoff: float = 0.05
+    drag: float = 0.7
+    spring_damping: float = 35.0
     gust_std: float = 0.0
 
     @classmethod
@@ -114,11 +122,13 @@ class Distribution:
         if self.dist == "normal":
             return float(rng.normal(self.p("mean"), self.p("std")))
         lo, hi, mu, sd = self.p("low"), self.p("high"), self.p("mean"), self.p("std")
-        for _ in range(10_000):
+        for _ in range(100_000):
             x = rng.normal(mu, sd)
             if lo <= x <= hi:
                 return float(x)
-        return float(np.clip(mu, lo, hi))  # pragma: no cover - mass far outside [lo, hi]
+        raise UncertaintyError(  # pragma: no cover - refused when the file is read
+            f"{self.name}: truncnorm has almost no mass in [{lo:g}, {hi:g}]"
+        )
 
     def describe(self) -> str:
         unit = QUANTITIES[self.name][0]
@@ -142,11 +152,12 @@ class Uncertainty:
         Draws happen in the sorted order of the names, so a sample depends only
         on the generator and the file, not on the file's table order.
         """
-        values = {}
-        for d in sorted(self.distributions, key=lambda d: d.name):
-            lo, hi = QUANTITIES[d.name][2]
-            values[d.name] = float(np.clip(d.sample(rng), lo, hi))
+        values = {d.name: d.sample(rng) for d in sorted(self.distributions, key=lambda d: d.name)}
         return Sample.nominal().replace(**values)
+
+    def get(self, name: str) -> Distribution | None:
+        """The distribution of quantity ``name``, or None where it is nominal."""
+        return next((d for d in self.distributions if d.name == name), None)
 
     def to_dict(self) -> dict:
         return {"source": self.source, "quantities": [d.describe() for d in self.distributions]}
@@ -188,6 +199,21 @@ def uncertainty_from_dict(data: dict, source: str = "<dict>") -> Uncertainty:
             raise UncertaintyError(
                 f"{name}: low = {params['low']:g} must be below high = {params['high']:g} {unit}"
             )
+        if kind == "normal":
+            raise UncertaintyError(
+                f'{name}: dist = "normal" is unbounded but {name} must stay in '
+                f'[{lo:g}, {hi:g}] {unit}; use dist = "truncnorm" with low and high '
+                "(samples are never clipped)"
+            )
+        if kind == "truncnorm" and params["std"] > 0:
+            # at least 1e-4 of the normal's mass inside [low, high] (rejection sampling)
+            zl = (params["low"] - params["mean"]) / params["std"]
+            zh = (params["high"] - params["mean"]) / params["std"]
+            if _phi(zh) - _phi(zl) < 1e-4:
+                raise UncertaintyError(
+                    f"{name}: truncnorm mean = {params['mean']:g}, std = {params['std']:g} "
+                    f"leaves almost nothing in [{params['low']:g}, {params['high']:g}] {unit}"
+                )
         for k in ("mean", "value", "low", "high"):
             if k in params and not lo <= params[k] <= hi:
                 raise UncertaintyError(
@@ -196,6 +222,27 @@ def uncertainty_from_dict(data: dict, source: str = "<dict>") -> Uncertainty:
                 )
         dists.append(Distribution(name, kind, tuple(params.items())))
     return Uncertainty(tuple(dists), source)
+
+
+def _phi(z: float) -> float:
+    """Standard normal CDF."""
+    return 0.5 * (1.0 + math.erf(z / math.sqrt(2.0)))
+
+
+def to_toml(u: Uncertainty, notes: dict[str, str] | None = None, header: str = "") -> str:
+    """An uncertainty file (TOML) for ``u``, readable by :func:`load_uncertainty`.
+
+    ``notes`` adds a comment line above a quantity's table.
+    """
+    lines = [f"# {x}" for x in header.splitlines()] if header else []
+    for d in u.distributions:
+        lines.append("")
+        if notes and d.name in notes:
+            lines += [f"# {x}" for x in notes[d.name].splitlines()]
+        lines.append(f"[{d.name}]")
+        lines.append(f'dist = "{d.dist}"')
+        lines += [f"{k} = {v!r}" for k, v in d.params]
+    return "\n".join(lines).lstrip("\n") + "\n"
 
 
 PRESET = "default"
