@@ -20,27 +20,26 @@ import mujoco
 import numpy as np
 
 from pushsafe.platform import load_platform
-from pushsafe.sim.episode import Simulation, run_episode
+from pushsafe.sim.episode import run_episode
+from pushsafe.sim.scene import build_scene
 
 BETA, PHI = 90.0, 10.0
 
 
-def episode_rtf(platform) -> tuple[float, float, float, Simulation]:
-    sim = Simulation.build(platform, math.radians(BETA), math.radians(PHI))
-    ep = run_episode(platform, BETA, PHI, simulation=sim)
+def episode_rtf(platform):
+    ep = run_episode(platform, BETA, PHI)
     assert ep.outcome.ok, ep.reason
     contact_share = float(np.mean(ep.series.contact))
-    return ep.realtime_factor, contact_share, ep.sim_seconds, sim
+    return ep.realtime_factor, contact_share, ep.sim_seconds, ep
 
 
-def engine_rtf(sim: Simulation, seconds: float) -> tuple[float, int]:
+def engine_rtf(platform, ep, seconds: float) -> tuple[float, int]:
     """Step the settled episode's final state on, constant commands, no Python per step."""
-    m, d = sim.model, sim.data
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
+    m = build_scene(platform, math.radians(BETA), math.radians(PHI)).compile()
     d2 = mujoco.MjData(m)
-    mujoco.mj_setState(m, d2, state, spec)
+    d2.qpos[:] = ep.final_qpos
+    d2.act[:] = ep.series.thrust[-1]
+    d2.ctrl[:] = ep.series.command[-1]
     mujoco.mj_forward(m, d2)
     n = int(round(seconds / m.opt.timestep))
     t0 = time.perf_counter()
@@ -58,7 +57,7 @@ def main() -> None:
     eps = [episode_rtf(p) for _ in range(args.repeat)]
     best = max(eps, key=lambda e: e[0])
     sim_s = best[2]
-    eng = [engine_rtf(best[3], sim_s) for _ in range(args.repeat)]
+    eng = [engine_rtf(p, best[3], sim_s) for _ in range(args.repeat)]
     best_eng = max(eng, key=lambda e: e[0])
     print(
         f"episode (beta0={BETA:g}, phi0={PHI:g} deg, {sim_s:.1f} s simulated, tip in contact "

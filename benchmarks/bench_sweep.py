@@ -16,7 +16,9 @@ by one.
 
     python benchmarks/bench_sweep.py [--samples 12] [--repeat 3] [--sweep500]
 
-The last line is ``batched_speedup=<ratio>`` (one core each).
+The last lines are ``batched_speedup=<ratio>`` (one core each) and
+``engine_share=<fraction>``: the share of the batched path's wall time spent
+inside ``mujoco.rollout`` (the engine).
 """
 
 from __future__ import annotations
@@ -124,6 +126,7 @@ def main() -> None:
             )
         print(f"sweep speedup, 2 workers each: {walls['one by one'] / walls['batched']:.2f}")
     print(f"batched_speedup={t_one / t_bat:.2f}")
+    print(f"engine_share={engine / t_bat:.3f}")
 
 
 if __name__ == "__main__":

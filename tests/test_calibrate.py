@@ -8,8 +8,8 @@ import pytest
 
 from pushsafe.calibrate import calibrate, case_failure_probabilities
 from pushsafe.cli import main
-from pushsafe.planning import Case
 from pushsafe.outcomes import Outcome
+from pushsafe.planning import Case
 from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sweep.core import Task
 from pushsafe.sweep.uncertainty import load_uncertainty, uncertainty_from_dict

@@ -480,3 +480,19 @@ def test_rendering_never_fails_the_episode(paper, tmp_path):
     else:
         assert isinstance(why, str) and why
         assert not path.exists()
+
+
+def test_cli_campaign_with_uncertainty_shows_p_failure_beside_lambda(tmp_path, capsys):
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n80,5\n60,30\n")
+    unc = tmp_path / "u.toml"
+    unc.write_text('[mass_scale]\ndist = "uniform"\nlow = 0.98\nhigh = 1.02\n')
+    out = tmp_path / "camp"
+    argv = ["campaign", "--cases", str(cases), "--out", str(out), "--duration", "6"]
+    argv += ["--uncertainty", str(unc), "--samples", "2", "--no-render", "--no-progress"]
+    assert main([*argv, "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    rows = {(r["beta_deg"], r["phi_deg"]): r for r in d["p_failure"]}
+    assert 0 <= rows[(80.0, 5.0)]["p_failure_low"] <= rows[(80.0, 5.0)]["p_failure"] <= 1
+    assert rows[(60.0, 30.0)]["p_failure"] > 0.5  # the failure zone saturates
+    assert "u.toml" in rows[(80.0, 5.0)]["model"] and "2 samples" in rows[(80.0, 5.0)]["model"]

@@ -127,7 +127,10 @@ def _by_case(rows, cases):
 
 def model_text(uncertainty, samples: int, seed: int, backend: str) -> str:
     """The model behind a simulated P(failure), in words."""
-    return f"{backend} backend, uncertainty {uncertainty.source}, {samples} samples per case, seed {seed}"
+    return (
+        f"{backend} backend, uncertainty {uncertainty.source}, "
+        f"{samples} samples per case, seed {seed}"
+    )
 
 
 def case_failure_probabilities(
@@ -267,7 +270,7 @@ class Calibration:
         return "\n".join(lines)
 
     def write(self, out: str | Path) -> dict[str, Path]:
-        """Write ``calibrated.toml``, ``calibration.json``, ``report.md`` and ``calibration.png``."""
+        """Write ``calibrated.toml``, ``calibration.json``, ``report.md``, ``calibration.png``."""
         from .sweep.uncertainty import to_toml
         from .viz.calibration import calibration_figure
 
@@ -508,3 +511,42 @@ def calibrate(
         calibrated=calibrated,
         prior_source=str(prior.source),
     )
+
+
+def plan_probabilities(plan, probs: list[CaseProbability]) -> list[dict[str, Any]]:
+    """Each planned case with its lambda (risk) and simulated P(failure) [95 %] side by side."""
+    by = {(p.beta_deg, p.phi_deg): p for p in probs}
+    rows = []
+    for pc in plan.cases:
+        p = by.get((float(pc.case.beta_deg), float(pc.case.phi_deg)))
+        rows.append(
+            {
+                "beta_deg": pc.case.beta_deg,
+                "phi_deg": pc.case.phi_deg,
+                "zone": str(getattr(pc.zone, "value", pc.zone)),
+                "lambda": pc.risk,
+                "p_failure": None if p is None else p.p_failure,
+                "p_failure_low": None if p is None else p.low,
+                "p_failure_high": None if p is None else p.high,
+                "model": None if p is None else p.model,
+            }
+        )
+    return rows
+
+
+def probability_table(rows: list[dict[str, Any]]) -> str:
+    """:func:`plan_probabilities` as text, with the model behind the numbers."""
+    lines = [f"{'case':<10} {'zone':<9} {'lambda':>7}  {'P(failure) [95 %]':<22}"]
+    for r in rows:
+        lam = "-" if r["lambda"] is None else f"{r['lambda']:.3f}"
+        pf = (
+            "not simulated"
+            if r["p_failure"] is None
+            else f"{r['p_failure']:.2f} [{r['p_failure_low']:.2f}, {r['p_failure_high']:.2f}]"
+        )
+        lab = f"({r['beta_deg']:g},{r['phi_deg']:g})"
+        lines.append(f"{lab:<10} {r['zone']:<9} {lam:>7}  {pf:<22}")
+    models = sorted({r["model"] for r in rows if r["model"]})
+    if models:
+        lines.append(f"P(failure): simulated, {models[0]}; Jeffreys 95 % interval")
+    return "\n".join(lines)

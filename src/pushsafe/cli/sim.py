@@ -52,13 +52,13 @@ def _check_duration(duration: float | None) -> None:
 
 def _check_seed(seed: int) -> None:
     if seed < 0:
-        raise PushsafeError(f"--seed {seed}: must be >= 0")
+        raise PushsafeError(f"seed = {seed}: must be >= 0", param="seed")
 
 
 def _out_is_usable(out: str) -> None:
     p = Path(out)
     if p.exists() and not p.is_dir():
-        raise PushsafeError(f"--out {out}: exists and is not a folder")
+        raise PushsafeError(f"out = {out}: exists and is not a folder", param="out_dir")
 
 
 def _fmt(v, nd=3) -> str:
@@ -82,6 +82,8 @@ def _episode_table(d: dict) -> str:
         ("rotor thrust predicted, consistent (N)", _fmt(d["rotor_thrust_predicted"])),
         ("rotor thrust predicted, paper (N)", _fmt(d["rotor_thrust_predicted_paper"])),
         ("saturated rotors", ", ".join(d["saturated_rotor_labels"]) or "none"),
+        ("impact speed (m/s)", _fmt(d["details"].get("impact_speed_m_s"))),
+        ("stand-off (m)", _fmt(d["details"].get("standoff_m"))),
         (
             "simulated / wall time (s)",
             f"{d['sim_seconds']:.2f} / {d['wall_seconds']:.3f} "
@@ -174,6 +176,17 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
 )
 @click.option("--no-render", is_flag=True, help="Skip the rendered scene images.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.option(
+    "--uncertainty",
+    "unc_spec",
+    default=None,
+    metavar="FILE.toml",
+    help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
+    "calibrated file), beside lambda.",
+)
+@click.option(
+    "--samples", type=int, default=50, show_default=True, help="Episodes per case for P(failure)."
+)
 @format_option(("table", "json"))
 def campaign(
     cases_spec,
@@ -187,6 +200,8 @@ def campaign(
     out_dir,
     no_render,
     no_progress,
+    unc_spec,
+    samples,
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
@@ -204,6 +219,7 @@ def campaign(
     )
     _out_is_usable(out_dir)
     _need_mujoco()
+    probs = _probabilities(platform, plan, unc_spec, samples, seed)
     from tqdm import tqdm
 
     from ..sim.episode import EpisodeConfig
@@ -240,12 +256,38 @@ def campaign(
             if pc.result is not None
         ]
         d["files"] = {"campaign": str(out / "campaign.csv"), "evaluation": str(fig)}
+        if probs is not None:
+            d["p_failure"] = probs
         echo_json(d)
     else:
         click.echo(f"Campaign ({plan.zones_description}), simulated:")
         click.echo(plan.to_table())
+        if probs is not None:
+            from ..calibrate import probability_table
+
+            click.echo(probability_table(probs))
         click.echo(f"wrote {out / 'campaign.csv'}, {fig} and one folder per case flown")
     return 0
+
+
+def _probabilities(platform, plan, unc_spec, samples, seed):
+    """Per planned case (in the simulator's domain), P(failure) under ``--uncertainty``."""
+    if unc_spec is None:
+        return None
+    from ..calibrate import case_failure_probabilities, plan_probabilities
+    from ..statics import domain
+    from ..sweep.uncertainty import load_uncertainty
+
+    unc = load_uncertainty(unc_spec)
+    if samples < 1:
+        raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
+    cases = [
+        (pc.case.beta_deg, pc.case.phi_deg)
+        for pc in plan.cases
+        if bool(domain(np.radians(pc.case.beta_deg), np.radians(pc.case.phi_deg))[3])
+    ]
+    probs = case_failure_probabilities(platform, cases, unc, samples=samples, seed=seed)
+    return plan_probabilities(plan, probs)
 
 
 def _evaluation_figure(plan, path: Path) -> Path:
