@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import math
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -84,35 +83,35 @@ def jeffreys(k: int, n: int) -> tuple[float, float, float]:
     return (k + 0.5) / (n + 1), lo, hi
 
 
-def _sweep_rows(platform, cases, uncertainty, *, samples, seed, backend, workers, folder):
-    """Rows of one sweep of ``cases`` (magnitudes) under ``uncertainty``."""
+def _run_chunk(backend, platform, uncertainty, tasks, seed):
     from .sweep.backends import make_backend
-    from .sweep.core import SweepSpec, Task, read_episodes, run_sweep
+
+    return make_backend(backend).run(platform, uncertainty, tasks, seed)
+
+
+def _sweep_rows(platform, cases, uncertainty, *, samples, seed, backend, workers):
+    """Rows of ``samples`` episodes per case (magnitudes) under ``uncertainty``.
+
+    The episodes are the sweep's (:func:`pushsafe.sweep.core.episode_rng`): a
+    ``pushsafe sweep`` at the same seed gives the same rows for these cases.
+    ``workers`` processes (default all cores; 0: in this process).
+    """
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .sweep.backends import make_backend
+    from .sweep.core import Task
 
     be = make_backend(backend)
     tasks = [Task(float(b), float(f), s) for b, f in cases for s in range(samples)]
-    if workers == 0:  # in this process (tests)
+    n = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n <= 1:
         return be.run(platform, uncertainty, tasks, seed)
-    betas = tuple(sorted({float(b) for b, _ in cases}))
-    phis = tuple(sorted({float(f) for _, f in cases}))
-    spec = SweepSpec(
-        betas,
-        phis,
-        samples,
-        seed,
-        backend,
-        platform.to_dict(),
-        uncertainty.to_dict(),
-        be.options(),
-    )
-    wanted = {(float(b), float(f)) for b, f in cases}
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(folder) if folder is not None else Path(tmp) / "sweep"
-        run_sweep(
-            spec, platform, uncertainty, be, out, "local", workers, chunk_size=be.default_chunk
-        )
-        rows = read_episodes(out).to_pylist()
-    return [r for r in rows if (r["beta_deg"], r["phi_deg"]) in wanted]
+    size = max(1, min(be.default_chunk, -(-len(tasks) // (2 * n))))
+    chunks = [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    with ProcessPoolExecutor(max_workers=n) as pool:
+        futs = [pool.submit(_run_chunk, backend, platform, uncertainty, c, seed) for c in chunks]
+        return [r for f in futs for r in f.result()]
 
 
 def _by_case(rows, cases):
@@ -163,7 +162,6 @@ def case_failure_probabilities(
         seed=seed,
         backend=backend,
         workers=workers,
-        folder=None,
     )
     model = model_text(uncertainty, samples, seed, backend)
     out = []
@@ -202,6 +200,7 @@ class Calibration:
     model: str
     calibrated: Any = field(repr=False)
     prior_source: str = ""
+    episodes: list = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         return json_ready(
@@ -270,7 +269,10 @@ class Calibration:
         return "\n".join(lines)
 
     def write(self, out: str | Path) -> dict[str, Path]:
-        """Write ``calibrated.toml``, ``calibration.json``, ``report.md``, ``calibration.png``."""
+        """Write ``calibrated.toml``, ``calibration.json``, ``report.md``, ``calibration.png``.
+
+        Also ``prior-episodes.csv``: every episode of the sweep under the prior.
+        """
         from .sweep.uncertainty import to_toml
         from .viz.calibration import calibration_figure
 
@@ -289,6 +291,16 @@ class Calibration:
         files = {"calibrated": out / "calibrated.toml", "json": out / "calibration.json"}
         atomic_write(files["calibrated"], to_toml(self.calibrated, notes, header))
         atomic_write(files["json"], json.dumps(self.to_dict(), indent=2, allow_nan=False))
+        if self.episodes:
+            import csv
+            import io
+
+            buf = io.StringIO()
+            w = csv.DictWriter(buf, fieldnames=list(self.episodes[0]))
+            w.writeheader()
+            w.writerows(self.episodes)
+            files["episodes"] = out / "prior-episodes.csv"
+            atomic_write(files["episodes"], buf.getvalue())
         figs = calibration_figure(self, out / "calibration.png")
         files["figure"] = figs[0]
         atomic_write(
@@ -331,7 +343,6 @@ def calibrate(
     seed: int = 0,
     backend: str = "sim",
     workers: int | None = None,
-    sweep_folder: str | Path | None = None,
 ) -> Calibration:
     """Update ``params`` of ``prior`` from recorded ``outcomes`` (method in the module docstring).
 
@@ -346,8 +357,6 @@ def calibrate(
         One or two quantity names.
     samples, seed, backend, workers
         The sweep under the prior (``workers=0``: in this process).
-    sweep_folder
-        Keep the prior sweep there (default: a temporary folder).
     """
     from .sweep.uncertainty import QUANTITIES, Distribution, Uncertainty
 
@@ -388,7 +397,6 @@ def calibrate(
         seed=seed,
         backend=backend,
         workers=workers,
-        folder=sweep_folder,
     )
     by = _by_case(rows, cases)
 
@@ -459,7 +467,8 @@ def calibrate(
         return float(np.sum(y * np.log(p) + (1 - y) * np.log1p(-p)))
 
     n, kf = len(y), int(y.sum())
-    const = (kf + PSEUDO) / (n + 2 * PSEUDO)
+    const = min(max(kf / n, 1e-12), 1 - 1e-12)  # the fitted constant rate (its MLE)
+    # leave-one-out: the rate fitted to the other cases (Jeffreys, so never 0 or 1)
     const_loo = [(kf - y[i] + PSEUDO) / (n - 1 + 2 * PSEUDO) for i in range(n)]
     log_likelihood = {
         "prior": logp(p_prior),
@@ -510,6 +519,7 @@ def calibrate(
         model=model_text(prior, samples, seed, backend),
         calibrated=calibrated,
         prior_source=str(prior.source),
+        episodes=rows,
     )
 
 
