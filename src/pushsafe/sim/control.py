@@ -91,7 +91,11 @@ class Gains:
     roll_integral : float
         Integral rate of the roll loop, 1/s (``k_I = k_R * roll_integral``).
     integral_limit : float
-        Largest roll integral torque, N*m per N of hover thrust.
+        Largest roll integral torque, N*m per N of hover thrust. 0.1: enough
+        to hold the roll reference against the roll torque of a few percent
+        mass error carried by the tip's friction (at 0.05 a 3.5 % heavier
+        vehicle settled 1.4 deg off its reference at (90, 15) with the
+        integrator clamped).
     position_bandwidth : float
         Natural frequency of the position loop, rad/s.
     position_damping : float
@@ -109,7 +113,7 @@ class Gains:
     attitude_damping: float = 1.3
     yaw_factor: float = 0.35
     roll_integral: float = 1.0
-    integral_limit: float = 0.05
+    integral_limit: float = 0.1
     position_bandwidth: float = 3.0
     position_damping: float = 1.0
     contact_blend: float = 0.1
