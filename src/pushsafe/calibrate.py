@@ -8,9 +8,10 @@ Method (a likelihood on a grid, estimated from one sweep under the prior):
 2. For each case ``c`` and each point ``theta`` of a grid over the chosen
    quantities' prior support, ``p_c(theta) = P(failure | c, theta)`` is a
    Gaussian-kernel (Nadaraya-Watson) average of the case's ``y_i`` near
-   ``theta``, with a Jeffreys pseudo-count (half a failure, half a success)
-   so it is never 0 or 1: the other uncertain quantities are averaged over
-   their prior.
+   ``theta``, shrunk towards the case's overall rate ``(k + 0.5) / (n + 1)``
+   with the weight of one sample (so it is never 0 or 1, and it falls back to
+   the overall rate where no sample is near): the other uncertain quantities
+   are averaged over their prior.
 3. The likelihood of the recorded outcomes is ``L(theta) = prod_c p_c^y_c
    (1 - p_c)^(1 - y_c)``; the posterior on the grid is ``prior(theta) *
    L(theta)``, normalised. Each quantity's mean and 95 % credible interval
@@ -52,8 +53,10 @@ __all__ = ["Calibration", "CaseProbability", "calibrate", "case_failure_probabil
 GRID_POINTS = {1: 161, 2: 41}
 #: Kernel bandwidth as a share of the prior's support (at least).
 BANDWIDTH_SHARE = 0.06
-#: Jeffreys pseudo-counts of the kernel estimate.
+#: Jeffreys pseudo-counts of a case's overall failure rate.
 PSEUDO = 0.5
+#: Weight (in samples) of the case's overall rate in the kernel estimate at each grid point.
+SHRINK = 1.0
 Z95 = 1.959963984540054
 
 
@@ -420,7 +423,9 @@ def calibrate(
         sd = np.maximum(th.std(axis=0) * 1.06 * len(rs) ** -0.2, BANDWIDTH_SHARE * spans)
         z = (pts[:, None, :] - th[None, :, :]) / sd
         k = np.exp(-0.5 * (z * z).sum(axis=2))  # (G, n)
-        pc[i] = (k @ fail + PSEUDO) / (k.sum(axis=1) + 2 * PSEUDO)
+        # shrunk towards the case's overall rate where few samples are near theta
+        p0 = (fail.sum() + PSEUDO) / (len(rs) + 2 * PSEUDO)
+        pc[i] = (k @ fail + SHRINK * p0) / (k.sum(axis=1) + SHRINK)
 
     def posterior(mask):
         ll = (y[mask, None] * np.log(pc[mask]) + (1 - y[mask, None]) * np.log1p(-pc[mask])).sum(0)
