@@ -47,7 +47,16 @@ from .errors import PushsafeError
 from .outcomes import Outcome
 from .platform import Platform
 
-__all__ = ["Calibration", "CaseProbability", "calibrate", "case_failure_probabilities"]
+__all__ = [
+    "Calibration",
+    "CaseProbability",
+    "calibrate",
+    "case_failure_probabilities",
+    "jeffreys",
+    "model_text",
+    "plan_probabilities",
+    "probability_table",
+]
 
 #: Grid points per calibrated quantity (one or two quantities).
 GRID_POINTS = {1: 161, 2: 41}

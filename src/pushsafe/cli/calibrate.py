@@ -6,6 +6,8 @@ import click
 
 from ._options import echo_json, format_option, get_platform, platform_option, prepare_out_dir
 
+__all__ = ["COMMANDS"]
+
 
 @click.command()
 @click.option(

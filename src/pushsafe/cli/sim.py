@@ -29,6 +29,8 @@ from ._options import (
     zones_option,
 )
 
+__all__ = ["COMMANDS"]
+
 
 def _need_mujoco() -> None:
     """Import mujoco, choosing a headless GL backend first (see :func:`choose_headless_gl`)."""

@@ -50,6 +50,18 @@ from ..platform import Platform
 from ..statics import Allocator, contact_force, roll_torque
 from .scene import SENSOR_TOUCH_TIP, Scene
 
+__all__ = [
+    "BatchInteractionController",
+    "Controller",
+    "FeedforwardTable",
+    "Gains",
+    "InteractionController",
+    "InteractionGains",
+    "Mixer",
+    "interaction_law",
+    "smoothstep",
+]
+
 
 @runtime_checkable
 class Controller(Protocol):

@@ -10,6 +10,8 @@ from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
 from .episode import Episode, EpisodeConfig, run_episode, write_episode
 
+__all__ = ["SimulationExecutor", "case_folder_name"]
+
 
 def case_folder_name(case: PlannedCase) -> str:
     """Folder of a case's files: ``case-03_beta60_phi15`` (order, then the angles)."""

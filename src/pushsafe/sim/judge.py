@@ -53,6 +53,17 @@ from ..platform import Platform
 from ..statics import equilibrium
 from .scene import SENSOR_FT, SENSOR_TIP_ON_BOARD, SENSOR_TOUCH_TIP, TIP_RADIUS, Scene
 
+__all__ = [
+    "ArrayOps",
+    "Limits",
+    "ScalarOps",
+    "Series",
+    "Verdict",
+    "judge",
+    "series_from_log",
+    "stop_code",
+]
+
 
 @dataclass(frozen=True)
 class Limits:

@@ -62,6 +62,18 @@ from .control import BatchInteractionController, Controller, InteractionControll
 from .judge import LIMITS, STOPS, ArrayOps, Limits, ScalarOps, series_from_log, stop_code
 from .scene import SENSOR_TOUCH_TIP, Scene, crane_pose
 
+__all__ = [
+    "EpisodePlan",
+    "initial_state",
+    "judge_run",
+    "perturb_model",
+    "plan_episode",
+    "run_batch",
+    "run_one",
+    "seen_attitude",
+    "seen_attitude_batch",
+]
+
 #: Gusts are redrawn this often, s.
 GUST_PERIOD = 0.5
 #: Largest initial position perturbation (uniform, each axis), m.

@@ -47,6 +47,8 @@ import numpy as np
 
 from ..platform import Platform
 
+__all__ = ["Scene", "ScenePhysics", "build_scene", "crane_pose", "set_drag"]
+
 #: Where the tip touches the board (world frame), m.
 CONTACT_POINT = (0.0, 0.0, 2.0)
 #: End-effector cylinder radius and half length, m (the paper's cylindrical tip).

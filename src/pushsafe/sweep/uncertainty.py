@@ -30,6 +30,16 @@ import numpy as np
 from .._util import read_toml
 from ..errors import PushsafeError
 
+__all__ = [
+    "Distribution",
+    "Sample",
+    "Uncertainty",
+    "UncertaintyError",
+    "load_uncertainty",
+    "to_toml",
+    "uncertainty_from_dict",
+]
+
 
 class UncertaintyError(PushsafeError):
     """An uncertainty description is invalid."""

@@ -8,6 +8,8 @@ import numpy as np
 
 from ._mpl import pyplot, save
 
+__all__ = ["calibration_figure"]
+
 
 def calibration_figure(cal, path: str | Path) -> list[Path]:
     """Left: each calibrated quantity's prior and posterior density on the grid.

@@ -24,6 +24,8 @@ from ...sim.scene import build_scene
 from ..core import Task, base_row, iter_tasks_rng
 from ..uncertainty import Uncertainty
 
+__all__ = ["SimBackend", "episode_duration", "episode_row"]
+
 #: Seconds each push gets after its roll ramp, to settle and hold, by default.
 SETTLE = SETTLE_TIME
 #: Episodes stepped together by default in the batched path.
