@@ -492,9 +492,12 @@ def run_batch(platform: Platform, plans: Sequence[EpisodePlan], base_models: dic
     h = m0.opt.timestep
     with rollout.Rollout(nthread=nthread if nthread > 1 else 0) as ro:
         idx = np.flatnonzero(active)
-        sub_models = [models[i] for i in idx]
-        s_out = np.empty((idx.size, nsub, size))
-        d_out = np.empty((idx.size, nsub, ns))
+        every = slice(None)  # all episodes still flying: views, no copies
+        sel: Any = every
+        sub_models = models
+        s_out = np.empty((N, nsub, size))
+        d_out = np.empty((N, nsub, ns))
+        starts_t = starts.T.copy()
         for k in range(kmax):
             t = float(state[idx[0], 0])
             qpos = state[:, 1 : 1 + nq]
@@ -508,8 +511,8 @@ def run_batch(platform: Platform, plans: Sequence[EpisodePlan], base_models: dic
             ro.rollout(
                 sub_models,
                 datas,
-                np.ascontiguousarray(state[idx]),
-                np.ascontiguousarray(control[idx]),
+                state if sel is every else np.ascontiguousarray(state[sel]),
+                control if sel is every else np.ascontiguousarray(control[sel]),
                 control_spec=cspec,
                 nstep=nsub,
                 state=s_out,
@@ -518,13 +521,13 @@ def run_batch(platform: Platform, plans: Sequence[EpisodePlan], base_models: dic
                 chunk_size=max(1, -(-idx.size // nthread)),
             )
             st_new, sd_new = s_out[:, -1], d_out[:, -1]
-            state[idx] = st_new
-            sens[idx] = sd_new
-            logs_s[idx, k] = st_new
-            logs_d[idx, k] = sd_new
+            state[sel] = st_new
+            sens[sel] = sd_new
+            logs_s[sel, k] = st_new
+            logs_d[sel, k] = sd_new
             stall = ~(np.abs(st_new[:, 0] - (t + nsub * h)) <= 1e-9)  # rollout stopped: warning
             with np.errstate(invalid="ignore", over="ignore"):
-                code = stop_code(ArrayOps, sd_new.T, st_new[:, 1:4].T, starts[idx].T, half, lim)
+                code = stop_code(ArrayOps, sd_new.T, st_new[:, 1:4].T, starts_t[:, sel], half, lim)
             code = np.where(stall, 1, code)
             done = (code != 0) | (n_ctrl[idx] <= k + 1)
             if done.any():
@@ -536,6 +539,7 @@ def run_batch(platform: Platform, plans: Sequence[EpisodePlan], base_models: dic
                 idx = np.flatnonzero(active)
                 if idx.size == 0:
                     break
+                sel = idx
                 sub_models = [models[i] for i in idx]
                 s_out = np.empty((idx.size, nsub, size))
                 d_out = np.empty((idx.size, nsub, ns))
