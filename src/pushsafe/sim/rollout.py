@@ -386,28 +386,40 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     phi0 = plan.scene.phi0
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
     qpos, qvel, sdat, xfrc = d.qpos, d.qvel, d.sensordata, d.xfrc_applied
+    dctrl, warm, warnings = d.ctrl, d.qacc_warmstart, [d.warning[w] for w in bad]
     get_state, step = mujoco.mj_getState, mujoco.mj_step
+    aw, ax, gust, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.gust, plan.bias
+    qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
     stop = None
     k = 0
     wall0 = time.perf_counter()
     for k in range(plan.n_ctrl):
         t = d.time
-        q = seen_attitude(plan, k, qpos.tolist())
-        u = ctrl.update(t, q, qvel.tolist(), sdat.tolist())
-        d.ctrl[:] = u
-        xfrc[vid, 0:2] = plan.gust[k]
+        # the attitude as the estimator reads it (seen_attitude, inlined)
+        a, b = aw[k], ax[k]
+        qw, qx, qy, qz = qp[3], qp[4], qp[5], qp[6]
+        qp[3], qp[4], qp[5], qp[6] = (
+            a * qw - b * qx,
+            a * qx + b * qw,
+            a * qy - b * qz,
+            a * qz + b * qy,
+        )
+        u = ctrl.update(t, qp, qv, sd)
+        dctrl[:] = u
+        xfrc[vid, 0:2] = gust[k]
         commands[k] = u
-        refs[k] = (ref(t) if ref is not None else phi0) - plan.bias
-        d.qacc_warmstart[:] = 0.0  # as a rollout call starts: no warm start carried
-        for w in bad:
-            d.warning[w].number = 0
+        refs[k] = (ref(t) if ref is not None else phi0) - bias
+        warm[:] = 0.0  # as a rollout call starts: no warm start carried
+        for w in warnings:
+            w.number = 0
         step(m, d, nsub)
         get_state(m, d, states[k], spec)
         sensors[k] = sdat
-        if any(d.warning[w].number > 0 for w in bad):
+        if any(w.number > 0 for w in warnings):
             stop = EpisodeOutcome.DIVERGENCE
             break
-        stop = STOPS[stop_code(ScalarOps, sdat.tolist(), qpos.tolist(), start, half, lim)]
+        qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
+        stop = STOPS[stop_code(ScalarOps, sd, qp, start, half, lim)]
         if stop is not None:
             break
     wall = time.perf_counter() - wall0
