@@ -4,8 +4,8 @@ Runs one contact episode of the paper's platform (beta0 = 90, phi0 = 10 deg)
 with the interaction controller and logging, then steps the same compiled
 scene on from the episode's settled end (tip on the board, constant rotor
 commands) with no Python in the loop (one ``mj_step(m, d, nstep)`` call):
-the engine's own limit here. Each is timed ``--repeat`` times and the best is kept (the
-machine is shared). The last line is ``realtime_factor=<x>``.
+the engine's own limit here. Each is timed ``--repeat`` times, alternating, and the best is
+kept (the machine is shared). The last line is ``realtime_factor=<x>``.
 
     python benchmarks/bench_sim.py [--repeat 5]
 """
@@ -54,10 +54,13 @@ def main() -> None:
     args = ap.parse_args()
     p = load_platform("x500-paper")
     run_episode(p, BETA, PHI)  # warm up (imports, first compile)
-    eps = [episode_rtf(p) for _ in range(args.repeat)]
+    # episode and engine alternate, so both see the same load on the shared machine
+    eps, eng = [], []
+    for _ in range(args.repeat):
+        eps.append(episode_rtf(p))
+        eng.append(engine_rtf(p, eps[-1][3], eps[-1][2]))
     best = max(eps, key=lambda e: e[0])
     sim_s = best[2]
-    eng = [engine_rtf(p, best[3], sim_s) for _ in range(args.repeat)]
     best_eng = max(eng, key=lambda e: e[0])
     print(
         f"episode (beta0={BETA:g}, phi0={PHI:g} deg, {sim_s:.1f} s simulated, tip in contact "

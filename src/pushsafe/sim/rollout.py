@@ -388,8 +388,13 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     qpos, qvel, sdat, xfrc = d.qpos, d.qvel, d.sensordata, d.xfrc_applied
     dctrl, warm, warnings = d.ctrl, d.qacc_warmstart, [d.warning[w] for w in bad]
     get_state, step = mujoco.mj_getState, mujoco.mj_step
-    aw, ax, gust, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.gust, plan.bias
+    aw, ax, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.bias
+    gust = plan.gust.tolist()
     qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
+    for w in warnings:  # a warning ends the run, so they are reset once
+        w.number = 0
+    w0, w1, w2, w3 = warnings
+    g_now = None
     stop = None
     k = 0
     wall0 = time.perf_counter()
@@ -406,16 +411,16 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         )
         u = ctrl.update(t, qp, qv, sd)
         dctrl[:] = u
-        xfrc[vid, 0:2] = gust[k]
+        if gust[k] != g_now:  # piecewise constant: written when it changes
+            g_now = gust[k]
+            xfrc[vid, 0:2] = g_now
         commands[k] = u
         refs[k] = (ref(t) if ref is not None else phi0) - bias
         warm[:] = 0.0  # as a rollout call starts: no warm start carried
-        for w in warnings:
-            w.number = 0
         step(m, d, nsub)
         get_state(m, d, states[k], spec)
         sensors[k] = sdat
-        if any(w.number > 0 for w in warnings):
+        if w0.number or w1.number or w2.number or w3.number:
             stop = EpisodeOutcome.DIVERGENCE
             break
         qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
