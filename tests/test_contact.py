@@ -90,3 +90,29 @@ def test_impact_speed_is_reported_and_grows_with_the_standoff(paper):
     near = run_episode(paper, 90.0, 10.0, standoff=0.02)
     far = run_episode(paper, 90.0, 10.0, standoff=0.15)
     assert 0 < near.details["impact_speed_m_s"] < far.details["impact_speed_m_s"]
+
+
+def test_the_roll_rule_separates_a_steady_bias_from_a_zero_mean_wobble(paper):
+    """Same held push: a 1 deg zero-mean wobble is a success, a 1 deg steady bias is not."""
+    from pushsafe.sim.judge import judge
+
+    cfg = EpisodeConfig.for_case(10.0)
+    ep = run_episode(paper, 90.0, 10.0, cfg)
+    assert ep.outcome is EpisodeOutcome.SUCCESS
+    s = ep.series
+    sc = build_scene(paper, math.radians(90.0), math.radians(10.0))
+    wobble = np.sin(2 * np.pi * 3.0 * s.time)  # 3 Hz, 1 deg, zero mean over the window
+    kw = dict(t_switch=cfg.t_switch, t_ramp=cfg.t_ramp, duration=cfg.duration, stop=None)
+    kw |= dict(beta_deg=90.0, phi_deg=10.0)
+    shaken = judge(paper, sc, replace(s, roll_deg=s.roll_deg + wobble), **kw)
+    biased = judge(paper, sc, replace(s, roll_deg=s.roll_deg + 1.0), **kw)
+    assert shaken.outcome is EpisodeOutcome.SUCCESS, shaken.reason
+    assert biased.outcome is EpisodeOutcome.NOT_SETTLED and "bias" in biased.reason
+
+
+def test_a_model_mujoco_refuses_is_one_line(paper):
+    sc = build_scene(paper, math.radians(90.0), math.radians(10.0))
+    bad = replace(sc, xml=sc.xml.replace("<worldbody>", "<worldbody><geom type='nope'/>"))
+    with pytest.raises(ValueError, match="MuJoCo refuses") as info:
+        bad.compile()
+    assert "\n" not in str(info.value)

@@ -444,7 +444,9 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     )
 
 
-def run_batch(platform: Platform, plans: Sequence[EpisodePlan], base_models: dict, threads=1):
+def run_batch(
+    platform: Platform, plans: Sequence[EpisodePlan], base_models: dict, *, threads: int = 1
+):
     """Fly planned episodes together: one rollout call per control period (the batched path).
 
     Every plan must use the default interaction controller (its law is

@@ -176,7 +176,7 @@ class SimBackend:
             eps = []
             size = max(1, int(self.batch_size))
             for i in range(0, len(plans), size):
-                eps += run_batch(platform, plans[i : i + size], models, self.threads)
+                eps += run_batch(platform, plans[i : i + size], models, threads=self.threads)
         else:
             eps = [run_one(platform, p, models[p.key]) for p in plans]
         for r, ep in zip(rows, eps, strict=True):
