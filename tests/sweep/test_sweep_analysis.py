@@ -40,10 +40,25 @@ def test_wilson_interval():
     assert wilson(7, 7)[1] == 1.0
 
 
-def test_the_two_eta_lines_agree_on_the_reported_case(tmp_path, paper, unc):
+#: The uncertainty of the newcomer report (the default file before issue 9, as the static
+#: backend sees it; its normals as truncnorms at +-6 std, which draw the same numbers).
+REPORTED_UNCERTAINTY = {
+    "mass_scale": {"dist": "truncnorm", "mean": 1.0, "std": 0.02, "low": 0.88, "high": 1.12},
+    "thrust_scale": {"dist": "truncnorm", "mean": 0.97, "std": 0.03, "low": 0.85, "high": 1.02},
+    "attitude_bias_deg": {"dist": "truncnorm", "mean": 0.0, "std": 0.5, "low": -3, "high": 3},
+    "attitude_noise_deg": {"dist": "fixed", "value": 0.2},
+    "surface_angle_error_deg": {"dist": "truncnorm", "mean": 0, "std": 1, "low": -6, "high": 6},
+    "com_offset_y": {"dist": "truncnorm", "mean": 0.0, "std": 0.005, "low": -0.03, "high": 0.03},
+}
+
+
+def test_the_two_eta_lines_agree_on_the_reported_case(tmp_path, paper):
     """The newcomer report's case (static, 20 samples, the default grid): the safe zone's
     95 % bound at eta 0.7 is under 1 %, so the confident eta is found, and never above the
     estimate's eta; smaller etas with few episodes (wide bounds) do not veto it."""
+    from pushsafe.sweep.uncertainty import uncertainty_from_dict
+
+    unc = uncertainty_from_dict(REPORTED_UNCERTAINTY, "newcomer report")
     spec = SweepSpec(
         betas_deg=tuple(range(10, 91, 5)),
         phis_deg=tuple(range(0, 46)),
