@@ -560,7 +560,7 @@ def plan_probabilities(plan, probs: list[CaseProbability]) -> list[dict[str, Any
 
 def probability_table(rows: list[dict[str, Any]]) -> str:
     """:func:`plan_probabilities` as text, with the model behind the numbers."""
-    lines = [f"{'case':<10} {'zone':<9} {'lambda':>7}  {'P(failure) [95 %]':<22}"]
+    lines = [f"{'case':<10} {'zone':<13} {'lambda':>7}  {'P(failure) [95 %]'}"]
     for r in rows:
         lam = "-" if r["lambda"] is None else f"{r['lambda']:.3f}"
         pf = (
@@ -569,7 +569,7 @@ def probability_table(rows: list[dict[str, Any]]) -> str:
             else f"{r['p_failure']:.2f} [{r['p_failure_low']:.2f}, {r['p_failure_high']:.2f}]"
         )
         lab = f"({r['beta_deg']:g},{r['phi_deg']:g})"
-        lines.append(f"{lab:<10} {r['zone']:<9} {lam:>7}  {pf:<22}")
+        lines.append(f"{lab:<10} {r['zone']:<13} {lam:>7}  {pf}")
     models = sorted({r["model"] for r in rows if r["model"]})
     if models:
         lines.append(f"P(failure): simulated, {models[0]}; Jeffreys 95 % interval")
