@@ -18,7 +18,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
 from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
-from pushsafe.sim.scene import PHYSICS, build_scene  # noqa: E402
+from pushsafe.sim.scene import PHYSICS, STANDOFF, build_scene  # noqa: E402
 from pushsafe.sweep.uncertainty import QUANTITIES, Sample  # noqa: E402
 
 
@@ -59,12 +59,19 @@ def test_more_spring_damping_lowers_the_restitution(paper):
     assert all(a > b for a, b in zip(es, es[1:], strict=False)), es
 
 
+def build_scene_default_standoff() -> float:
+    from pushsafe.platform import load_platform
+
+    return build_scene(load_platform("x500-paper"), 1.0, 0.1).standoff
+
+
 def test_sample_nominals_are_the_scene_physics():
     """The sweep's nominal values are the scene's defaults (one source of truth)."""
     nom = Sample.nominal()
     assert nom.friction == PHYSICS.friction
     assert nom.drag == PHYSICS.drag
     assert nom.spring_damping == PHYSICS.tip_damping
+    assert nom.standoff == STANDOFF == build_scene_default_standoff()
     assert set(QUANTITIES) == set(nom.as_dict())
 
 
