@@ -433,7 +433,7 @@ def test_cli_campaign_short_case_list(tmp_path, capsys):
     captured = capsys.readouterr()
     text = captured.out
     assert rc == 0
-    assert "campaign" in captured.err  # the progress bar
+    assert captured.err == ""  # no progress bar when stderr is not a terminal
     assert "done: success" in text
     assert (out / "campaign.csv").is_file()
     assert (out / "evaluation.png").is_file()

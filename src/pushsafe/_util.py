@@ -203,6 +203,8 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
             target = out / f.name
             if target.is_dir() and not f.is_dir():
                 raise OutputError(f"{target}: is a folder, a file is wanted", param="out")
+            if f.is_dir() and target.is_dir():  # a complete new folder replaces the old one
+                shutil.rmtree(target)
             os.replace(f, target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -54,6 +54,7 @@ __all__ = [
     "case_failure_probabilities",
     "jeffreys",
     "model_text",
+    "plan_failure_probabilities",
     "plan_probabilities",
     "probability_table",
 ]
@@ -535,6 +536,40 @@ def calibrate(
         prior_source=str(prior.source),
         episodes=rows,
     )
+
+
+def plan_failure_probabilities(
+    platform: Platform,
+    plan,
+    uncertainty,
+    *,
+    samples: int = 50,
+    seed: int = 0,
+    backend: str = "sim",
+) -> list[dict[str, Any]] | None:
+    """Each planned case's simulated P(failure) beside lambda (``None`` without ``uncertainty``).
+
+    ``uncertainty`` is a file or preset name (a prior or a calibrated file) or an
+    :class:`~pushsafe.sweep.uncertainty.Uncertainty`; cases outside the model's
+    domain are not simulated. See :func:`case_failure_probabilities`.
+    """
+    if uncertainty is None:
+        return None
+    from .statics import domain
+    from .sweep.uncertainty import Uncertainty, load_uncertainty
+
+    unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
+    if samples < 1:
+        raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
+    cases = [
+        (pc.case.beta_deg, pc.case.phi_deg)
+        for pc in plan.cases
+        if bool(domain(np.radians(pc.case.beta_deg), np.radians(pc.case.phi_deg))[3])
+    ]
+    probs = case_failure_probabilities(
+        platform, cases, unc, samples=samples, seed=seed, backend=backend
+    )
+    return plan_probabilities(plan, probs)
 
 
 def plan_probabilities(plan, probs: list[CaseProbability]) -> list[dict[str, Any]]:

@@ -127,20 +127,48 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
 @click.option(
     "--out", "out_file", default=None, metavar="FILE", help="Also write the plan (.csv or .json)."
 )
+@click.option(
+    "--uncertainty",
+    "unc_spec",
+    default=None,
+    metavar="FILE.toml",
+    help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
+    "calibrated file; needs the sim extra), beside lambda.",
+)
+@click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of those episodes.")
 def plan(
-    cases_spec, zones_spec, outcomes_file, platform_spec, eta, model, criterion, fmt, out_file
+    cases_spec,
+    zones_spec,
+    outcomes_file,
+    platform_spec,
+    eta,
+    model,
+    criterion,
+    fmt,
+    out_file,
+    unc_spec,
+    samples,
+    seed,
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
+    from ..calibrate import plan_failure_probabilities, probability_table
+
     if out_file:
         check_plan_path(out_file)  # before any work
     platform = get_platform(platform_spec)
     source = zone_source(platform, zones_spec, eta, model, criterion)
-    cases = load_cases(cases_spec)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
-    p = make_plan(cases, source, outcomes)
+    p = make_plan(load_cases(cases_spec), source, outcomes)
+    probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
         write_plan(p, out_file)
+    if fmt == "json" and probs is not None:
+        echo_json(p.to_dict() | {"p_failure": probs})
+        return
     _emit_plan(p, fmt)
+    if probs is not None and fmt == "table":
+        click.echo(probability_table(probs))
 
 
 #: The commands this module adds to the ``pushsafe`` group.

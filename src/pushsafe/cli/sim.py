@@ -8,6 +8,7 @@ the output folder is created: an error leaves nothing half-written.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import click
@@ -55,12 +56,6 @@ def _check_duration(duration: float | None) -> None:
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise PushsafeError(f"seed = {seed}: must be >= 0", param="seed")
-
-
-def _out_is_usable(out: str) -> None:
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise PushsafeError(f"out = {out}: exists and is not a folder", param="out_dir")
 
 
 def _fmt(v, nd=3) -> str:
@@ -130,8 +125,8 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     _check_seed(seed)
     platform = get_platform(platform_spec)
     formats = _export_formats(exports, out_dir)
-    if out_dir is not None:
-        _out_is_usable(out_dir)
+    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise PushsafeError(f"out = {out_dir}: exists and is not a folder", param="out_dir")
     from ..sim.episode import (  # no mujoco import yet
         EpisodeConfig,
         check_angles,
@@ -141,6 +136,8 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
 
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
+    if out_dir is not None:
+        prepare_out_dir(out_dir)  # every input checked; now made and checked writable
     _need_mujoco()
     ep = run_episode(platform, beta, phi, cfg, seed)
     d = ep.to_dict()
@@ -211,7 +208,15 @@ def campaign(
     A failed critical case stops the campaign (the paper's rule); so does a failed
     safe case (the model then disagrees with the vehicle).
     """
-    from ..planning import make_plan, run_campaign
+    from ..calibrate import plan_failure_probabilities, probability_table
+    from ..planning import make_plan
+    from ..sim.episode import EpisodeConfig
+    from ..sim.executor import (
+        CampaignInterrupted,
+        SimulationExecutor,
+        case_folder_name,
+        fly_campaign,
+    )
 
     _check_duration(duration)
     _check_seed(seed)
@@ -219,84 +224,61 @@ def campaign(
     plan = make_plan(
         load_cases(cases_spec), zone_source(platform, zones_spec, eta, model, criterion)
     )
-    _out_is_usable(out_dir)
-    _need_mujoco()
-    probs = _probabilities(platform, plan, unc_spec, samples, seed)
-    from tqdm import tqdm
-
-    from ..sim.episode import EpisodeConfig
-    from ..sim.executor import SimulationExecutor, case_folder_name
-
-    for pc in plan.to_run():  # validate the timing of every case before writing anything
+    for pc in plan.to_run():  # every case's timing and the folder, before any work
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
     out = prepare_out_dir(out_dir)
+    _need_mujoco()
+    probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
     executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
-    todo = len(plan.to_run())
-    bar = tqdm(total=todo, desc="campaign", unit="case", disable=no_progress or todo == 0)
-
-    def progress(pc, current):
-        bar.set_postfix_str(f"{pc.case.label()} {pc.outcome_token}")
-        bar.update(1)
-        if not current.to_run():
-            bar.total = bar.n
-            bar.refresh()
-        (out / "campaign.csv").write_text(current.to_csv())
-
+    bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
     try:
-        plan = run_campaign(plan, executor, on_result=progress)
-    finally:
+        plan = fly_campaign(plan, executor, on_case=bar.update)
+    except CampaignInterrupted as stop:
         bar.close()
-    (out / "campaign.csv").write_text(plan.to_csv())
-    fig = _evaluation_figure(plan, out / "evaluation.png")
+        click.echo(
+            f"pushsafe: interrupted: {stop.flown} of {stop.total} cases flown and kept in "
+            f"{stop.out}/campaign.csv and their folders",
+            err=True,
+        )
+        raise click.exceptions.Exit(130) from None
+    bar.close()
     for note in sorted(set(executor.render_notes)):
         click.echo(f"pushsafe: no scene image ({note})", err=True)
     if fmt == "json":
-        d = plan.to_dict()
+        d = plan.to_dict() | {"files": {"campaign": str(out / "campaign.csv")}}
+        d["files"]["evaluation"] = str(out / "evaluation.png")
         d["episodes"] = [
-            {"folder": case_folder_name(pc), **pc.result.details}
-            for pc in plan.cases
-            if pc.result is not None
+            {"folder": case_folder_name(pc), **pc.result.details} for pc in plan.cases if pc.result
         ]
-        d["files"] = {"campaign": str(out / "campaign.csv"), "evaluation": str(fig)}
         if probs is not None:
             d["p_failure"] = probs
         echo_json(d)
-    else:
-        click.echo(f"Campaign ({plan.zones_description}), simulated:")
-        click.echo(plan.to_table())
-        if probs is not None:
-            from ..calibrate import probability_table
-
-            click.echo(probability_table(probs))
-        click.echo(f"wrote {out / 'campaign.csv'}, {fig} and one folder per case flown")
+        return 0
+    click.echo(f"Campaign ({plan.zones_description}), simulated:")
+    click.echo(plan.to_table())
+    if probs is not None:
+        click.echo(probability_table(probs))
+    click.echo(f"wrote {out / 'campaign.csv'}, {out / 'evaluation.png'} and a folder per case")
     return 0
 
 
-def _probabilities(platform, plan, unc_spec, samples, seed):
-    """Per planned case (in the simulator's domain), P(failure) under ``--uncertainty``."""
-    if unc_spec is None:
-        return None
-    from ..calibrate import case_failure_probabilities, plan_probabilities
-    from ..statics import domain
-    from ..sweep.uncertainty import load_uncertainty
+class _CaseBar:
+    """A tqdm bar over the cases on stderr, only when asked and stderr is a terminal."""
 
-    unc = load_uncertainty(unc_spec)
-    if samples < 1:
-        raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
-    cases = [
-        (pc.case.beta_deg, pc.case.phi_deg)
-        for pc in plan.cases
-        if bool(domain(np.radians(pc.case.beta_deg), np.radians(pc.case.phi_deg))[3])
-    ]
-    probs = case_failure_probabilities(platform, cases, unc, samples=samples, seed=seed)
-    return plan_probabilities(plan, probs)
+    def __init__(self, total: int, *, enabled: bool) -> None:
+        from tqdm import tqdm
 
+        self.bar = tqdm(total=total, desc="campaign", unit="case", disable=not enabled or not total)
 
-def _evaluation_figure(plan, path: Path) -> Path:
-    from ..viz.model import evaluation_figure
+    def update(self, pc, current) -> None:
+        self.bar.set_postfix_str(f"{pc.case.label()} {pc.outcome_token}")
+        self.bar.update(1)
+        if not current.to_run():
+            self.bar.total = self.bar.n
+            self.bar.refresh()
 
-    evaluation_figure(plan, path, svg=False)
-    return path
+    def close(self) -> None:
+        self.bar.close()
 
 
 EXPORT_FORMATS = ("mcap", "sqlite3", "ros1", "csv")

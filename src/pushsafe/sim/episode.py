@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._util import atomic_write, json_ready
+from .._util import atomic_write, json_ready, prepare_out_dir, staged_dir
 from ..errors import PushsafeError
 from ..outcomes import EpisodeOutcome
 from ..platform import Platform
@@ -206,27 +206,31 @@ class Episode:
 def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[str, Any]:
     """Write ``episode.json``, ``timeseries.csv``, ``plots.png`` and ``scene.png`` to ``out``.
 
-    The folder must exist. Returns the names of the files written and,
-    under ``"render"``, why no scene image was made (``None`` if it was).
+    All or nothing (:func:`pushsafe._util.staged_dir`): a full disk or a read-only
+    folder leaves ``out`` as it was and raises one
+    :class:`~pushsafe.errors.OutputError`. The folder is made if needed. Returns
+    the names of the files written and, under ``"render"``, why no scene image
+    was made (``None`` if it was).
     """
     from .render import render_scene
 
-    out = Path(out)
+    out = prepare_out_dir(out)
     files = {
         "episode": "episode.json",
         "timeseries": "timeseries.csv",
         "plots": "plots.png",
     }
-    ep.series.write_csv(out / files["timeseries"])
-    ep.plot(out / files["plots"])
-    why = "not requested"
-    if render and ep.final_qpos is not None and ep.scene_xml:
-        why = render_scene(ep.scene_xml, ep.final_qpos, out / "scene.png")
-        if why is None:
-            files["scene"] = "scene.png"
-    d = ep.to_dict()
-    d["files"] = files
-    atomic_write(out / files["episode"], json.dumps(json_ready(d), indent=2, allow_nan=False))
+    with staged_dir(out) as tmp:
+        ep.series.write_csv(tmp / files["timeseries"])
+        ep.plot(tmp / files["plots"])
+        why = "not requested"
+        if render and ep.final_qpos is not None and ep.scene_xml:
+            why = render_scene(ep.scene_xml, ep.final_qpos, tmp / "scene.png")
+            if why is None:
+                files["scene"] = "scene.png"
+        d = ep.to_dict()
+        d["files"] = files
+        atomic_write(tmp / files["episode"], json.dumps(json_ready(d), indent=2, allow_nan=False))
     return {"files": files, "render": why}
 
 

@@ -6,11 +6,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._util import staged_dir
 from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
 from .episode import Episode, EpisodeConfig, run_episode, write_episode
 
-__all__ = ["SimulationExecutor", "case_folder_name"]
+__all__ = ["CampaignInterrupted", "SimulationExecutor", "case_folder_name", "fly_campaign"]
 
 
 def case_folder_name(case: PlannedCase) -> str:
@@ -70,9 +71,10 @@ class SimulationExecutor:
             )
         }
         if self.out is not None:
+            # the case's folder appears whole or not at all (Ctrl-C, full disk)
             folder = Path(self.out) / case_folder_name(case)
-            folder.mkdir(parents=True, exist_ok=True)
-            written = write_episode(ep, folder, render=self.render)
+            with staged_dir(self.out) as tmp:
+                written = write_episode(ep, tmp / folder.name, render=self.render)
             details["folder"] = str(folder)
             if written["render"] not in (None, "not requested"):
                 self.render_notes.append(written["render"])
@@ -81,3 +83,69 @@ class SimulationExecutor:
         if ep.saturated_rotor_labels:
             reason += f" ({', '.join(ep.saturated_rotor_labels)})"
         return CaseResult(outcome, reason=reason, details=details)
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a simulated campaign; the cases flown so far are kept.
+
+    Attributes
+    ----------
+    flown, total : int
+        Cases flown and kept (``campaign.csv`` and their folders), and cases planned to run.
+    out : Path
+        The campaign's folder.
+    """
+
+    def __init__(self, flown: int, total: int, out: Path) -> None:
+        super().__init__(f"{flown} of {total} cases flown")
+        self.flown, self.total, self.out = flown, total, out
+
+
+def fly_campaign(
+    plan,
+    executor: SimulationExecutor,
+    *,
+    on_case=None,
+):
+    """Fly ``plan`` with ``executor`` (stop rule applied), keeping ``campaign.csv`` current.
+
+    After every case ``campaign.csv`` in ``executor.out`` is replaced atomically and
+    the case's folder appears whole (:func:`pushsafe._util.staged_dir`), so an
+    interruption keeps every case flown. At the end ``evaluation.png`` is drawn.
+
+    Parameters
+    ----------
+    on_case
+        Called with ``(planned_case, current_plan)`` after each case (progress).
+
+    Returns
+    -------
+    Plan
+        The plan with every outcome recorded.
+
+    Raises
+    ------
+    CampaignInterrupted
+        On Ctrl-C, after keeping what was flown.
+    """
+    from .._util import atomic_write
+    from ..planning import run_campaign
+
+    out = Path(executor.out)
+    total = len(plan.to_run())
+    state = {"plan": plan}
+
+    def record(pc, current):
+        state["plan"] = current
+        atomic_write(out / "campaign.csv", current.to_csv())
+        if on_case is not None:
+            on_case(pc, current)
+
+    try:
+        plan = run_campaign(plan, executor, on_result=record)
+    except KeyboardInterrupt:
+        done = total - len(state["plan"].to_run())
+        raise CampaignInterrupted(done, total, out) from None
+    atomic_write(out / "campaign.csv", plan.to_csv())
+    plan.plot(out / "evaluation.png", svg=False)
+    return plan

@@ -1,0 +1,102 @@
+"""simulate, campaign and plan --uncertainty: write or refuse, Ctrl-C keeps what was flown."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("mujoco", reason="the simulator extra (pushsafe[sim]) is not installed")
+
+from pushsafe.cli import main  # noqa: E402
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def test_simulate_refuses_a_read_only_folder_before_flying(readonly_dir, capsys):
+    t0 = time.perf_counter()
+    code, out, err = run(
+        capsys, "simulate", "--beta", "60", "--phi", "10", "--out", str(readonly_dir)
+    )
+    assert code == 2 and out == ""
+    assert "Read-only" in _one_line(err)
+    assert time.perf_counter() - t0 < 30  # refused up front (generous: a shared machine)
+
+
+def test_simulate_on_a_full_disk_leaves_the_folder_as_it_was(full_dir, capsys):
+    (full_dir / "note.txt").write_text("keep me")
+    code, _, err = run(
+        capsys, "simulate", "--beta", "60", "--phi", "10", "--out", str(full_dir), "--no-render"
+    )
+    assert code == 2
+    assert "No space left" in _one_line(err)
+    assert sorted(p.name for p in full_dir.iterdir()) == ["note.txt"]
+
+
+def test_campaign_refuses_a_read_only_folder(readonly_dir, capsys):
+    code, out, err = run(capsys, "campaign", "--out", str(readonly_dir), "--no-render")
+    assert code == 2 and out == ""
+    assert "Read-only" in _one_line(err)
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_cases_flown(tmp_path):
+    out = tmp_path / "camp"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pushsafe", "campaign", "--out", str(out), "--no-render"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.time() + 120
+    while not (out / "campaign.csv").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert (out / "campaign.csv").exists(), "no case was flown in time"
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the campaign finished before the interrupt landed")
+    assert proc.returncode == 130
+    line = _one_line(err)
+    assert "interrupted" in line and "cases flown" in line
+    rows = list(csv.DictReader((out / "campaign.csv").read_text().splitlines()))
+    done = [r for r in rows if r["status"].startswith("done")]
+    assert done, rows
+    folders = sorted(p for p in out.iterdir() if p.is_dir())
+    assert len(folders) == len(done)  # every flown case has its folder, and nothing else
+    for f in folders:
+        assert json.loads((f / "episode.json").read_text())["outcome"]
+        assert not f.name.startswith(".")
+
+
+def test_plan_with_uncertainty_shows_p_failure_beside_lambda(tmp_path, capsys):
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n60,15\n10,15\n")
+    code, out, err = run(
+        capsys, "plan", "--cases", str(cases), "--uncertainty", "default", "--samples", "4",
+        "--format", "json",
+    )  # fmt: skip
+    assert code == 0, err
+    doc = json.loads(out)
+    rows = {(r["beta_deg"], r["phi_deg"]): r for r in doc["p_failure"]}
+    crit = rows[(60, 15)]
+    assert crit["lambda"] is not None and 0 <= crit["p_failure_low"] <= crit["p_failure"]
+    assert crit["p_failure"] <= crit["p_failure_high"] <= 1 and "sim backend" in crit["model"]
+    assert rows[(10, 15)]["p_failure"] is None  # outside the domain: not simulated
