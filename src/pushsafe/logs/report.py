@@ -6,11 +6,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .._util import atomic_path
+from .._util import atomic_path, prepare_out_dir
 from ..errors import OutputError
 from .sources import describe_health
 
@@ -32,33 +31,10 @@ __all__ = [
 def check_out_dir(path: str | Path, *, param: str = "out") -> Path:
     """Make sure files can be written into the folder ``path`` (created if missing).
 
-    Called before any work, so that a read-only or missing place fails at once.
-
-    Parameters
-    ----------
-    path
-        The output folder.
-    param
-        The parameter it came from, for the error.
-
-    Raises
-    ------
-    OutputError
-        One line naming the folder and the reason.
+    Called before any work, so that a read-only or missing place fails at once; one
+    line naming the folder and the reason (:func:`pushsafe._util.prepare_out_dir`).
     """
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise OutputError(f"{param} {p}: is not a folder", param=param)
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe.", dir=p)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise OutputError(
-            f"{param} {p}: cannot write there ({exc.strerror})", param=param
-        ) from None
-    return p
+    return prepare_out_dir(path, param=param)
 
 
 def check_out_file(path: str | Path, *, force: bool = False, param: str = "out") -> Path:
