@@ -1,7 +1,7 @@
 """Force-first design: from the contact force wanted to the roll and lock angle to set.
 
 A technician at the rig starts from the force to apply to a surface tilted by
-``beta0``. The quasi-static equilibrium (``MODEL.md``, eqs. z and y)
+``beta0``. The quasi-static equilibrium (``docs/model.md``, eqs. z and y)
 
     T_sum sin(phi0) = f_e sin(beta0),   T_sum cos(phi0) = G_t + f_e cos(beta0)
 

@@ -82,8 +82,9 @@ def check_bind(host: str, token: str | None) -> None:
         )
     if not is_loopback(host) and token is None:
         raise PushsafeError(
-            f"--host {host} is reachable from other machines: give --token (at least "
-            f"{TOKEN_MIN} characters) and open the page as http://HOST:PORT/#token=..."
+            f"host = {host} is reachable from other machines: give --token (at least "
+            f"{TOKEN_MIN} characters) and open the page as http://HOST:PORT/#token=...",
+            param="host",
         )
 
 
@@ -210,7 +211,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
 def listen(host: str, port: int) -> socket.socket:
     """A listening socket, or one line saying why not (port taken, bad address)."""
     if not 0 <= port <= 65535:
-        raise PushsafeError(f"--port {port}: allowed 0 (any free port) to 65535")
+        raise PushsafeError(f"port = {port}: allowed 0 (any free port) to 65535", param="port")
     try:
         info = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
         sock = socket.socket(info[0], socket.SOCK_STREAM)
@@ -219,7 +220,7 @@ def listen(host: str, port: int) -> socket.socket:
         sock.listen(64)
     except OSError as exc:
         raise PushsafeError(
-            f"--host {host} --port {port}: cannot listen ({exc.strerror or exc})"
+            f"host = {host}, port {port}: cannot listen ({exc.strerror or exc})", param="host"
         ) from None
     sock.set_inheritable(True)
     return sock

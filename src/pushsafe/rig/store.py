@@ -116,9 +116,11 @@ class RigStore:
     def __init__(self, path: str | Path, fingerprint: dict[str, Any]) -> None:
         self.path = Path(path)
         if not self.path.parent.is_dir():
-            raise RigStoreError(f"--db {path}: folder {self.path.parent} does not exist")
+            raise RigStoreError(
+                f"db = {path}: folder {self.path.parent} does not exist", param="db"
+            )
         if self.path.is_dir():
-            raise RigStoreError(f"--db {path}: is a folder, not a database file")
+            raise RigStoreError(f"db = {path}: is a folder, not a database file", param="db")
         self._lock = threading.Lock()
         try:
             self._db = sqlite3.connect(
@@ -130,10 +132,14 @@ class RigStore:
             self._check_fingerprint(fingerprint)
         except sqlite3.OperationalError as exc:
             self._close_quietly()
-            raise RigStoreError(f"--db {path}: cannot be opened for writing ({exc})") from None
+            raise RigStoreError(
+                f"db = {path}: cannot be opened for writing ({exc})", param="db"
+            ) from None
         except sqlite3.DatabaseError as exc:
             self._close_quietly()
-            raise RigStoreError(f"--db {path}: not a pushsafe campaign database ({exc})") from None
+            raise RigStoreError(
+                f"db = {path}: not a pushsafe campaign database ({exc})", param="db"
+            ) from None
         except RigStoreError:
             self._close_quietly()
             raise
@@ -163,16 +169,18 @@ class RigStore:
             return
         if have.get("schema") != want["schema"]:
             raise RigStoreError(
-                f"--db {self.path}: schema {have.get('schema')!r}; this pushsafe writes "
-                f"{SCHEMA_VERSION}"
+                f"db = {self.path}: schema {have.get('schema')!r}; this pushsafe writes "
+                f"{SCHEMA_VERSION}",
+                param="db",
             )
         for key, value in want.items():
             if key != "schema" and have.get(key) != value:
                 was, now = _summary(key, have.get(key)), _summary(key, value)
                 diff = f"{was}, now {now}" if was != now else f"{was}, with other values"
                 raise RigStoreError(
-                    f"--db {self.path} was made for {_WHAT.get(key, key)} ({diff}); "
-                    "use a new --db for this campaign"
+                    f"db = {self.path} was made for {_WHAT.get(key, key)} ({diff}); "
+                    "use a new --db for this campaign",
+                    param="db",
                 )
 
     # -- reading ------------------------------------------------------------------

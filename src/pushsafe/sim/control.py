@@ -30,7 +30,8 @@ The wrench is turned into rotor commands by the platform's allocation
 
 The law is written once (:func:`interaction_law`) over a small namespace of
 operations: :class:`InteractionController` runs it on plain floats (a NumPy
-call on a 3-vector costs more than the whole law, see ``NOTES.md``) and
+call on a 3-vector costs more than the whole law: about 40 us per call, measured
+on this project's machine) and
 :class:`BatchInteractionController` on arrays of episodes, with the same
 floating-point operations in the same order, so the two agree bit for bit
 (``tests/test_sweep_sim.py`` checks it).

@@ -1,6 +1,6 @@
 """The MuJoCo scene of the pushing experiment, generated from a :class:`Platform`.
 
-World frame as in ``MODEL.md``: ``x`` along the contact line, ``y``
+World frame as in ``docs/model.md``: ``x`` along the contact line, ``y``
 horizontal towards the surface, ``z`` up. The surface normal (from the robot
 into the board) is ``n = (0, sin beta0, cos beta0)``. A body rolled by
 ``phi`` towards the surface has ``z_B = (0, sin phi, cos phi)``, i.e. it is
