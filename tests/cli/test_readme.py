@@ -5,10 +5,11 @@ from __future__ import annotations
 import re
 import shlex
 import warnings
-
-from conftest import REPO
+from pathlib import Path
 
 from pushsafe.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def run(capsys, *argv):
