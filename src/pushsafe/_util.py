@@ -116,19 +116,19 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     if path.is_dir():
-        raise OutputError(f"{path}: is a folder, a file is wanted", param="out")
+        raise OutputError(f"{path}: is a folder, a file is wanted")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
     except OSError as exc:
-        raise OutputError(f"{path}: cannot write there ({exc.strerror})", param="out") from None
+        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
     tmp_path = Path(tmp)
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a result is a normal file
         os.replace(tmp_path, path)
     except OSError as exc:
-        raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
+        raise OutputError(f"{path}: cannot be written ({exc.strerror})") from None
     finally:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
@@ -149,7 +149,7 @@ def atomic_write(path: str | Path, data: str | bytes) -> Path:
                 fh.flush()
                 os.fsync(fh.fileno())
         except OSError as exc:
-            raise OutputError(f"{path}: cannot be written ({exc.strerror})", param="out") from None
+            raise OutputError(f"{path}: cannot be written ({exc.strerror})") from None
     return Path(path)
 
 
@@ -190,19 +190,19 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
     try:
         tmp = Path(tempfile.mkdtemp(prefix=".pushsafe-staging-", dir=out))
     except OSError as exc:
-        raise OutputError(f"{out}: cannot write there ({exc.strerror})", param="out") from None
+        raise OutputError(f"{out}: cannot write there ({exc.strerror})") from None
     try:
         try:
             yield tmp
         except OSError as exc:
             where = exc.filename or out
             raise OutputError(
-                f"{where}: cannot be written ({exc.strerror or exc})", param="out"
+                f"{where}: cannot be written ({exc.strerror or exc})"
             ) from None
         for f in sorted(tmp.iterdir()):
             target = out / f.name
             if target.is_dir() and not f.is_dir():
-                raise OutputError(f"{target}: is a folder, a file is wanted", param="out")
+                raise OutputError(f"{target}: is a folder, a file is wanted")
             if f.is_dir() and target.is_dir():  # a complete new folder replaces the old one
                 shutil.rmtree(target)
             os.replace(f, target)

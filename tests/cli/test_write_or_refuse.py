@@ -81,3 +81,25 @@ def test_plan_out_bad_targets(capsys, args, needle):
     assert code == 2
     assert needle in _one_line(err)
     assert out == ""
+
+
+@pytest.mark.parametrize("where", ["readonly_dir", "full_dir"])
+def test_design_figure_is_written_whole_or_not_at_all(where, request, capsys):
+    folder = request.getfixturevalue(where)
+    argv = ["design", "--beta", "30,60,90", "--force", "2,4,6", "--figure", str(folder / "f.png")]
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert str(folder) in _one_line(err)
+    assert list(folder.iterdir()) == []  # neither the PNG nor the SVG
+
+
+def test_calibrate_refuses_a_read_only_folder_before_flying(readonly_dir, tmp_path, capsys):
+    pytest.importorskip("mujoco", reason="calibrate flies the simulator (pushsafe[sim])")
+    outcomes = tmp_path / "o.csv"
+    outcomes.write_text("beta_deg,phi_deg,outcome\n60,15,failed\n90,5,success\n")
+    code, out, err = run(
+        capsys, "calibrate", "--outcomes", str(outcomes), "--params", "thrust_scale",
+        "--samples", "2", "--out", str(readonly_dir / "cal"),
+    )  # fmt: skip
+    assert code == 2 and out == ""
+    assert "Read-only" in _one_line(err)

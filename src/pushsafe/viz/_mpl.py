@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -26,8 +27,10 @@ def pyplot():
 def save(fig, path: str | Path, *, formats: Sequence[str] = ("png",)) -> list[Path]:
     """Write ``fig`` once per format beside ``path`` (its suffix replaced), then close it.
 
-    Each file is written atomically: a failure (full disk, read-only folder)
-    leaves no partial image and raises :class:`~pushsafe.errors.OutputError`.
+    All or nothing: every format is written to a temporary file first and the
+    files are renamed into place only when all were written, so a failure (full
+    disk, read-only folder) leaves no partial image and raises
+    :class:`~pushsafe.errors.OutputError`.
 
     Returns
     -------
@@ -35,13 +38,12 @@ def save(fig, path: str | Path, *, formats: Sequence[str] = ("png",)) -> list[Pa
         The files written, in the order of ``formats``.
     """
     path = Path(path)
-    out = []
+    targets = [path.with_suffix(f".{fmt}") for fmt in formats]
     try:
-        for fmt in formats:
-            target = path.with_suffix(f".{fmt}")
-            with atomic_path(target) as tmp:
+        with contextlib.ExitStack() as stack:  # every format written, then all renamed
+            temps = [stack.enter_context(atomic_path(t)) for t in targets]
+            for tmp, fmt in zip(temps, formats, strict=True):
                 fig.savefig(tmp, format=fmt, dpi=DPI, bbox_inches="tight")
-            out.append(target)
     finally:
         pyplot().close(fig)
-    return out
+    return targets
