@@ -29,7 +29,7 @@ from ._util import json_ready, prepare_out_dir, staged_dir
 from .errors import PushsafeError
 from .planning import Plan, make_plan, paper_cases
 from .platform import Platform
-from .statics import MODELS, equilibrium
+from .statics import check_model, equilibrium
 from .zones import (
     PAPER_TABLE,
     ModelZones,
@@ -74,10 +74,7 @@ class ZoneSettings:
 
     def __post_init__(self) -> None:
         check_eta(self.eta)
-        if self.model not in MODELS:
-            raise PushsafeError(
-                f"model = {self.model!r} is unknown; allowed: {', '.join(MODELS)}", param="model"
-            )
+        check_model(self.model)
         check_criterion(self.rotors)
 
     def to_dict(self) -> dict[str, Any]:

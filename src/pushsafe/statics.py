@@ -63,7 +63,9 @@ _BETA_MAX = np.pi / 2 * (1 + 1e-12)
 def check_model(model: str) -> str:
     """Return ``model`` if it is one of :data:`MODELS`, else raise."""
     if model not in MODELS:
-        raise PushsafeError(f"model {model!r} is unknown; allowed: {', '.join(MODELS)}")
+        raise PushsafeError(
+            f"model = {model!r} is unknown; allowed: {', '.join(MODELS)}", param="model"
+        )
     return model
 
 

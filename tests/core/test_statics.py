@@ -181,5 +181,5 @@ def test_arrays_out_of_domain_are_nan_and_masked(paper):
 
 
 def test_unknown_model(paper):
-    with pytest.raises(ValueError, match="model 'fancy'"):
+    with pytest.raises(ValueError, match="model = 'fancy'"):
         equilibrium(paper, 1.0, 0.1, model="fancy")
