@@ -159,5 +159,7 @@ def test_bare_commands_print_their_help(capsys):
 def test_help_and_version(capsys):
     code, out, _ = run(capsys, "--help")
     assert code == 0 and "assess" in out
+    commands = out.split("Commands:", 1)[1]
+    assert "..." not in commands  # each command's first sentence whole, not cut
     code, out, _ = run(capsys, "--version")
     assert code == 0 and "pushsafe" in out

@@ -21,7 +21,22 @@ from . import assess, calibrate, design, logs, rig, sim, sweep
 __all__ = ["cli", "flag_for", "main", "with_flag"]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """The ``pushsafe`` group: the command list shows each command's whole first sentence
+    (wrapped), not click's 45-character cut."""
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, cmd.get_short_help_str(limit=300)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="pushsafe")
 def cli() -> None:
     """Will every rotor stay within its limit when this multirotor pushes on a tilted surface?
