@@ -324,7 +324,7 @@ def test_validate_out_on_a_read_only_folder(episode, tmpfs):
     _mount("-o", "remount,ro", str(tmpfs))
     args = ["validate", "--wrench", episode["bag"], "--attitude", episode["bag"], "--beta", "60"]
     line = one_line_error([*args, "--out", tmpfs], str(tmpfs), "Read-only file system")
-    assert line.startswith("pushsafe: error: --out")
+    assert line.startswith("pushsafe validate: error: --out")
     assert sorted(p.name for p in tmpfs.iterdir()) == ["keep.txt"]
     geo = ["identify", "geometry", EVENTS, "--out", tmpfs / "p.toml"]
     if ULOG_DIR.is_dir():

@@ -37,7 +37,7 @@ def test_sweep_cli_end_to_end(tmp_path, capsys):
     assert {"safe_zone", "critical_zone", "eta_max_for_target", "lambda_at_p5"} <= set(doc)
     assert main(argv) == 2  # already there: refuses, overwrites nothing
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("pushsafe: error: --out ")
+    assert err.count("\n") == 1 and err.startswith("pushsafe sweep: error: --out ")
     assert "already holds a sweep" in err
     assert main([*argv, "--resume"]) == 0
     assert "0 episodes run" in capsys.readouterr().out
@@ -69,7 +69,7 @@ def test_sweep_bad_input(tmp_path, monkeypatch, capsys, extra, flag):
     monkeypatch.chdir(tmp_path)
     code = main(["sweep", "--backend", "static", "--samples", "2", *extra])
     err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1 and err.startswith("pushsafe: error: ")
+    assert code == 2 and err.count("\n") == 1 and err.startswith("pushsafe sweep: error: ")
     assert flag in err
     assert not (tmp_path / "pushsafe-sweep").exists()
 
@@ -195,6 +195,6 @@ def test_progress_bar_only_when_asked_and_never_before_an_error(tmp_path, capsys
     assert "episode" in capsys.readouterr().err  # the bar, forced on
     assert main([*SMALL, "--out", str(out), "--progress"]) == 2  # already holds a sweep
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("pushsafe: error: --out")
+    assert err.count("\n") == 1 and err.startswith("pushsafe sweep: error: --out")
     assert main([*SMALL, "--out", str(tmp_path / "q"), "--workers", "1", "--no-progress"]) == 0
     assert capsys.readouterr().err == ""

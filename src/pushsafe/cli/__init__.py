@@ -88,10 +88,12 @@ def _speak_flags(command: click.Command) -> click.Command:
         try:
             return callback(*args, **kwargs)
         except PushsafeError as exc:
+            ctx = click.get_current_context(silent=True)
             if exc.param:
-                ctx = click.get_current_context(silent=True)
                 exc.args = (with_flag(str(exc), exc.param, flag_for(ctx, exc.param)),)
                 exc.param = None
+            if ctx is not None:  # errors name the command, as click's usage errors do
+                exc.command_path = ctx.command_path
             raise
 
     command.callback = wrapped
@@ -127,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
         click.echo(f"{where}: error: {exc.format_message()}", err=True)
         return 2
     except PushsafeError as exc:
-        click.echo(f"pushsafe: error: {exc}", err=True)
+        where = getattr(exc, "command_path", None) or "pushsafe"
+        click.echo(f"{where}: error: {exc}", err=True)
         return 2
     except BrokenPipeError:  # pragma: no cover - `pushsafe ... | head`
         return 0
