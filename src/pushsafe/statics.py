@@ -10,6 +10,13 @@ The conventions are those of ``docs/model.md``:
   ``l_Ge = b2 sin(beta0) + b1 sin(phi0)``; since ``f_e l_e = G_t b1 sin(phi0)``
   this is ``m_e g b2 sin(beta0) - m_b g b1 sin(phi0)``, smooth over the domain.
   (The paper's ``tau_x`` is the magnitude ``f_e l_e - m_e g l_Ge = -tau_x``.)
+* with the vehicle CoM ``c = Platform.com_offset`` along body ``+y`` from the
+  frame's centre (where the rotors and the joint are placed), the torque about
+  the CoM gains ``-c (T_sum - m_b g cos(phi0))``: the joint, the link and the
+  contact line move by ``-c`` relative to the CoM. The allocation then uses the
+  rotor positions relative to the CoM (``Platform.py``). The term does not
+  change sign with the push side: the offset is fixed in the body, so a
+  mirrored push sees it on the other side of the surface.
 
 Every rotor's thrust comes from the allocation ``A t = [T_sum, tau_x, 0, 0]``:
 the exact inverse for a quadrotor, the minimum-norm solution when every
@@ -120,7 +127,8 @@ def forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
     """``f_e``, ``T_sum`` and ``tau_x`` from the output of :func:`domain`; NaN outside it.
 
     The arguments are :func:`domain`'s four arrays; ``mask=False`` skips the
-    NaN masking (for callers that already kept only valid points).
+    NaN masking (for callers that already kept only valid points). ``tau_x``
+    is about the vehicle CoM, the CoM offset included (module docstring).
     """
     gt = platform.total_weight
     p = platform
@@ -131,6 +139,8 @@ def forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
         f_e = sf * inv
         t_sum = sb * inv
         tau = sign * (sb * (p.m_e * p.g * p.b2) - (p.mass * p.g * p.b1) * sf)
+        if p.com_offset:  # only then: a zero offset leaves every bit as it was
+            tau = tau - p.com_offset * (t_sum - (p.mass * p.g) * np.cos(phi0))
     bad = ~valid
     if mask and np.any(bad):
         f_e, t_sum, tau = (np.where(bad, np.nan, a) for a in (f_e, t_sum, tau))
@@ -146,7 +156,8 @@ def contact_force(platform: Platform, beta, phi) -> tuple[np.ndarray, np.ndarray
 def roll_torque(platform: Platform, beta, phi) -> np.ndarray:
     """Roll torque the rotors must make about the vehicle CoM, N*m (body ``+x``).
 
-    ``tau_x = m_e g l_Ge - f_e l_e``, signed by the push side; NaN outside the domain.
+    ``tau_x = m_e g l_Ge - f_e l_e``, signed by the push side, minus
+    ``c (T_sum - m_b g cos(phi0))`` for a CoM offset ``c``; NaN outside the domain.
     """
     return forces(platform, *domain(beta, phi))[2]
 

@@ -145,12 +145,13 @@ def checked_rotors(platform: Platform, criterion: str, side: float = 1.0) -> np.
 
     ``side`` is the sign of the push (``-1`` for mirrored angles): the outer
     rotors are those on the far side from the surface, ``py < 0`` for a push
-    towards ``+y`` and ``py > 0`` for a mirrored one.
+    towards ``+y`` and ``py > 0`` for a mirrored one (positions in the frame,
+    :attr:`~pushsafe.platform.Platform.frame_py`).
     """
     check_criterion(criterion)
     if criterion == "all":
         return np.arange(platform.n_rotors)
-    idx = platform.outer_rotors if side >= 0 else np.flatnonzero(platform.py > 0)
+    idx = platform.outer_rotors if side >= 0 else np.flatnonzero(platform.frame_py > 0)
     if idx.size == 0:
         raise PushsafeError("rotors 'outer': this layout has no rotor on the far side")
     return idx
@@ -335,13 +336,25 @@ def _trig_coefficients(platform: Platform, alloc: Allocator, beta0, rotor, level
 
 
 def _linear_trig_coefficients(platform: Platform, beta0, p0, p1, level):
-    """As :func:`_trig_coefficients` for ``t = p0 T_sum + p1 tau_x`` (``tau_x`` unscaled)."""
+    """As :func:`_trig_coefficients` for ``t = p0 T_sum + p1 tau_x`` (``tau_x`` unscaled).
+
+    A CoM offset ``c`` adds ``-c (T_sum - m_b g cos(phi))`` to ``tau_x``: its
+    ``T_sum`` part moves into ``p0``, and ``d cos(phi) sin(beta0 - phi)`` with
+    ``d = p1 c m_b g`` is ``d (sin(beta0) (1 + cos(2 phi)) - cos(beta0) sin(2 phi)) / 2``.
+    """
     p = platform
+    c = p.com_offset
+    if c:
+        p0 = p0 - p1 * c
     sb, cb = np.sin(beta0), np.cos(beta0)
     a0_ = p0 * p.total_weight * sb
     b_ = p1 * p.m_e * p.g * p.b2 * sb - level
     c_ = -p1 * p.mass * p.g * p.b1
-    return (a0_ - c_ * cb / 2, b_ * sb, -b_ * cb, c_ * cb / 2, c_ * sb / 2)
+    coef = (a0_ - c_ * cb / 2, b_ * sb, -b_ * cb, c_ * cb / 2, c_ * sb / 2)
+    if c:
+        d = p1 * (c * p.mass * p.g)
+        coef = (coef[0] + d * sb / 2, coef[1], coef[2], coef[3] + d * sb / 2, coef[4] - d * cb / 2)
+    return coef
 
 
 def _trig_roots(coef: tuple[np.ndarray, ...]) -> np.ndarray:
@@ -496,7 +509,12 @@ def zone_intervals(
     Parameters
     ----------
     beta0 : float or array_like
-        Surface orientation magnitude(s), rad, in ``(0, pi/2]``.
+        Surface orientation(s), rad, ``0 < |beta0| <= pi/2``. A negative one is
+        the mirrored push (the surface on the body's ``-y`` side): its
+        intervals are those of the mirrored platform
+        (:meth:`~pushsafe.platform.Platform.mirrored`), in ``phi0 = |phi|``,
+        and ``ZoneIntervals.beta0`` is the magnitude. The two sides differ for
+        a CoM offset or a layout that is not mirror-symmetric.
 
     Returns
     -------
@@ -505,17 +523,46 @@ def zone_intervals(
     Raises
     ------
     DomainError
-        If a ``beta0`` lies outside ``(0, 90 deg]``.
+        If a ``|beta0|`` lies outside ``(0, 90 deg]``.
     """
     check_eta(eta)
     check_model(model)
-    idx = checked_rotors(platform, criterion)
+    checked_rotors(platform, criterion)
     scalar = np.ndim(beta0) == 0
     betas = np.atleast_1d(np.asarray(beta0, float)).ravel()
-    bad = ~((betas > 0) & (betas <= np.pi / 2 * (1 + 1e-12)))
+    mags = np.abs(betas)
+    bad = ~((mags > 0) & (mags <= np.pi / 2 * (1 + 1e-12)))
     if np.any(bad):
         b = betas[bad][0]
         raise DomainError(f"beta0 = {np.degrees(b):g} deg is out of range; allowed (0, 90] deg")
+    neg = betas < 0
+    if not np.any(neg) or _mirror_symmetric(platform):
+        results = _intervals(platform, mags, eta, model, criterion)
+    else:
+        results = [None] * betas.size
+        for side, keep in ((platform, ~neg), (platform.mirrored(), neg)):
+            if np.any(keep):
+                got = _intervals(side, mags[keep], eta, model, criterion)
+                for k, zi in zip(np.flatnonzero(keep), got, strict=True):
+                    results[k] = zi
+    return results[0] if scalar else results
+
+
+def _mirror_symmetric(platform: Platform) -> bool:
+    """Whether the mirrored platform is the same vehicle (rotors renumbered, no CoM offset).
+
+    Then a negative ``beta0`` has the positive one's intervals, computed on the
+    platform itself (the mirrored one's rounding differs in the last bits).
+    """
+    if platform.com_offset:
+        return False
+    rotors = sorted((r.px, r.py, r.km) for r in platform.rotors)
+    return rotors == sorted((r.px, -r.py, -r.km) for r in platform.rotors)
+
+
+def _intervals(platform: Platform, betas: np.ndarray, eta, model, criterion) -> list:
+    """:func:`zone_intervals` for positive ``betas`` (checked)."""
+    idx = checked_rotors(platform, criterion)
     alloc = Allocator(platform)
     if alloc.is_linear:
         bps = _breakpoints_linear(platform, alloc, betas, idx, eta, model)
@@ -552,7 +599,7 @@ def zone_intervals(
                 criterion=criterion,
             )
         )
-    return results[0] if scalar else results
+    return results
 
 
 def integer_ranges(values: list[int]) -> list[tuple[int, int]]:

@@ -319,7 +319,7 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
                 out / "attitude.csv", s.time, s.quaternion
             )
             files["motors_csv"] = writers.write_motors_csv(
-                out / "motors.csv", s.time, s.thrust / platform.t_max
+                out / "motors.csv", s.time, platform.command(s.thrust)
             )
         else:
             files[f"bag_{f}"] = writers.write_episode_bag(

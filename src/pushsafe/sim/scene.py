@@ -11,17 +11,22 @@ phi0`` from ``z_B`` in the same sense, so at ``phi = phi0`` it points along
 What the scene holds (every choice the paper leaves open is documented here):
 
 * ``vehicle``: a free body with the platform's mass at its origin and the
-  principal inertia ``platform.simulation.inertia``. Its geoms (a hub, one
-  arm and one propeller disc per rotor) are for collision and display only:
-  mass and inertia come from the platform, not from the geoms.
-* one thrust actuator per rotor on a site at ``(px, py)``, gear
+  principal inertia ``platform.simulation.inertia``. Its origin is the
+  vehicle CoM: the frame's centre, where the platform file places the rotors
+  and the joint, sits ``platform.com_offset`` behind it (at ``y = -c``), so
+  the CoM is ``c`` from the centre towards the surface, as the statics have
+  it. Its geoms (a hub, one arm and one propeller disc per rotor) are for
+  collision and display only: mass and inertia come from the platform, not
+  from the geoms.
+* one thrust actuator per rotor on a site at ``(px, py - c)``, gear
   ``[0, 0, 1, 0, 0, km]`` (thrust along ``z_B`` and the yaw reaction
   ``km * t``), first-order lag (``dyntype="filterexact"``, time constant
   ``platform.simulation.motor_time_constant``) and a hard
   ``ctrlrange = [T_min, T_max]``: the engine clips every command.
 * ``link``: a child body (no joint: the link is locked) at ``b1`` above the
-  vehicle CoM, rotated by ``alpha0``; it carries ``m_e`` (minus the tip's
-  mass) placed so that the link CoM is at ``b2`` from the joint.
+  frame's centre (``(0, -c, b1)`` from the vehicle CoM), rotated by
+  ``alpha0``; it carries ``m_e`` (minus the tip's mass) placed so that the
+  link CoM is at ``b2`` from the joint.
 * ``tip``: the end effector, a cylinder of radius :data:`TIP_RADIUS` whose
   axis is the body ``x`` axis (perpendicular to the push plane), on a slide
   joint along the link (the spring behind the tip, :class:`ScenePhysics`).
@@ -185,7 +190,8 @@ class Scene:
     tip_mass : float
         Mass of the sprung tip, kg.
     system_com : tuple of float
-        Centre of mass of vehicle, link and tip in the vehicle frame, m.
+        Centre of mass of vehicle, link and tip in the vehicle frame (relative
+        to the vehicle CoM), m.
     system_inertia : tuple of float
         Approximate principal moments of inertia of vehicle plus link about
         their common CoM, kg*m^2 (for controller gains).
@@ -293,6 +299,7 @@ def build_scene(
     if not bool(valid) or beta0 < 0:
         raise DomainError(domain_message(beta0, phi0))
     p = platform
+    off = p.com_offset  # the vehicle CoM is `off` along y from the frame's centre
     alpha0 = beta0 - phi0
     sa, ca = math.sin(alpha0), math.cos(alpha0)
     n = (0.0, math.sin(beta0), math.cos(beta0))
@@ -300,6 +307,8 @@ def build_scene(
     L = p.tip_distance
     P = CONTACT_POINT
     g_c = tuple(P[i] - p.b1 * zb[i] - L * n[i] for i in range(3))
+    if off:  # the CoM is `off` along y_B = (0, cos phi, -sin phi) from the centre
+        g_c = (g_c[0], g_c[1] + off * math.cos(phi0), g_c[2] - off * math.sin(phi0))
 
     # link + tip masses: the tip cylinder centre sits at L - r from the joint
     m_tip = TIP_MASS if p.m_e <= 0 else min(TIP_MASS, 0.2 * p.m_e)
@@ -316,7 +325,7 @@ def build_scene(
 
     # approximate system inertia about the common CoM (for controller gains)
     m_tot = p.mass + p.m_e + (m_tip if p.m_e <= 0 else 0.0)
-    ge = (0.0, p.b2 * sa, p.b1 + p.b2 * ca)  # link CoM in the vehicle frame
+    ge = (0.0, p.b2 * sa - off, p.b1 + p.b2 * ca)  # link CoM relative to the vehicle CoM
     c = tuple(p.m_e * ge[i] / m_tot for i in range(3))
     ix, iy, iz = p.simulation.inertia
     j_rod = p.m_e * L**2 / 12.0
@@ -324,9 +333,9 @@ def build_scene(
     jy = iy + j_rod * ca**2 + p.m_e * ge[2] ** 2 - m_tot * c[2] ** 2
     jz = iz + j_rod * sa**2 + p.m_e * ge[1] ** 2 - m_tot * c[1] ** 2
 
-    # frame geometry for collision and display
-    r_arm = float(np.max(np.hypot(p.px, p.py)))
-    pts = np.column_stack([p.px, p.py])
+    # frame geometry for collision and display, about the frame's centre
+    r_arm = float(np.max(np.hypot(p.px, p.frame_py)))
+    pts = np.column_stack([p.px, p.frame_py])
     dmin = min(
         float(np.linalg.norm(pts[i] - pts[j]))
         for i in range(len(pts))
@@ -336,26 +345,27 @@ def build_scene(
     hub = max(0.25 * r_arm, 0.04)
     h_prop = 0.04
 
+    y0 = _f(-off) if off else "0"  # the frame's centre, in the vehicle (CoM) frame
+    at_centre = f' pos="0 {y0} 0"' if off else ""
     geoms = [
-        f'<geom name="hub" class="frame" type="box" size="{_f(hub)} {_f(hub)} 0.025"/>',
-        '<geom name="battery" class="frame" type="box" pos="0 0 -0.045" '
+        f'<geom name="hub" class="frame" type="box"{at_centre} size="{_f(hub)} {_f(hub)} 0.025"/>',
+        f'<geom name="battery" class="frame" type="box" pos="0 {y0} -0.045" '
         f'size="{_f(hub * 0.8)} {_f(hub * 0.45)} 0.02" rgba="0.25 0.25 0.3 1"/>',
     ]
     sites = []
     actuators = []
-    for i, r in enumerate(p.rotors):
+    for i, (r, ry) in enumerate(zip(p.rotors, p.py, strict=True)):
+        y = _f(ry)  # the hub relative to the vehicle CoM
         geoms.append(
             f'<geom name="arm{i}" class="frame" type="capsule" size="0.012" '
-            f'fromto="0 0 0 {_f(r.px)} {_f(r.py)} {_f(h_prop - 0.01)}"/>'
+            f'fromto="0 {y0} 0 {_f(r.px)} {y} {_f(h_prop - 0.01)}"/>'
         )
         color = "0.85 0.35 0.2 0.55" if r.km >= 0 else "0.2 0.5 0.85 0.55"
         geoms.append(
             f'<geom name="prop{i}" class="frame" type="cylinder" '
-            f'pos="{_f(r.px)} {_f(r.py)} {_f(h_prop)}" size="{_f(r_prop)} 0.004" rgba="{color}"/>'
+            f'pos="{_f(r.px)} {y} {_f(h_prop)}" size="{_f(r_prop)} 0.004" rgba="{color}"/>'
         )
-        sites.append(
-            f'<site name="rotor{i}" pos="{_f(r.px)} {_f(r.py)} 0" size="0.01" rgba="1 1 0 0"/>'
-        )
+        sites.append(f'<site name="rotor{i}" pos="{_f(r.px)} {y} 0" size="0.01" rgba="1 1 0 0"/>')
         actuators.append(
             f'<general name="thrust{i}" site="rotor{i}" gear="0 0 1 0 0 {_f(r.km)}" '
             f'dyntype="filterexact" dynprm="{_f(p.simulation.motor_time_constant)}" '
@@ -424,9 +434,9 @@ def build_scene(
       <inertial pos="0 0 0" mass="{_f(p.mass)}" diaginertia="{_vec(p.simulation.inertia)}"/>
       {chr(10).join("      " + g for g in geoms).strip()}
       {chr(10).join("      " + s for s in sites).strip()}
-      <site name="frame_touch" type="box" size="{frame_box}" rgba="0 0 0 0"/>
+      <site name="frame_touch" type="box"{at_centre} size="{frame_box}" rgba="0 0 0 0"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <body name="link" pos="0 0 {_f(p.b1)}" quat="{_quat_x(-alpha0)}">
+      <body name="link" pos="0 {y0} {_f(p.b1)}" quat="{_quat_x(-alpha0)}">
         <inertial pos="0 0 {_f(z_link)}" mass="{_f(max(m_link, 1e-6))}"
           diaginertia="{_f(i_link)} {_f(i_link)} {_f(i_link_axial)}"/>
         <geom name="joint" class="frame" type="sphere" size="0.02" rgba="0.6 0.6 0.65 1"/>
@@ -469,6 +479,8 @@ def build_scene(
         P[1] - standoff * n[1] - L * sa,
         P[2] - standoff * n[2] - p.b1 - L * ca,
     )
+    if off:  # level at the stand-off point: the CoM is `off` along world y from the centre
+        g_s = (0.0, g_s[1] + off, g_s[2])
     return Scene(
         xml=xml,
         standoff_position=g_s,
@@ -483,7 +495,7 @@ def build_scene(
         tip_mass=m_tip,
         system_com=c,
         system_inertia=(jx, jy, jz),
-        pivot_inertia=jx + m_tot * ((L * sa - c[1]) ** 2 + (p.b1 + L * ca - c[2]) ** 2),
+        pivot_inertia=jx + m_tot * ((L * sa - off - c[1]) ** 2 + (p.b1 + L * ca - c[2]) ** 2),
     )
 
 
