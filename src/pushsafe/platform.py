@@ -589,7 +589,12 @@ def platform_from_dict(data: dict[str, Any], source: str = "<dict>") -> Platform
     _unknown(man, _SECTION_KEYS["manipulator"], "manipulator.")
     m_e = _num(man, "mass", "manipulator.", "kg", 0, None)
     b1 = _num(man, "b1", "manipulator.", "m", 0, 10)
-    b2 = _num(man, "b2", "manipulator.", "m", 0, 10, lo_open=True)
+    b2 = _num(man, "b2", "manipulator.", "m", 0, 10)
+    if b2 == 0:
+        raise PlatformError(
+            "manipulator.b2 = 0 m: the link's CoM lies along the link, beyond the joint, and "
+            "a link of no length reaches no surface; allowed (0, 10] m"
+        )
 
     thr = _given(_table(data, "thrust"))
     _unknown(thr, _SECTION_KEYS["thrust"], "thrust.")
@@ -609,8 +614,7 @@ def platform_from_dict(data: dict[str, Any], source: str = "<dict>") -> Platform
                 f"but thrust.max_per_rotor = {t_max:g} N; they must agree within 1 %"
             )
     t_min = _num(thr, "min_per_rotor", "thrust.", "N", 0, None, required=False, default=0.0)
-    unit = "(k in T/T_max = (1-k) u + k u^2)"
-    curve = _num(thr, "curve", "thrust.", unit, 0, 1, required=False, default=0.0)
+    curve = _num(thr, "curve", "thrust.", "(THR_MDL_FAC)", 0, 1, required=False, default=0.0)
 
     sim_t = _given(_table(data, "simulation", required=False))
     _unknown(sim_t, _SECTION_KEYS["simulation"], "simulation.")
@@ -777,7 +781,7 @@ def check_plausible(
             f"simulation.tip_distance = {tip:g} m"
             if tip_given
             else f"manipulator.b2 = {p.b2:g} m puts the tip (at 2 b2, a uniform rod) {tip:g} m "
-            "from the joint, and"
+            "from the joint"
         )
         why = (
             "ends inside the frame's hub and can touch nothing"
@@ -785,7 +789,7 @@ def check_plausible(
             else "is neither the rigid link the model takes nor one this frame carries"
         )
         raise PlatformError(
-            f"{key} a link reaching {tip / big_r:.3g} frame radii ({big_r:.3g} m) {why}; "
+            f"{key}: a link reaching {tip / big_r:.3g} frame radii (R = {big_r:.3g} m) {why}; "
             f"allowed tip distance [{t_lo:.3g}, {t_hi:.4g}] m "
             f"({r.tip_reach[0]:g} to {r.tip_reach[1]:g} frame radii)"
         )
@@ -795,7 +799,8 @@ def check_plausible(
             k = math.sqrt(inertia / p.mass)
             if not g_lo * big_r <= k <= g_hi * big_r:
                 raise PlatformError(
-                    f"simulation.inertia = {list(p.simulation.inertia)!r} kg*m^2: {name} gives "
+                    f"simulation.inertia = [{', '.join(f'{x:g}' for x in p.simulation.inertia)}] "
+                    f"kg*m^2: {name} gives "
                     f"a radius of gyration sqrt({name} / m_b) = {k:.3g} m on a frame of radius "
                     f"{big_r:.3g} m; a multirotor's mass lies within its frame "
                     f"({g_lo:g} to {g_hi:g} frame radii): allowed {name} in "

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pushsafe import PlatformError, load_platform
-from pushsafe.platform import PRESETS, platform_from_dict
+from pushsafe.platform import PLAUSIBLE, PRESETS, ThrustCurve, platform_from_dict
+
+HEXAROTOR = Path(__file__).resolve().parents[2] / "examples" / "hexarotor.toml"
 
 GOOD = """
 name = "test"
@@ -111,6 +116,49 @@ def test_explicit_hexarotor_layout(tmp_path):
             ["simulation.inertia", "positive"],
         ),
         (lambda t: t.replace("g = 9.8", "g = 0"), ["g = 0", "m/s^2"]),
+        # what no vehicle of this kind has (issue 17, item 7)
+        (
+            lambda t: t.replace("lever_arm = 0.266", "lever_arm = 1e-9"),
+            ["vehicle.lever_arm = 1e-09 m", "2.1 kg", "allowed [0.0272, 2.72] m"],
+        ),
+        (
+            lambda t: t.replace("lever_arm = 0.266", "lever_arm = 5"),
+            ["vehicle.lever_arm = 5 m", "mass^(1/3)"],
+        ),
+        (
+            lambda t: t.replace("b2 = 0.593", "b2 = 0"),
+            ["manipulator.b2 = 0 m", "beyond the joint", "(0, 10] m"],
+        ),
+        (
+            lambda t: t.replace("b2 = 0.593", "b2 = 0.01"),
+            ["manipulator.b2 = 0.01 m", "2 b2", "inside the frame's hub", "[0.094, 3.762] m"],
+        ),
+        (
+            lambda t: t + "\n[simulation]\ntip_distance = 4.0\n",
+            ["simulation.tip_distance = 4 m", "rigid", "[0.094, 3.762] m"],
+        ),
+        (
+            lambda t: t.replace("b1 = 0.113", "b1 = 1.5"),
+            ["manipulator.b1 = 1.5 m", "mounted on the frame", "allowed [0, 1.129] m"],
+        ),
+        (
+            lambda t: t + "\n[simulation]\ninertia = [1e9, 1e9, 1e9]\n",
+            ["simulation.inertia", "Ixx", "radius of gyration", "within its frame", "kg*m^2"],
+        ),
+        (
+            lambda t: t + "\n[simulation]\ninertia = [1e-6, 0.02, 0.02]\n",
+            ["simulation.inertia", "Ixx", "allowed Ixx in [0.00297, 0.669] kg*m^2"],
+        ),
+        (
+            lambda t: t.replace("lever_arm = 0.266", "lever_arm = 0.266\ncom_offset = 0.1"),
+            ["vehicle.com_offset = 0.1 m", "battery", "allowed [-0.094, 0.094] m"],
+        ),
+        (
+            lambda t: t.replace("lever_arm = 0.266", "lever_arm = 0.266\ncom_offset = true"),
+            ["vehicle.com_offset", "not a number", "m"],
+        ),
+        (lambda t: t + "curve = 1.5\n", ["thrust.curve = 1.5", "[0, 1]"]),
+        (lambda t: t + 'curve = "quadratic"\n', ["thrust.curve", "not a number"]),
         (lambda t: t + "\n[extra]\nx = 1\n", ["unknown key", "extra"]),
         (lambda t: t.replace("[thrust]", "[thrust\n"), ["not valid TOML"]),
     ],
@@ -124,6 +172,81 @@ def test_bad_files_are_refused_with_one_line(tmp_path, edit, words):
     assert str(path) in msg
     for w in words:
         assert w in msg, (w, msg)
+
+
+def test_hubs_too_close_for_the_mass_name_the_rotors(tmp_path):
+    rotors = "".join(
+        f"[[vehicle.rotors]]\npx = {x}\npy = {y}\nkm = {k}\n"
+        for x, y, k in (
+            (0.01, 0.01, 0.01),
+            (-0.01, -0.01, 0.01),
+            (0.01, -0.01, -0.01),
+            (-0.01, 0.01, -0.01),
+        )
+    )
+    text = GOOD.replace("lever_arm = 0.266\n", rotors).replace("b1 = 0.113", "b1 = 0.01")
+    with pytest.raises(PlatformError, match=r"vehicle\.rotors: the farthest hub is 0\.0141 m"):
+        load_platform(write(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    ("mass", "arm", "b1", "b2", "inertia"),
+    [
+        (0.027, 0.0325, 0.01, 0.05, [1.66e-5, 1.66e-5, 2.93e-5]),  # Crazyflie-sized (27 g, 92 mm)
+        (40.0, 0.9, 0.3, 1.0, [2.0, 2.0, 3.8]),  # a heavy lifter
+    ],
+)
+def test_real_vehicles_small_and_large_pass_the_checks(tmp_path, mass, arm, b1, b2, inertia):
+    text = (
+        f"[vehicle]\nmass = {mass}\nlever_arm = {arm}\n"
+        f"[manipulator]\nmass = {0.05 * mass}\nb1 = {b1}\nb2 = {b2}\n"
+        f"[thrust]\nhover_ratio = 0.5\n[simulation]\ninertia = {inertia}\n"
+    )
+    p = load_platform(write(tmp_path, text))
+    r = p.frame_radius
+    lo, hi = PLAUSIBLE.gyration
+    for i in p.simulation.inertia:  # the fixtures themselves lie inside the stated range
+        assert lo * r < math.sqrt(i / p.mass) < hi * r
+
+
+def test_shipped_platforms_pass_the_checks():
+    for spec in (*PRESETS, HEXAROTOR):
+        p = load_platform(spec)
+        assert p.com_offset == 0.0 and p.thrust_curve == ThrustCurve(0.0)
+
+
+def test_curve_and_com_offset_load_and_round_trip(tmp_path, paper):
+    text = GOOD.replace("lever_arm = 0.266", "lever_arm = 0.266\ncom_offset = -0.012")
+    text += "curve = 0.35\n[simulation]\ninertia = [0.02, 0.021, 0.039]\ntip_distance = 1.0\n"
+    p = load_platform(write(tmp_path, text))
+    assert p.com_offset == -0.012 and p.thrust_curve.k == 0.35
+    # hubs relative to the CoM: the frame's positions less the offset
+    np.testing.assert_array_equal(p.py, p.frame_py + 0.012)
+    for q in (p, paper, load_platform(HEXAROTOR)):
+        assert platform_from_dict(q.to_dict()) == q
+    d = p.to_dict()
+    assert d["vehicle"]["com_offset"] == -0.012 and d["thrust"]["curve"] == 0.35
+
+
+def test_mirroring_moves_the_com_to_the_other_side(paper):
+    p = replace(paper, com_offset=0.01)
+    m = p.mirrored()
+    assert m.com_offset == -0.01
+    np.testing.assert_array_equal(m.py, -p.py)
+    assert m.mirrored() == p
+
+
+def test_commands_invert_the_thrust_curve(paper):
+    p = replace(paper, thrust_curve=0.3)
+    assert isinstance(p.thrust_curve, ThrustCurve)
+    t = np.linspace(0.0, p.t_max, 9)
+    u = p.command(t)
+    np.testing.assert_allclose(p.thrust_at(u), t, rtol=1e-12, atol=1e-12)
+    assert u[0] == 0.0 and u[-1] == pytest.approx(1.0, abs=1e-15)
+    # proportional: the command is the share of T_max, bit for bit
+    np.testing.assert_array_equal(paper.command(t), t / paper.t_max)
+    with pytest.raises(ValueError, match="thrust.curve"):
+        replace(paper, thrust_curve=2.0)
 
 
 def test_missing_file_and_unknown_preset():

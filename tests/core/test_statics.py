@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -22,7 +23,9 @@ def world_residual(p, beta, phi, eq, tip=0.9):
     """Net force and moment on the whole vehicle + link, from 3-D geometry alone.
 
     World frame: x along the contact line, y horizontal towards the surface,
-    z up. The body is rolled so that z_B = (0, sin phi, cos phi). Forces: each
+    z up, origin at the vehicle CoM. The body is rolled so that z_B = (0, sin
+    phi, cos phi); the frame's centre, from which the file places the hubs and
+    the joint, is ``com_offset`` behind the CoM along y_B. Forces: each
     rotor's thrust along z_B at its hub and its yaw moment km t z_B, both
     weights at their CoMs, and the surface's push -f_e n at the link tip.
     """
@@ -30,7 +33,8 @@ def world_residual(p, beta, phi, eq, tip=0.9):
     yb = np.array([0.0, math.cos(phi), -math.sin(phi)])
     xb = np.array([1.0, 0.0, 0.0])
     n = np.array([0.0, math.sin(beta), math.cos(beta)])
-    joint = p.b1 * zb
+    centre = -p.com_offset * yb
+    joint = centre + p.b1 * zb
     force = np.zeros(3)
     moment = np.zeros(3)
 
@@ -40,7 +44,7 @@ def world_residual(p, beta, phi, eq, tip=0.9):
         moment = moment + np.cross(at, f)
 
     for r, t in zip(p.rotors, eq.thrust, strict=True):
-        add(t * zb, r.px * xb + r.py * yb)
+        add(t * zb, centre + r.px * xb + r.py * yb)
         moment = moment + r.km * t * zb
     add(np.array([0, 0, -p.mass * p.g]), np.zeros(3))
     add(np.array([0, 0, -p.m_e * p.g]), joint + p.b2 * n)
@@ -59,6 +63,49 @@ def test_thrusts_balance_every_force_and_torque(p, bf, mirrored):
     scale = p.total_weight + abs(eq.f_e) + eq.t_sum
     assert np.max(np.abs(force)) < 1e-10 * scale
     assert np.max(np.abs(moment)) < 1e-10 * scale
+
+
+@settings(max_examples=150, deadline=None)
+@given(platforms(), angles, st.booleans(), st.floats(-0.25, 0.25), st.floats(0.3, 1.5))
+def test_thrusts_balance_with_a_com_offset(p, bf, mirrored, share, tip):
+    """The CoM off the frame's centre (up to a quarter of the frame radius, either side)."""
+    p = replace(p, com_offset=share * p.frame_radius)
+    beta, phi = bf
+    if mirrored:
+        beta, phi = -beta, -phi
+    eq = equilibrium(p, beta, phi)
+    force, moment = world_residual(p, beta, phi, eq, tip=tip)
+    scale = p.total_weight + abs(eq.f_e) + eq.t_sum
+    assert np.max(np.abs(force)) < 1e-10 * scale
+    assert np.max(np.abs(moment)) < 1e-10 * scale * max(1.0, p.frame_radius)
+
+
+def test_a_com_offset_moves_thrust_to_the_rotors_beside_it(paper):
+    """Hovering (phi = 0 at a wall has no contact force): the rotors nearer the CoM carry more.
+
+    With the link's weight removed the only torque about the CoM is the rotors',
+    so thrust shares are in inverse proportion to the hubs' distances from the CoM.
+    """
+    p = replace(paper, m_e=0.0, com_offset=0.02)
+    eq = equilibrium(p, math.radians(90), 0.0)
+    near = eq.thrust[p.frame_py > 0]
+    far = eq.thrust[p.frame_py < 0]
+    a = p.lever_arm
+    np.testing.assert_allclose(near / far, (a + 0.02) / (a - 0.02), rtol=1e-12)
+    assert float(eq.f_e) == 0.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(platforms(), angles, st.floats(-0.25, 0.25))
+def test_a_mirrored_push_is_the_push_of_the_mirrored_platform(p, bf, share):
+    """The offset is fixed in the body: pushing on the other side puts it away from the surface."""
+    p = replace(p, com_offset=share * p.frame_radius)
+    beta, phi = bf
+    a = equilibrium(p, -beta, -phi)
+    b = equilibrium(p.mirrored(), beta, phi)
+    assert p.mirrored().com_offset == -p.com_offset
+    np.testing.assert_allclose(a.thrust, b.thrust, rtol=1e-9, atol=1e-9 * p.t_max)
+    assert a.tau_x == pytest.approx(-b.tau_x, rel=1e-12, abs=1e-12 * p.t_max)
 
 
 def test_paper_variant_does_not_balance_the_torque(paper):
