@@ -206,7 +206,9 @@ class Platform:
     m_e : float
         Link (manipulator) mass, kg.
     b1 : float
-        Distance from the vehicle CoM to the joint along ``z_B``, m.
+        Height of the joint above the vehicle CoM along ``z_B``, m (the joint
+        sits above the frame's centre; ``com_offset`` moves the CoM along
+        ``y`` only).
     b2 : float
         Distance from the joint to the link CoM along the link, m.
     t_max : float
