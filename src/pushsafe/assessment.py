@@ -293,7 +293,7 @@ def assess_point(
     b, f = math.radians(beta_deg), math.radians(phi_deg)
     eq = equilibrium(platform, b, f, s.model)
     zone = zone_at(platform, b, f, s.eta, s.model, s.rotors)
-    zi = zone_intervals(platform, abs(b), s.eta, s.model, s.rotors)
+    zi = zone_intervals(platform, b, s.eta, s.model, s.rotors)
     risk = zi.risk(abs(f))
     return PointAssessment(
         platform=platform,
