@@ -1,7 +1,8 @@
-"""Helpers for the rig tests: a real uvicorn server in a thread or a subprocess, and HTTP calls."""
+"""Helpers for the rig tests: a real uvicorn server in a thread or a subprocess, HTTP calls."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import subprocess
@@ -55,7 +56,12 @@ def thread_server(console):
 
 
 class RigProcess:
-    """``pushsafe rig`` in a subprocess on a free loopback port."""
+    """``pushsafe rig`` in a subprocess on a free port (loopback unless ``--host`` says).
+
+    ``lines`` are what it printed on start (the link last), ``link`` the
+    printed link, ``url`` the link without its ``#token=...`` and ``token``
+    that token (``None`` without one).
+    """
 
     def __init__(self, *args: str) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -66,15 +72,22 @@ class RigProcess:
             text=True,
             env=env,
         )
-        line = self.proc.stdout.readline()
+        self.lines = []
+        while len(self.lines) < 5 and "http://" not in "".join(self.lines[-1:]):
+            self.lines.append(self.proc.stdout.readline().rstrip("\n"))
+        line = self.lines[-1]
         if "http://" not in line:
             self.proc.kill()
-            raise RuntimeError(f"rig did not start: {line!r} {self.proc.stderr.read()!r}")
-        self.url = line.split()[2].rstrip("/").split("#")[0]
+            raise RuntimeError(f"rig did not start: {self.lines!r} {self.proc.stderr.read()!r}")
+        self.link = line.split()[2]
+        self.url, _, frag = self.link.partition("#")
+        self.url = self.url.rstrip("/")
+        self.token = frag.removeprefix("token=") or None
+        self.headers = {"X-Pushsafe-Token": self.token} if self.token else {}
         deadline = time.monotonic() + 20
         while True:
             try:
-                if call(self.url, "GET", "/api/state")[0] == 200:
+                if call(self.url, "GET", "/api/state", headers=self.headers)[0] == 200:
                     break
             except OSError:
                 pass
@@ -99,3 +112,14 @@ class RigProcess:
             self.proc.wait()
         self.proc.stdout.close()
         self.proc.stderr.close()
+
+
+def fill(folder) -> None:
+    """Write a file that takes every free byte of ``folder``'s disk (a full disk)."""
+    with open(folder / "filler", "wb", buffering=0) as fh:
+        try:
+            while fh.write(b"x" * 65536):
+                pass
+        except OSError as exc:
+            if exc.errno != errno.ENOSPC:
+                raise

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import ipaddress
+import os
+import socket
 import sqlite3
 import threading
 import time
@@ -11,7 +14,7 @@ import pytest
 pytest.importorskip("starlette", reason="the rig console needs pushsafe[rig]")
 pytest.importorskip("uvicorn", reason="the rig console needs pushsafe[rig]")
 
-from rigserver import RigProcess, call, thread_server  # noqa: E402
+from rigserver import RigProcess, call, fill, thread_server  # noqa: E402
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.errors import PushsafeError  # noqa: E402
@@ -175,7 +178,7 @@ def test_outcomes_csv_replays_to_the_same_plan(base, paper, tmp_path):
     assert code == 0
 
 
-def test_token_guards_every_write(paper, tmp_path):
+def test_token_guards_every_request(paper, tmp_path):
     with pytest.raises(PushsafeError, match="--token"):
         open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "t.sqlite", host="0.0.0.0")
     with pytest.raises(PushsafeError, match="at least 16"):
@@ -185,15 +188,129 @@ def test_token_guards_every_write(paper, tmp_path):
     c = open_console(
         paper, paper_cases(), ModelZones(paper), tmp_path / "t.sqlite", port=0, token=TOKEN
     )
+    good = {"X-Pushsafe-Token": TOKEN}
     with thread_server(c) as base:
-        nxt = call(base, "GET", "/api/state")[1]["next"]
+        # reads need it too: the state and the records (notes included) are the campaign's
+        for path in ("/api/state", "/api/outcomes.csv"):
+            status, doc, _ = call(base, "GET", path)
+            assert status == 401 and "token" in doc["error"]
+            assert call(base, "GET", path, headers={"X-Pushsafe-Token": "x" * 20})[0] == 401
+        nxt = call(base, "GET", "/api/state", headers=good)[1]["next"]
         assert record(base, nxt)[0] == 401
         body = {"beta_deg": nxt["beta_deg"], "phi_deg": nxt["phi_deg"], "outcome": "success"}
         wrong = call(base, "POST", "/api/outcomes", body, headers={"X-Pushsafe-Token": "x" * 20})
         assert wrong[0] == 401
-        ok = call(base, "POST", "/api/outcomes", body, headers={"X-Pushsafe-Token": TOKEN})
+        ok = call(base, "POST", "/api/outcomes", body | {"note": "secret"}, headers=good)
         assert ok[0] == 201
         assert call(base, "DELETE", "/api/outcomes/last")[0] == 401
+        status, text, _ = call(base, "GET", "/api/outcomes.csv", headers=good)
+        assert status == 200 and "secret" in text
+        # the page itself holds no campaign data: it loads without the token, to ask for it
+        for path in ("/", "/app.js", "/style.css"):
+            assert call(base, "GET", path)[0] == 200
+        assert len(c.store.records()) == 1
+
+
+def test_off_loopback_any_host_needs_the_token_and_the_link_reaches_it(tmp_path):
+    rig = RigProcess("--db", str(tmp_path / "o.sqlite"), "--host", "0.0.0.0", "--token", TOKEN)
+    try:
+        assert rig.token == TOKEN
+        host = rig.url.split("://")[1].rsplit(":", 1)[0]
+        if len(rig.lines) > 1:  # no outward address found: the reason is printed
+            assert "no outward address" in rig.lines[0] and host == socket.gethostname()
+        else:
+            assert host != "0.0.0.0" and not ipaddress.ip_address(host).is_loopback
+            with socket.socket() as s:  # an address of this machine: it can be bound here
+                s.bind((host, 0))
+        assert "listening on 0.0.0.0" in rig.lines[-1]
+        good = {"X-Pushsafe-Token": TOKEN}
+        for path in ("/api/state", "/api/outcomes.csv"):
+            for h in ({}, {"Host": "evil.example"}, {"Host": "127.0.0.1"}):
+                assert call(rig.url, "GET", path, headers=h)[0] == 401
+                assert call(rig.url, "GET", path, headers=h | good)[0] == 200
+        nxt = call(rig.url, "GET", "/api/state", headers=good)[1]["next"]
+        assert record(rig.url, nxt)[0] == 401
+    finally:
+        rig.stop()
+
+
+def test_outward_host(monkeypatch):
+    from pushsafe.rig import app
+
+    assert app.outward_host("127.0.0.1") == ("127.0.0.1", None)
+    assert app.outward_host("192.0.2.7") == ("192.0.2.7", None)
+    addr, note = app.outward_host("0.0.0.0")
+    if note is None:
+        assert not ipaddress.ip_address(addr).is_loopback
+        with socket.socket() as s:
+            s.bind((addr, 0))
+
+    # no route out and a host name that resolves to loopback only: the name, and why
+    class NoRoute(socket.socket):
+        def connect(self, address):
+            raise OSError("Network is unreachable")
+
+    loop = [(socket.AF_INET, socket.SOCK_STREAM, 6, "", ("127.0.1.1", 0))]
+    monkeypatch.setattr(app.socket, "socket", NoRoute)
+    monkeypatch.setattr(app.socket, "getaddrinfo", lambda *a, **k: loop)
+    name, why = app.outward_host("0.0.0.0")
+    assert name == socket.gethostname() and "no outward address" in why
+    monkeypatch.setattr(
+        app.socket, "getaddrinfo", lambda *a, **k: loop + [(2, 1, 6, "", ("10.1.2.3", 0))]
+    )
+    assert app.outward_host("0.0.0.0") == ("10.1.2.3", None)
+
+
+def test_a_later_case_while_an_earlier_one_is_next_is_409(base, console):
+    """The next-case rule: only the plan's next case, not any case still to run."""
+
+    def todo():
+        s = call(base, "GET", "/api/state")[1]
+        return s, [c for c in s["cases"] if c["status"] == "to run"]
+
+    s, left = todo()
+    assert (left[0]["beta_deg"], left[0]["phi_deg"]) == (
+        s["next"]["beta_deg"],
+        s["next"]["phi_deg"],
+    )
+    for later in (left[1], left[-1]):
+        status, doc, _ = record(base, later)
+        assert status == 409 and "the next case is" in doc["error"]
+    assert console.store.history() == []
+    record(base, left[0])
+    record(base, left[1])
+    # a page that still shows the third case after another client undid the second
+    assert call(base, "DELETE", "/api/outcomes/last")[0] == 200
+    status, doc, _ = record(base, left[2])
+    assert status == 409 and "the next case is" in doc["error"]
+    assert [(r.beta_deg, r.phi_deg) for r in console.store.records()] == [
+        (left[0]["beta_deg"], left[0]["phi_deg"])
+    ]
+
+
+@pytest.mark.parametrize(
+    "raw",
+    [
+        b'{"beta_deg": B, "phi_deg": P, "outcome": "success", "note": "\\ud800"}',
+        b'{"beta_deg": B, "phi_deg": P, "outcome": "success", "note": "ok \\udfff then"}',
+        b'{"beta_deg": B, "phi_deg": P, "outcome": "success", "\\ud800": 1}',
+    ],
+)
+def test_a_lone_surrogate_is_400_not_500(base, console, raw):
+    n = call(base, "GET", "/api/state")[1]["next"]
+    raw = raw.replace(b"B", str(n["beta_deg"]).encode()).replace(b"P", str(n["phi_deg"]).encode())
+    status, doc, _ = call(
+        base, "POST", "/api/outcomes", raw=raw, headers={"Content-Type": "application/json"}
+    )
+    assert status == 400 and "surrogate" in doc["error"]
+    assert console.store.history() == []
+    # a real character written as a surrogate pair is text, and is kept
+    ok = raw.replace(b"\\ud800", b"\\ud83d\\ude00").replace(b"\\udfff", b"\\ud83d\\ude00")
+    if b'"note"' in ok:
+        status, doc, _ = call(
+            base, "POST", "/api/outcomes", raw=ok, headers={"Content-Type": "application/json"}
+        )
+        assert status == 201 and "\U0001f600" in doc["last"]["note"]
 
 
 def test_a_db_for_another_campaign_is_refused(paper, tmp_path):
@@ -302,3 +419,61 @@ def test_an_unopenable_db_is_one_line(paper, tmp_path):
     (d / "c.sqlite").mkdir()  # a folder where the file should be
     with pytest.raises(PushsafeError, match="is a folder"):
         open_console(paper, paper_cases(), ModelZones(paper), d / "c.sqlite", port=0)
+
+
+def _records_after_restart(paper, db) -> list[tuple[float, float]]:
+    c = open_console(paper, paper_cases(), ModelZones(paper), db, port=0)
+    try:
+        return [(r.beta_deg, r.phi_deg) for r in c.store.records()]
+    finally:
+        c.store.close()
+        c.sock.close()
+
+
+@pytest.mark.parametrize("how", ["deleted", "replaced"])
+def test_a_db_deleted_or_replaced_under_the_server_is_503_not_a_lost_record(paper, tmp_path, how):
+    db = tmp_path / "c.sqlite"
+    c = open_console(paper, paper_cases(), ModelZones(paper), db, port=0)
+    with thread_server(c) as base:
+        first = call(base, "GET", "/api/state")[1]["next"]
+        status, s, _ = record(base, first, note="before")
+        assert status == 201
+        if how == "deleted":
+            os.remove(db)
+        else:  # another file moved over it (a restored copy, say)
+            other = tmp_path / "other.sqlite"
+            sqlite3.connect(other).close()
+            os.replace(other, db)
+        status, doc, _ = record(base, s["next"])
+        assert status == 503
+        assert doc["error"].startswith("not recorded") and str(db) in doc["error"]
+        assert f"was {how}" in doc["error"]
+        status, doc, _ = call(base, "GET", "/api/state")
+        assert status == 503 and str(db) in doc["error"] and f"was {how}" in doc["error"]
+        assert call(base, "DELETE", "/api/outcomes/last")[0] == 503
+        # what the console holds can still be saved
+        status, text, _ = call(base, "GET", "/api/outcomes.csv")
+        assert status == 200 and "before" in text
+    second = (s["next"]["beta_deg"], s["next"]["phi_deg"])
+    assert second not in _records_after_restart(paper, db)
+
+
+def test_a_full_disk_is_503_naming_it_and_the_record_waits(paper, tmpfs):
+    db = tmpfs / "c.sqlite"
+    c = open_console(paper, paper_cases(), ModelZones(paper), db, port=0)
+    with thread_server(c) as base:
+        s = record(base, call(base, "GET", "/api/state")[1]["next"])[1]
+        fill(tmpfs)
+        for _ in range(2):  # and again: the connection is not left in a failed transaction
+            status, doc, _ = record(base, s["next"], note="x" * 400)
+            assert status == 503, doc
+            assert doc["error"].startswith("not recorded") and str(db) in doc["error"]
+            assert "disk holding it is full" in doc["error"]
+            assert "no transaction is active" not in doc["error"]
+        status, doc, _ = call(base, "DELETE", "/api/outcomes/last")
+        assert status == 503 and "full" in doc["error"]
+        assert call(base, "GET", "/api/state")[1]["records"] == 1
+        (tmpfs / "filler").unlink()
+        status, after, _ = record(base, s["next"], note="x" * 400)
+        assert status == 201
+    assert len(_records_after_restart(paper, db)) == 2 == after["records"]

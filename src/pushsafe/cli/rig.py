@@ -36,7 +36,7 @@ __all__ = ["COMMANDS", "rig"]
     "--token",
     default=None,
     envvar="PUSHSAFE_RIG_TOKEN",
-    help="Secret every write must carry (needed off loopback; or $PUSHSAFE_RIG_TOKEN).",
+    help="Secret every API request must carry (needed off loopback; or $PUSHSAFE_RIG_TOKEN).",
 )
 @platform_option
 @model_options
@@ -47,7 +47,9 @@ def rig(
     """A campaign console in the browser: plan, next case, set-points, record, undo.
 
     Every record is committed to --db before the page is answered; restart on
-    the same --db to resume. Binds to loopback unless --host and --token say otherwise.
+    the same --db to resume. Binds to loopback unless --host and --token say otherwise;
+    with a token every API request carries it. For --host 0.0.0.0 the printed link
+    names this machine's outward address.
     """
     from ..rig import open_console
 
@@ -66,9 +68,13 @@ def rig(
         port=port,
         token=token,
     )
-    link = console.url + (f"#token={token}" if token else "")
     n = len(console.store.records())
-    click.echo(f"pushsafe rig: {link}  (campaign file {db}: {n} records; Ctrl-C stops)")
+    where = "" if console.address == console.host else f"listening on {host}; "
+    if console.address_note:
+        click.echo(f"pushsafe rig: {console.address_note}")
+    click.echo(
+        f"pushsafe rig: {console.link}  ({where}campaign file {db}: {n} records; Ctrl-C stops)"
+    )
     console.serve()
 
 

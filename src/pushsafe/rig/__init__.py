@@ -21,7 +21,7 @@ from pathlib import Path
 from ..planning import Case
 from ..platform import Platform
 from ..zones import ZoneSource
-from .app import check_bind, create_app, is_loopback, listen, serve
+from .app import check_bind, create_app, is_loopback, listen, outward_host, serve
 from .campaign import Campaign
 from .store import RigStore
 
@@ -30,7 +30,19 @@ __all__ = ["Campaign", "Console", "RigStore", "create_app", "open_console"]
 
 @dataclass
 class Console:
-    """A console ready to serve: the app, its store and the listening socket."""
+    """A console ready to serve: the app, its store and the listening socket.
+
+    Attributes
+    ----------
+    host : str
+        The address it listens on (``0.0.0.0``: every interface).
+    address : str
+        The address another machine opens the page by (see
+        :func:`~pushsafe.rig.app.outward_host`); ``host`` itself unless that
+        is a wildcard.
+    address_note : str or None
+        Why ``address`` may not work from another machine (``None``: found).
+    """
 
     campaign: Campaign
     store: RigStore
@@ -38,6 +50,8 @@ class Console:
     sock: socket.socket
     host: str
     token: str | None
+    address: str = ""
+    address_note: str | None = None
 
     @property
     def port(self) -> int:
@@ -45,8 +59,19 @@ class Console:
 
     @property
     def url(self) -> str:
-        host = f"[{self.host}]" if ":" in self.host else self.host
+        """``http://ADDRESS:PORT/``: the page, by an address that reaches it."""
+        host = self.address or self.host
+        host = f"[{host}]" if ":" in host else host
         return f"http://{host}:{self.port}/"
+
+    @property
+    def link(self) -> str:
+        """:attr:`url` with ``#token=...`` where a token guards the console.
+
+        The token travels in the fragment, which a browser never sends: the
+        page keeps it for the tab and sends it as a header.
+        """
+        return self.url + (f"#token={self.token}" if self.token else "")
 
     def serve(self) -> None:
         """Serve until interrupted; the store is closed afterwards."""
@@ -88,7 +113,8 @@ def open_console(
     host, port
         Where to listen (loopback by default; ``port = 0`` picks a free one).
     token
-        Required for a non-loopback ``host``; every write then carries it.
+        Required for a non-loopback ``host``; every API request (reads
+        included) then carries it.
 
     Raises
     ------
@@ -113,4 +139,5 @@ def open_console(
         store.close()
         sock.close()
         raise
-    return Console(campaign, store, app, sock, host, token)
+    address, note = outward_host(host)
+    return Console(campaign, store, app, sock, host, token, address, note)

@@ -2,17 +2,26 @@
 
 Routes:
 
-* ``GET /`` the page (``static/index.html``, ``app.js``, ``style.css``, shipped with pushsafe);
+* ``GET /`` the page (``static/index.html``; every file of ``static/`` is served
+  by its name: ``/app.js``, ``/style.css``, ...), shipped with pushsafe;
 * ``GET /api/state`` the plan, the next case and whether the campaign stopped;
 * ``POST /api/outcomes`` record the next case: 201 and the new state; 400 for a
   malformed body, 409 for a case that is not to be run now;
 * ``DELETE /api/outcomes/last`` undo the last record: 200 and the new state (409 if none);
 * ``GET /api/outcomes.csv`` the records in the ``plan --outcomes`` format.
 
+Every ``/api/`` answer is 503, naming the ``--db`` file and the cause, when
+the file cannot keep a record (deleted or replaced under the server, full
+disk, read-only, I/O error): nothing is acknowledged that is not in the file.
+The records so far stay readable in ``/api/outcomes.csv``.
+
 Safe by default: the server binds to loopback and accepts only loopback
 ``Host`` headers (no DNS rebinding); writes must be ``application/json`` from
-the page's own origin (a foreign web page cannot post to it); a non-loopback
-bind needs a token that every write carries in ``X-Pushsafe-Token``.
+the page's own origin (a foreign web page cannot post to it). With a token
+(required for a non-loopback bind) every ``/api/`` request carries it in
+``X-Pushsafe-Token``, reads included, whatever the ``Host``; the page's
+static files hold no campaign data and are served without it, so a tab opened
+without the token can ask for it.
 """
 
 from __future__ import annotations
@@ -21,13 +30,13 @@ import hmac
 import ipaddress
 import json
 import socket
-import sqlite3
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from ..errors import PushsafeError, require
 from .campaign import Campaign, RigConflict, RigInputError, outcomes_csv, parse_record
-from .store import RigStore
+from .store import RigStore, RigStoreUnavailable
 
 __all__ = [
     "BODY_MAX",
@@ -37,6 +46,7 @@ __all__ = [
     "create_app",
     "is_loopback",
     "listen",
+    "outward_host",
     "serve",
 ]
 
@@ -47,11 +57,17 @@ TOKEN_MIN = 16
 TOKEN_HEADER = "x-pushsafe-token"
 LOOPBACK_NAMES = ("localhost",)
 
-_STATIC = {
-    "/": ("index.html", "text/html; charset=utf-8"),
-    "/app.js": ("app.js", "text/javascript; charset=utf-8"),
-    "/style.css": ("style.css", "text/css; charset=utf-8"),
+#: media type of each kind of file in ``static/`` (other files are not served)
+_MEDIA = {
+    ".html": "text/html; charset=utf-8",
+    ".js": "text/javascript; charset=utf-8",
+    ".css": "text/css; charset=utf-8",
+    ".svg": "image/svg+xml",
+    ".png": "image/png",
 }
+#: a destination for a UDP ``connect`` that finds the outward interface (TEST-NET-2,
+#: RFC 5737); a UDP connect only picks the route, it sends nothing
+_PROBE = {socket.AF_INET: "198.51.100.1", socket.AF_INET6: "2001:db8::1"}
 _SECURITY_HEADERS = {
     "content-security-policy": (
         "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
@@ -88,6 +104,82 @@ def check_bind(host: str, token: str | None) -> None:
         )
 
 
+def outward_host(host: str) -> tuple[str, str | None]:
+    """The address other machines reach a server bound to ``host`` by, and why if unsure.
+
+    A specific address is itself. For a wildcard bind (``0.0.0.0``, ``::``)
+    it is the address of the interface this machine's default route leaves
+    by (a UDP ``connect``, which sends nothing), else a non-loopback address
+    of its host name, else the host name itself, with the reason as the
+    second value (``None`` when the address was found).
+    """
+    bare = host.strip("[]")
+    try:
+        wildcard = ipaddress.ip_address(bare).is_unspecified
+    except ValueError:
+        wildcard = bare == ""
+    if not wildcard:
+        return bare, None
+    families = [socket.AF_INET] if ":" not in bare else [socket.AF_INET6, socket.AF_INET]
+    for fam in families:
+        try:
+            with socket.socket(fam, socket.SOCK_DGRAM) as probe:
+                probe.connect((_PROBE[fam], 9))
+                addr = probe.getsockname()[0]
+        except OSError:
+            continue
+        if not is_loopback(addr) and not ipaddress.ip_address(addr).is_unspecified:
+            return addr, None
+    name = socket.gethostname()
+    try:
+        infos = socket.getaddrinfo(name, None, type=socket.SOCK_STREAM)
+    except OSError:
+        infos = []
+    for fam, *_, sockaddr in infos:
+        if fam in families and not is_loopback(sockaddr[0]):
+            return sockaddr[0], None
+    return name, (
+        f"no outward address found (no default route, and host name {name!r} resolves to "
+        "loopback only): the link names the host; use this machine's address if it fails"
+    )
+
+
+def _text_problem(doc: Any, where: str = "the body") -> str | None:
+    """Where ``doc`` holds a string that is not text (a lone surrogate, ``"\\ud800"``)."""
+    if isinstance(doc, str):
+        try:
+            doc.encode("utf-8")
+        except UnicodeEncodeError:
+            return where
+        return None
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            name = key if isinstance(key, str) and _text_problem(key) is None else None
+            if name is None:
+                return "a field name"
+            found = _text_problem(value, name)
+            if found:
+                return found
+    if isinstance(doc, list):
+        for i, value in enumerate(doc):
+            found = _text_problem(value, f"{where}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def _static_pages() -> dict[str, tuple[bytes, str]]:
+    """``path -> (body, media type)`` of every servable file in ``static/``; ``/`` is the page."""
+    folder = resources.files("pushsafe.rig").joinpath("static")
+    pages = {}
+    for f in folder.iterdir():
+        kind = _MEDIA.get(Path(f.name).suffix)
+        if kind is not None and f.is_file():
+            pages[f"/{f.name}"] = (f.read_bytes(), kind)
+    pages["/"] = pages["/index.html"]
+    return pages
+
+
 def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None, loopback=True):
     """The Starlette application over a campaign and its store.
 
@@ -96,7 +188,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     campaign, store
         What the console shows and where records go.
     token
-        Required on every write when given (``X-Pushsafe-Token`` header).
+        Required on every ``/api/`` request when given (``X-Pushsafe-Token``
+        header), reads included.
     loopback
         Accept only loopback ``Host`` headers (the default; set False for a
         non-loopback bind, which then needs ``token``).
@@ -109,10 +202,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     from starlette.responses import JSONResponse, Response
     from starlette.routing import Route
 
-    pages = {
-        path: (resources.files("pushsafe.rig").joinpath("static", name).read_bytes(), kind)
-        for path, (name, kind) in _STATIC.items()
-    }
+    pages = _static_pages()
 
     def respond(doc: Any, status: int = 200) -> Response:
         body = json.dumps(doc, allow_nan=False).encode()
@@ -124,28 +214,45 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     def state() -> dict:
         return campaign.state(store.records())
 
-    def refuse_write(request: Request) -> Response | None:
-        """Origin, token and content checks every write passes first."""
+    def refuse(request: Request, write: bool) -> Response | None:
+        """The checks every API request passes first: origin (writes), then the token."""
         origin = request.headers.get("origin")
-        if origin is not None and origin.split("://", 1)[-1] != request.headers.get("host"):
+        foreign = origin is not None and origin.split("://", 1)[-1] != request.headers.get("host")
+        if write and foreign:
             return error(403, f"writes come from the console's own page, not from {origin}")
         if token is not None:
             given = request.headers.get(TOKEN_HEADER, "")
             if not hmac.compare_digest(given.encode(), token.encode()):
-                return error(401, "missing or wrong token (open the page with #token=...)")
+                return error(
+                    401,
+                    "missing or wrong token: open the link pushsafe rig printed (...#token=...) "
+                    "or paste the token into the page",
+                )
         return None
+
+    def api(handler, *, write: bool = False):
+        """``handler`` behind the checks of :func:`refuse`."""
+
+        async def endpoint(request: Request) -> Response:
+            refused = refuse(request, write)
+            if refused is not None:
+                return refused
+            return await handler(request)
+
+        return endpoint
 
     async def page(request: Request) -> Response:
         body, kind = pages[request.url.path]
         return Response(body, headers=_SECURITY_HEADERS, media_type=kind)
 
     async def get_state(request: Request) -> Response:
+        try:
+            store.check_file()
+        except RigStoreUnavailable as exc:
+            return error(503, str(exc))
         return respond(state())
 
     async def post_outcome(request: Request) -> Response:
-        refused = refuse_write(request)
-        if refused is not None:
-            return refused
         kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
         if kind != "application/json":
             return error(400, "the body must be JSON (Content-Type: application/json)")
@@ -156,6 +263,11 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             doc = json.loads(raw)
         except (ValueError, UnicodeDecodeError):
             return error(400, "the body is not valid JSON")
+        where = _text_problem(doc)
+        if where is not None:
+            return error(
+                400, f"{where} holds a lone surrogate (such as \\ud800), which is not text"
+            )
         try:
             rec = parse_record(doc)
             store.add(
@@ -170,23 +282,21 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(400, str(exc))
         except RigConflict as exc:
             return error(409, str(exc))
-        except sqlite3.Error as exc:  # full disk, file gone: say so, nothing was recorded
-            return error(503, f"not recorded: the campaign file cannot be written ({exc})")
+        except RigStoreUnavailable as exc:  # nothing was recorded: say why
+            return error(503, f"not recorded: {exc}")
         return respond(state(), 201)
 
     async def undo_last(request: Request) -> Response:
-        refused = refuse_write(request)
-        if refused is not None:
-            return refused
         try:
             undone = store.undo_last()
-        except sqlite3.Error as exc:
-            return error(503, f"not undone: the campaign file cannot be written ({exc})")
+        except RigStoreUnavailable as exc:
+            return error(503, f"not undone: {exc}")
         if undone is None:
             return error(409, "nothing to undo: no outcome is recorded")
         return respond(state())
 
     async def get_csv(request: Request) -> Response:
+        # served even when the file is gone: the open connection still holds the records
         headers = dict(_SECURITY_HEADERS)
         headers["content-disposition"] = 'attachment; filename="outcomes.csv"'
         return Response(outcomes_csv(store.records()), headers=headers, media_type="text/csv")
@@ -196,10 +306,10 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
 
     routes = [Route(p, page, methods=["GET"]) for p in pages]
     routes += [
-        Route("/api/state", get_state, methods=["GET"]),
-        Route("/api/outcomes", post_outcome, methods=["POST"]),
-        Route("/api/outcomes/last", undo_last, methods=["DELETE"]),
-        Route("/api/outcomes.csv", get_csv, methods=["GET"]),
+        Route("/api/state", api(get_state), methods=["GET"]),
+        Route("/api/outcomes", api(post_outcome, write=True), methods=["POST"]),
+        Route("/api/outcomes/last", api(undo_last, write=True), methods=["DELETE"]),
+        Route("/api/outcomes.csv", api(get_csv), methods=["GET"]),
     ]
     middleware = []
     if loopback:

@@ -6,6 +6,13 @@ and a ``kill -9`` of the server (or a power cut) at any moment loses no
 acknowledged record. Undo does not delete: it marks the last record undone,
 so the file keeps the whole history of the campaign.
 
+A record is acknowledged only when it is in the ``--db`` file itself: each
+write checks that the file (and its WAL) is still the one opened (same device
+and inode), before and after its commit, so a file deleted or replaced under
+the running server gives :class:`RigStoreUnavailable` (HTTP 503), not a record
+that a restart would not find. A full disk, a read-only file or an I/O error
+is the same error, saying which.
+
 The file remembers what it was made for (the platform's physics, the cases,
 the zone source): opening it for anything else is refused with one line.
 """
@@ -13,6 +20,7 @@ the zone source): opening it for anything else is refused with one line.
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 import threading
 from collections.abc import Callable
@@ -24,7 +32,7 @@ from typing import Any
 from ..errors import PushsafeError
 from ..planning import Outcome
 
-__all__ = ["SCHEMA_VERSION", "Record", "RigStore", "RigStoreError"]
+__all__ = ["SCHEMA_VERSION", "Record", "RigStore", "RigStoreError", "RigStoreUnavailable"]
 
 SCHEMA_VERSION = 1
 
@@ -45,6 +53,10 @@ CREATE TABLE IF NOT EXISTS records (
 
 class RigStoreError(PushsafeError):
     """The campaign file cannot be used as asked."""
+
+
+class RigStoreUnavailable(RigStoreError):
+    """The running console cannot keep a record in its file now (HTTP 503); nothing was kept."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +142,7 @@ class RigStore:
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.executescript(_SCHEMA)
             self._check_fingerprint(fingerprint)
+            self._files = {f: _identity(f) for f in (self.path, self._wal)}
         except sqlite3.OperationalError as exc:
             self._close_quietly()
             raise RigStoreError(
@@ -163,7 +176,7 @@ class RigStore:
                     )
                 self._db.execute("COMMIT")
             except BaseException:
-                self._db.execute("ROLLBACK")
+                self._rollback()
                 raise
         if not have:
             return
@@ -207,6 +220,70 @@ class RigStore:
         return [dict(zip(keys + ("recorded_at", "undone_at"), r, strict=True)) for r in rows]
 
     # -- writing ------------------------------------------------------------------
+    @property
+    def _wal(self) -> Path:
+        return self.path.with_name(self.path.name + "-wal")
+
+    def check_file(self) -> None:
+        """Raise :class:`RigStoreUnavailable` if the file is no longer the one opened."""
+        with self._lock:
+            self._check_file()
+
+    def _check_file(self) -> None:
+        """Raise :class:`RigStoreUnavailable` if the file is no longer the one opened.
+
+        The connection keeps writing to a deleted (or renamed-over) file, so
+        without this check a record would be acknowledged that no restart
+        finds. The WAL file counts too (deleting it loses what is not yet
+        checkpointed into the database file).
+        """
+        for f, was in self._files.items():
+            now = _identity(f)
+            if now == was:
+                continue
+            if was is None:  # the WAL appeared after the file was opened: from now on, it
+                self._files[f] = now
+                continue
+            how = "was deleted" if now is None else "was replaced by another file"
+            raise RigStoreUnavailable(
+                f"db = {self.path}: {f.name} {how} while the console ran, so nothing more "
+                "can be kept in it; the records so far are still in /api/outcomes.csv: "
+                "download them, then restart pushsafe rig (on the restored file, or on a new "
+                "--db and replay them with plan --outcomes)",
+                param="db",
+            )
+
+    def _write(self, body: Callable[[], Any]) -> Any:
+        """Run ``body`` in one committed transaction on the file as opened, or raise.
+
+        Failures of SQLite (full disk, read-only file, I/O error, a closed
+        connection) become :class:`RigStoreUnavailable`, naming the file and
+        the cause; nothing of the transaction is kept then.
+        """
+        with self._lock:
+            try:
+                self._check_file()
+                self._db.execute("BEGIN IMMEDIATE")
+                try:
+                    out = body()
+                    self._check_file()
+                    self._db.execute("COMMIT")
+                except BaseException:
+                    self._rollback()
+                    raise
+                self._check_file()  # committed to a file deleted meanwhile: not kept
+            except sqlite3.Error as exc:
+                raise RigStoreUnavailable(_why(self.path, exc), param="db") from None
+        return out
+
+    def _rollback(self) -> None:
+        """Undo an open transaction, if SQLite has not already (it has, on a full disk)."""
+        try:
+            if self._db.in_transaction:
+                self._db.execute("ROLLBACK")
+        except sqlite3.Error:  # the original error is the one to report
+            pass
+
     def add(
         self,
         beta_deg: float,
@@ -220,43 +297,77 @@ class RigStore:
 
         ``check(records)`` runs inside the transaction, on the records as they
         are on disk, and may raise to refuse the record (nothing is written).
+
+        Raises
+        ------
+        RigStoreUnavailable
+            If the record cannot be kept in the file (nothing was recorded).
         """
-        with self._lock:
-            self._db.execute("BEGIN IMMEDIATE")
-            try:
-                if check is not None:
-                    check(self._records())
-                at = _now()
-                cur = self._db.execute(
-                    "INSERT INTO records (beta_deg, phi_deg, outcome, f_measured_n, note, "
-                    "recorded_at) VALUES (?, ?, ?, ?, ?, ?)",
-                    (beta_deg, phi_deg, outcome.value, f_measured_n, note, at),
-                )
-                self._db.execute("COMMIT")
-            except BaseException:
-                self._db.execute("ROLLBACK")
-                raise
-        return Record(cur.lastrowid, beta_deg, phi_deg, outcome, f_measured_n, note, at)
+
+        def body() -> tuple[int, str]:
+            if check is not None:
+                check(self._records())
+            at = _now()
+            cur = self._db.execute(
+                "INSERT INTO records (beta_deg, phi_deg, outcome, f_measured_n, note, "
+                "recorded_at) VALUES (?, ?, ?, ?, ?, ?)",
+                (beta_deg, phi_deg, outcome.value, f_measured_n, note, at),
+            )
+            return cur.lastrowid, at
+
+        rid, at = self._write(body)
+        return Record(rid, beta_deg, phi_deg, outcome, f_measured_n, note, at)
 
     def undo_last(self) -> Record | None:
-        """Mark the last record undone (one transaction); ``None`` if there is none."""
-        with self._lock:
-            self._db.execute("BEGIN IMMEDIATE")
-            try:
-                recs = self._records()
-                if recs:
-                    self._db.execute(
-                        "UPDATE records SET undone_at = ? WHERE id = ?", (_now(), recs[-1].id)
-                    )
-                self._db.execute("COMMIT")
-            except BaseException:
-                self._db.execute("ROLLBACK")
-                raise
-        return recs[-1] if recs else None
+        """Mark the last record undone (one transaction); ``None`` if there is none.
+
+        Raises
+        ------
+        RigStoreUnavailable
+            If the file cannot be written (nothing was undone).
+        """
+
+        def body() -> Record | None:
+            recs = self._records()
+            if recs:
+                self._db.execute(
+                    "UPDATE records SET undone_at = ? WHERE id = ?", (_now(), recs[-1].id)
+                )
+            return recs[-1] if recs else None
+
+        return self._write(body)
 
     def close(self) -> None:
         with self._lock:
             self._db.close()
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """``(device, inode)`` of a file, ``None`` where there is none."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+#: SQLite's primary result codes that a person can act on, and what they mean here
+_CAUSES = {
+    sqlite3.SQLITE_FULL: "the disk holding it is full: free space there, then record again",
+    sqlite3.SQLITE_READONLY: "it cannot be written (read-only file or folder)",
+    sqlite3.SQLITE_IOERR: "the disk reports an input/output error",
+    sqlite3.SQLITE_BUSY: "another program holds it locked",
+    sqlite3.SQLITE_CANTOPEN: "it cannot be opened (its folder may be gone)",
+}
+
+
+def _why(path: Path, exc: sqlite3.Error) -> str:
+    """One line saying why the file did not take a write."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    cause = _CAUSES.get(code & 0xFF) if isinstance(code, int) else None
+    if cause is None:
+        cause = "it cannot be written"
+    return f"db = {path}: {cause} ({exc})"
 
 
 def _summary(key: str, value: str | None) -> str:

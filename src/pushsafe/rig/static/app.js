@@ -1,19 +1,23 @@
 // pushsafe rig console: renders /api/state and records outcomes through the JSON API.
 // Everything the server sends is written with textContent (a note can hold any text).
+//
+// The page is a list of sections. Each is an object registered with rig.addSection({...}):
+//   render(state)       draws it from a /api/state document (called after every refresh);
+//   setBusy(on, state)  optional: disable its buttons while a request is in flight.
+// To add one: put its <section> in index.html and register it here, or in another file of
+// static/ loaded after this one (<script src="/NAME.js" defer>; every file of static/ is
+// served). rig.call(method, url, body) talks to the API with the tab's token; rig.render(doc)
+// draws a state the API answered; rig.say(text, kind) shows a message; rig.refresh()
+// re-reads the state; rig.el and rig.fmt build elements and numbers.
 "use strict";
 
-(function () {
+window.pushsafeRig = (function () {
   const TOKEN_KEY = "pushsafe-rig-token";
-  const hash = new URLSearchParams(window.location.hash.slice(1));
-  if (hash.get("token")) {
-    sessionStorage.setItem(TOKEN_KEY, hash.get("token"));
-    history.replaceState(null, "", window.location.pathname);
-  }
-  const token = sessionStorage.getItem(TOKEN_KEY);
-
-  const $ = (id) => document.getElementById(id);
+  const sections = [];
   let state = null;
   let busy = false;
+
+  const $ = (id) => document.getElementById(id);
 
   function fmt(v, digits) {
     return v === null || v === undefined ? "–" : Number(v).toFixed(digits);
@@ -26,11 +30,6 @@
     return e;
   }
 
-  function pfailText(p) {
-    if (!p) return "–";
-    return `${p.failures}/${p.samples} (${fmt(p.wilson95[0], 2)}–${fmt(p.wilson95[1], 2)})`;
-  }
-
   function say(text, kind) {
     const m = $("message");
     m.textContent = text || "";
@@ -38,13 +37,128 @@
     m.hidden = !text;
   }
 
-  function setBusy(on) {
-    busy = on;
-    for (const id of ["btn-success", "btn-failed", "btn-undo"]) $(id).disabled = on;
-    if (!on && state) $("btn-undo").disabled = state.records === 0;
+  // -- the token: from the link's #token=..., or pasted into the page; kept for this tab ----
+  function token() {
+    return sessionStorage.getItem(TOKEN_KEY);
   }
 
-  function renderNext(s) {
+  function tokenFrom(text) {
+    const t = String(text || "").trim();
+    const at = t.indexOf("#");
+    if (at < 0) return t;
+    return new URLSearchParams(t.slice(at + 1)).get("token") || "";
+  }
+
+  function takeTokenFromHash() {
+    const t = tokenFrom(window.location.hash);
+    if (window.location.hash) history.replaceState(null, "", window.location.pathname);
+    if (!t) return false;
+    sessionStorage.setItem(TOKEN_KEY, t);
+    return true;
+  }
+
+  function askForToken(why) {
+    $("token-section").hidden = false;
+    $("token-why").textContent = why;
+  }
+
+  async function call(method, url, body, accept) {
+    const headers = { Accept: accept || "application/json" };
+    if (body !== undefined) headers["Content-Type"] = "application/json";
+    const t = token();
+    if (t) headers["X-Pushsafe-Token"] = t;
+    const r = await fetch(url, {
+      method, headers, body: body === undefined ? undefined : JSON.stringify(body),
+      cache: "no-store", credentials: "same-origin",
+    });
+    if (r.status === 401) {
+      askForToken(t ? "The token this tab holds is not this console's: paste the right one."
+        : "This console is guarded by a token: paste it (or the whole link pushsafe rig printed).");
+    }
+    if (accept && r.ok) return { status: r.status, doc: null, blob: await r.blob() };
+    let doc = null;
+    try { doc = await r.json(); } catch (e) { doc = { error: `HTTP ${r.status}` }; }
+    return { status: r.status, doc };
+  }
+
+  // -- state and sections ------------------------------------------------------------------
+  function addSection(section) {
+    sections.push(section);
+    if (state) section.render(state);
+  }
+
+  function setBusy(on) {
+    busy = on;
+    for (const s of sections) if (s.setBusy) s.setBusy(on, state);
+  }
+
+  function render(s) {
+    state = s;
+    $("token-section").hidden = true;
+    for (const section of sections) section.render(s);
+    setBusy(false);
+  }
+
+  async function refresh() {
+    if (busy) return;
+    try {
+      const { status, doc } = await call("GET", "/api/state");
+      if (status === 200) render(doc);
+      else say(doc.error || `HTTP ${status}`, "error");
+    } catch (e) {
+      say("The console server does not answer; records shown may be old.", "error");
+    }
+  }
+
+  function start() {
+    takeTokenFromHash();
+    window.addEventListener("hashchange", () => {
+      if (takeTokenFromHash()) { say(""); refresh(); }
+    });
+    $("token-form").addEventListener("submit", (e) => {
+      e.preventDefault();
+      const t = tokenFrom($("token").value);
+      if (!t) return;
+      sessionStorage.setItem(TOKEN_KEY, t);
+      $("token").value = "";
+      say("");
+      refresh();
+    });
+    refresh();
+    setInterval(refresh, 10000);
+  }
+
+  document.addEventListener("DOMContentLoaded", start);
+  return {
+    addSection, call, el, fmt, refresh, render, say, setBusy,
+    get state() { return state; },
+    get busy() { return busy; },
+  };
+})();
+
+// -- the header: platform and campaign status ----------------------------------------------
+window.pushsafeRig.addSection({
+  render(s) {
+    const $ = (id) => document.getElementById(id);
+    $("platform").textContent = `— ${s.platform}`;
+    const st = $("campaign-status");
+    st.textContent = s.stopped ? "stopped" : s.finished ? "finished" : `running · ${s.records} recorded`;
+    st.className = "pill " + (s.stopped ? "pill-stopped" : s.finished ? "pill-done" : "pill-run");
+  },
+});
+
+// -- the next case: set-points and the record buttons ---------------------------------------
+(function (rig) {
+  const $ = (id) => document.getElementById(id);
+  const { el, fmt } = rig;
+
+  function pfailText(p) {
+    if (!p) return "–";
+    return `${p.failures}/${p.samples} (${fmt(p.wilson95[0], 2)}–${fmt(p.wilson95[1], 2)})`;
+  }
+  rig.pfailText = pfailText;
+
+  function render(s) {
     const n = s.next;
     $("next-body").hidden = !n;
     $("no-next").hidden = !!n;
@@ -89,7 +203,88 @@
     $("setpoint-note").textContent = (n.setpoint_note || "") + differs;
   }
 
-  function renderPlan(s) {
+  function setBusy(on, s) {
+    for (const id of ["btn-success", "btn-failed"]) $(id).disabled = on;
+    $("btn-undo").disabled = on || !s || s.records === 0;
+  }
+
+  async function recordOutcome(outcome) {
+    const s = rig.state;
+    if (rig.busy || !s || !s.next) return;
+    const n = s.next;
+    const label = `β₀ = ${n.beta_deg}°, φ₀ = ${n.phi_deg}°`;
+    if (outcome === "failed" &&
+        !window.confirm(`Record FAILED for ${label}? By the stop rule no riskier case is flown.`)) {
+      return;
+    }
+    const body = { beta_deg: n.beta_deg, phi_deg: n.phi_deg, outcome };
+    const f = $("force").value.trim();
+    if (f !== "") {
+      const v = Number(f);
+      if (!Number.isFinite(v) || v < 0) { rig.say("Measured force: a number of newtons, ≥ 0.", "error"); return; }
+      body.f_measured_n = v;
+    }
+    const note = $("note").value.replace(/[\r\n\t]+/g, " ").trim();
+    if (note) body.note = note;
+    rig.setBusy(true);
+    try {
+      const { status, doc } = await rig.call("POST", "/api/outcomes", body);
+      rig.setBusy(false);
+      if (status === 201) {
+        $("force").value = "";
+        $("note").value = "";
+        rig.say(`Recorded ${outcome} for ${label}.`, "ok");
+        rig.render(doc);
+      } else {
+        rig.say(doc.error || `HTTP ${status}`, "error");
+        rig.refresh();
+      }
+    } catch (e) {
+      rig.setBusy(false);
+      rig.say("Not recorded: the console server does not answer. Try again.", "error");
+    }
+  }
+
+  async function undo() {
+    const s = rig.state;
+    if (rig.busy || !s || !s.last) return;
+    const l = s.last;
+    if (!window.confirm(`Undo the last record: ${l.outcome} for β₀ = ${l.beta_deg}°, φ₀ = ${l.phi_deg}°?`)) return;
+    rig.setBusy(true);
+    try {
+      const { status, doc } = await rig.call("DELETE", "/api/outcomes/last");
+      rig.setBusy(false);
+      if (status === 200) {
+        rig.say("Last record undone (it stays in the file's history).", "ok");
+        rig.render(doc);
+      } else rig.say(doc.error || `HTTP ${status}`, "error");
+    } catch (e) {
+      rig.setBusy(false);
+      rig.say("Not undone: the console server does not answer.", "error");
+    }
+  }
+
+  document.addEventListener("DOMContentLoaded", () => {
+    $("btn-success").addEventListener("click", () => recordOutcome("success"));
+    $("btn-failed").addEventListener("click", () => recordOutcome("failed"));
+    $("btn-undo").addEventListener("click", undo);
+    $("record").addEventListener("submit", (e) => e.preventDefault());
+  });
+  rig.addSection({ render, setBusy });
+})(window.pushsafeRig);
+
+// -- the plan: every case, its zone, P(failure), status and record; outcomes.csv --------------
+(function (rig) {
+  const $ = (id) => document.getElementById(id);
+  const { el, fmt } = rig;
+
+  function render(s) {
+    $("zones").textContent = `Zones: ${s.zones}. Set-points: model = ${s.settings.model}, ` +
+      `rotors = ${s.settings.rotors}, eta = ${s.settings.eta}.`;
+    $("pfail-model").textContent = s.p_failure_model
+      ? `P(failure) is simulated, not measured: ${s.p_failure_model}.` : "";
+    // where rows stack (narrow screens) each value shows its column's short name
+    const labels = Array.from($("plan").tHead.rows[0].cells, (th) => th.dataset.short ?? th.textContent);
     const body = $("plan").tBodies[0];
     body.replaceChildren();
     for (const c of s.cases) {
@@ -102,113 +297,38 @@
       }
       const cells = [
         c.order ?? "", c.beta_deg, c.phi_deg, c.zone.replace(/_/g, " "), c.risk === null ? "" : fmt(c.risk, 2),
-        c.p_failure ? pfailText(c.p_failure) : "", c.status,
+        c.p_failure ? rig.pfailText(c.p_failure) : "", c.status,
         c.f_measured_n === null ? "" : fmt(c.f_measured_n, 2), c.record_note || c.note || "",
       ];
       cells.forEach((v, i) => {
-        const td = el("td", v);
-        if (i === 3) td.className = "zone-" + c.zone;
-        if (i === 6) td.className = "status status-" + String(c.outcome).replace(/_.*/, "");
+        const td = el("td", v, "c-" + i);
+        td.dataset.label = labels[i];
+        if (i === 3) td.classList.add("zone-" + c.zone);
+        if (i === 6) td.classList.add("status", "status-" + String(c.outcome).replace(/_.*/, ""));
         tr.append(td);
       });
       body.append(tr);
     }
   }
 
-  function render(s) {
-    state = s;
-    $("platform").textContent = `— ${s.platform}`;
-    const st = $("campaign-status");
-    st.textContent = s.stopped ? "stopped" : s.finished ? "finished" : `running · ${s.records} recorded`;
-    st.className = "pill " + (s.stopped ? "pill-stopped" : s.finished ? "pill-done" : "pill-run");
-    $("zones").textContent = `Zones: ${s.zones}. Set-points: model = ${s.settings.model}, ` +
-      `rotors = ${s.settings.rotors}, eta = ${s.settings.eta}.`;
-    $("pfail-model").textContent = s.p_failure_model
-      ? `P(failure) is simulated, not measured: ${s.p_failure_model}.` : "";
-    renderNext(s);
-    renderPlan(s);
-    setBusy(false);
-  }
-
-  async function call(method, url, body) {
-    const headers = { Accept: "application/json" };
-    if (body !== undefined) headers["Content-Type"] = "application/json";
-    if (token) headers["X-Pushsafe-Token"] = token;
-    const r = await fetch(url, {
-      method, headers, body: body === undefined ? undefined : JSON.stringify(body),
-      cache: "no-store", credentials: "same-origin",
-    });
-    let doc = null;
-    try { doc = await r.json(); } catch (e) { doc = { error: `HTTP ${r.status}` }; }
-    return { status: r.status, doc };
-  }
-
-  async function refresh() {
-    if (busy) return;
+  // a plain link cannot carry the token header: fetch the file, then hand it to the browser
+  async function download(e) {
+    e.preventDefault();
     try {
-      const { status, doc } = await call("GET", "/api/state");
-      if (status === 200) render(doc);
-      else say(doc.error || `HTTP ${status}`, "error");
-    } catch (e) {
-      say("The console server does not answer; records shown may be old.", "error");
+      const { status, doc, blob } = await rig.call("GET", "/api/outcomes.csv", undefined, "text/csv");
+      if (!blob) { rig.say(doc.error || `HTTP ${status}`, "error"); return; }
+      const a = el("a");
+      a.href = URL.createObjectURL(blob);
+      a.download = "outcomes.csv";
+      document.body.append(a);
+      a.click();
+      a.remove();
+      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+    } catch (err) {
+      rig.say("outcomes.csv: the console server does not answer.", "error");
     }
   }
 
-  async function recordOutcome(outcome) {
-    if (busy || !state || !state.next) return;
-    const n = state.next;
-    const label = `β₀ = ${n.beta_deg}°, φ₀ = ${n.phi_deg}°`;
-    if (outcome === "failed" &&
-        !window.confirm(`Record FAILED for ${label}? By the stop rule no riskier case is flown.`)) {
-      return;
-    }
-    const body = { beta_deg: n.beta_deg, phi_deg: n.phi_deg, outcome };
-    const f = $("force").value.trim();
-    if (f !== "") {
-      const v = Number(f);
-      if (!Number.isFinite(v) || v < 0) { say("Measured force: a number of newtons, ≥ 0.", "error"); return; }
-      body.f_measured_n = v;
-    }
-    const note = $("note").value.replace(/[\r\n\t]+/g, " ").trim();
-    if (note) body.note = note;
-    setBusy(true);
-    try {
-      const { status, doc } = await call("POST", "/api/outcomes", body);
-      if (status === 201) {
-        $("force").value = "";
-        $("note").value = "";
-        render(doc);
-        say(`Recorded ${outcome} for ${label}.`, "ok");
-      } else {
-        setBusy(false);
-        say(doc.error || `HTTP ${status}`, "error");
-        refresh();
-      }
-    } catch (e) {
-      setBusy(false);
-      say("Not recorded: the console server does not answer. Try again.", "error");
-    }
-  }
-
-  async function undo() {
-    if (busy || !state || !state.last) return;
-    const l = state.last;
-    if (!window.confirm(`Undo the last record: ${l.outcome} for β₀ = ${l.beta_deg}°, φ₀ = ${l.phi_deg}°?`)) return;
-    setBusy(true);
-    try {
-      const { status, doc } = await call("DELETE", "/api/outcomes/last");
-      if (status === 200) { render(doc); say("Last record undone (it stays in the file's history).", "ok"); }
-      else { setBusy(false); say(doc.error || `HTTP ${status}`, "error"); }
-    } catch (e) {
-      setBusy(false);
-      say("Not undone: the console server does not answer.", "error");
-    }
-  }
-
-  $("btn-success").addEventListener("click", () => recordOutcome("success"));
-  $("btn-failed").addEventListener("click", () => recordOutcome("failed"));
-  $("btn-undo").addEventListener("click", undo);
-  $("record").addEventListener("submit", (e) => e.preventDefault());
-  refresh();
-  setInterval(refresh, 10000);
-})();
+  document.addEventListener("DOMContentLoaded", () => $("csv").addEventListener("click", download));
+  rig.addSection({ render });
+})(window.pushsafeRig);
