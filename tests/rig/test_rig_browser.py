@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import pytest
@@ -126,4 +127,155 @@ def test_a_failed_critical_case_stops_the_campaign_in_the_page(browser, tmp_path
         sync_api.expect(page.locator("#plan")).to_contain_text("not run: campaign stopped")
     finally:
         page.close()
+        rig.stop()
+
+
+def pause_refreshes(page) -> None:
+    """Stop the page's own 10 s refresh (a fake clock, paused): the test says when it reads."""
+    page.clock.pause_at(datetime.now() + timedelta(seconds=1))
+
+
+def test_a_later_case_is_refused_through_the_page(browser, tmp_path):
+    """The next-case rule through the page: a stale page posts a case after the next one."""
+    rig = RigProcess("--db", str(tmp_path / "c.sqlite"))
+    page = browser.new_page(viewport=PHONE)
+    page.clock.install()
+    try:
+        page.goto(rig.url + "/")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 1")
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 2")
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 3")
+        pause_refreshes(page)
+        # another client undoes case 2: case 2 is next again, the page still offers case 3
+        assert call(rig.url, "DELETE", "/api/outcomes/last")[0] == 200
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 3")
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#message")).to_contain_text("the next case is")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 2")
+        sync_api.expect(page.locator("#campaign-status")).to_contain_text("1 recorded")
+        state = call(rig.url, "GET", "/api/state")[1]
+        assert state["records"] == 1 and [c["order"] for c in state["cases"] if c["outcome"]
+                                          == "success"] == [1]  # fmt: skip
+    finally:
+        page.close()
+        rig.stop()
+
+
+def test_the_token_is_asked_for_pasted_and_kept_for_the_tab(browser, tmp_path):
+    token = "pasted-token-of-24-chars"
+    rig = RigProcess("--db", str(tmp_path / "c.sqlite"), "--host", "0.0.0.0", "--token", token)
+    context = browser.new_context(viewport=PHONE, accept_downloads=True)
+    try:
+        page = context.new_page()
+        page.goto(rig.url + "/")  # opened without the link's #token=...
+        sync_api.expect(page.locator("#token-section")).to_be_visible()
+        sync_api.expect(page.locator("#token-why")).to_contain_text("guarded by a token")
+        sync_api.expect(page.locator("#campaign-status")).to_have_text("token needed")
+        sync_api.expect(page.locator("#next")).to_be_hidden()  # nothing to show before the token
+        page.screenshot(path=str(tmp_path / "phone-token.png"))
+        page.fill("#token", rig.link)  # the whole link, pasted
+        page.click("#btn-token")
+        sync_api.expect(page.locator("#campaign-status")).to_contain_text("0 recorded")
+        sync_api.expect(page.locator("#token-section")).to_be_hidden()
+        page.fill("#note", "held")
+        page.click("#btn-success")  # a write carries the token too
+        sync_api.expect(page.locator("#campaign-status")).to_contain_text("1 recorded")
+        assert page.evaluate("sessionStorage.getItem('pushsafe-rig-token')") == token
+
+        # a note with a lone surrogate (a broken paste): the server says 400, the page says why
+        page.evaluate("document.getElementById('note').value = 'bad \\ud800 paste'")
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#message")).to_contain_text("surrogate")
+        assert call(rig.url, "GET", "/api/state", headers=rig.headers)[1]["records"] == 1
+
+        # outcomes.csv through the page: the download carries the token as well
+        with page.expect_download() as dl:
+            page.click("#csv")
+        text = Path(dl.value.path()).read_text()
+        assert text.splitlines()[0].startswith("beta_deg,phi_deg,outcome")
+        assert ",success," in text and "held" in text
+
+        # another tab: nothing in its sessionStorage; the link pasted into its address bar
+        # only changes the fragment (no reload), and the page takes the token from it
+        other = context.new_page()
+        other.goto(rig.url + "/")
+        sync_api.expect(other.locator("#token-section")).to_be_visible()
+        other.evaluate(f"window.location.hash = '#token={token}'")
+        sync_api.expect(other.locator("#campaign-status")).to_contain_text("1 recorded")
+        assert "token" not in other.url  # the token does not stay in the address bar
+
+        # a wrong token is asked again, with the reason
+        third = context.new_page()
+        third.goto(rig.url + "/#token=" + "x" * 20)
+        sync_api.expect(third.locator("#token-why")).to_contain_text("not this console's")
+    finally:
+        context.close()
+        rig.stop()
+
+
+def test_the_page_says_when_the_file_is_gone(browser, tmp_path):
+    db = tmp_path / "c.sqlite"
+    rig = RigProcess("--db", str(db))
+    page = browser.new_page(viewport=PHONE)
+    try:
+        page.goto(rig.url + "/")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 1")
+        db.unlink()
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#message")).to_contain_text("not recorded")
+        sync_api.expect(page.locator("#message")).to_contain_text("was deleted")
+        sync_api.expect(page.locator("#message")).to_contain_text(str(db))
+        page.screenshot(path=str(tmp_path / "phone-file-gone.png"))
+        assert call(rig.url, "GET", "/api/state")[0] == 503
+    finally:
+        page.close()
+        rig.stop()
+
+
+_OVERFLOW = """() => {
+  const w = document.documentElement.clientWidth;
+  const out = [];
+  for (const e of document.querySelectorAll("body *")) {
+    const r = e.getBoundingClientRect();
+    if (r.width > 1 && (r.right > w + 0.5 || r.left < -0.5)) out.push(`${e.tagName}.${e.className}`);
+  }
+  const wrap = document.querySelector("#plan").parentElement;
+  return {page: document.documentElement.scrollWidth, width: w, outside: out,
+          plan: wrap.scrollWidth, wrap: wrap.clientWidth};
+}"""
+
+
+def test_the_page_fits_a_phone_and_a_laptop(browser, tmp_path):
+    """No sideways scrolling at 390 px (the plan's rows stack) nor at 1366 px; screenshots."""
+    rig = RigProcess("--db", str(tmp_path / "c.sqlite"), "--uncertainty", "default")
+    notes = {0: "first contact, sandpaper held", 3: "slight wobble on approach"}
+    try:
+        s = call(rig.url, "GET", "/api/state")[1]
+        for i, force in enumerate([1.8, 2.1, 3.6, 2.2, 3.9, 5.2, 5.9]):  # the seven safe cases
+            assert s["next"]["zone"] == "safe"
+            body = {"beta_deg": s["next"]["beta_deg"], "phi_deg": s["next"]["phi_deg"]}
+            body |= {"outcome": "success", "f_measured_n": force, "note": notes.get(i, "")}
+            status, s, _ = call(rig.url, "POST", "/api/outcomes", body)
+            assert status == 201
+        assert s["next"]["zone"] == "critical"
+        for viewport, name in ((PHONE, "rig-console-390.png"), (LAPTOP, "rig-console.png")):
+            page = browser.new_page(viewport=viewport)
+            try:
+                page.goto(rig.url + "/")
+                sync_api.expect(page.locator("#campaign-status")).to_contain_text("7 recorded")
+                sync_api.expect(page.locator("#next-case")).to_contain_text("critical")
+                fit = page.evaluate(_OVERFLOW)
+                assert fit["page"] <= fit["width"] == viewport["width"], fit
+                assert fit["outside"] == [], fit
+                assert fit["plan"] <= fit["wrap"], fit  # the plan itself does not scroll
+                head = page.locator("#plan th").first.bounding_box()
+                if viewport is LAPTOP:  # a table with its header row where there is room
+                    assert head["height"] > 10
+                page.screenshot(path=str(tmp_path / name), full_page=True)
+                assert (tmp_path / name).stat().st_size > 20_000
+            finally:
+                page.close()
+    finally:
         rig.stop()

@@ -245,11 +245,11 @@ class RigStore:
                 self._files[f] = now
                 continue
             how = "was deleted" if now is None else "was replaced by another file"
+            what = f"db = {self.path}" if f == self.path else f"db = {self.path}: its WAL {f}"
             raise RigStoreUnavailable(
-                f"db = {self.path}: {f.name} {how} while the console ran, so nothing more "
-                "can be kept in it; the records so far are still in /api/outcomes.csv: "
-                "download them, then restart pushsafe rig (on the restored file, or on a new "
-                "--db and replay them with plan --outcomes)",
+                f"{what} {how} while the console ran; nothing more can be kept in it. The "
+                "records so far are still in outcomes.csv: download it, then restart "
+                "pushsafe rig on the restored file or on a new --db",
                 param="db",
             )
 

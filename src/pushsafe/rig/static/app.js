@@ -4,7 +4,8 @@
 // The page is a list of sections. Each is an object registered with rig.addSection({...}):
 //   render(state)       draws it from a /api/state document (called after every refresh);
 //   setBusy(on, state)  optional: disable its buttons while a request is in flight.
-// To add one: put its <section> in index.html and register it here, or in another file of
+// To add one: put its <section> in index.html (with data-needs-state hidden if it shows only
+// once a state has arrived) and register it here, or in another file of
 // static/ loaded after this one (<script src="/NAME.js" defer>; every file of static/ is
 // served). rig.call(method, url, body) talks to the API with the tab's token; rig.render(doc)
 // draws a state the API answered; rig.say(text, kind) shows a message; rig.refresh()
@@ -60,6 +61,7 @@ window.pushsafeRig = (function () {
   function askForToken(why) {
     $("token-section").hidden = false;
     $("token-why").textContent = why;
+    if (!state) $("campaign-status").textContent = "token needed";
   }
 
   async function call(method, url, body, accept) {
@@ -95,6 +97,7 @@ window.pushsafeRig = (function () {
   function render(s) {
     state = s;
     $("token-section").hidden = true;
+    for (const e of document.querySelectorAll("[data-needs-state]")) e.hidden = false;
     for (const section of sections) section.render(s);
     setBusy(false);
   }
@@ -104,6 +107,7 @@ window.pushsafeRig = (function () {
     try {
       const { status, doc } = await call("GET", "/api/state");
       if (status === 200) render(doc);
+      else if (status === 401) say("");  // the token section says what to do
       else say(doc.error || `HTTP ${status}`, "error");
     } catch (e) {
       say("The console server does not answer; records shown may be old.", "error");
@@ -237,7 +241,7 @@ window.pushsafeRig.addSection({
         rig.render(doc);
       } else {
         rig.say(doc.error || `HTTP ${status}`, "error");
-        rig.refresh();
+        if (status !== 503) rig.refresh();  // 503: the file cannot keep records; keep saying so
       }
     } catch (e) {
       rig.setBusy(false);
