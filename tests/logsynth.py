@@ -7,6 +7,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import warnings
 from pathlib import Path
 
@@ -17,7 +18,10 @@ from pushsafe.platform import load_platform
 from pushsafe.statics import contact_force
 
 PLATFORM = load_platform("x500-paper")
-ULOG_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ulog"
+#: ``../shared`` beside the repository; ``PUSHSAFE_SHARED`` names it where the checkout sits elsewhere
+#: (a git worktree, say).
+SHARED = Path(os.environ.get("PUSHSAFE_SHARED") or Path(__file__).resolve().parents[1].parent / "shared")
+ULOG_DIR = SHARED / "data" / "ulog"
 EVENTS = ULOG_DIR / "sample_px4_events.ulg"  # SITL, hover_thrust_estimate, CA_ROTOR*
 OLD = ULOG_DIR / "sample.ulg"  # old firmware: actuator_outputs, no CA_ROTOR*
 ALL_LOGS = sorted(ULOG_DIR.glob("*.ulg")) if ULOG_DIR.is_dir() else []
@@ -67,6 +71,13 @@ def push(
     w = np.zeros((t.size, 6))
     w[:, 2] = f
     return t + t0, w, roll_to_quat(roll)
+
+
+def series(t, w, q, src="synthetic"):
+    """The wrench and attitude containers of a synthetic push (both on one clock)."""
+    from pushsafe.logs.series import Attitude, WrenchSeries
+
+    return WrenchSeries(t, w[:, :3], w[:, 3:], src), Attitude(t, q, src)
 
 
 def strict_json(text):

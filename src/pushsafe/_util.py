@@ -208,3 +208,52 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
             os.replace(f, target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def check_out_file(path: str | Path, *, force: bool = False, param: str = "out") -> Path:
+    """Make sure the file ``path`` can be written (its folder writable; replaced only with force).
+
+    Called before any work, like :func:`prepare_out_dir` for a folder.
+
+    Raises
+    ------
+    OutputError
+        The file exists (without ``force``), is a folder, or its folder cannot be written.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{param} {p}: is a folder, a file is wanted", param=param)
+    if p.exists() and not force:
+        raise OutputError(f"{param} {p}: already exists; set force to replace it", param=param)
+    prepare_out_dir(p.parent if str(p.parent) else ".", param=param)
+    return p
+
+
+def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
+    """Write several files together, each atomically: all are replaced, or none is.
+
+    Every file's content goes to a temporary file beside it first (:func:`atomic_path`);
+    the renames happen only once all were written. Unlike :func:`staged_dir`, the files
+    may lie in different folders and an error names the file, not a staging folder.
+
+    Raises
+    ------
+    OutputError
+        One line naming the file that could not be written and the reason.
+    """
+    with contextlib.ExitStack() as stack:
+        tmps = {Path(p): stack.enter_context(atomic_path(p)) for p in files}
+        for (path, data), tmp in zip(files.items(), tmps.values(), strict=True):
+            try:
+                with open(tmp, "wb") as fh:
+                    fh.write(data)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise OutputError(
+                    f"{path}: cannot be written ({exc.strerror})", param=param
+                ) from None
+    return list(tmps)
+
+
+__all__ += ["check_out_file", "write_files"]

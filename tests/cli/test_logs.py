@@ -29,7 +29,7 @@ from logsynth import (  # noqa: E402
     ulog_with_push,
 )
 
-from pushsafe.logs.identify import fill_placeholders, identify_geometry  # noqa: E402
+from pushsafe.logs.geometry import fill_placeholders, identify_geometry  # noqa: E402
 from pushsafe.logs.writers import (  # noqa: E402
     write_attitude_csv,
     write_episode_mcap,

@@ -1,23 +1,19 @@
 """Closing the loop: a simulated push, written in the validator's formats, validated.
 
-Needs the ``sim`` extra (MuJoCo); skipped without it.
+Needs the ``sim`` extra (MuJoCo) and the ``logs`` extra (rosbags); skipped without them.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import pytest
 
-from pushsafe.sim.render import choose_headless_gl
-
-choose_headless_gl()
 pytest.importorskip("mujoco")
 pytest.importorskip("rosbags")
 
-from pushsafe.cli import main  # noqa: E402
+from logsynth import run_cli  # noqa: E402
+
 from pushsafe.logs.writers import (  # noqa: E402
     write_attitude_csv,
     write_episode_mcap,
@@ -25,20 +21,12 @@ from pushsafe.logs.writers import (  # noqa: E402
     write_wrench_csv,
 )
 from pushsafe.platform import load_platform  # noqa: E402
-
-episode_mod = pytest.importorskip("pushsafe.sim.episode")
-
-
-def run_cli(args):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in args])
-    return rc, out.getvalue(), err.getvalue()
+from pushsafe.sim.episode import run_episode  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def episode():
-    ep = episode_mod.run_episode(load_platform("x500-paper"), 60.0, 10.0, seed=0)
+    ep = run_episode(load_platform("x500-paper"), 60.0, 10.0, seed=0)
     assert ep.outcome.ok, ep.reason
     return ep
 
@@ -95,8 +83,6 @@ def test_simulate_csv_validate(episode, tmp_path):
 
 def test_simulator_timeseries_csv_reads_with_column_names(episode, tmp_path):
     s = episode.series
-    if not hasattr(s, "write_csv"):
-        pytest.skip("the simulator's Series has no write_csv")
     p = tmp_path / "timeseries.csv"
     s.write_csv(p)
     cols = [x for k in ("fx", "fy", "fz") for x in ("--column", f"{k}=ft_{k}_N")]

@@ -1,9 +1,6 @@
-"""The log-source interface, the shared thrust curve, CSV byte-order marks and output safety."""
+"""The log-source interface (:mod:`pushsafe.logs.sources`) and the shared thrust curve."""
 
 from __future__ import annotations
-
-import errno
-import os
 
 import numpy as np
 import pytest
@@ -12,13 +9,12 @@ pytest.importorskip("rosbags")
 
 from logsynth import EVENTS, PLATFORM, ULOG_DIR, push  # noqa: E402
 
-from pushsafe.errors import OutputError, PushsafeError  # noqa: E402
+from pushsafe.errors import PushsafeError  # noqa: E402
 from pushsafe.logs.sources import FileSource, LogSource, ULogSource, open_source  # noqa: E402
 from pushsafe.logs.validate import validate, validate_logs  # noqa: E402
-from pushsafe.logs.wrench import read_attitude, read_motors_csv, read_wrench  # noqa: E402
+from pushsafe.logs.wrench import read_attitude, read_wrench  # noqa: E402
 from pushsafe.logs.writers import (  # noqa: E402
     write_attitude_csv,
-    write_motors_csv,
     write_wrench_csv,
 )
 from pushsafe.platform import ThrustCurve  # noqa: E402
@@ -63,57 +59,3 @@ def test_validate_logs_equals_validate_on_the_series(tmp_path):
     one = validate_logs(wr, at, "x500-paper", 60.0)
     two = validate(read_wrench(wr), read_attitude(at), PLATFORM, 60.0)
     assert [x.to_dict() for x in one.windows] == [x.to_dict() for x in two.windows]
-
-
-@pytest.mark.parametrize("kind", ["wrench", "attitude", "motors"])
-def test_csv_readers_accept_a_byte_order_mark(tmp_path, kind):
-    t, w, q = push(dt=0.05)
-    if kind == "wrench":
-        p, read = write_wrench_csv(tmp_path / "x.csv", t, w), read_wrench
-    elif kind == "attitude":
-        p, read = write_attitude_csv(tmp_path / "x.csv", t, q), read_attitude
-    else:
-        p, read = write_motors_csv(tmp_path / "x.csv", t, 0.5 + 0 * w[:, :4]), read_motors_csv
-    plain = read(p)
-    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
-    bom = read(p)
-    assert np.array_equal(plain.t, bom.t)
-
-
-def _report_args(tmp_path):
-    t, w, q = push(dt=0.005)
-    return write_wrench_csv(tmp_path / "w.csv", t, w), write_attitude_csv(tmp_path / "a.csv", t, q)
-
-
-@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EROFS])
-def test_report_write_error_leaves_the_previous_report(tmp_path, monkeypatch, code):
-    wr, at = _report_args(tmp_path)
-    out = tmp_path / "rep"
-    v = validate_logs(wr, at, "x500-paper", 60.0, out=out)
-    assert set(v.files) == {"figure", "json", "report"}
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
-    real = os.fsync
-
-    def failing(fd):  # the last of the three files fails to reach the disk
-        if failing.calls == 2:
-            raise OSError(code, os.strerror(code))
-        failing.calls += 1
-        return real(fd)
-
-    failing.calls = 0
-    monkeypatch.setattr(os, "fsync", failing)
-    with pytest.raises(OutputError, match=os.strerror(code)) as info:
-        validate_logs(wr, at, "x500-paper", 60.0, model="paper", out=out)
-    assert "\n" not in str(info.value) and str(out) in str(info.value)
-    after = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert after == before  # all three as they were, no temporary file left
-
-
-def test_out_is_checked_before_any_file_is_read(tmp_path):
-    blocker = tmp_path / "file"
-    blocker.write_text("x")
-    with pytest.raises(OutputError, match="is not a folder") as info:
-        validate_logs(
-            tmp_path / "missing.csv", tmp_path / "missing.csv", "x500-paper", 60.0, out=blocker
-        )
-    assert info.value.param == "out"

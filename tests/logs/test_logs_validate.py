@@ -1,34 +1,25 @@
-"""Validation of the statics model against synthetic pushes (bags and CSVs written here)."""
+"""Validation of the statics model (:mod:`pushsafe.logs.validate`) against synthetic pushes,
+and its report files."""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 pytest.importorskip("rosbags")
 
-from logsynth import PLATFORM, push, ramp, strict_json  # noqa: E402
+from logsynth import NO_LOGS, PLATFORM, ULOG_DIR, push, series, strict_json, ulog_with_push  # noqa: E402
 
-from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
-from pushsafe.geometry import roll_to_quat  # noqa: E402
-from pushsafe.logs.series import Attitude, Motors, WrenchSeries  # noqa: E402
-from pushsafe.logs.validate import (  # noqa: E402
-    SensorMapping,
-    WindowOptions,
-    _rot,
-    contact_windows,
-    validate,
-)
+from pushsafe.errors import InputFileError, OutputError, PushsafeError  # noqa: E402
+from pushsafe.logs.series import Motors  # noqa: E402
+from pushsafe.logs.validate import validate, validate_logs  # noqa: E402
+from pushsafe.logs.writers import write_attitude_csv, write_wrench_csv  # noqa: E402
 from pushsafe.statics import contact_force, equilibrium  # noqa: E402
-
-
-def series(t, w, q, src="synthetic"):
-    return WrenchSeries(t, w[:, :3], w[:, 3:], src), Attitude(t, q, src)
 
 
 # -- the library ----------------------------------------------------------------------
@@ -59,22 +50,6 @@ def test_two_pushes_two_windows():
         assert abs(x.f_rel_error) < 0.01
 
 
-@pytest.mark.parametrize(
-    "rpy,axis",
-    [((0, 0, 0), "-z"), ((30.0, 0, 0), "z"), ((0, 90.0, 0), "z"), ((10.0, -20.0, 45.0), "z")],
-)
-def test_sensor_mapping(rpy, axis):
-    t, w, q = push()
-    f_surface = w[:, :3].copy()
-    if axis.startswith("-"):
-        f_surface[:, 2] *= -1
-    # the sensor sees the surface-frame force through R^T (f_surface = R f_sensor)
-    f_sensor = f_surface @ _rot(rpy)
-    ws = WrenchSeries(t, f_sensor, np.zeros_like(f_sensor), "s")
-    v = validate(ws, Attitude(t, q, "a"), PLATFORM, 60.0, mapping=SensorMapping(rpy, axis))
-    assert len(v.windows) == 1 and abs(v.windows[0].f_rel_error) < 0.005
-
-
 def test_no_window_says_why():
     t, w, q = push()
     w[:, 2] *= -1  # this sensor reads a push as negative
@@ -90,43 +65,6 @@ def test_outside_the_domain_is_reported_not_predicted():
     d = v.to_dict()
     assert d["stats"]["n_predicted"] == 0 and d["stats"]["f_error_rms_N"] is None
     strict_json(json.dumps(d, allow_nan=False))
-
-
-def test_clock_offsets():
-    t, w, q = push()
-    ws = WrenchSeries(t + 5000.0, w[:, :3], w[:, 3:], "w")
-    at = Attitude(t, q, "a")
-    with pytest.raises(InputFileError, match="^offset: .*different clocks") as info:
-        validate(ws, at, PLATFORM, 60.0)
-    assert info.value.param == "offset"
-    v = validate(ws, at, PLATFORM, 60.0, offset=5000.0)
-    assert v.offset_s == 5000.0 and abs(v.windows[0].f_rel_error) < 0.005
-    with pytest.raises(PushsafeError, match="^offset 'soon'"):
-        validate(ws, at, PLATFORM, 60.0, offset="soon")
-
-
-def test_onset_alignment():
-    # roll step at contact: onset alignment recovers the clock offset
-    t = np.arange(0, 20, 0.002)
-    fe = float(contact_force(PLATFORM, math.radians(60), math.radians(10))[0])
-    f = fe * ramp(t, 6.0, 15.0, tau=0.2)
-    roll = -math.radians(10) * ramp(t, 6.0, 15.0, tau=0.2)
-    ws = WrenchSeries(t + 300.0, np.column_stack([0 * t, 0 * t, f]), np.zeros((t.size, 3)), "w")
-    v = validate(ws, Attitude(t, roll_to_quat(roll), "a"), PLATFORM, 60.0, offset="onset")
-    assert v.offset_s == pytest.approx(300.0, abs=0.1)
-    assert abs(v.windows[0].f_rel_error) < 0.005
-
-
-def test_attitude_must_cover_the_windows():
-    t, w, q = push()
-    keep = t < 10.0
-    with pytest.raises(InputFileError, match="covers .* contact windows need"):
-        validate(
-            WrenchSeries(t, w[:, :3], w[:, 3:], "w"),
-            Attitude(t[keep], q[keep], "att"),
-            PLATFORM,
-            60.0,
-        )
 
 
 def test_motor_commands_compared():
@@ -157,48 +95,59 @@ def test_motor_commands_compared():
     assert np.allclose(0.7 * uk + 0.3 * uk**2, r)
 
 
-def test_gap_splits_windows():
-    t, w, q = push(pushes=((10.0, 3.0, 19.0),))
-    keep = (t < 9.0) | (t > 11.0)  # 2 s without data inside the contact
-    wins = contact_windows(t[keep], w[keep, 2], WindowOptions())
-    assert len(wins) == 2
-    assert wins[0][1] < 9.0 and wins[1][0] > 11.0
+# -- from the files, and the report -----------------------------------------------------
+@pytest.mark.shared
+@pytest.mark.skipif(not ULOG_DIR.is_dir(), reason=NO_LOGS)
+def test_validate_with_a_ulog_library(tmp_path):
+    log_path, w = ulog_with_push(tmp_path)
+    v = validate_logs(w, log_path, "x500-paper", 60.0)
+    assert len(v.windows) == 1 and abs(v.windows[0].f_rel_error) < 1e-3
+    assert v.windows[0].roll_deg == pytest.approx(-10, abs=1e-3)
+    assert len(v.windows[0].u_logged) == 4
+    assert v.health_text.startswith("intact")
+    with pytest.raises(PushsafeError, match="^motors") as info:
+        validate_logs(w, log_path, "x500-paper", 60.0, motors=w)
+    assert info.value.param == "motors"
+    # a wrong offset puts the windows outside the log: said so, not blamed on the file
+    with pytest.raises(InputFileError) as info:
+        validate_logs(w, log_path, "x500-paper", 60.0, offset=1000.0)
+    assert "outside the log" in str(info.value) and "damaged" not in str(info.value)
 
 
-def test_window_options_checked():
-    with pytest.raises(PushsafeError, match="^min_force = -1 N") as info:
-        WindowOptions(min_force=-1)
-    assert info.value.param == "min_force"
-    with pytest.raises(PushsafeError, match="^normal_axis 'w'") as info:
-        SensorMapping((0, 0, 0), "w")
-    assert info.value.param == "normal_axis"
+def _report_args(tmp_path):
+    t, w, q = push(dt=0.005)
+    return write_wrench_csv(tmp_path / "w.csv", t, w), write_attitude_csv(tmp_path / "a.csv", t, q)
 
 
-# -- the command ----------------------------------------------------------------------
-def test_gps_utc_offset_aligns_boot_time_with_unix_time():
-    t, w, q = push()
-    boot_to_utc = 1.7e9 + 123.456
-    ws = WrenchSeries(t + boot_to_utc, w[:, :3], w[:, 3:], "w")
-    v = validate(ws, Attitude(t, q, "a"), PLATFORM, 60.0, utc_offset=boot_to_utc)
-    assert v.offset_s == boot_to_utc and "GPS" in v.offset_method
-    assert abs(v.windows[0].f_rel_error) < 0.005
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EROFS])
+def test_report_write_error_leaves_the_previous_report(tmp_path, monkeypatch, code):
+    wr, at = _report_args(tmp_path)
+    out = tmp_path / "rep"
+    v = validate_logs(wr, at, "x500-paper", 60.0, out=out)
+    assert set(v.files) == {"figure", "json", "report"}
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    real = os.fsync
+
+    def failing(fd):  # the last of the three files fails to reach the disk
+        if failing.calls == 2:
+            raise OSError(code, os.strerror(code))
+        failing.calls += 1
+        return real(fd)
+
+    failing.calls = 0
+    monkeypatch.setattr(os, "fsync", failing)
+    with pytest.raises(OutputError, match=os.strerror(code)) as info:
+        validate_logs(wr, at, "x500-paper", 60.0, model="paper", out=out)
+    assert "\n" not in str(info.value) and str(out) in str(info.value)
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert after == before  # all three as they were, no temporary file left
 
 
-@settings(max_examples=25, deadline=None)
-@given(
-    level=st.floats(1.0, 60.0),
-    start=st.floats(1.0, 5.0),
-    length=st.floats(2.0, 8.0),
-    seed=st.integers(0, 2**16),
-)
-def test_one_plateau_one_window(level, start, length, seed):
-    rng = np.random.default_rng(seed)
-    t = np.arange(0.0, start + length + 3.0, 0.005)
-    f = level * ramp(t, start, start + length) + rng.normal(0, 0.02, t.size)
-    wins = contact_windows(t, f)
-    assert len(wins) == 1
-    a, b = wins[0]
-    assert start <= a and b <= start + length
-    assert b - a >= length - 1.0  # only the ramps and the smoothing span are lost
-    sel = (t >= a) & (t <= b)
-    assert np.mean(f[sel]) == pytest.approx(level, rel=0.005, abs=0.01)
+def test_out_is_checked_before_any_file_is_read(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OutputError, match="is not a folder") as info:
+        validate_logs(
+            tmp_path / "missing.csv", tmp_path / "missing.csv", "x500-paper", 60.0, out=blocker
+        )
+    assert info.value.param == "out"

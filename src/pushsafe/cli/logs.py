@@ -98,7 +98,7 @@ def hover(log, mass, fmt, **opts):
     thrust set-point in detected hover windows, else MPC_THR_HOVER (with a
     warning). Normalised thrust is taken as proportional to thrust.
     """
-    from ..logs.identify import identify_hover
+    from ..logs.hover import identify_hover
 
     with _warnings_to_stderr():
         r = identify_hover(log, mass, **opts)
@@ -134,7 +134,7 @@ def geometry(log, out, fmt, **opts):
     km = -KM. Rotor i (1..N) is PX4's CA_ROTOR{i-1}. Values the log cannot
     give are '# FILL IN:' lines; the command lists them on stderr.
     """
-    from ..logs.identify import identify_geometry
+    from ..logs.geometry import identify_geometry
 
     with _warnings_to_stderr():
         g = identify_geometry(log, out=out, **opts)

@@ -1,25 +1,35 @@
 """Flight logs: read PX4 ULog files and force/torque records, identify, validate.
 
 Everything here needs the ``logs`` extra (``pip install 'pushsafe[logs]'``:
-pyulog, rosbags); the imports happen inside the functions, so
-``import pushsafe`` works without it.
+pyulog, rosbags); those two are imported inside the functions that read
+(:func:`pushsafe.errors.require`), so ``import pushsafe`` works without them.
 
 Modules
 -------
 series
     The time-series containers (:class:`Attitude`, :class:`WrenchSeries`,
     :class:`Motors`) and the quaternion-to-roll convention.
+sources
+    The :class:`~.sources.LogSource` interface and ``open_source`` (a reader by file kind).
 ulog
-    PX4 ULog reader (:class:`FlightLog`).
+    PX4 ULog reader (:class:`~.ulog.FlightLog`).
 wrench
     ``geometry_msgs/msg/WrenchStamped`` from ROS 1 / ROS 2 bags, CSV files;
     attitude from a bag or CSV.
-identify
-    ``C_h`` / ``T_max`` from a hover flight, rotor layout from ``CA_ROTOR*``.
+reader_template
+    A minimal, working log reader (a NumPy ``.npz`` file) to copy for a new format.
+options
+    The option values (sensor mapping, window thresholds) and their text parsers.
+windows
+    Quasi-static contact windows, hover windows and the common clock of a flight.
 validate
-    Contact windows, measured vs predicted ``f_e`` and rotor commands.
+    Measured vs predicted ``f_e`` and rotor commands (:class:`~.validate.Validation`).
+hover
+    ``C_h`` / ``T_max`` from a hover flight.
+geometry
+    Rotor layout from ``CA_ROTOR*`` as a platform TOML.
 report
-    The figure and the Markdown report of a validation.
+    The tables and the Markdown report of the results (figures: :mod:`pushsafe.viz.validation`).
 writers
     Write episodes (MCAP bag, CSV) in the formats the readers accept.
 """

@@ -1,83 +1,24 @@
-"""Tables and the Markdown report of a validation or an identification, and the checked,
-atomic writing of their files (figures are drawn by :mod:`pushsafe.viz.validation`)."""
+"""What a person reads of a validation or an identification: the tables the commands
+print and the Markdown report (figures are drawn by :mod:`pushsafe.viz.validation`; the
+results' ``write`` methods put the files in place)."""
 
 from __future__ import annotations
 
-import contextlib
-import json
-import os
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .._util import atomic_path, prepare_out_dir
-from ..errors import OutputError
 from .sources import describe_health
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .identify import GeometryIdentification, HoverIdentification
+    from .geometry import GeometryIdentification
+    from .hover import HoverIdentification
     from .validate import Validation
 
 __all__ = [
-    "check_out_dir",
-    "check_out_file",
     "geometry_table",
     "hover_table",
+    "validation_markdown",
     "validation_table",
-    "write_files",
-    "write_validation_report",
 ]
-
-
-def check_out_dir(path: str | Path, *, param: str = "out") -> Path:
-    """Make sure files can be written into the folder ``path`` (created if missing).
-
-    Called before any work, so that a read-only or missing place fails at once; one
-    line naming the folder and the reason (:func:`pushsafe._util.prepare_out_dir`).
-    """
-    return prepare_out_dir(path, param=param)
-
-
-def check_out_file(path: str | Path, *, force: bool = False, param: str = "out") -> Path:
-    """Make sure the file ``path`` can be written (its folder writable; replaced only with force).
-
-    Raises
-    ------
-    OutputError
-        The file exists (without ``force``), is a folder, or its folder cannot be written.
-    """
-    p = Path(path)
-    if p.is_dir():
-        raise OutputError(f"{param} {p}: is a folder, a file is wanted", param=param)
-    if p.exists() and not force:
-        raise OutputError(f"{param} {p}: already exists; set force to replace it", param=param)
-    check_out_dir(p.parent if str(p.parent) else ".", param=param)
-    return p
-
-
-def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
-    """Write several files together, each atomically: all are replaced, or none is.
-
-    Every file's content goes to a temporary file beside it first; the renames
-    happen only once all were written.
-
-    Raises
-    ------
-    OutputError
-        One line naming the file that could not be written and the reason.
-    """
-    with contextlib.ExitStack() as stack:
-        tmps = {Path(p): stack.enter_context(atomic_path(p)) for p in files}
-        for (path, data), tmp in zip(files.items(), tmps.values(), strict=True):
-            try:
-                with open(tmp, "wb") as fh:
-                    fh.write(data)
-                    fh.flush()
-                    os.fsync(fh.fileno())
-            except OSError as exc:
-                raise OutputError(
-                    f"{path}: cannot be written ({exc.strerror})", param=param
-                ) from None
-    return list(tmps)
 
 
 def _f(v: float | None, fmt: str = ".3f") -> str:
@@ -183,38 +124,8 @@ def validation_table(v: Validation) -> str:
     return "\n".join(lines)
 
 
-def write_validation_report(v: Validation, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``validation.png``, ``validation.json`` and ``report.md`` into ``out_dir``.
-
-    The folder is checked first; the three files are drawn in memory, then
-    written together and atomically (:func:`write_files`).
-
-    Raises
-    ------
-    OutputError
-        One line naming the path and the reason; the previous files are intact.
-    """
-    from dataclasses import replace
-
-    from ..viz.validation import validation_png
-
-    out = check_out_dir(out_dir)
-    paths = {"figure": out / "validation.png", "json": out / "validation.json"}
-    paths["report"] = out / "report.md"
-    listed = replace(v, files={k: str(p) for k, p in paths.items()})
-    write_files(
-        {
-            paths["figure"]: validation_png(v),
-            paths["json"]: (json.dumps(listed.to_dict(), indent=2, allow_nan=False) + "\n").encode(
-                "utf-8"
-            ),
-            paths["report"]: _markdown(v, paths["figure"].name).encode("utf-8"),
-        }
-    )
-    return paths
-
-
-def _markdown(v: Validation, fig_name: str) -> str:
+def validation_markdown(v: Validation, fig_name: str) -> str:
+    """The Markdown report of a validation; it shows the figure file ``fig_name`` beside it."""
     s = v.stats()
     out = [
         "# Model validation: measured vs predicted contact force",

@@ -6,7 +6,8 @@ to UTC if known, the file's health and a check that the log covers a time
 window. :func:`open_source` picks the reader by the kind of file: a PX4 ULog
 (``.ulg``, :class:`ULogSource`) or a bag / CSV attitude record with an
 optional motor-commands CSV (:class:`FileSource`). To add a format, write a
-class with these five methods and a branch in :func:`open_source`.
+class with these methods and a branch in :func:`open_source`; :mod:`.reader_template`
+is a working example to copy.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import numpy as np
 
 from ..errors import PushsafeError
 from .series import Attitude, Motors
+from .ulog import FlightLog, ULogNames
+from .wrench import read_attitude, read_motors_csv
 
 __all__ = ["FileSource", "LogSource", "ULogSource", "describe_health", "open_source"]
 
@@ -166,14 +169,10 @@ class FileSource:
 
     def attitude(self) -> Attitude:
         """The attitude (see :func:`~pushsafe.logs.wrench.read_attitude`)."""
-        from .wrench import read_attitude
-
         return read_attitude(self.path, self.attitude_topic, self.columns)
 
     def motors(self, n_rotors: int) -> Motors | None:
         """The motor-commands CSV, or None when none was given."""
-        from .wrench import read_motors_csv
-
         return None if self.motors_path is None else read_motors_csv(self.motors_path)
 
     def utc_offset(self) -> float | None:
@@ -235,8 +234,6 @@ def open_source(
                 "with a bag or CSV attitude",
                 param="motors",
             )
-        from .ulog import FlightLog, ULogNames
-
         return ULogSource(
             FlightLog(path, ULogNames.with_overrides(names), allow_damaged=allow_damaged)
         )

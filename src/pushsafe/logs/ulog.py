@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InputFileError, PushsafeError, require
 from .series import Attitude, LogWarning, Motors
 
-__all__ = ["FlightLog", "ULogNames"]
+__all__ = ["FlightLog", "ULogNames", "open_log"]
 
 
 @dataclass(frozen=True)
@@ -429,6 +429,28 @@ class FlightLog:
                 if np.any(ok):
                     return float(np.median(utc[ok] - ts[ok])) * 1e-6
         return None
+
+
+def open_log(
+    log: FlightLog | str | Path,
+    names: list[str] | tuple[str, ...] = (),
+    *,
+    allow_damaged: bool = False,
+) -> FlightLog:
+    """The loaded log: ``log`` itself, or the ``.ulg`` file at that path.
+
+    Parameters
+    ----------
+    log
+        A :class:`FlightLog` (returned as is) or the path of a ``.ulg`` file.
+    names
+        ``KEY=NAME`` topic/field overrides for a path (see :meth:`ULogNames.with_overrides`).
+    allow_damaged
+        Use a truncated or corrupt-flagged log (for a path).
+    """
+    if isinstance(log, FlightLog):
+        return log
+    return FlightLog(log, ULogNames.with_overrides(names), allow_damaged=allow_damaged)
 
 
 def _end_inside_message(path: Path) -> int | None:

@@ -1,4 +1,5 @@
-"""Readers and writers of force/torque and attitude records (bags, CSV), and damaged files.
+"""Readers (:mod:`pushsafe.logs.wrench`) and writers (:mod:`pushsafe.logs.writers`) of
+force/torque and attitude records (bags, CSV), and damaged files.
 
 Every bag here is written by the test itself with rosbags; nothing needs ../shared.
 """
@@ -12,6 +13,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rosbags")
+
+from logsynth import push  # noqa: E402
 
 from pushsafe.errors import InputFileError, PushsafeError  # noqa: E402
 from pushsafe.geometry import quat_to_roll, roll_to_quat  # noqa: E402
@@ -283,3 +286,18 @@ def test_motors_csv_round_trip_and_errors(tmp_path):
     bad.write_text("time_s,a,b\n0,1,2\n")
     with pytest.raises(InputFileError, match="no motor columns u1"):
         read_motors_csv(bad)
+
+
+@pytest.mark.parametrize("kind", ["wrench", "attitude", "motors"])
+def test_csv_readers_accept_a_byte_order_mark(tmp_path, kind):
+    t, w, q = push(dt=0.05)
+    if kind == "wrench":
+        p, read = write_wrench_csv(tmp_path / "x.csv", t, w), read_wrench
+    elif kind == "attitude":
+        p, read = write_attitude_csv(tmp_path / "x.csv", t, q), read_attitude
+    else:
+        p, read = write_motors_csv(tmp_path / "x.csv", t, 0.5 + 0 * w[:, :4]), read_motors_csv
+    plain = read(p)
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    bom = read(p)
+    assert np.array_equal(plain.t, bom.t)
