@@ -255,7 +255,7 @@ def find_flight_windows(
 ) -> FlightWindows:
     """The quasi-static contact windows and the hover windows of one flight, measured.
 
-    Puts the flight on the wrench clock (:func:`align_flight`, the same steps and
+    Puts the flight on the wrench clock (:func:`.align.align_flight`, the same steps and
     checks as the validator), then, per contact window: the measured normal force
     and roll (mean and standard deviation, as ``pushsafe validate`` reports them)
     and the median command of each rotor; per hover window (see the module
@@ -276,7 +276,7 @@ def find_flight_windows(
     hover_options
         Hover-window thresholds.
     offset
-        Seconds, ``"auto"`` or ``"onset"`` (see :func:`find_offset`; the source's
+        Seconds, ``"auto"`` or ``"onset"`` (see :func:`.align.find_offset`; the source's
         UTC offset helps ``"auto"``).
     motor_order
         Log channel of each platform rotor (see :func:`~.options.parse_motor_order`).
@@ -285,7 +285,18 @@ def find_flight_windows(
     -------
     FlightWindows
         ``quasi_static`` and ``hover`` windows (either may be empty, not both),
-        the offset used and what was read.
+        the offset used and what was read; times on the wrench clock, commands
+        in platform rotor order.
+
+    Examples
+    --------
+    >>> from pushsafe.logs.sources import open_source
+    >>> from pushsafe.logs.wrench import read_wrench
+    >>> fw = find_flight_windows(
+    ...     read_wrench("ft.csv"), open_source("att.csv", motors="motors.csv"), platform
+    ... )  # doctest: +SKIP
+    >>> [(w.t_start, w.t_end, w.f_meas, w.roll_deg, w.u_median) for w in fw.quasi_static]
+    ... # doctest: +SKIP
 
     Raises
     ------
