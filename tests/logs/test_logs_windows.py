@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from logsynth import PLATFORM, push, strict_json
+from logsynth import PLATFORM, push, ramp, strict_json
 
 from pushsafe.errors import InputFileError
 from pushsafe.logs.options import HoverWindowOptions
@@ -81,6 +81,21 @@ def test_unsteady_or_idle_commands_are_no_hover(tmp_path):
     wrench, src, _ = flight(tmp_path / "idle", pushes=(), commands=lambda tm: 0.02)
     with pytest.raises(InputFileError, match="neither a quasi-static contact window nor a hover"):
         find_flight_windows(wrench, src, PLATFORM)
+
+
+def test_a_level_push_is_no_hover(tmp_path):
+    """Contact at a level attitude with hover-like commands: the contact splits the hover."""
+    t = np.arange(0.0, 22.0, 0.005)
+    w = np.zeros((t.size, 6))
+    w[:, 2] = 3.0 * ramp(t, 6.0, 16.0) + np.random.default_rng(1).normal(0, 0.02, t.size)
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (t.size, 1))
+    np.savez(tmp_path / "f.npz", t=t, quat=q, u=np.tile(U_HOVER, (t.size, 1)))
+    wrench = read_wrench(write_wrench_csv(tmp_path / "w.csv", t, w))
+    fw = find_flight_windows(wrench, NpzSource(tmp_path / "f.npz"), PLATFORM)
+    assert len(fw.quasi_static) == 1 and len(fw.hover) == 2
+    (h1, h2), q1 = fw.hover, fw.quasi_static[0]
+    assert h1.t_end < 6.3 and h2.t_start > 15.7  # the force is above min_force in between
+    assert h1.t_end < q1.t_start and q1.t_end < h2.t_start
 
 
 def test_a_hover_only_flight(tmp_path):
