@@ -20,7 +20,9 @@ from pushsafe.statics import contact_force
 PLATFORM = load_platform("x500-paper")
 #: ``../shared`` beside the repository; ``PUSHSAFE_SHARED`` names it where the checkout sits elsewhere
 #: (a git worktree, say).
-SHARED = Path(os.environ.get("PUSHSAFE_SHARED") or Path(__file__).resolve().parents[1].parent / "shared")
+SHARED = Path(
+    os.environ.get("PUSHSAFE_SHARED") or Path(__file__).resolve().parents[1].parent / "shared"
+)
 ULOG_DIR = SHARED / "data" / "ulog"
 EVENTS = ULOG_DIR / "sample_px4_events.ulg"  # SITL, hover_thrust_estimate, CA_ROTOR*
 OLD = ULOG_DIR / "sample.ulg"  # old firmware: actuator_outputs, no CA_ROTOR*
