@@ -327,7 +327,7 @@ def validate(
         GPS) helps ``"auto"`` (see :func:`.windows.find_offset`).
     thrust_curve
         ``k`` in ``thrust/T_max = (1-k) u + k u^2`` (:class:`~pushsafe.platform.ThrustCurve`);
-        None: proportional.
+        None: the platform's ``thrust.curve`` (proportional unless the file states one).
     motor_order
         Log channel of each platform rotor (see :func:`.options.parse_motor_order`).
     coverage_check
@@ -349,7 +349,7 @@ def validate(
             f"beta_deg = {beta_deg:g} deg is out of range; allowed 0 < |beta| <= 90 deg",
             param="beta_deg",
         )
-    curve = ThrustCurve(0.0 if thrust_curve is None else thrust_curve)
+    curve = platform.thrust_curve if thrust_curve is None else ThrustCurve(thrust_curve)
     flight = align_flight(
         wrench,
         attitude,
