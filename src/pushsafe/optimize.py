@@ -695,18 +695,24 @@ class GridCheck:
 
 @dataclass(frozen=True)
 class Plateau:
-    """Where the optimum is not one point: the box around the equally good points found.
+    """Where the optimum is not one point: the equally good points found and their extent.
 
     Attributes
     ----------
     extent : dict
         Key -> ``(low, high)`` of the equally good points (within 1e-6 relative).
-    points : int
-        How many distinct such points were found (flat grid points, local optima).
+    samples : tuple of tuple of float
+        The distinct equally good points found (flat grid points, local optima), in the
+        order of the varied keys.
     """
 
     extent: dict[str, tuple[float, float]]
-    points: int
+    samples: tuple[tuple[float, ...], ...]
+
+    @property
+    def points(self) -> int:
+        """How many equally good points were found."""
+        return len(self.samples)
 
     def to_dict(self) -> dict[str, Any]:
         return {"extent": {k: list(v) for k, v in self.extent.items()}, "points": self.points}
@@ -715,7 +721,7 @@ class Plateau:
         """One sentence: where the equally good points lie."""
         ext = ", ".join(f"{k} in [{a:.6g}, {b:.6g}]" for k, (a, b) in self.extent.items())
         return (
-            f"the optimum is not one point: equally good values (within 1e-6) span {ext} "
+            f"equally good values (within 1e-6) span {ext} "
             f"({self.points} points found; the set may reach further)"
         )
 
@@ -862,7 +868,7 @@ class OptimizeResult:
             f"{self.value_n:.4f} N is {g.gap:+.2g} N from it."
         )
         lines.append(
-            f"Plateau: {self.plateau.describe()}."
+            f"Plateau: the optimum is not one point: {self.plateau.describe()}."
             if self.plateau is not None
             else "Plateau: none (the optimum is one point at the grid's resolution)."
         )
@@ -1062,7 +1068,7 @@ def _plateau(
         idx = np.argwhere(labels == labels[near])
         optimal += [np.array([axes[j][i[j]] for j in range(d)]) for i in idx]
     if d >= 2:
-        for u0 in _spread_starts(values, axes, cands, n=5):
+        for u0 in _spread_starts(values, axes, cands, n=8):
             got = _polish(cands, u0, np.full(d, 2.0 / max(ax.size for ax in axes)), maxfev=50)
             if got is not None and got[1] >= v_best - tol:
                 optimal.append(got[0])
@@ -1082,7 +1088,8 @@ def _plateau(
     else:
         centre = 0.5 * (lo + hi)
         mid = pts[np.argmin(np.sum(((pts - centre) / span) ** 2, axis=1))]
-    return Plateau(extent, len({tuple(p) for p in pts})), mid
+    samples = tuple(dict.fromkeys(tuple(float(v) for v in p) for p in pts))
+    return Plateau(extent, samples), mid
 
 
 def _spread_starts(values: np.ndarray, axes, cands: _Candidates, n: int) -> list[np.ndarray]:
@@ -1140,7 +1147,8 @@ def _toml_text(
         item = tomlkit.item(float(best[v.key]))
         if isinstance(last, str):
             was = "default" if old is None else f"{float(old):g}"
-            item.comment(f"optimised by pushsafe optimize (was {was})")
+            unit = old.trivia.comment.lstrip("# ") if hasattr(old, "trivia") else ""
+            item.comment(f"{unit + '; ' if unit else ''}optimised by pushsafe optimize (was {was})")
         node[last] = item
     if notes_drop:
         thr = doc["thrust"]

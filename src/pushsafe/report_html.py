@@ -202,3 +202,111 @@ def write_report(a: Assessment, path: str | Path, figures: Sequence[Path] = ()) 
     path = Path(path)
     path.write_text(build_report(a, figures), encoding="utf-8")
     return path
+
+
+# -- the report of `pushsafe optimize` --------------------------------------------------
+if TYPE_CHECKING:  # pragma: no cover
+    from .optimize import OptimizeResult
+
+#: What each figure of ``optimize --out`` shows, by file stem.
+OPTIMIZE_CAPTIONS = {
+    "fig_objective": "The objective over the varied keys: the optimum (star), the file's "
+    "platform (cross).",
+    "fig_surfaces": "Each surface's largest ramp force: the file's platform and the optimum.",
+}
+
+# long words (paths, keys) wrap rather than push a phone's page sideways
+_OPTIMIZE_STYLE = "td, th, p, li, code { overflow-wrap: anywhere; } table { max-width: 100%; }"
+
+
+def build_optimize_report(r: OptimizeResult, figures: Sequence[Path] = ()) -> str:
+    """The page of ``pushsafe optimize --out DIR``: the optimum beside the file's values,
+    each surface before and after, the cross-check, the method, the limits, the figures.
+
+    Parameters
+    ----------
+    r
+        The result.
+    figures
+        The figure files (PNG paths; the SVG beside each is inlined when present).
+    """
+    title = f"pushsafe optimize: {r.platform}"
+    keys = [v.key for v in r.vary]
+
+    def num(v, unit=""):
+        return "default" if v is None else f"{v:.6g}{unit}"
+
+    def row(cells, head=False):
+        tag = "th" if head else "td"
+        return "<tr>" + "".join(f"<{tag}>{_e(c)}</{tag}>" for c in cells) + "</tr>"
+
+    best_rows = [row(["", "the file", "optimum"], head=True)]
+    best_rows += [row([k, num(r.baseline[k]), num(r.best[k])]) for k in keys]
+    best_rows.append(row(["objective", f"{r.baseline_value_n:.3f} N", f"{r.value_n:.3f} N"]))
+    surf_rows = [row(["beta0 (deg)", "the file (N)", "optimum (N)"], head=True)]
+    surf_rows += [
+        row([f"{s.beta_deg:g}", f"{s.baseline_n:.3f}", f"{s.best_n:.3f}"]) for s in r.per_surface
+    ]
+    g = r.grid
+    skipped = sum(n for _, n in r.skipped)
+    parts = [
+        "<!doctype html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{_e(title)}</title><style>{_STYLE}{_OPTIMIZE_STYLE}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+        f'<p class="muted">{_e(r.source)}; {_e(r.settings.describe())}</p>',
+        f"<p>Objective: {_e(r.objective_text)}. Varied: "
+        + _e(", ".join(f"{v.key} in [{v.low:g}, {v.high:g}]" for v in r.vary))
+        + ".</p>",
+        "<h2>The optimum</h2>",
+        "<table>" + "".join(best_rows) + "</table>",
+    ]
+    if r.plateau is not None:
+        parts.append(f"<p><strong>Not one point:</strong> {_e(r.plateau.describe())}.</p>")
+    parts += [
+        "<h2>Each surface</h2>",
+        "<table>" + "".join(surf_rows) + "</table>",
+        "<h2>How it was found</h2>",
+        f"<p>{_e(r.method)}.</p>",
+        f"<p>Cross-check: a grid of {g.points} points of the same objective; its best is "
+        f"{g.best_value_n:.4f} N, the optimum is {g.gap:+.2g} N from it.</p>",
+        f"<p>Skipped candidates (a platform check fails): {skipped} of {r.evaluated}.</p>",
+    ]
+    if r.skipped:
+        parts.append("<ul>" + "".join(f"<li>{n} x {_e(t)}</li>" for t, n in r.skipped) + "</ul>")
+    if r.notes:
+        parts.append("<ul>" + "".join(f"<li>{_e(n)}</li>" for n in r.notes) + "</ul>")
+    parts.append("<h2>Figures</h2>")
+    pngs = [Path(f) for f in figures if Path(f).suffix == ".png"]
+    for n, f in enumerate(pngs, start=1):
+        caption = OPTIMIZE_CAPTIONS.get(f.stem, f.stem)
+        svg = f.with_suffix(".svg")
+        if svg.exists():
+            inner = _svg_inline(svg.read_text(encoding="utf-8"), f"f{n}-")
+        else:
+            data = base64.b64encode(f.read_bytes()).decode("ascii")
+            inner = f'<img alt="{_e(caption)}" src="data:image/png;base64,{data}">'
+        parts.append(f"<figure>{inner}<figcaption>{_e(caption)}</figcaption></figure>")
+    if not pngs:
+        parts.append('<p class="muted">No figures.</p>')
+    parts.append(
+        f'<p class="muted">Written by pushsafe {_e(__version__)}. Statics only (docs/model.md): '
+        "a longer or heavier link also changes the inertia and the dynamics of the push; "
+        "rehearse the optimised platform (optimized.toml) with <code>pushsafe campaign</code> "
+        "before building it.</p></body></html>"
+    )
+    return "\n".join(parts) + "\n"
+
+
+def write_optimize_report(
+    r: OptimizeResult, path: str | Path, figures: Sequence[Path] = ()
+) -> Path:
+    """Write :func:`build_optimize_report` to ``path``; returns it."""
+    path = Path(path)
+    path.write_text(build_optimize_report(r, figures), encoding="utf-8")
+    return path
+
+
+__all__ += ["OPTIMIZE_CAPTIONS", "build_optimize_report", "write_optimize_report"]
