@@ -196,7 +196,9 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
             yield tmp
         except OSError as exc:
             where = exc.filename or out
-            raise OutputError(f"{where}: cannot be written ({exc.strerror or exc})") from None
+            raise OutputError(
+                f"{where}: cannot be written ({exc.strerror or exc})"
+            ) from None
         for f in sorted(tmp.iterdir()):
             target = out / f.name
             if target.is_dir() and not f.is_dir():
