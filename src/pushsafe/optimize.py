@@ -185,7 +185,9 @@ def parse_vary(text: str) -> Vary:
         vals.append(v)
     if not vals[0] < vals[1]:
         raise PushsafeError(
-            f"vary {text!r}: LOW = {vals[0]:g} must be below HIGH = {vals[1]:g}", param="vary"
+            f"vary {key}={lo_s.strip()}:{hi_s.strip()}: LOW = {vals[0]:g} must be below "
+            f"HIGH = {vals[1]:g}",
+            param="vary",
         )
     return Vary(key, vals[0], vals[1])
 
