@@ -268,12 +268,12 @@ def _check_vary(data: dict, source: str, vary: Sequence[Vary]) -> None:
                 platform_from_dict(_with_values(data, [v.path], [bound]), source)
             except PlatformError as exc:
                 msg = str(exc)
-                if msg.startswith("unknown key") or _is_range_error(msg, v.key):
+                if msg.startswith("unknown key"):
+                    raise PushsafeError(f"vary {v.text()}: {msg}", param="vary") from None
+                if _is_range_error(msg, v.key):
                     raise PushsafeError(
-                        f"vary {v.text()}: {name} = {bound:g} is outside what {v.key} "
-                        f"allows ({msg})"
-                        if not msg.startswith("unknown key")
-                        else f"vary {v.text()}: {msg}",
+                        f"vary {v.text()}: {name} = {bound:g} is outside what {v.key} allows "
+                        f"({msg})",
                         param="vary",
                     ) from None
             except (TypeError, IndexError, KeyError):
@@ -969,7 +969,9 @@ def _derived_thrust_key(data: dict, vary: Sequence[Vary]) -> tuple[dict, str | N
     )
 
 
-def _global(cands: _Candidates, d: int, x0: np.ndarray | None, seed: int):
+def _global(cands: _Candidates, d: int, x0: np.ndarray | None, seed: int) -> np.ndarray:
+    """The global stage in the unit cube (its evaluations land in ``cands.seen``); returns
+    how far the last population still spreads per key (the polish's bracket)."""
     from scipy.optimize import differential_evolution
 
     res = differential_evolution(
@@ -984,8 +986,7 @@ def _global(cands: _Candidates, d: int, x0: np.ndarray | None, seed: int):
         updating="deferred",
         x0=x0,
     )
-    spread = np.ptp(res.population, axis=0)
-    return np.asarray(res.x, float), spread
+    return np.ptp(res.population, axis=0)  # how far the population still spreads, per key
 
 
 def _polish(
@@ -1241,8 +1242,6 @@ def optimize(
     base, data, source, text = _platform_data(platform)
     cand_data, drop_note = _derived_thrust_key(data, vs)
     _check_vary(cand_data, source, vs)
-    if len(vs) > MAX_KEYS:  # pragma: no cover - _check_vary refuses it
-        raise AssertionError
     cands = _Candidates(cand_data, source, vs, betas, settings, objective, limit)
     d = len(vs)
     baseline = {v.key: _get(data, v.path) for v in vs}
@@ -1253,7 +1252,7 @@ def optimize(
     x0 = None
     if all(baseline[v.key] is not None and v.low <= baseline[v.key] <= v.high for v in vs):
         x0 = cands.u_of([baseline[v.key] for v in vs])
-    u_glob, spread = _global(cands, d, x0, seed)
+    spread = _global(cands, d, x0, seed)
     found = cands.best_seen()
     if found is not None:
         _polish(cands, cands.u_of(found[0]), spread)
