@@ -1071,8 +1071,8 @@ def _plateau(
         idx = np.argwhere(labels == labels[near])
         optimal += [np.array([axes[j][i[j]] for j in range(d)]) for i in idx]
     if d >= 2:
-        for u0 in _spread_starts(values, axes, cands, n=6):
-            got = _polish(cands, u0, np.full(d, 2.0 / max(ax.size for ax in axes)), maxfev=40)
+        for u0 in _spread_starts(values, axes, cands, n=4):
+            got = _polish(cands, u0, np.full(d, 2.0 / max(ax.size for ax in axes)), maxfev=30)
             if got is not None and got[1] >= v_best - tol:
                 optimal.append(got[0])
     pts = np.array(optimal)
