@@ -312,6 +312,7 @@ class _Numbers:
     b2: np.ndarray
     t_min: np.ndarray
     t_max: np.ndarray
+    com_offset: np.ndarray
 
     @property
     def total_weight(self) -> np.ndarray:
@@ -324,7 +325,7 @@ class _Numbers:
     def shaped(self, *shape: int) -> _Numbers:
         return _Numbers(*(getattr(self, k).reshape(shape) for k in self._KEYS))
 
-    _KEYS = ("mass", "m_e", "g", "b1", "b2", "t_min", "t_max")
+    _KEYS = ("mass", "m_e", "g", "b1", "b2", "t_min", "t_max", "com_offset")
 
 
 def _roots(coef: tuple[np.ndarray, ...]) -> np.ndarray:

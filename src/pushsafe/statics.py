@@ -139,7 +139,7 @@ def forces(platform: Platform, beta0, phi0, sign, valid, mask: bool = True):
         f_e = sf * inv
         t_sum = sb * inv
         tau = sign * (sb * (p.m_e * p.g * p.b2) - (p.mass * p.g * p.b1) * sf)
-        if p.com_offset:  # only then: a zero offset leaves every bit as it was
+        if np.any(p.com_offset):  # only then: a zero offset leaves every bit as it was
             tau = tau - p.com_offset * (t_sum - (p.mass * p.g) * np.cos(phi0))
     bad = ~valid
     if mask and np.any(bad):

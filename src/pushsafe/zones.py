@@ -344,14 +344,14 @@ def _linear_trig_coefficients(platform: Platform, beta0, p0, p1, level):
     """
     p = platform
     c = p.com_offset
-    if c:
+    if np.any(c):
         p0 = p0 - p1 * c
     sb, cb = np.sin(beta0), np.cos(beta0)
     a0_ = p0 * p.total_weight * sb
     b_ = p1 * p.m_e * p.g * p.b2 * sb - level
     c_ = -p1 * p.mass * p.g * p.b1
     coef = (a0_ - c_ * cb / 2, b_ * sb, -b_ * cb, c_ * cb / 2, c_ * sb / 2)
-    if c:
+    if np.any(c):
         d = p1 * (c * p.mass * p.g)
         coef = (coef[0] + d * sb / 2, coef[1], coef[2], coef[3] + d * sb / 2, coef[4] - d * cb / 2)
     return coef
