@@ -26,7 +26,7 @@ from ..zones import (
     classify,
     zone_intervals,
 )
-from ._mpl import pyplot, save
+from ._mpl import PRINT_WIDTH_IN, pyplot, save
 
 __all__ = [
     "DEFAULT_BETAS_DEG",
@@ -73,7 +73,7 @@ def fe_figure(
 ) -> list[Path]:
     """Fig. "fe": ``f_e`` and ``T_sum`` against ``phi0`` for several ``beta0``."""
     plt = pyplot()
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(PRINT_WIDTH_IN, 3.3), layout="constrained")
     for b in betas_deg:
         phi = np.linspace(0, math.radians(b), 400, endpoint=False)
         eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi)
@@ -83,13 +83,17 @@ def fe_figure(
     ax2.axhline(platform.n_rotors * platform.t_max, ls="--", c="k", lw=1, label="n * T_max")
     ax1.set(xlabel="phi0 (deg)", ylabel="f_e (N)", title="Contact force f_e")
     ax2.set(xlabel="phi0 (deg)", ylabel="T_sum (N)", title="Total thrust T_sum")
+    ax1.set_ylim(top=4 * platform.total_weight)
+    ax2.set_ylim(top=2.5 * platform.n_rotors * platform.t_max)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.set_ylim(bottom=0)
-    ax1.set_ylim(top=4 * platform.total_weight)
-    ax2.set_ylim(top=2.5 * platform.n_rotors * platform.t_max)
-    ax2.legend(fontsize=8)
-    fig.suptitle(platform.name, fontsize=10)
+        ax.tick_params(labelsize=8)
+        ax.title.set_fontsize(9)
+        ax.xaxis.label.set_fontsize(8.5)
+        ax.yaxis.label.set_fontsize(8.5)
+    ax2.legend(fontsize=7.5)
+    fig.suptitle(platform.name, fontsize=9)
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
@@ -106,10 +110,16 @@ def zones_figure(
     """Fig. "zones": every rotor's thrust against ``phi0`` with the zones shaded."""
     plt = pyplot()
     n = len(betas_deg)
-    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.6), sharey=True, squeeze=False)
+    # at most three panels a row, so that the figure prints readably on one page's width
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(PRINT_WIDTH_IN, 2.3 * rows + 0.7), sharey=True, squeeze=False
+    )
+    flat = [ax for row in axes for ax in row]
     idx = set(checked_rotors(platform, criterion).tolist())
     labels = platform.rotor_labels()
-    for ax, b in zip(axes[0], betas_deg, strict=True):
+    for ax, b in zip(flat, betas_deg, strict=False):
         zi = zone_intervals(platform, math.radians(b), eta, model, criterion)
         for lo, hi, z in zi.pieces():
             ax.axvspan(math.degrees(lo), math.degrees(hi), color=ZONE_COLORS[z], alpha=0.18, lw=0)
@@ -133,24 +143,36 @@ def zones_figure(
         ax.set(title=f"beta0 = {b:g} deg", xlabel="phi0 (deg)", xlim=(0, b))
         ax.set_ylim(0, 1.35 * platform.t_max)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("rotor thrust (N)")
-    axes[0][0].text(0.02, eta * platform.t_max, " eta T_max", va="bottom", fontsize=8)
-    axes[0][0].text(0.02, platform.t_max, " T_max", va="bottom", fontsize=8, color="r")
-    handles, lbls = axes[0][-1].get_legend_handles_labels()
+    for row in axes:
+        row[0].set_ylabel("rotor thrust (N)")
+    for ax in flat:
+        ax.tick_params(labelsize=8, labelleft=True)
+        ax.title.set_fontsize(9)
+        ax.xaxis.label.set_fontsize(8)
+        ax.yaxis.label.set_fontsize(8)
+    flat[0].text(0.02, eta * platform.t_max, " eta T_max", va="bottom", fontsize=8)
+    flat[0].text(0.02, platform.t_max, " T_max", va="bottom", fontsize=8, color="r")
+    handles, lbls = flat[n - 1].get_legend_handles_labels()
     from matplotlib.patches import Patch
 
     handles += [
         Patch(color=ZONE_COLORS[z], alpha=0.4) for z in (Zone.SAFE, Zone.CRITICAL, Zone.FAILURE)
     ]
     lbls += ["safe", "critical", "failure"]
-    fig.legend(handles, lbls, loc="lower center", ncol=len(lbls), fontsize=8, frameon=False)
+    spare = flat[n:]
+    for ax in spare:
+        ax.set_axis_off()
+    if spare:  # the legend in the first empty panel
+        spare[0].legend(handles, lbls, loc="center", fontsize=8, frameon=False)
+    else:
+        fig.legend(handles, lbls, loc="lower center", ncol=3, fontsize=8, frameon=False)
     dotted = len(idx) < platform.n_rotors
     fig.suptitle(
         _title(platform, model, eta, criterion)
-        + (" (dotted: rotors not checked)" if dotted else ""),
-        fontsize=10,
+        + ("\n(dotted: rotors not checked)" if dotted else ""),
+        fontsize=8,
     )
-    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
+    fig.tight_layout(rect=(0, 0 if spare else 0.1, 1, 0.97 if not dotted else 0.94))
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
@@ -162,7 +184,8 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
     """
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(
-        1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [3, 2]}, layout="constrained"
+        1, 2, figsize=(PRINT_WIDTH_IN, 4.4), gridspec_kw={"width_ratios": [1, 1]},
+        layout="constrained",
     )
     for pc in plan.cases:
         color = ZONE_COLORS[pc.zone]
@@ -188,12 +211,21 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
         Line2D([], [], ls="", marker="X", color="w", markeredgecolor="k", label="done: failed"),
         Line2D([], [], ls="", marker="o", color="w", markeredgecolor="grey", label="not run"),
     ]
-    ax1.legend(handles=legend, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax1.legend(
+        handles=legend,
+        fontsize=7.5,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=3,
+        frameon=False,
+        handletextpad=0.2,
+        columnspacing=0.8,
+    )
     top = max([pc.case.phi_deg for pc in plan.cases] + [5.0])
     ax1.set(
         xlabel="beta0 (deg)",
         ylabel="phi0 (deg)",
-        title="(a) planned cases (number = order)",
+        title="(a) planned cases (number: order)",
         xlim=(0, 95),
         ylim=(0, 1.15 * top + 1),
     )
@@ -234,14 +266,21 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
     ax2.legend(
         handles,
         shown + ["lambda = 0.5 (paper's advice)"],
-        fontsize=7,
+        fontsize=7.5,
         loc="upper center",
         bbox_to_anchor=(0.5, -0.16),
         ncol=2,
         frameon=False,
+        handletextpad=0.4,
+        columnspacing=0.8,
     )
     ax2.set(xlim=(0, 1.15), xlabel="risk lambda", title="(b) critical cases, bottom to top")
-    fig.suptitle(plan.zones_description, fontsize=9)
+    for ax in (ax1, ax2):
+        ax.tick_params(labelsize=8)
+        ax.title.set_fontsize(9)
+        ax.xaxis.label.set_fontsize(8.5)
+        ax.yaxis.label.set_fontsize(8.5)
+    fig.suptitle(plan.zones_description, fontsize=8)
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
 
 
@@ -329,6 +368,6 @@ def envelope_figure(
         + _title(platform, model, eta, criterion),
         fontsize=9,
     )
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7.5, loc="upper left")
     ax.grid(alpha=0.3)
     return save(fig, path, formats=("png", "svg") if svg else ("png",))
