@@ -1,29 +1,36 @@
-"""Small utilities shared across pushsafe: JSON-safe values, TOML presets, runs of True,
-and atomic file writes."""
+"""Small utilities shared across pushsafe: JSON-safe values, TOML presets, CSV rows, runs of
+True, and output written whole or not at all (atomic files, staged and replaced folders)."""
 
 from __future__ import annotations
 
 import contextlib
+import csv
+import json
 import math
 import os
+import shutil
 import tempfile
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import OutputError, PushsafeError
+from .errors import InputFileError, OutputError, PushsafeError
 
 __all__ = [
     "atomic_path",
     "atomic_write",
+    "check_path_name",
+    "csv_records",
+    "csv_row",
     "json_ready",
     "longest_run",
     "prepare_out_dir",
     "read_toml",
+    "replacing_dir",
     "staged_dir",
     "true_runs",
 ]
@@ -75,6 +82,57 @@ def read_toml(
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{what} file {source}: not valid TOML ({exc})") from None
+    except RecursionError:  # tomllib parses nested arrays and tables by recursion
+        raise error(f"{what} file {source}: arrays or tables nested too deeply to read") from None
+
+
+def _csv_error(exc: csv.Error) -> str:
+    if "field larger than field limit" in str(exc):
+        return f"a field is longer than {csv.field_size_limit() // 1024} KiB"
+    return f"not a CSV row ({exc})"
+
+
+def csv_row(line: str, source: str | Path, lineno: int | None = None) -> list[str]:
+    """The fields of one CSV line; a line the ``csv`` module refuses is one line naming the file.
+
+    Raises
+    ------
+    InputFileError
+        ``"{source}: line {lineno}: a field is longer than 128 KiB"`` and the like.
+
+    Examples
+    --------
+    >>> csv_row('60,"a, b"', "cases.csv")
+    ['60', 'a, b']
+    """
+    try:
+        return next(csv.reader([line]), [])
+    except csv.Error as exc:
+        where = f"{source}: line {lineno}" if lineno is not None else f"{source}"
+        raise InputFileError(f"{where}: {_csv_error(exc)}") from None
+
+
+def csv_records(lines: Sequence[str], source: str) -> tuple[list[str], list[dict[str, str]]]:
+    """The header and the records of a CSV (as :class:`csv.DictReader` reads them), checked.
+
+    ``lines`` are the CSV's lines (comments and blank lines already dropped);
+    ``source`` names the file in the error (``"cases file x.csv"``).
+
+    Raises
+    ------
+    InputFileError
+        A line the ``csv`` module refuses (a field over its 128 KiB limit, ...),
+        naming the record.
+    """
+    reader = csv.DictReader(lines)
+    try:
+        header = list(reader.fieldnames or [])
+        records = list(reader)
+    except csv.Error as exc:
+        n = max(reader.reader.line_num - 1, 0)  # DictReader's own count lags on an error
+        where = "the header" if n == 0 else f"data row {n}"
+        raise InputFileError(f"{source}: {where}: {_csv_error(exc)}") from None
+    return header, records
 
 
 def true_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -105,33 +163,115 @@ def longest_run(mask: np.ndarray) -> tuple[int, int]:
     return int(stop[j] - start[j]), int(stop[j])
 
 
+def check_path_name(path: str | Path, *, param: str | None = None) -> Path:
+    """Refuse, in one line, a path the file system cannot hold (a name or a path too long).
+
+    Checked before any work, so that ``--out`` with a 300-character name is a clear
+    error rather than ``OSError: File name too long`` after the work is done.
+
+    Raises
+    ------
+    OutputError
+        Naming ``param`` (when given) and the part that is too long.
+    """
+    p = Path(path)
+    base = _existing_ancestor(p)
+    try:
+        name_max = os.pathconf(base, "PC_NAME_MAX")
+        path_max = os.pathconf(base, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        name_max, path_max = 255, 4096  # the Linux and macOS limits
+    head = f"{param} = {_shorten(str(p))}" if param else _shorten(str(p))
+    for part in p.parts:
+        if len(os.fsencode(part)) > name_max:
+            raise OutputError(
+                f"{head}: a name of {len(os.fsencode(part))} bytes; this file system allows "
+                f"{name_max}",
+                param=param,
+            )
+    if len(os.fsencode(os.path.abspath(p))) >= path_max:
+        raise OutputError(
+            f"{head}: the path is longer than the {path_max} bytes allowed", param=param
+        )
+    return p
+
+
+def _shorten(text: str, keep: int = 60) -> str:
+    return text if len(text) <= keep else f"{text[: keep // 2]}...{text[-keep // 2 :]}"
+
+
+def _existing_ancestor(p: Path) -> Path:
+    """``p`` or the nearest of its parents that exists (``.`` for a relative path)."""
+    for q in (p, *p.parents):
+        try:
+            if q.exists():
+                return q
+        except OSError:  # a name too long to look up
+            continue
+    return Path(".") if not p.is_absolute() else Path(p.anchor)
+
+
+def _make_dirs(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; returns those created, outermost first."""
+    missing = []
+    for q in (folder, *folder.parents):
+        if q.is_dir() or q == q.parent:
+            break
+        missing.append(q)
+    created = []
+    try:
+        for q in reversed(missing):
+            q.mkdir()
+            created.append(q)
+    except BaseException:
+        _remove_dirs(created)
+        raise
+    return created
+
+
+def _remove_dirs(created: list[Path]) -> None:
+    """Remove the folders :func:`_make_dirs` created, innermost first, where still empty."""
+    for q in reversed(created):
+        with contextlib.suppress(OSError):
+            q.rmdir()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success rename it onto ``path``.
 
     Whatever writes to the temporary path (a figure library, a bag writer) either
     completes and replaces ``path`` in one rename, or leaves ``path`` as it was.
+    Missing folders on the way are made, and removed again if the write fails.
     Any OS error (read-only folder, full disk, a folder where a file is wanted) is
     raised as :class:`~pushsafe.errors.OutputError`, one line naming ``path``.
     """
     path = Path(path)
+    check_path_name(path)
     if path.is_dir():
         raise OutputError(f"{path}: is a folder, a file is wanted")
+    created: list[Path] = []
     try:
+        created = _make_dirs(path.parent)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
     except OSError as exc:
+        _remove_dirs(created)
         raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
     tmp_path = Path(tmp)
+    done = False
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a result is a normal file
         os.replace(tmp_path, path)
+        done = True
     except OSError as exc:
         raise OutputError(f"{path}: cannot be written ({exc.strerror})") from None
     finally:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
+        if not done:
+            _remove_dirs(created)
 
 
 def _umask() -> int:
@@ -154,19 +294,27 @@ def atomic_write(path: str | Path, data: str | bytes) -> Path:
 
 
 def prepare_out_dir(path: str | Path, *, param: str = "out") -> Path:
-    """Create the output folder (and parents) and check that it can be written, before any work.
+    """Check, before any work, that the output folder can be made and written; make nothing.
+
+    The folder (and any missing parents) is made by the writing itself
+    (:func:`staged_dir`, :func:`atomic_path`, :func:`replacing_dir`), and removed
+    again if that fails, so a run that fails or is interrupted leaves no new empty
+    folder behind.
 
     Raises
     ------
     OutputError
-        One line naming ``path`` and the reason (read-only, not a folder, ...).
+        One line naming ``path`` and the reason (read-only, not a folder, a name
+        too long, ...).
     """
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise OutputError(f"{param} = {path}: exists and is not a folder", param=param)
+    p = check_path_name(path, param=param)
     try:
-        p.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe-", dir=p)
+        if p.exists() and not p.is_dir():
+            raise OutputError(f"{param} = {path}: exists and is not a folder", param=param)
+        base = _existing_ancestor(p)
+        if not base.is_dir():
+            raise OutputError(f"{param} = {path}: {base} is not a folder", param=param)
+        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe-", dir=base)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
@@ -176,35 +324,167 @@ def prepare_out_dir(path: str | Path, *, param: str = "out") -> Path:
     return p
 
 
+#: The file in an output folder that lists what the run that made it wrote there.
+WRITTEN_LIST = ".pushsafe-written.json"
+
+
+def _visible(folder: Path) -> dict[str, tuple[int, int]]:
+    """The entries of ``folder`` not hidden, each with its inode and mtime (to see a change)."""
+    out = {}
+    with os.scandir(folder) as it:
+        for e in it:
+            if not e.name.startswith("."):
+                st = e.stat(follow_symlinks=False)
+                out[e.name] = (st.st_ino, st.st_mtime_ns)
+    return out
+
+
+def _written_before(folder: Path) -> list[str]:
+    """The entries an earlier run listed in ``folder``'s :data:`WRITTEN_LIST` that still exist."""
+    try:
+        doc = json.loads((folder / WRITTEN_LIST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    names = doc.get("entries") if isinstance(doc, dict) else None
+    if not isinstance(names, list):
+        return []
+    return [  # plain names only: a doctored list must not reach outside the folder
+        n
+        for n in names
+        if isinstance(n, str)
+        and n
+        and n == Path(n).name
+        and not n.startswith(".")
+        and os.path.lexists(folder / n)
+    ]
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+@contextlib.contextmanager
+def replacing_dir(
+    out: str | Path, *, param: str = "out", keep_on_interrupt: bool = False
+) -> Iterator[Path]:
+    """The output folder of one run: a folder an earlier run wrote is replaced as a whole.
+
+    Yields ``out`` itself (made if missing), after moving the files an earlier
+    run listed there (:data:`WRITTEN_LIST`) into a hidden folder beside them.
+    When the body ends, :data:`WRITTEN_LIST` is rewritten with what this run
+    wrote and the earlier files are deleted: the folder never mixes two runs.
+    If the body fails (a full disk, an error, Ctrl-C unless ``keep_on_interrupt``),
+    what it wrote is removed, the earlier files come back, and a folder made
+    here is removed again. Files pushsafe did not write (not in the list) are
+    left alone either way.
+
+    ``keep_on_interrupt``: on Ctrl-C keep what was written, as a finished run
+    (a campaign keeps the cases it flew).
+
+    Raises
+    ------
+    OutputError
+        One line naming ``out``: it cannot be made or written.
+    """
+    p = prepare_out_dir(out, param=param)
+    created: list[Path] = []
+    aside: Path | None = None
+    moved: list[str] = []
+
+    def put_back() -> None:
+        if aside is not None:
+            for n in moved:
+                with contextlib.suppress(OSError):
+                    os.rename(aside / n, p / n)
+            with contextlib.suppress(OSError):
+                aside.rmdir()
+        _remove_dirs(created)
+
+    try:
+        created = _make_dirs(p)
+        earlier = _written_before(p)
+        if earlier:
+            aside = Path(tempfile.mkdtemp(prefix=".pushsafe-previous-", dir=p))
+            for n in earlier:
+                os.rename(p / n, aside / n)
+                moved.append(n)
+        before = _visible(p)
+    except OSError as exc:
+        put_back()
+        raise OutputError(
+            f"{param} = {out}: cannot write there ({exc.strerror or exc})", param=param
+        ) from None
+
+    def written() -> list[str]:
+        return sorted(n for n, st in _visible(p).items() if before.get(n) != st)
+
+    def roll_back() -> None:
+        for n in written():
+            with contextlib.suppress(OSError):
+                _remove(p / n)
+        put_back()
+
+    def finish() -> None:
+        try:
+            note = "what pushsafe wrote here; a later run into this folder replaces it as a whole"
+            doc = {"entries": written(), "note": note}
+            atomic_write(p / WRITTEN_LIST, json.dumps(doc, indent=1) + "\n")
+        except BaseException:
+            roll_back()
+            raise
+        for old in p.glob(".pushsafe-previous-*"):  # this run's, and any a kill -9 left
+            shutil.rmtree(old, ignore_errors=True)
+
+    try:
+        yield p
+    except KeyboardInterrupt:
+        if keep_on_interrupt:
+            finish()
+        else:
+            roll_back()
+        raise
+    except BaseException:
+        roll_back()
+        raise
+    finish()
+
+
 @contextlib.contextmanager
 def staged_dir(out: str | Path) -> Iterator[Path]:
     """Yield a staging folder inside ``out``; on success move everything in it into ``out``.
 
     All or nothing: if the body raises (a full disk while writing a figure, say),
-    the staging folder is removed and ``out`` keeps what it had. An OS error
+    the staging folder is removed and ``out`` keeps what it had; ``out`` itself
+    (and missing parents) is made here and removed again on failure. An OS error
     becomes one :class:`~pushsafe.errors.OutputError` naming the file.
     """
-    import shutil
-
     out = Path(out)
+    created: list[Path] = []
     try:
+        created = _make_dirs(out)
         tmp = Path(tempfile.mkdtemp(prefix=".pushsafe-staging-", dir=out))
     except OSError as exc:
+        _remove_dirs(created)
         raise OutputError(f"{out}: cannot write there ({exc.strerror})") from None
+    done = False
     try:
         try:
             yield tmp
+            for f in sorted(tmp.iterdir()):
+                target = out / f.name
+                if target.is_dir() and not f.is_dir():
+                    raise OutputError(f"{target}: is a folder, a file is wanted")
+                if f.is_dir() and target.is_dir():  # a complete new folder replaces the old one
+                    shutil.rmtree(target)
+                os.replace(f, target)
+            done = True
         except OSError as exc:
             where = exc.filename or out
-            raise OutputError(
-                f"{where}: cannot be written ({exc.strerror or exc})"
-            ) from None
-        for f in sorted(tmp.iterdir()):
-            target = out / f.name
-            if target.is_dir() and not f.is_dir():
-                raise OutputError(f"{target}: is a folder, a file is wanted")
-            if f.is_dir() and target.is_dir():  # a complete new folder replaces the old one
-                shutil.rmtree(target)
-            os.replace(f, target)
+            raise OutputError(f"{where}: cannot be written ({exc.strerror or exc})") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        if not done:
+            _remove_dirs(created)

@@ -31,7 +31,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-from ._util import atomic_write
+from ._util import atomic_write, check_path_name, csv_records
 from .errors import InputFileError, OutputError
 from .outcomes import Outcome
 from .zones import Zone, ZoneSource
@@ -252,14 +252,13 @@ def _csv_records(path: Path, what: str, required: Sequence[str]) -> list[dict[st
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"{what} {path}: cannot be read ({exc})") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    missing = set(required) - set(reader.fieldnames or [])
+    header, recs = csv_records(lines, f"{what} {path}")
+    missing = set(required) - set(header)
     if missing:
         raise InputFileError(
             f"{what} {path}: needs the columns {','.join(required)}; "
-            f"found {','.join(reader.fieldnames or []) or 'none'}"
+            f"found {','.join(header) or 'none'}"
         )
-    recs = list(reader)
     if not recs:
         raise InputFileError(f"{what} {path}: has no data rows")
     return recs
@@ -519,7 +518,7 @@ def check_plan_path(path: str | Path) -> Path:
     OutputError
         One line naming ``path``: a folder, a missing or read-only folder, another suffix.
     """
-    path = Path(path)
+    path = check_path_name(path, param="out")
     if path.is_dir():
         raise OutputError(
             f"out = {path}: is a folder; give a file name ending in .csv or .json", param="out"

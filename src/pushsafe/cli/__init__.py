@@ -9,8 +9,11 @@ code 2.
 
 from __future__ import annotations
 
+import errno
 import functools
+import os
 import re
+import sys
 
 import click
 
@@ -87,6 +90,11 @@ def _speak_flags(command: click.Command) -> click.Command:
     def wrapped(*args, **kwargs):
         try:
             return callback(*args, **kwargs)
+        except OSError as exc:  # unhandled (stdout on a full disk): main prints one line
+            ctx = click.get_current_context(silent=True)
+            if ctx is not None:
+                exc.command_path = ctx.command_path
+            raise
         except PushsafeError as exc:
             ctx = click.get_current_context(silent=True)
             if exc.param:
@@ -115,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     try:
         rv = cli.main(args=argv, prog_name="pushsafe", standalone_mode=False)
+        sys.stdout.flush()  # `> file` on a full disk fails here for a short output
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except click.exceptions.Abort:
@@ -132,6 +141,25 @@ def main(argv: list[str] | None = None) -> int:
         where = getattr(exc, "command_path", None) or "pushsafe"
         click.echo(f"{where}: error: {exc}", err=True)
         return 2
-    except BrokenPipeError:  # pragma: no cover - `pushsafe ... | head`
-        return 0
+    except OSError as exc:
+        where = getattr(exc, "command_path", None) or "pushsafe"
+        _drop_stdout()  # what is still buffered would fail again at exit, with a traceback
+        if exc.errno == errno.EPIPE:  # `pushsafe ... | head`: the reader has gone; say nothing
+            return 1
+        what = f"{exc.filename}: " if exc.filename else "cannot write the output: "
+        click.echo(f"{where}: error: {what}{exc.strerror or exc}", err=True)
+        return 2
     return rv if isinstance(rv, int) else 0
+
+
+def _drop_stdout() -> None:
+    """Point standard output at the null device, so that the interpreter's last flush passes."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a test's capture has no file descriptor
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, fd)
+    finally:
+        os.close(null)

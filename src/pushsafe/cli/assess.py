@@ -54,22 +54,24 @@ def _emit_plan(plan: Plan, fmt: str) -> None:
     default="pushsafe-out",
     show_default=True,
     metavar="DIR",
-    help="Folder for zones.json, zones.csv, plan.csv and the figures.",
+    help="Folder for zones.json, zones.csv, plan.csv, report.html and the figures. A folder an "
+    "earlier run wrote is replaced as a whole (files pushsafe did not write are left alone).",
 )
 @click.option("--no-figures", is_flag=True, help="Skip the figures (faster).")
 def assess(platform_spec, eta, model, criterion, out_dir, no_figures):
     """The main job: zones, Table 1 comparison, the paper's plan, files and figures."""
-    from .._util import prepare_out_dir
+    from .._util import replacing_dir
 
     platform = get_platform(platform_spec)
     result = run_assessment(platform, ZoneSettings(eta, model, criterion))
-    prepare_out_dir(out_dir)  # refuse an unwritable --out before printing anything
     show = sys.stderr.isatty()
-    written = result.write(
-        out_dir,
-        figures=not no_figures,
-        progress=(lambda name: click.echo(f"  writing {name} ...", err=True)) if show else None,
-    )
+    # refuses an unwritable --out before printing anything; never a mix of two runs' files
+    with replacing_dir(out_dir) as out:
+        written = result.write(
+            out,
+            figures=not no_figures,
+            progress=(lambda name: click.echo(f"  writing {name} ...", err=True)) if show else None,
+        )
     click.echo(result.to_table())
     click.echo("")
     click.echo(f"Wrote to {out_dir}/: {', '.join(p.name for p in written)}")

@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from .._util import replacing_dir
 from ..errors import MissingExtraError, PushsafeError, require
 from ..sim.episode import check_duration
 from ..sim.render import choose_headless_gl
@@ -102,7 +103,14 @@ def _episode_table(d: dict) -> str:
     help="Simulated time, s (default: approach + roll ramp + 6 s to settle and hold).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Initial perturbation seed.")
-@click.option("--out", "out_dir", default=None, metavar="DIR", help="Folder for the episode files.")
+@click.option(
+    "--out",
+    "out_dir",
+    default=None,
+    metavar="DIR",
+    help="Folder for the episode files. A folder an earlier run wrote is replaced as a whole "
+    "(files pushsafe did not write are left alone).",
+)
 @click.option("--no-render", is_flag=True, help="Skip the rendered scene image.")
 @click.option(
     "--export",
@@ -137,17 +145,20 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
     if out_dir is not None:
-        prepare_out_dir(out_dir)  # every input checked; now made and checked writable
+        prepare_out_dir(out_dir)  # every input checked; now checked writable (made when written)
     _need_mujoco()
     ep = run_episode(platform, beta, phi, cfg, seed)
     d = ep.to_dict()
     if out_dir is not None:
-        out = prepare_out_dir(out_dir)
-        written = write_episode(ep, out, render=not no_render)
-        d["files"] = {k: str(out / v) for k, v in written["files"].items()}
+        with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
+            written = write_episode(ep, out, render=not no_render)
+            d["files"] = {k: str(out / v) for k, v in written["files"].items()}
+            exported, hint = _export_episode(ep, platform, out, formats)
         if written["render"] not in (None, "not requested"):
             click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
-        for k, v in _export_episode(ep, platform, out, formats).items():
+        if hint:
+            click.echo(hint, err=True)
+        for k, v in exported.items():
             d["files"][k] = str(v)
     if fmt == "json":
         echo_json(d)
@@ -171,7 +182,9 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     default="pushsafe-campaign",
     show_default=True,
     metavar="DIR",
-    help="Folder for campaign.csv, evaluation.png and one folder per case flown.",
+    help="Folder for campaign.csv, evaluation.png and one folder per case flown. A folder an "
+    "earlier run wrote is replaced as a whole (files pushsafe did not write are left alone); "
+    "Ctrl-C keeps the cases flown.",
 )
 @click.option("--no-render", is_flag=True, help="Skip the rendered scene images.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
@@ -226,13 +239,14 @@ def campaign(
     )
     for pc in plan.to_run():  # every case's timing and the folder, before any work
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
-    out = prepare_out_dir(out_dir)
+    prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
     probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
-    executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
-    try:
-        plan = fly_campaign(plan, executor, on_case=bar.update)
+    try:  # one run's files, never mixed with an earlier campaign's; Ctrl-C keeps those flown
+        with replacing_dir(out_dir, keep_on_interrupt=True) as out:
+            executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
+            plan = fly_campaign(plan, executor, on_case=bar.update)
     except CampaignInterrupted as stop:
         bar.close()
         click.echo(
@@ -297,8 +311,11 @@ def _export_formats(text: str, out_dir: str | None) -> list[str]:
     return formats
 
 
-def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Path]:
+def _export_episode(ep, platform, out: Path, formats: list[str]) -> tuple[dict[str, Path], str]:
     """Write the episode in the formats the validator reads (see ``pushsafe.logs.writers``).
+
+    Returns the files and the ``pushsafe validate`` command line that reads them
+    (empty without ``formats``).
 
     The exported wrench is the one the tip applies to the board, in the sensor
     (board) frame: its ``+z`` is the surface normal into the board, so a push
@@ -325,6 +342,7 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
             files[f"bag_{f}"] = writers.write_episode_bag(
                 out / names[f], s.time, on_board, s.quaternion, storage=f
             )
+    hint = ""
     if formats:
         bag = next((v for k, v in files.items() if k.startswith("bag_")), None)
         src = (
@@ -332,11 +350,8 @@ def _export_episode(ep, platform, out: Path, formats: list[str]) -> dict[str, Pa
             if bag
             else (f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}")
         )
-        click.echo(
-            f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g}",
-            err=True,
-        )
-    return files
+        hint = f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g}"
+    return files, hint
 
 
 #: The commands this module adds to the ``pushsafe`` group.
