@@ -428,6 +428,9 @@ def replacing_dir(
         put_back()
 
     def finish() -> None:
+        if created and not written():  # nothing written: no new folder either
+            roll_back()
+            return
         try:
             note = "what pushsafe wrote here; a later run into this folder replaces it as a whole"
             doc = {"entries": written(), "note": note}

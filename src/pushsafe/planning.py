@@ -342,12 +342,17 @@ def make_plan(
         Where the zones come from (:class:`~pushsafe.zones.ModelZones` or
         :class:`~pushsafe.zones.TableZones`).
     outcomes
-        Outcomes recorded so far; cases not in the plan raise an error.
+        Outcomes recorded so far, in any order: they are applied in the plan's
+        order (a set of records, not a sequence), so listing them otherwise gives
+        the same plan. Cases may be missing (they stay to run). The rig's console,
+        recording live, is stricter: it takes only the plan's next case.
 
     Raises
     ------
     InputFileError
-        If an outcome names a case that is not planned or not to be run.
+        If an outcome names a case that is not planned, not to be run, or one
+        after a recorded failure in the plan's order (the stop rule says it was
+        not to be flown).
     """
     uniq: list[Case] = []
     for c in cases:
@@ -380,18 +385,35 @@ def make_plan(
             planned.append(PlannedCase(c, zone, risk, None, Status.NOT_RUN_DOMAIN, note=note))
     plan = Plan(tuple(planned), zones_description=zones.description)
 
-    for case, outcome in (outcomes or {}).items():
+    # Recorded outcomes are a set, not a sequence: they are applied in the plan's order,
+    # whatever order they were listed in, so the same outcomes always give the same plan.
+    runnable = {}
+    for case in outcomes or {}:
         try:
             pc = plan.find(case.beta_deg, case.phi_deg)
         except KeyError:
             raise InputFileError(
-                f"outcome for {case.label()}: that case is not in the plan"
+                f"outcome for {case.label()}: that case is not in the plan", param="outcomes"
             ) from None
         if pc.status is not Status.TO_RUN:
             raise InputFileError(
-                f"outcome for {case.label()}: that case is {pc.status.value} ({pc.zone.value} zone)"
+                f"outcome for {case.label()}: that case is {pc.status.value} ({pc.zone.value} "
+                "zone)",
+                param="outcomes",
             )
-        plan = record(plan, case, CaseResult(outcome, reason="recorded"))
+        runnable[case] = pc.order
+    for case in sorted(runnable, key=runnable.__getitem__):
+        pc = plan.find(case.beta_deg, case.phi_deg)
+        if pc.status is not Status.TO_RUN:  # after a failure earlier in the plan
+            failed = min(
+                (c for c in plan.cases if c.outcome is Outcome.FAILED), key=lambda c: c.order or 0
+            )
+            raise InputFileError(
+                f"outcome for {case.label()}: not to be flown, it comes after the recorded "
+                f"failure of {failed.case.label()} in the plan (the stop rule)",
+                param="outcomes",
+            )
+        plan = record(plan, case, CaseResult(outcomes[case], reason="recorded"))
     return plan
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 
 import pytest
 
@@ -52,7 +53,14 @@ def test_point_table_and_json(capsys):
         capsys, "point", "--beta", "-60", "--phi", "-15", "--format", "json", "--model", "paper"
     )
     doc = json.loads(out)
-    assert doc["zone"] in ("safe", "critical", "failure") and doc["model"] == "paper"
+    assert doc["model"] == "paper"
+    # the zone the rotor shares it printed call for (every rotor checked, eta 0.7, T_min 0)
+    shares = doc["rotor_share_of_t_max"]
+    want = "failure" if max(shares) > 1 or min(shares) < 0 else None
+    want = want or ("critical" if max(shares) > 0.7 else "safe")
+    assert doc["zone"] == want
+    code, out, _ = run(capsys, "point", "--beta", "60", "--phi", "15", "--format", "json")
+    assert json.loads(out)["zone"] == "critical"  # the table above, in JSON
     assert len(doc["rotor_thrust"]) == 4
     assert sum(doc["rotor_thrust"]) == pytest.approx(doc["t_sum"])
     assert doc["rotor_share_of_t_max"][0] == pytest.approx(doc["rotor_thrust"][0] / doc["t_max"])
@@ -163,3 +171,86 @@ def test_help_and_version(capsys):
     assert "..." not in commands  # each command's first sentence whole, not cut
     code, out, _ = run(capsys, "--version")
     assert code == 0 and "pushsafe" in out
+
+
+# -- inputs the standard library refuses: one line naming the input, exit 2 ----------------------
+def _one_line_exit_2(capsys, *argv) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "suffix"),
+    [(["assess", "--no-figures"], ""), (["plan"], ".csv"), (["plan", "--format", "json"], ".json")],
+)
+def test_an_out_name_too_long_for_the_file_system(tmp_path, monkeypatch, capsys, argv, suffix):
+    monkeypatch.chdir(tmp_path)
+    line = _one_line_exit_2(capsys, *argv, "--out", "n" * 300 + suffix)
+    assert "--out" in line and f"a name of {300 + len(suffix)} bytes" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option", ["--cases", "--outcomes"])
+def test_a_csv_field_over_128_kib(tmp_path, capsys, option):
+    p = tmp_path / "big.csv"
+    p.write_text("beta_deg,phi_deg,outcome\n60,5,success\n60," + "1" * 140_000 + ",success\n")
+    line = _one_line_exit_2(capsys, "plan", option, str(p))
+    assert str(p) in line and "data row 2: a field is longer than 128 KiB" in line
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="logs/wrench.py parses lines with csv.reader: it needs pushsafe._util.csv_row "
+    "(see the report of issue 17.6; drop this mark then)",
+)
+def test_a_wrench_csv_field_over_128_kib(tmp_path, capsys):
+    pytest.importorskip("rosbags", reason="the logs extra (pushsafe[logs])")
+    w = tmp_path / "w.csv"
+    w.write_text("time_s,fx,fy,fz\n0,0,0,1\n0.1,0,0," + "1" * 140_000 + "\n")
+    a = tmp_path / "a.csv"
+    a.write_text("time_s,qw,qx,qy,qz\n0,1,0,0,0\n0.1,1,0,0,0\n")
+    line = _one_line_exit_2(
+        capsys, "validate", "--wrench", str(w), "--attitude", str(a), "--beta", "60"
+    )
+    assert str(w) in line and "longer than 128 KiB" in line
+
+
+def test_a_deeply_nested_platform_file(tmp_path, capsys):
+    p = tmp_path / "deep.toml"
+    p.write_text("name = 'x'\nrotors = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    line = _one_line_exit_2(capsys, "assess", "--platform", str(p), "--out", str(tmp_path / "o"))
+    assert str(p) in line and "nested too deeply" in line
+    assert not (tmp_path / "o").exists()
+
+
+def _pushsafe(*argv, **kw):
+    import subprocess
+    import sys
+
+    return subprocess.Popen(
+        [sys.executable, "-m", "pushsafe", *argv], stderr=subprocess.PIPE, text=True, **kw
+    )
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full on this system")
+def test_stdout_on_a_full_disk_is_one_line_exit_2():
+    with open("/dev/full", "w") as full:
+        proc = _pushsafe("point", "--beta", "60", "--phi", "5", stdout=full)
+        _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert err.strip() == (
+        "pushsafe point: error: cannot write the output: No space left on device"
+    )
+
+
+def test_a_reader_that_goes_away_is_quiet():
+    """`pushsafe point ... | head -0`: no traceback, no message, exit 1 (the reader left)."""
+    import subprocess
+
+    proc = _pushsafe("point", "--beta", "60", "--phi", "5", stdout=subprocess.PIPE)
+    proc.stdout.close()  # gone before the first line is written
+    _, err = proc.communicate(timeout=120)
+    assert err == "" and proc.returncode == 1

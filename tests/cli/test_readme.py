@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import re
 import shlex
+import shutil
 import warnings
 from pathlib import Path
 
@@ -102,14 +104,35 @@ def test_every_command_the_docs_show_parses(tmp_path, monkeypatch):
 
 
 def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
-    """Every assess/point/zones/plan/design command of the README runs and exits 0."""
+    """Every assess/point/zones/plan/design command of the README runs and exits 0.
+
+    From a folder holding the repository's examples/ (the files the README names), as a
+    user's clone does.
+    """
+    shutil.copytree(REPO / "examples", tmp_path / "examples")
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "outcomes.csv").write_text("beta_deg,phi_deg,outcome\n60,15,failed\n")
     cmds = [c for c in shown_commands("README.md") if shlex.split(c)[1] in QUICK]
     assert len(cmds) >= 8
     for cmd in cmds:
         code, _, err = run(capsys, *shlex.split(cmd)[1:])
         assert code == 0, (cmd, err)
+
+
+def test_the_readme_plan_outcomes_example_uses_the_shipped_file(tmp_path, monkeypatch, capsys):
+    """`plan --outcomes examples/outcomes.csv`: the file exists and gives the paper's campaign."""
+    cmds = [c for c in shown_commands("README.md") if "--outcomes" in c and " plan " in f" {c}"]
+    assert cmds, "the README shows no plan --outcomes example"
+    shutil.copytree(REPO / "examples", tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    for cmd in cmds:
+        argv = shlex.split(cmd)[1:]
+        assert argv[argv.index("--outcomes") + 1] == "examples/outcomes.csv"
+        code, out, err = run(capsys, *argv)
+        assert code == 0, (cmd, err)
+        rows = list(csv.DictReader(out.splitlines()))
+        assert sum(r["status"].startswith("done") for r in rows) == 10
+        stopped = [(r["beta_deg"], r["phi_deg"]) for r in rows if r["outcome"] == "not_run_stopped"]
+        assert stopped == [("30", "10")]
 
 
 def test_readme_python_api_snippet_runs(capsys):

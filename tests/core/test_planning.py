@@ -168,3 +168,58 @@ def test_a_repeated_case_is_refused_with_its_rows(tmp_path):
     p.write_text("\ufeffbeta_deg,phi_deg\n60,10\n90,5\n60,10\n")  # BOM from a spreadsheet
     with pytest.raises(InputFileError, match=r"row 3: \(60, 10\) repeats row 1"):
         read_cases(p)
+
+
+# -- the order rules, on a zone table written here (no simulation) ------------------------------
+TABLE = """beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg
+40,0,19,20,29
+80,0,9,10,19
+"""
+
+
+def test_safe_cases_run_least_loaded_first_then_critical_by_lambda(tmp_path):
+    """Load = phi0 over the safe zone's end; lambda = phi0 over the critical zone's end.
+
+    Safe: (80, 2) ~0.2, (40, 5) ~0.26, (40, 15) ~0.77, (80, 9) ~0.9-1: not the order of phi0,
+    nor of beta0, nor the input order. Critical: (40, 21) ~0.72, (40, 25) ~0.86, (80, 18) ~0.92.
+    """
+    (tmp_path / "t.csv").write_text(TABLE)
+    zones = read_zone_table(tmp_path / "t.csv")
+    cases = [Case(b, f) for b, f in [(80, 18), (80, 9), (40, 15), (40, 25), (80, 2), (40, 21)]]
+    cases.append(Case(40, 5))
+    plan = make_plan(cases, zones)
+    got = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
+    assert got == [(80, 2), (40, 5), (40, 15), (80, 9), (40, 21), (40, 25), (80, 18)]
+    assert [pc.order for pc in plan.to_run()] == list(range(1, 8))
+
+
+def test_outcomes_are_applied_in_plan_order_whatever_their_order_in_the_file(tmp_path):
+    (tmp_path / "t.csv").write_text(TABLE)
+    zones = read_zone_table(tmp_path / "t.csv")
+    cases = [Case(80, 2), Case(40, 5), Case(40, 15), Case(80, 9), Case(40, 21), Case(80, 18)]
+    recorded = {Case(40, 21): Outcome.FAILED, Case(80, 2): Outcome.SUCCESS}
+    forward = make_plan(cases, zones, recorded)
+    backward = make_plan(cases, zones, dict(reversed(recorded.items())))
+    assert forward.to_csv() == backward.to_csv()
+    by = {pc.case: pc for pc in forward.cases}
+    assert by[Case(80, 2)].status is Status.DONE
+    assert by[Case(40, 5)].status is Status.TO_RUN  # a gap: not yet recorded, still to run
+    assert by[Case(80, 18)].status is Status.NOT_RUN_STOPPED
+    # a case after the failure is refused, whether it is listed before or after the failure
+    late = {Case(40, 21): Outcome.FAILED, Case(80, 18): Outcome.SUCCESS}
+    for outcomes in (late, dict(reversed(late.items()))):
+        with pytest.raises(InputFileError, match=r"\(80, 18\): not to be flown.*\(40, 21\)"):
+            make_plan(cases, zones, outcomes)
+
+
+def test_the_example_outcomes_give_the_papers_campaign():
+    """examples/outcomes.csv (the README's `plan --outcomes` example): ten flights, then stop."""
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "outcomes.csv"
+    outcomes = read_outcomes(example)
+    assert len(outcomes) == 10 and list(outcomes.values()).count(Outcome.FAILED) == 1
+    plan = make_plan(paper_cases(), read_zone_table("paper"), outcomes)
+    done = [pc for pc in plan.cases if pc.status is Status.DONE]
+    assert len(done) == 10 and plan.to_run() == []
+    assert plan.find(30, 10).status is Status.NOT_RUN_STOPPED  # the one case the stop rule held

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import re
 from html.parser import HTMLParser
 
@@ -73,8 +74,12 @@ def test_report_has_zones_table1_differences_and_plan(written):
     a, out, _ = written
     t = parse((out / "report.html").read_text(encoding="utf-8"))
     words = " ".join(t.text)
-    for d in a.zones.differences():
-        assert d.replace("->", "->") in words
+    raw = (out / "report.html").read_text(encoding="utf-8")
+    diffs = a.zones.differences()
+    assert diffs  # the paper's platform: Table 1 differs from the model
+    for d in diffs:
+        assert d in words  # as a reader sees it ("->" and all) ...
+        assert html.escape(d, quote=True) in raw  # ... because the page escapes it
     assert "Table 1 safe" in words and "does not follow" in words
     tables = [tag for tag, _ in t.tags if tag == "table"]
     assert len(tables) == 2

@@ -206,3 +206,9 @@ def test_names_too_long_for_the_file_system_are_refused_up_front(tmp_path):
         atomic_write(tmp_path / f"{long}.csv", "x")
     assert check_path_name(tmp_path / ("a" * 255)) == tmp_path / ("a" * 255)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupted_run_that_wrote_nothing_leaves_no_new_folder(tmp_path):
+    with pytest.raises(KeyboardInterrupt), replacing_dir(tmp_path / "new", keep_on_interrupt=True):
+        raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []

@@ -116,11 +116,58 @@ def test_vector_and_scalar_agree(paper):
         assert zi == zone_intervals(paper, b)
 
 
+#: The paper's printed inputs (Sec. III-B, V-A): masses kg, lengths m, g m/s^2, T_max N.
+PAPER_INPUTS = {"mass": 2.1, "m_e": 0.1, "b1": 0.113, "b2": 0.593, "lever_arm": 0.266, "g": 9.8}
+PAPER_T_MAX = 8.8
+
+
+def _printed_t_out(beta: float, phi: float) -> float:
+    """T_out of the paper's printed eqs., written here from the paper, not from pushsafe.
+
+    Equilibrium (eqs. z, y, torque): f_e = G_t sin(phi0)/sin(beta0 - phi0),
+    T_sum = G_t sin(beta0)/sin(beta0 - phi0), tau_x = f_e l_e - m_e g l_Ge with
+    l_e = b1 sin(alpha0), alpha0 = beta0 - phi0, l_Ge = b2 sin(beta0) + b1 sin(phi0);
+    printed eq. (tout): T_out = T_sum/4 + tau_x / (2 |r^B|).
+    """
+    k = PAPER_INPUTS
+    g_t = (k["mass"] + k["m_e"]) * k["g"]
+    f_e = g_t * math.sin(phi) / math.sin(beta - phi)
+    t_sum = g_t * math.sin(beta) / math.sin(beta - phi)
+    l_e = k["b1"] * math.sin(beta - phi)
+    l_ge = k["b2"] * math.sin(beta) + k["b1"] * math.sin(phi)
+    tau = f_e * l_e - k["m_e"] * k["g"] * l_ge
+    return t_sum / 4 + tau / (2 * k["lever_arm"])
+
+
+def _first_crossing(f, lo: float, hi: float, n: int = 20_000) -> float:
+    """The first root of ``f`` in ``[lo, hi)``: a dense scan for the sign change, then brentq."""
+    xs = np.linspace(lo, hi, n, endpoint=False)
+    ys = np.array([f(x) for x in xs])
+    k = int(np.flatnonzero(np.sign(ys[1:]) != np.sign(ys[:-1]))[0])
+    return brentq(f, xs[k], xs[k + 1], xtol=1e-14)
+
+
 def test_papers_formula_with_t_out_reproduces_modelmd_boundaries(paper):
-    """docs/model.md records the printed formula + T_out criterion boundaries: 1.4 ... 20.2 deg."""
-    zis = zone_intervals(paper, np.radians([10, 30, 60, 80, 90]), 0.7, "paper", "outer")
+    """docs/model.md records the printed formula + T_out criterion boundaries: 1.4 ... 20.2 deg.
+
+    Each is solved here independently: T_out(phi0) = 0.7 T_max on the printed formula.
+    """
+    for key, value in PAPER_INPUTS.items():
+        assert getattr(paper, key) == value, key  # the preset holds the paper's numbers
+    assert paper.t_max == PAPER_T_MAX
+    betas = [10, 30, 60, 80, 90]
+    zis = zone_intervals(paper, np.radians(betas), 0.7, "paper", "outer")
     got = [math.degrees(zi.safe[0][1]) for zi in zis]
-    np.testing.assert_allclose(got, [1.4, 4.8, 11.5, 17.0, 20.2], atol=0.05)
+    want = []
+    for b in map(math.radians, betas):
+        assert _printed_t_out(b, 0.0) < 0.7 * PAPER_T_MAX  # phi0 = 0 is safe for T_out
+        want.append(
+            math.degrees(
+                _first_crossing(lambda f, b=b: _printed_t_out(b, f) - 0.7 * PAPER_T_MAX, 0, b)
+            )
+        )
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(want, [1.4, 4.8, 11.5, 17.0, 20.2], atol=0.05)  # model.md's
 
 
 def test_t_in_breaks_the_t_out_only_criterion(paper):

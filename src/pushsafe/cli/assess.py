@@ -121,7 +121,9 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
     "outcomes_file",
     default=None,
     metavar="FILE.csv",
-    help="Outcomes so far: CSV beta_deg,phi_deg,outcome (success|failed).",
+    help="Outcomes so far: CSV beta_deg,phi_deg,outcome (success|failed), rows in any order "
+    "(applied in plan order; one after a recorded failure is refused). The rig console takes "
+    "only the next case.",
 )
 @platform_option
 @model_options
