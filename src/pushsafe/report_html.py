@@ -39,7 +39,8 @@ CAPTIONS = {
 
 _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; color: #1c232b;
-  max-width: 60rem; margin: 1.5rem auto; padding: 0 1rem; line-height: 1.45; }
+  max-width: 60rem; margin: 1.5rem auto; padding: 0 1rem; line-height: 1.45;
+  overflow-wrap: anywhere; }
 h1 { font-size: 1.4rem; margin-bottom: .2rem; } h2 { font-size: 1.15rem; margin-top: 1.8rem; }
 table { border-collapse: collapse; margin: .6rem 0; font-size: .9rem; }
 th, td { border: 1px solid #c9d1d9; padding: .25rem .55rem; text-align: left; vertical-align: top; }
@@ -49,6 +50,19 @@ th { background: #f0f3f6; } td.num { font-variant-numeric: tabular-nums; }
 .muted { color: #5b6673; } figure { margin: 1.2rem 0; page-break-inside: avoid; }
 figure svg, figure img { max-width: 100%; height: auto; } figcaption { font-size: .9rem; }
 ul.diff li { margin: .15rem 0; }
+@media screen and (max-width: 40rem) {
+  /* a phone: each table row becomes a card of "column: value" lines, no sideways scrolling */
+  body { margin: 1rem auto; padding: 0 .75rem; }
+  table.cards, table.cards tbody, table.cards tr, table.cards td { display: block; }
+  table.cards tr.head { display: none; }
+  table.cards tr { border: 1px solid #c9d1d9; border-radius: 4px; margin: .5rem 0;
+    padding: .3rem .5rem; }
+  table.cards td { border: none; padding: .05rem 0; }
+  table.cards td:empty { display: none; }
+  table.cards td::before { content: attr(data-label) ": "; color: #5b6673; }
+  table.cards td.side { border-left: none; }
+}
+@page { margin: 12mm; }  /* the print width the figures are drawn for (viz._mpl.PRINT_WIDTH_IN) */
 @media print { body { margin: 0; max-width: none; } h2 { page-break-after: avoid; } }
 """
 
@@ -88,34 +102,47 @@ def _zones_table(a: Assessment) -> str:
     head = ["beta0 (deg)", "safe", "critical", "failure", "boundaries (deg, exact)"]
     if zr.table is not None:
         head += ["Table 1 safe", "Table 1 critical"]
-    rows = ["<tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"]
+    rows = [_head_row(head)]
     for zi in zr.zones:
         runs = integer_degree_zones(zi)
         b = math.degrees(zi.beta0)
         bounds = ", ".join(f"{math.degrees(hi):.3f}" for _, hi, _ in zi.pieces()[:-1]) or "-"
         cells = [
-            f'<td class="num">{b:g}</td>',
-            f'<td class="safe">{_e(format_runs(runs[Zone.SAFE]))}</td>',
-            f'<td class="critical">{_e(format_runs(runs[Zone.CRITICAL]))}</td>',
-            f'<td class="failure">{_e(format_runs(runs[Zone.FAILURE]))}</td>',
-            f'<td class="num">{_e(bounds)}</td>',
+            ("num", f"{b:g}"),
+            ("safe", format_runs(runs[Zone.SAFE])),
+            ("critical", format_runs(runs[Zone.CRITICAL])),
+            ("failure", format_runs(runs[Zone.FAILURE])),
+            ("num", bounds),
         ]
         if zr.table is not None:
             try:
                 r = zr.table.row(b)
                 cells += [
-                    f'<td class="side">{r.safe_from_deg:g} -> {r.safe_to_deg:g}</td>',
-                    f"<td>{r.critical_from_deg:g} -> {r.critical_to_deg:g}</td>",
+                    ("side", f"{r.safe_from_deg:g} -> {r.safe_to_deg:g}"),
+                    ("", f"{r.critical_from_deg:g} -> {r.critical_to_deg:g}"),
                 ]
             except PushsafeError:
-                cells += ['<td class="side">-</td>', "<td>-</td>"]
-        rows.append("<tr>" + "".join(cells) + "</tr>")
-    return "<table>" + "".join(rows) + "</table>"
+                cells += [("side", "-"), ("", "-")]
+        rows.append(_row(head, cells))
+    return '<table class="cards">' + "".join(rows) + "</table>"
+
+
+def _head_row(head: Sequence[str]) -> str:
+    return '<tr class="head">' + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"
+
+
+def _row(head: Sequence[str], cells: Sequence[tuple[str, object]]) -> str:
+    """A table row; each cell carries its column's name, shown beside it on a phone."""
+    tds = []
+    for h, (cls, v) in zip(head, cells, strict=True):
+        c = f' class="{cls}"' if cls else ""
+        tds.append(f'<td{c} data-label="{_e(h)}">{_e(v)}</td>')
+    return "<tr>" + "".join(tds) + "</tr>"
 
 
 def _plan_table(a: Assessment) -> str:
     head = ["order", "beta0", "phi0", "zone", "lambda", "status", "note"]
-    rows = ["<tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>"]
+    rows = [_head_row(head)]
     for pc in a.plan.cases:
         d = pc.to_dict()
         cells = [
@@ -127,12 +154,9 @@ def _plan_table(a: Assessment) -> str:
             d["status"],
             d["note"],
         ]
-        tds = [
-            f'<td class="{pc.zone.value}">{_e(v)}</td>' if i == 3 else f"<td>{_e(v)}</td>"
-            for i, v in enumerate(cells)
-        ]
-        rows.append("<tr>" + "".join(tds) + "</tr>")
-    return "<table>" + "".join(rows) + "</table>"
+        classes = ["", "", "", pc.zone.value, "", "", ""]
+        rows.append(_row(head, list(zip(classes, cells, strict=True))))
+    return '<table class="cards">' + "".join(rows) + "</table>"
 
 
 def build_report(a: Assessment, figures: Sequence[Path] = ()) -> str:

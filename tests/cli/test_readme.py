@@ -116,6 +116,15 @@ def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
     for cmd in cmds:
         code, _, err = run(capsys, *shlex.split(cmd)[1:])
         assert code == 0, (cmd, err)
+    # the README's images of the model are what `pushsafe assess --out pushsafe-out` draws today
+    assert "pushsafe assess --out pushsafe-out" in cmds
+    from matplotlib.image import imread
+
+    for shown, drawn in (("zones.png", "fig_zones.png"), ("envelope.png", "fig_envelope.png")):
+        a = imread(REPO / "docs" / "img" / shown)
+        b = imread(tmp_path / "pushsafe-out" / drawn)
+        assert a.shape == b.shape, (shown, a.shape, b.shape)
+        assert abs(a - b).mean() < 0.01, shown  # fonts may differ by machine; a layout may not
 
 
 def test_the_readme_plan_outcomes_example_uses_the_shipped_file(tmp_path, monkeypatch, capsys):
@@ -141,3 +150,35 @@ def test_readme_python_api_snippet_runs(capsys):
     code = re.findall(r"```python\n(.*?)```", api, flags=re.S)[0]
     exec(compile(code, "README.md", "exec"), {})
     assert "critical" in capsys.readouterr().out
+
+
+def _ci_browser(tmp_path, chromium: str, **env):
+    """Run .ci/browser with no apt-get in reach (nothing is installed by this test)."""
+    import os
+    import subprocess
+
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir(exist_ok=True)
+    if not (bin_dir / "id").exists():
+        (bin_dir / "id").symlink_to(shutil.which("id"))
+    env = {"PATH": str(bin_dir), "PUSHSAFE_CHROMIUM": chromium, **env}
+    bash = shutil.which("bash") or "/bin/bash"
+    res = subprocess.run(
+        [bash, str(REPO / ".ci" / "browser")], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert os.access(REPO / ".ci" / "browser", os.X_OK)
+    return res.returncode, res.stderr.strip()
+
+
+def test_ci_fails_without_chromium_and_a_user_is_told_the_browser_tests_skip(tmp_path):
+    ci = (REPO / ".ci" / "run").read_text()
+    assert ".ci/browser" in ci.split("python -m pytest")[0]  # checked before the suite runs
+    missing = str(tmp_path / "no-chromium")
+    code, err = _ci_browser(tmp_path, missing, CI="true")
+    assert code == 1 and "in CI the browser tests must run" in err and len(err.splitlines()) == 1
+    code, err = _ci_browser(tmp_path, missing)
+    assert code == 0 and "will skip" in err
+    fake = tmp_path / "chromium"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    assert _ci_browser(tmp_path, str(fake), CI="true") == (0, "")

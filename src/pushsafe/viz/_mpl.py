@@ -36,10 +36,12 @@ def printed_text_pt(fig) -> float:
     The figure is measured as :func:`save` writes it (its tight bounding box): a
     figure wider than the page is scaled down, and its text with it.
     """
+    import matplotlib
     from matplotlib.text import Text
 
     renderer = fig.canvas.get_renderer()
-    width_in = fig.get_tightbbox(renderer).width  # inches
+    pad = float(matplotlib.rcParams["savefig.pad_inches"])  # bbox_inches="tight" adds it
+    width_in = fig.get_tightbbox(renderer).width + 2 * pad  # inches
     scale = min(1.0, PRINT_WIDTH_IN / width_in)
     sizes = [
         t.get_fontsize()
