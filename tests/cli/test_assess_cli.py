@@ -193,10 +193,29 @@ def test_an_out_name_too_long_for_the_file_system(tmp_path, monkeypatch, capsys,
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("option", ["--cases", "--outcomes"])
-def test_a_csv_field_over_128_kib(tmp_path, capsys, option):
+ZONES_XFAIL = pytest.mark.xfail(
+    strict=True,
+    reason="zones.py's _parse_zone_table reads with csv.DictReader: it needs "
+    "pushsafe._util.csv_records (see the report of issue 17.6; drop this mark then)",
+)
+
+
+@pytest.mark.parametrize(
+    ("option", "columns"),
+    [
+        ("--cases", "beta_deg,phi_deg,outcome"),
+        ("--outcomes", "beta_deg,phi_deg,outcome"),
+        pytest.param(
+            "--zones",
+            "beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg",
+            marks=ZONES_XFAIL,
+        ),
+    ],
+)
+def test_a_csv_field_over_128_kib(tmp_path, capsys, option, columns):
     p = tmp_path / "big.csv"
-    p.write_text("beta_deg,phi_deg,outcome\n60,5,success\n60," + "1" * 140_000 + ",success\n")
+    n = columns.count(",")
+    p.write_text(f"{columns}\n60{',5' * n}\n60,{'1' * 140_000}{',9' * (n - 1)}\n")
     line = _one_line_exit_2(capsys, "plan", option, str(p))
     assert str(p) in line and "data row 2: a field is longer than 128 KiB" in line
 
