@@ -184,7 +184,10 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
     """
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(
-        1, 2, figsize=(PRINT_WIDTH_IN, 4.4), gridspec_kw={"width_ratios": [1, 1]},
+        1,
+        2,
+        figsize=(PRINT_WIDTH_IN, 4.4),
+        gridspec_kw={"width_ratios": [1, 1]},
         layout="constrained",
     )
     for pc in plan.cases:
