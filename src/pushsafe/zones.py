@@ -35,7 +35,6 @@ Risk in the critical zone (paper Sec. V-B): ``lambda = phi0 / phi_u`` with
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -44,6 +43,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ._util import csv_records
 from .errors import DomainError, InputFileError, PushsafeError
 from .platform import Platform
 from .statics import (
@@ -783,14 +783,14 @@ def read_zone_table(path: str | Path) -> TableZones:
 
 def _parse_zone_table(text: str, source: str) -> TableZones:
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    if reader.fieldnames is None or set(TABLE_COLUMNS) - set(reader.fieldnames):
+    header, records = csv_records(lines, f"zone table {source}")
+    if not header or set(TABLE_COLUMNS) - set(header):
         raise InputFileError(
             f"zone table {source}: needs the columns {','.join(TABLE_COLUMNS)}; "
-            f"found {','.join(reader.fieldnames or []) or 'none'}"
+            f"found {','.join(header or []) or 'none'}"
         )
     rows = []
-    for n, rec in enumerate(reader, start=1):
+    for n, rec in enumerate(records, start=1):
         try:
             vals = [float(rec[c]) for c in TABLE_COLUMNS]
         except (TypeError, ValueError):

@@ -193,23 +193,12 @@ def test_an_out_name_too_long_for_the_file_system(tmp_path, monkeypatch, capsys,
     assert list(tmp_path.iterdir()) == []
 
 
-ZONES_XFAIL = pytest.mark.xfail(
-    strict=True,
-    reason="zones.py's _parse_zone_table reads with csv.DictReader: it needs "
-    "pushsafe._util.csv_records (see the report of issue 17.6; drop this mark then)",
-)
-
-
 @pytest.mark.parametrize(
     ("option", "columns"),
     [
         ("--cases", "beta_deg,phi_deg,outcome"),
         ("--outcomes", "beta_deg,phi_deg,outcome"),
-        pytest.param(
-            "--zones",
-            "beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg",
-            marks=ZONES_XFAIL,
-        ),
+        ("--zones", "beta_deg,safe_from_deg,safe_to_deg,critical_from_deg,critical_to_deg"),
     ],
 )
 def test_a_csv_field_over_128_kib(tmp_path, capsys, option, columns):
@@ -220,11 +209,6 @@ def test_a_csv_field_over_128_kib(tmp_path, capsys, option, columns):
     assert str(p) in line and "data row 2: a field is longer than 128 KiB" in line
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="logs/wrench.py parses lines with csv.reader: it needs pushsafe._util.csv_row "
-    "(see the report of issue 17.6; drop this mark then)",
-)
 def test_a_wrench_csv_field_over_128_kib(tmp_path, capsys):
     pytest.importorskip("rosbags", reason="the logs extra (pushsafe[logs])")
     w = tmp_path / "w.csv"

@@ -23,8 +23,6 @@ at the start of a CSV file is accepted.
 
 from __future__ import annotations
 
-import csv
-import io
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -32,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .._util import csv_row
 from ..errors import InputFileError, PushsafeError, require
 from ..geometry import roll_to_quat
 from .series import Attitude, LogWarning, Motors, WrenchSeries
@@ -214,7 +213,7 @@ def _read_csv(
     ]
     if not lines:
         raise InputFileError(f"{path}: the file has no header row and no data")
-    header_line, header = lines[0][0], next(csv.reader(io.StringIO(lines[0][1])))
+    header_line, header = lines[0][0], csv_row(lines[0][1], path, lines[0][0])
     header = [h.strip() for h in header]
     want = {k: columns.get(k, k) for k in needed + optional}
     missing = [want[k] for k in needed if want[k] not in header]
@@ -226,7 +225,7 @@ def _read_csv(
     idx = {k: header.index(v) for k, v in want.items() if v in header}
     rows = []
     for lineno, ln in lines[1:]:
-        rec = next(csv.reader(io.StringIO(ln)))
+        rec = csv_row(ln, path, lineno)
         if len(rec) != len(header):
             raise InputFileError(
                 f"{path}: line {lineno} has {len(rec)} fields, the header has {len(header)} "
@@ -360,8 +359,8 @@ def _peek_header(path: Path) -> list[str]:
         with path.open(encoding="utf-8-sig") as fh:
             for ln in fh:
                 if ln.strip() and not ln.lstrip().startswith("#"):
-                    return [h.strip() for h in next(csv.reader(io.StringIO(ln)))]
-    except (UnicodeDecodeError, OSError):
+                    return [h.strip() for h in csv_row(ln, path)]
+    except (UnicodeDecodeError, OSError, InputFileError):
         return []
     return []
 
