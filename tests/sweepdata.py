@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pushsafe.sweep.core import SweepSpec
+from pushsafe.sweep import SweepSpec
 
 
 def spec_for(paper, unc, betas=(30.0, 60.0, 90.0), phis=(0.0, 5.0, 10.0, 20.0, 30.0), samples=6):

@@ -1,10 +1,12 @@
 """Calibration of uncertain quantities from recorded outcomes, by simulation.
 
-Method (a likelihood on a grid, estimated from one sweep under the prior):
+Method (a likelihood on a grid, estimated from one run of episodes under the prior):
 
-1. One sweep of the flown cases under the prior (``samples`` episodes per
-   case, the chosen backend, ``seed``): each episode has its sampled values
-   ``theta_i`` and a failure indicator ``y_i``.
+1. ``samples`` episodes of each flown case under the prior (the chosen
+   backend, ``seed``), flown by the one estimator
+   (:func:`pushsafe.sweep.estimate.estimate_failures`, so the episodes are the
+   sweep's and the case's prior P(failure) is the one every command prints):
+   each episode has its sampled values ``theta_i`` and a failure indicator ``y_i``.
 2. For each case ``c`` and each point ``theta`` of a grid over the chosen
    quantities' prior support, ``p_c(theta) = P(failure | c, theta)`` is a
    Gaussian-kernel (Nadaraya-Watson) average of the case's ``y_i`` near
@@ -12,19 +14,34 @@ Method (a likelihood on a grid, estimated from one sweep under the prior):
    with the weight of one sample (so it is never 0 or 1, and it falls back to
    the overall rate where no sample is near): the other uncertain quantities
    are averaged over their prior.
-3. The likelihood of the recorded outcomes is ``L(theta) = prod_c p_c^y_c
-   (1 - p_c)^(1 - y_c)``; the posterior on the grid is ``prior(theta) *
-   L(theta)``, normalised. Each quantity's mean and 95 % credible interval
-   come from its marginal.
-4. Per case, ``P(failure)`` under the prior is the sweep's share ``(k + 0.5)
-   / (n + 1)`` with a Jeffreys interval; under the posterior it is ``sum
-   post(theta) p_c(theta)``, with the posterior's 2.5-97.5 % quantiles of
-   ``p_c(theta)`` as interval.
-5. ``log_likelihood``: the log probability of the recorded outcomes under
-   the prior's and the posterior's per-case P(failure) (the posterior one is
-   in-sample; :attr:`Calibration.loo` is the leave-one-out check: each case
-   predicted from a posterior that did not see it), beside a constant
-   failure rate (fitted, and leave-one-out).
+3. The likelihood of the recorded flights is ``L(theta) = prod_j p_c(j)^y_j
+   (1 - p_c(j))^(1 - y_j)`` over every recorded flight ``j`` (a case flown
+   three times counts three times); the posterior on the grid is
+   ``prior(theta) * L(theta)``, normalised. Each quantity's mean and 95 %
+   credible interval come from its marginal.
+4. Per case, ``P(failure)`` under the prior is the estimator's: the posterior
+   mean ``(k + 0.5) / (n + 1)`` with the 95 % Jeffreys interval. Under the
+   posterior it is ``sum post(theta) p_c(theta)``; its 95 % interval is that
+   of the posterior *predictive*: the 2.5 and 97.5 % quantiles of the mixture
+   over the grid (weights ``post(theta)``) of ``Beta(k_eff + 1/2, n_eff -
+   k_eff + 1/2)``, where ``k_eff(theta)``, ``n_eff(theta)`` are the
+   kernel-weighted failures and episodes near ``theta`` (widened, where
+   needed, to hold the point estimate). So the interval
+   carries the Monte-Carlo uncertainty of the per-case estimate as well as the
+   posterior's spread: with few samples it is wide (0 failures in 10 episodes
+   cannot give an upper bound below the Jeffreys bound of 0/10, about 0.22).
+5. ``log_likelihood``: the log probability of the recorded flights under the
+   prior's and the posterior's per-case P(failure) (the posterior one is
+   in-sample; :attr:`Calibration.loo` is the leave-one-out check: each case's
+   flights predicted from a posterior that did not see that case), beside a
+   constant failure rate (fitted, and leave-one-out).
+
+Recorded outcomes (:func:`read_trials`): each row of the CSV is one flight.
+Rows of one case that differ in any column (the outcome, ``recorded_at``, a
+flight number, a note) are repeated flights and count as repeated trials; a
+row identical to an earlier one in every column is refused as a duplicate
+(add a column that tells repeat flights apart). ``--params`` names each
+quantity once.
 
 The calibrated file keeps every prior distribution and replaces the chosen
 ones by a ``truncnorm`` with the posterior's mean and standard deviation on
@@ -34,30 +51,26 @@ report).
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._util import atomic_write, json_ready
-from .errors import PushsafeError
+from ._util import atomic_write, json_ready, staged_dir
+from .errors import InputFileError, PushsafeError
 from .outcomes import Outcome
+from .planning import Case
 from .platform import Platform
+from .sampling import QUANTITIES, Distribution, Uncertainty, to_toml
+from .sweep.estimate import FailureEstimate, estimate_failures
 
-__all__ = [
-    "Calibration",
-    "CaseProbability",
-    "calibrate",
-    "case_failure_probabilities",
-    "jeffreys",
-    "model_text",
-    "plan_failure_probabilities",
-    "plan_probabilities",
-    "probability_table",
-]
+__all__ = ["Calibration", "calibrate", "read_trials"]
 
 #: Grid points per calibrated quantity (one or two quantities).
 GRID_POINTS = {1: 161, 2: 41}
@@ -67,122 +80,105 @@ BANDWIDTH_SHARE = 0.06
 PSEUDO = 0.5
 #: Weight (in samples) of the case's overall rate in the kernel estimate at each grid point.
 SHRINK = 1.0
-Z95 = 1.959963984540054
+
+#: One recorded flight: the case and how it ended.
+Trial = tuple[Case, Outcome]
 
 
-@dataclass(frozen=True)
-class CaseProbability:
-    """One case's simulated P(failure) and its 95 % interval, with the model behind it."""
+def read_trials(path: str | Path) -> list[Trial]:
+    """Recorded flights from a CSV ``beta_deg,phi_deg,outcome`` (other columns kept apart).
 
-    beta_deg: float
-    phi_deg: float
-    p_failure: float
-    low: float
-    high: float
-    failures: int
-    episodes: int
-    model: str
+    Every row is one flight. Rows of one case that differ in some column are
+    repeated flights (each one a trial); a row equal to an earlier one in
+    every column is refused as a duplicate.
 
-    def to_dict(self) -> dict[str, Any]:
-        return json_ready(self.__dict__.copy())
-
-
-def jeffreys(k: int, n: int) -> tuple[float, float, float]:
-    """Point estimate ``(k + 0.5) / (n + 1)`` and the 95 % Jeffreys interval of ``k / n``."""
-    from scipy.stats import beta as beta_dist
-
-    lo = 0.0 if k == 0 else float(beta_dist.ppf(0.025, k + 0.5, n - k + 0.5))
-    hi = 1.0 if k == n else float(beta_dist.ppf(0.975, k + 0.5, n - k + 0.5))
-    return (k + 0.5) / (n + 1), lo, hi
-
-
-def _run_chunk(backend, platform, uncertainty, tasks, seed):
-    from .sweep.backends import make_backend
-
-    return make_backend(backend).run(platform, uncertainty, tasks, seed)
-
-
-def _sweep_rows(platform, cases, uncertainty, *, samples, seed, backend, workers):
-    """Rows of ``samples`` episodes per case (magnitudes) under ``uncertainty``.
-
-    The episodes are the sweep's (:func:`pushsafe.sweep.core.episode_rng`): a
-    ``pushsafe sweep`` at the same seed gives the same rows for these cases.
-    ``workers`` processes (default all cores; 0: in this process).
+    Raises
+    ------
+    InputFileError
+        An unreadable file, a missing column, a bad angle or outcome, or a
+        duplicate row: one line naming the file and the row.
     """
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-
-    from .sweep.backends import make_backend
-    from .sweep.core import Task
-
-    be = make_backend(backend)
-    tasks = [Task(float(b), float(f), s) for b, f in cases for s in range(samples)]
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n <= 1:
-        return be.run(platform, uncertainty, tasks, seed)
-    size = max(1, min(be.default_chunk, -(-len(tasks) // (2 * n))))
-    chunks = [tasks[i : i + size] for i in range(0, len(tasks), size)]
-    with ProcessPoolExecutor(max_workers=n) as pool:
-        futs = [pool.submit(_run_chunk, backend, platform, uncertainty, c, seed) for c in chunks]
-        return [r for f in futs for r in f.result()]
-
-
-def _by_case(rows, cases):
-    out = {}
-    for b, f in cases:
-        rs = sorted(
-            (r for r in rows if r["beta_deg"] == b and r["phi_deg"] == f), key=lambda r: r["sample"]
+    path = Path(path)
+    what = f"outcomes file {path}"
+    try:
+        text = path.read_text(encoding="utf-8-sig")  # a BOM from spreadsheets is fine
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{what}: cannot be read ({exc})", param="outcomes") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    try:
+        reader = csv.reader(lines)
+        head = [h.strip() for h in next(reader, [])]
+        rows = list(reader)
+    except csv.Error as exc:
+        raise InputFileError(f"{what}: not a readable CSV ({exc})", param="outcomes") from None
+    need = ("beta_deg", "phi_deg", "outcome")
+    if not set(need) <= set(head):
+        raise InputFileError(
+            f"{what}: needs the columns {','.join(need)}; found {','.join(head) or 'none'}",
+            param="outcomes",
         )
-        out[(b, f)] = rs
-    return out
+    col = {h: head.index(h) for h in need}
+    seen: dict[tuple[str, ...], int] = {}
+    trials: list[Trial] = []
+    for n, raw in enumerate(rows, start=1):
+        row = tuple(x.strip() for x in raw)
+        if row in seen:
+            raise InputFileError(
+                f"{what}: row {n} repeats row {seen[row]} exactly; a repeat flight of a case "
+                "must differ in some column (add recorded_at or a flight number)",
+                param="outcomes",
+            )
+        seen[row] = n
+        cell = dict(zip(head, row, strict=False))
+        angles = []
+        for key in ("beta_deg", "phi_deg"):
+            try:
+                v = float(cell.get(key, ""))
+            except ValueError:
+                v = math.nan
+            if not math.isfinite(v):
+                raise InputFileError(
+                    f"{what}: row {n}: {key} = {cell.get(key)!r} is not a finite number (deg)",
+                    param="outcomes",
+                )
+            angles.append(v)
+        b, f = angles
+        if f != 0 and (b < 0) != (f < 0):
+            raise InputFileError(
+                f"{what}: row {n}: beta = {b:g}, phi = {f:g} deg must have one sign",
+                param="outcomes",
+            )
+        word = cell.get("outcome", "").lower()
+        if word not in ("success", "failed"):
+            raise InputFileError(
+                f"{what}: row {n}: outcome = {row[col['outcome']]!r}; allowed: success, failed",
+                param="outcomes",
+            )
+        trials.append((Case(abs(b), abs(f)), Outcome(word)))
+    if not trials:
+        raise InputFileError(f"{what}: has no data rows", param="outcomes")
+    return trials
 
 
-def model_text(uncertainty, samples: int, seed: int, backend: str) -> str:
-    """The model behind a simulated P(failure), in words."""
-    return (
-        f"{backend} backend, uncertainty {uncertainty.source}, "
-        f"{samples} samples per case, seed {seed}"
-    )
+def _trials(outcomes: Mapping[Case, Outcome] | Sequence[Trial]) -> list[Trial]:
+    """``{Case: Outcome}`` (one flight per case) or a list of flights, as flights."""
+    if isinstance(outcomes, Mapping):
+        return list(outcomes.items())
+    return [(c, Outcome(o)) for c, o in outcomes]
 
 
-def case_failure_probabilities(
-    platform: Platform,
-    cases,
-    uncertainty,
-    *,
-    samples: int = 100,
-    seed: int = 0,
-    backend: str = "sim",
-    workers: int | None = None,
-) -> list[CaseProbability]:
-    """Per case, the simulated P(failure) under ``uncertainty`` with a 95 % Jeffreys interval.
+def _beta_mixture_interval(w: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """2.5 and 97.5 % quantiles of ``sum_g w_g Beta(a_g, b_g)`` (``w`` sums to 1)."""
+    from scipy.optimize import brentq
+    from scipy.special import betainc
 
-    Parameters
-    ----------
-    cases
-        ``(beta_deg, phi_deg)`` pairs (magnitudes).
-    uncertainty
-        A prior or a calibrated file (:func:`~pushsafe.sweep.uncertainty.load_uncertainty`).
-    samples, seed, backend, workers
-        The sweep behind it (``workers=0``: in this process).
-    """
-    cases = [(float(abs(b)), float(abs(f))) for b, f in cases]
-    rows = _sweep_rows(
-        platform,
-        cases,
-        uncertainty,
-        samples=samples,
-        seed=seed,
-        backend=backend,
-        workers=workers,
-    )
-    model = model_text(uncertainty, samples, seed, backend)
-    out = []
-    for (b, f), rs in _by_case(rows, cases).items():
-        k = sum(r["outcome"] != "success" for r in rs)
-        p, lo, hi = jeffreys(k, len(rs))
-        out.append(CaseProbability(b, f, p, lo, hi, k, len(rs), model))
-    return out
+    keep = w > 1e-12 * w.max()
+    w, a, b = w[keep] / w[keep].sum(), a[keep], b[keep]
+
+    def cdf(x: float) -> float:
+        return float(w @ betainc(a, b, x))
+
+    return tuple(brentq(lambda x, q=q: cdf(x) - q, 0.0, 1.0, xtol=1e-9) for q in (0.025, 0.975))
 
 
 @dataclass(frozen=True)
@@ -197,13 +193,18 @@ class Calibration:
     log_likelihood : dict
         ``{"prior", "posterior", "constant_rate", "constant_rate_loo", "posterior_loo"}``.
     cases : list of dict
-        Per flown case: outcome, P(failure) under prior and posterior with intervals.
+        Per flown case: its recorded flights, P(failure) under prior and posterior
+        with intervals.
     grid : dict
         ``{name: values}``, and the marginal prior and posterior densities.
     model : str
-        The sweep behind every number.
-    calibrated : object
-        The calibrated :class:`~pushsafe.sweep.uncertainty.Uncertainty`.
+        The episodes behind every number.
+    calibrated : Uncertainty
+        The calibrated uncertainty description.
+    prior_source : str
+        Where the prior came from.
+    episodes : list of dict
+        Every episode under the prior.
     """
 
     params: dict[str, dict[str, float]]
@@ -211,11 +212,12 @@ class Calibration:
     cases: list[dict[str, Any]]
     grid: dict[str, Any]
     model: str
-    calibrated: Any = field(repr=False)
+    calibrated: Uncertainty = field(repr=False)
     prior_source: str = ""
     episodes: list = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready values (``calibration.json``): the summary, then every detail."""
         return json_ready(
             {
                 "params": {
@@ -249,6 +251,7 @@ class Calibration:
         )
 
     def to_table(self) -> str:
+        """The posterior, the per-case P(failure) and the likelihoods as text."""
         lines = [f"Calibration ({self.model})", ""]
         lines.append(f"{'quantity':<18} {'prior mean [95 %]':>26} {'posterior mean [95 % CI]':>28}")
         for k, v in self.params.items():
@@ -273,6 +276,8 @@ class Calibration:
         ll = self.log_likelihood
         lines += [
             "",
+            "P(fail) prior: the posterior mean (k + 1/2)/(n + 1) of the case's episodes, 95 % "
+            "Jeffreys; posterior: with the episodes' Monte-Carlo uncertainty",
             "log P(recorded outcomes):",
             f"  prior {ll['prior']:.2f}, posterior {ll['posterior']:.2f} (in-sample), "
             f"posterior leave-one-out {ll['posterior_loo']:.2f}",
@@ -284,9 +289,10 @@ class Calibration:
     def write(self, out: str | Path) -> dict[str, Path]:
         """Write ``calibrated.toml``, ``calibration.json``, ``report.md``, ``calibration.png``.
 
-        Also ``prior-episodes.csv``: every episode of the sweep under the prior.
+        Also ``prior-episodes.csv``: every episode under the prior. All or
+        nothing (:func:`pushsafe._util.staged_dir`): a full disk leaves ``out``
+        as it was and raises one :class:`~pushsafe.errors.OutputError`.
         """
-        from .sweep.uncertainty import to_toml
         from .viz.calibration import calibration_figure
 
         out = Path(out)
@@ -301,26 +307,27 @@ class Calibration:
             "Calibrated by `pushsafe calibrate` from the prior " + self.prior_source + ".\n"
             "Quantities without a calibration note keep their prior distribution."
         )
-        files = {"calibrated": out / "calibrated.toml", "json": out / "calibration.json"}
-        atomic_write(files["calibrated"], to_toml(self.calibrated, notes, header))
-        atomic_write(files["json"], json.dumps(self.to_dict(), indent=2, allow_nan=False))
+        names = {"calibrated": "calibrated.toml", "json": "calibration.json"}
         if self.episodes:
-            import csv
-            import io
-
-            buf = io.StringIO()
-            w = csv.DictWriter(buf, fieldnames=list(self.episodes[0]))
-            w.writeheader()
-            w.writerows(self.episodes)
-            files["episodes"] = out / "prior-episodes.csv"
-            atomic_write(files["episodes"], buf.getvalue())
-        figs = calibration_figure(self, out / "calibration.png")
-        files["figure"] = figs[0]
-        atomic_write(
-            out / "report.md", "```\n" + self.to_table() + "\n```\n\n![](calibration.png)\n"
-        )
-        files["report"] = out / "report.md"
-        return files
+            names["episodes"] = "prior-episodes.csv"
+        names |= {"figure": "calibration.png", "report": "report.md"}
+        with staged_dir(out) as tmp:
+            atomic_write(tmp / names["calibrated"], to_toml(self.calibrated, notes, header))
+            atomic_write(
+                tmp / names["json"], json.dumps(self.to_dict(), indent=2, allow_nan=False)
+            )
+            if self.episodes:
+                buf = io.StringIO()
+                w = csv.DictWriter(buf, fieldnames=list(self.episodes[0]))
+                w.writeheader()
+                w.writerows(self.episodes)
+                atomic_write(tmp / names["episodes"], buf.getvalue())
+            calibration_figure(self, tmp / names["figure"])
+            atomic_write(
+                tmp / names["report"],
+                "```\n" + self.to_table() + "\n```\n\n![](calibration.png)\n",
+            )
+        return {k: out / v for k, v in names.items()}
 
 
 def _prior_pdf(dist, x: np.ndarray) -> np.ndarray:
@@ -348,33 +355,48 @@ def _quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
 
 def calibrate(
     platform: Platform,
-    outcomes: dict,
-    prior,
-    params: list[str],
+    outcomes: Mapping[Case, Outcome] | Sequence[Trial],
+    prior: Uncertainty,
+    params: Sequence[str],
     *,
     samples: int = 100,
     seed: int = 0,
     backend: str = "sim",
+    scheduler: str = "local",
     workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Calibration:
-    """Update ``params`` of ``prior`` from recorded ``outcomes`` (method in the module docstring).
+    """Update ``params`` of ``prior`` from recorded flights (method in the module docstring).
 
     Parameters
     ----------
     outcomes
-        ``{Case: Outcome}`` (:func:`pushsafe.planning.read_outcomes`).
+        The recorded flights: ``{Case: Outcome}`` (one per case) or a list of
+        ``(Case, Outcome)`` (:func:`read_trials`; a case flown twice is two trials).
     prior
-        The prior :class:`~pushsafe.sweep.uncertainty.Uncertainty`; each
-        calibrated quantity must be uniform or truncnorm there.
+        The prior :class:`~pushsafe.sampling.Uncertainty`; each calibrated
+        quantity must be uniform or truncnorm there.
     params
-        One or two quantity names.
-    samples, seed, backend, workers
-        The sweep under the prior (``workers=0``: in this process).
-    """
-    from .sweep.uncertainty import QUANTITIES, Distribution, Uncertainty
+        One or two quantity names, each once.
+    samples, seed, backend, scheduler, workers, progress
+        The episodes under the prior
+        (:func:`~pushsafe.sweep.estimate.estimate_failures`).
 
+    Raises
+    ------
+    PushsafeError
+        A bad quantity list, prior, sample count or seed (before any episode).
+    SweepInterrupted
+        Ctrl-C while the episodes run: the workers are stopped at once.
+    """
     if not params:
         raise PushsafeError("params: name at least one quantity", param="params")
+    twice = sorted({p for p in params if list(params).count(p) > 1})
+    if twice:
+        raise PushsafeError(
+            f"params = {','.join(params)}: {twice[0]} is named twice; name each quantity once",
+            param="params",
+        )
     if len(params) > 2:
         raise PushsafeError(
             f"params = {','.join(params)}: at most two quantities at once (a grid)",
@@ -396,22 +418,22 @@ def calibrate(
             )
         _prior_pdf(d, np.zeros(1))
         dists.append(d)
-    if samples < 2:
-        raise PushsafeError(f"samples = {samples}: must be >= 2", param="samples")
-    cases = [(float(c.beta_deg), float(c.phi_deg)) for c in outcomes]
-    if not cases:
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+        raise PushsafeError(f"samples = {samples!r}: must be an integer >= 2", param="samples")
+    trials = _trials(outcomes)
+    if not trials:
         raise PushsafeError("outcomes: no flown case recorded", param="outcomes")
-    y = np.array([1.0 if outcomes[c] is Outcome.FAILED else 0.0 for c in outcomes])
-    rows = _sweep_rows(
-        platform,
-        cases,
-        prior,
-        samples=samples,
-        seed=seed,
-        backend=backend,
-        workers=workers,
-    )
-    by = _by_case(rows, cases)
+    cases: list[tuple[float, float]] = []
+    for c, _ in trials:
+        key = (float(c.beta_deg), float(c.phi_deg))
+        if key not in cases:
+            cases.append(key)
+    case_of = np.array([cases.index((float(c.beta_deg), float(c.phi_deg))) for c, _ in trials])
+    y = np.array([1.0 if o is Outcome.FAILED else 0.0 for _, o in trials])
+    est = estimate_failures(
+        platform, cases, prior, backend=backend, samples=samples, seed=seed,
+        scheduler=scheduler, workers=workers, progress=progress,
+    )  # fmt: skip
 
     # the grid and the prior on it
     npts = GRID_POINTS[len(params)]
@@ -423,11 +445,13 @@ def calibrate(
         prior_w *= _prior_pdf(d, pts[:, j])
     prior_w /= prior_w.sum()
 
-    # p_c(theta): kernel estimate per case
+    # p_c(theta): kernel estimate per case, with its effective counts
     spans = np.array([hi - lo for lo, hi in map(_support, dists)])
     pc = np.empty((len(cases), len(pts)))
-    for i, c in enumerate(cases):
-        rs = by[c]
+    k_eff = np.empty_like(pc)
+    n_eff = np.empty_like(pc)
+    for i, e in enumerate(est):
+        rs = e.episodes
         th = np.array([[r[n] for n in params] for r in rs])
         fail = np.array([r["outcome"] != "success" for r in rs], float)
         sd = np.maximum(th.std(axis=0) * 1.06 * len(rs) ** -0.2, BANDWIDTH_SHARE * spans)
@@ -435,10 +459,13 @@ def calibrate(
         k = np.exp(-0.5 * (z * z).sum(axis=2))  # (G, n)
         # shrunk towards the case's overall rate where few samples are near theta
         p0 = (fail.sum() + PSEUDO) / (len(rs) + 2 * PSEUDO)
-        pc[i] = (k @ fail + SHRINK * p0) / (k.sum(axis=1) + SHRINK)
+        k_eff[i], n_eff[i] = k @ fail, k.sum(axis=1)
+        pc[i] = (k_eff[i] + SHRINK * p0) / (n_eff[i] + SHRINK)
 
-    def posterior(mask):
-        ll = (y[mask, None] * np.log(pc[mask]) + (1 - y[mask, None]) * np.log1p(-pc[mask])).sum(0)
+    def posterior(mask):  # mask over cases: the flights of the cases kept
+        m = mask[case_of]
+        p = pc[case_of[m]]
+        ll = (y[m, None] * np.log(p) + (1 - y[m, None]) * np.log1p(-p)).sum(0)
         w = prior_w * np.exp(ll - ll.max())
         return w / w.sum()
 
@@ -447,49 +474,55 @@ def calibrate(
 
     # per-case numbers
     out_cases = []
-    p_prior, p_post, p_loo = [], [], []
-    for i, c in enumerate(cases):
-        rs = by[c]
-        k = sum(r["outcome"] != "success" for r in rs)
-        pp, lo, hi = jeffreys(k, len(rs))
+    p_prior, p_post, p_loo = np.empty(len(cases)), np.empty(len(cases)), np.empty(len(cases))
+    for i, (c, e) in enumerate(zip(cases, est, strict=True)):
         q = float(post @ pc[i])
         mask = allc.copy()
         mask[i] = False
-        loo = float(posterior(mask) @ pc[i]) if mask.any() else pp
-        order = np.argsort(pc[i])
+        loo = float(posterior(mask) @ pc[i]) if mask.any() else e.mean
+        lo, hi = _beta_mixture_interval(
+            post, k_eff[i] + PSEUDO, n_eff[i] - k_eff[i] + PSEUDO
+        )
+        flown = y[case_of == i]
+        word = ("failed" if flown[0] else "success") if flown.size == 1 else (
+            f"{int(flown.sum())}/{flown.size} failed"
+        )  # fmt: skip
         out_cases.append(
             {
                 "beta_deg": c[0],
                 "phi_deg": c[1],
-                "outcome": "failed" if y[i] else "success",
-                "p_failure_prior": pp,
-                "prior_low": lo,
-                "prior_high": hi,
+                "outcome": word,
+                "flights": int(flown.size),
+                "flights_failed": int(flown.sum()),
+                "p_failure_prior": e.mean,
+                "prior_low": e.low,
+                "prior_high": e.high,
                 "p_failure_posterior": q,
-                "posterior_low": _quantile(pc[i][order], post[order], 0.025),
-                "posterior_high": _quantile(pc[i][order], post[order], 0.975),
+                "posterior_low": min(lo, q),
+                "posterior_high": max(hi, q),
                 "p_failure_loo": loo,
-                "failures_prior": k,
-                "episodes_prior": len(rs),
+                "failures_prior": e.failures,
+                "episodes_prior": e.samples,
             }
         )
-        p_prior.append(pp)
-        p_post.append(q)
-        p_loo.append(loo)
+        p_prior[i], p_post[i], p_loo[i] = e.mean, q, loo
 
-    def logp(p):
-        p = np.asarray(p)
+    def logp(p):  # per case -> per flight
+        p = np.asarray(p)[case_of]
         return float(np.sum(y * np.log(p) + (1 - y) * np.log1p(-p)))
 
     n, kf = len(y), int(y.sum())
     const = min(max(kf / n, 1e-12), 1 - 1e-12)  # the fitted constant rate (its MLE)
-    # leave-one-out: the rate fitted to the other cases (Jeffreys, so never 0 or 1)
-    const_loo = [(kf - y[i] + PSEUDO) / (n - 1 + 2 * PSEUDO) for i in range(n)]
+    # leave-one-out: the rate fitted to the other cases' flights (Jeffreys, so never 0 or 1)
+    const_loo = np.empty(len(cases))
+    for i in range(len(cases)):
+        rest = y[case_of != i]
+        const_loo[i] = (rest.sum() + PSEUDO) / (rest.size + 2 * PSEUDO)
     log_likelihood = {
         "prior": logp(p_prior),
         "posterior": logp(p_post),
         "posterior_loo": logp(p_loo),
-        "constant_rate": logp([const] * n),
+        "constant_rate": logp(np.full(len(cases), const)),
         "constant_rate_loo": logp(const_loo),
         "constant_rate_value": const,
     }
@@ -531,81 +564,8 @@ def calibrate(
         log_likelihood=log_likelihood,
         cases=out_cases,
         grid=grid,
-        model=model_text(prior, samples, seed, backend),
+        model=est[0].model_text(),
         calibrated=calibrated,
         prior_source=str(prior.source),
-        episodes=rows,
+        episodes=[r for e in est for r in e.episodes],
     )
-
-
-def plan_failure_probabilities(
-    platform: Platform,
-    plan,
-    uncertainty,
-    *,
-    samples: int = 50,
-    seed: int = 0,
-    backend: str = "sim",
-) -> list[dict[str, Any]] | None:
-    """Each planned case's simulated P(failure) beside lambda (``None`` without ``uncertainty``).
-
-    ``uncertainty`` is a file or preset name (a prior or a calibrated file) or an
-    :class:`~pushsafe.sweep.uncertainty.Uncertainty`; cases outside the model's
-    domain are not simulated. See :func:`case_failure_probabilities`.
-    """
-    if uncertainty is None:
-        return None
-    from .statics import domain
-    from .sweep.uncertainty import Uncertainty, load_uncertainty
-
-    unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
-    if samples < 1:
-        raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
-    cases = [
-        (pc.case.beta_deg, pc.case.phi_deg)
-        for pc in plan.cases
-        if bool(domain(np.radians(pc.case.beta_deg), np.radians(pc.case.phi_deg))[3])
-    ]
-    probs = case_failure_probabilities(
-        platform, cases, unc, samples=samples, seed=seed, backend=backend
-    )
-    return plan_probabilities(plan, probs)
-
-
-def plan_probabilities(plan, probs: list[CaseProbability]) -> list[dict[str, Any]]:
-    """Each planned case with its lambda (risk) and simulated P(failure) [95 %] side by side."""
-    by = {(p.beta_deg, p.phi_deg): p for p in probs}
-    rows = []
-    for pc in plan.cases:
-        p = by.get((float(pc.case.beta_deg), float(pc.case.phi_deg)))
-        rows.append(
-            {
-                "beta_deg": pc.case.beta_deg,
-                "phi_deg": pc.case.phi_deg,
-                "zone": str(getattr(pc.zone, "value", pc.zone)),
-                "lambda": pc.risk,
-                "p_failure": None if p is None else p.p_failure,
-                "p_failure_low": None if p is None else p.low,
-                "p_failure_high": None if p is None else p.high,
-                "model": None if p is None else p.model,
-            }
-        )
-    return rows
-
-
-def probability_table(rows: list[dict[str, Any]]) -> str:
-    """:func:`plan_probabilities` as text, with the model behind the numbers."""
-    lines = [f"{'case':<10} {'zone':<13} {'lambda':>7}  {'P(failure) [95 %]'}"]
-    for r in rows:
-        lam = "-" if r["lambda"] is None else f"{r['lambda']:.3f}"
-        pf = (
-            "not simulated"
-            if r["p_failure"] is None
-            else f"{r['p_failure']:.2f} [{r['p_failure_low']:.2f}, {r['p_failure_high']:.2f}]"
-        )
-        lab = f"({r['beta_deg']:g},{r['phi_deg']:g})"
-        lines.append(f"{lab:<10} {r['zone']:<13} {lam:>7}  {pf}")
-    models = sorted({r["model"] for r in rows if r["model"]})
-    if models:
-        lines.append(f"P(failure): simulated, {models[0]}; Jeffreys 95 % interval")
-    return "\n".join(lines)

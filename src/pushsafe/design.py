@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -48,7 +48,7 @@ from .statics import check_model, contact_force, equilibrium
 from .zones import Zone, ZoneIntervals, check_criterion, check_eta, zone_intervals
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .sweep.pfail import FailureEstimate
+    from .sweep.estimate import FailureEstimate
 
 __all__ = [
     "DesignPoint",
@@ -537,11 +537,7 @@ class DesignTable:
         est = [p for p in self.points if p.pfail is not None]
         if est:
             body.append("P(failure) at each point (simulated, " + est[0].pfail.model_text() + "):")
-            body += [
-                f"  beta0 = {p.beta_deg:g}, F = {p.force_n:g} N: {p.pfail.failures}/"
-                f"{p.pfail.samples} (95 % Wilson {p.pfail.low:.3f} - {p.pfail.high:.3f})"
-                for p in est
-            ]
+            body += [f"  beta0 = {p.beta_deg:g}, F = {p.force_n:g} N: {p.pfail.short()}" for p in est]
         return "\n".join(lines + body)
 
 
@@ -582,49 +578,16 @@ def design_for(
     eta: float = 0.7,
     model: str = "consistent",
     criterion: str = "all",
-    *,
-    uncertainty=None,
-    samples: int | None = None,
-    seed: int = 0,
 ) -> DesignPoint | DesignTable:
     """:func:`design` for one surface and one force, else :func:`design_table`.
 
-    Parameters
-    ----------
-    uncertainty : str, Path or Uncertainty, optional
-        Also estimate P(failure) at each point
-        (:func:`pushsafe.sweep.pfail.failure_probability`, static backend,
-        ``samples`` episodes, ``seed``); ``"default"`` is the shipped description.
+    P(failure) under uncertainty at each point is added by
+    :func:`pushsafe.sweep.estimate.design_failures` (the simulation lives above
+    the model).
     """
-    single = len(betas_deg) == 1 and len(forces_n) == 1
-    table = None
-    if single:
-        points = [design(platform, betas_deg[0], forces_n[0], eta, model, criterion)]
-    else:
-        table = design_table(platform, betas_deg, forces_n, eta, model, criterion)
-        points = list(table.points)
-    if uncertainty is not None:
-        from .sweep.pfail import DEFAULT_SAMPLES, failure_probability
-        from .sweep.uncertainty import load_uncertainty
-
-        unc = load_uncertainty(uncertainty)
-        n = DEFAULT_SAMPLES if samples is None else samples
-        points = [
-            replace(
-                p,
-                pfail=failure_probability(
-                    platform,
-                    abs(p.beta_deg),
-                    abs(p.phi_deg),
-                    unc,
-                    samples=n,
-                    seed=seed,
-                    model=model,
-                ),  # fmt: skip
-            )
-            for p in points
-        ]
-    return points[0] if table is None else replace(table, points=tuple(points))
+    if len(betas_deg) == 1 and len(forces_n) == 1:
+        return design(platform, betas_deg[0], forces_n[0], eta, model, criterion)
+    return design_table(platform, betas_deg, forces_n, eta, model, criterion)
 
 
 @dataclass(frozen=True)

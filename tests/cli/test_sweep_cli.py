@@ -17,7 +17,7 @@ pytest.importorskip("pyarrow")
 from sweepdata import rows  # noqa: E402
 
 from pushsafe.cli import main  # noqa: E402
-from pushsafe.sweep.core import read_episodes  # noqa: E402
+from pushsafe.sweep import read_episodes  # noqa: E402
 
 SMALL = ["sweep", "--backend", "static", "--beta", "30:90:30", "--phi", "0:30:5", "--samples", "5"]
 

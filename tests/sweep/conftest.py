@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
-from pushsafe.sweep.uncertainty import load_uncertainty  # noqa: E402
+from pushsafe.sampling import load_uncertainty  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,10 @@ pytest.importorskip("pyarrow")
 from sweepdata import spec_for  # noqa: E402
 
 from pushsafe.errors import PushsafeError
-from pushsafe.sweep.analysis import analyse, run_and_report, wilson
+from pushsafe.sweep import SweepSpec, read_episodes, run_sweep
+from pushsafe.sweep.analysis import analyse, run_and_report
 from pushsafe.sweep.backends.static import StaticBackend
-from pushsafe.sweep.core import SweepSpec, read_episodes, run_sweep
+from pushsafe.sweep.estimate import interval95
 
 
 def test_analysis_counts_and_intervals(tmp_path, paper, unc):
@@ -23,7 +24,7 @@ def test_analysis_counts_and_intervals(tmp_path, paper, unc):
     fails = sum(o != "success" for o in table.column("outcome").to_pylist())
     assert sum(p.failures for p in an.points) == fails
     for p in an.points:
-        lo, hi = wilson(p.failures, p.n)
+        lo, hi = interval95(p.failures, p.n)
         assert lo <= p.p_failure <= hi
     k, n = an.safe_pooled
     assert n == sum(p.n for p in an.points if p.zone.value == "safe" and p.phi_deg > 0)
@@ -32,12 +33,25 @@ def test_analysis_counts_and_intervals(tmp_path, paper, unc):
     assert sum(c for *_, c in an.outcomes) == table.num_rows
 
 
-def test_wilson_interval():
-    lo, hi = wilson(0, 100)
+def test_the_one_interval_is_jeffreys_and_covers():
+    from scipy.special import betainc
+    from scipy.stats import binom
+
+    lo, hi = interval95(0, 100)
     assert lo == 0 and 0 < hi < 0.05
-    lo, hi = wilson(50, 100)
+    lo, hi = interval95(50, 100)
     assert lo < 0.5 < hi and hi - 0.5 == pytest.approx(0.5 - lo)
-    assert wilson(7, 7)[1] == 1.0
+    assert interval95(7, 7)[1] == 1.0 and interval95(0, 0) == (0.0, 1.0)
+    # the ends are the 2.5 and 97.5 % points of Beta(k + 1/2, n - k + 1/2)
+    lo, hi = interval95(3, 40)
+    assert betainc(3.5, 37.5, lo) == pytest.approx(0.025)
+    assert betainc(3.5, 37.5, hi) == pytest.approx(0.975)
+    # and it covers: the exact coverage over k ~ Binomial(n, p) is close to 95 %
+    for n, p in ((40, 0.1), (100, 0.03), (20, 0.5)):
+        cover = sum(
+            binom.pmf(k, n, p) for k in range(n + 1) if interval95(k, n)[0] <= p <= interval95(k, n)[1]
+        )
+        assert 0.92 <= cover <= 0.99, (n, p, cover)
 
 
 #: The uncertainty of the newcomer report (the default file before issue 9, as the static
@@ -56,7 +70,7 @@ def test_the_two_eta_lines_agree_on_the_reported_case(tmp_path, paper):
     """The newcomer report's case (static, 20 samples, the default grid): the safe zone's
     95 % bound at eta 0.7 is under 1 %, so the confident eta is found, and never above the
     estimate's eta; smaller etas with few episodes (wide bounds) do not veto it."""
-    from pushsafe.sweep.uncertainty import uncertainty_from_dict
+    from pushsafe.sampling import uncertainty_from_dict
 
     unc = uncertainty_from_dict(REPORTED_UNCERTAINTY, "newcomer report")
     spec = SweepSpec(
@@ -72,14 +86,14 @@ def test_the_two_eta_lines_agree_on_the_reported_case(tmp_path, paper):
     run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "s", workers=2)
     an = analyse(read_episodes(tmp_path / "s"), paper)
     k, n = an.safe_pooled
-    assert wilson(k, n)[1] <= an.target  # the case: the bound at eta 0.7 meets the target
+    assert interval95(k, n)[1] <= an.target  # the case: the bound at eta 0.7 meets the target
     assert an.eta_max is not None and an.eta_max_confident is not None
     assert 0.7 <= an.eta_max_confident <= an.eta_max
     scan = {e: (k, n) for e, k, n in an.eta_scan}
-    assert wilson(*scan[an.eta_max_confident])[1] <= an.target
+    assert interval95(*scan[an.eta_max_confident])[1] <= an.target
     # every eta up to eta_max meets the estimate; some smaller eta misses the bound
     assert all(k / n <= an.target for e, (k, n) in scan.items() if n and e <= an.eta_max)
-    assert any(wilson(k, n)[1] > an.target for e, (k, n) in scan.items() if n)
+    assert any(interval95(k, n)[1] > an.target for e, (k, n) in scan.items() if n)
     lines = an.summary_lines()
     assert not any("none" in line for line in lines if "largest" in line)
 

@@ -9,21 +9,15 @@ pytest.importorskip("pyarrow")
 from sweepdata import rows, spec_for  # noqa: E402
 
 from pushsafe.sweep.backends.static import StaticBackend
-from pushsafe.sweep.core import (
+from pushsafe.sampling import QUANTITIES, Task, UncertaintyError, episode_rng, load_uncertainty
+from pushsafe.sweep import (
     MAX_EPISODES,
     SweepError,
     SweepInterrupted,
     SweepSpec,
-    Task,
-    episode_rng,
     parse_range,
     read_episodes,
     run_sweep,
-)
-from pushsafe.sweep.uncertainty import (
-    QUANTITIES,
-    UncertaintyError,
-    load_uncertainty,
 )
 
 
@@ -243,7 +237,7 @@ def test_out_that_is_a_file_or_not_writable_is_refused(tmp_path, paper, unc, mon
             run_sweep(spec, paper, unc, StaticBackend(), out, workers=1)
         assert info.value.param == "out"
     # a read-only folder (root ignores chmod, so the check is made to fail instead)
-    monkeypatch.setattr("pushsafe.sweep.core.os.access", lambda *a: False)
+    monkeypatch.setattr("pushsafe.sweep.store.os.access", lambda *a: False)
     with pytest.raises(SweepError, match="cannot write there"):
         run_sweep(spec, paper, unc, StaticBackend(), tmp_path, workers=1)
     with pytest.raises(SweepError, match="cannot create it in"):

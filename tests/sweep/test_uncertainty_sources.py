@@ -8,7 +8,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from pushsafe.sweep.uncertainty import QUANTITIES, load_uncertainty, uncertainty_from_dict
+from pushsafe.sampling import QUANTITIES, load_uncertainty, uncertainty_from_dict
 
 
 def test_a_normal_on_a_bounded_quantity_is_refused_not_clipped():

@@ -133,10 +133,12 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
     default=None,
     metavar="FILE.toml",
     help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
-    "calibrated file; needs the sim extra), beside lambda.",
+    "calibrated file; needs the sim extra), beside lambda: k/n and its 95 % Jeffreys interval.",
 )
 @click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of those episodes.")
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of those episodes, >= 0."
+)
 def plan(
     cases_spec,
     zones_spec,
@@ -152,7 +154,8 @@ def plan(
     seed,
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
-    from ..calibrate import plan_failure_probabilities, probability_table
+    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ._interrupt import interrupted_exits
 
     if out_file:
         check_plan_path(out_file)  # before any work
@@ -160,7 +163,8 @@ def plan(
     source = zone_source(platform, zones_spec, eta, model, criterion)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
     p = make_plan(load_cases(cases_spec), source, outcomes)
-    probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
+    with interrupted_exits():
+        probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
         write_plan(p, out_file)
     if fmt == "json" and probs is not None:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import click
 
-from ._options import echo_json, format_option, get_platform, platform_option, prepare_out_dir
+from ._interrupt import interrupted_exits
+from ._options import echo_json, format_option, get_platform, platform_option
+from .sweep import workers_option
 
 __all__ = ["COMMANDS"]
 
@@ -15,7 +17,9 @@ __all__ = ["COMMANDS"]
     "outcomes_file",
     required=True,
     metavar="FILE.csv",
-    help="Recorded outcomes: beta_deg,phi_deg,outcome (success | failed), as plan --outcomes.",
+    help="Recorded flights: beta_deg,phi_deg,outcome (success | failed), as plan --outcomes; "
+    "each row is one flight (repeat flights of a case count as trials and must differ in some "
+    "column, e.g. recorded_at; an exact duplicate row is refused).",
 )
 @click.option(
     "--uncertainty",
@@ -28,10 +32,10 @@ __all__ = ["COMMANDS"]
     "--params",
     required=True,
     metavar="NAME[,NAME]",
-    help="The quantities to calibrate (one or two), e.g. thrust_scale.",
+    help="The quantities to calibrate (one or two, each once), e.g. thrust_scale.",
 )
 @click.option("--samples", type=int, default=100, show_default=True, help="Episodes per case.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the episodes, >= 0.")
 @click.option(
     "--backend",
     default="sim",
@@ -39,8 +43,15 @@ __all__ = ["COMMANDS"]
     type=click.Choice(["sim", "static"]),
     help="What flies each episode.",
 )
-@click.option("--workers", type=int, default=None, help="Worker processes (default: all cores).")
-@click.option("--out", "out_dir", required=True, metavar="DIR", help="Folder for the results.")
+@workers_option
+@click.option(
+    "--out",
+    "out_dir",
+    required=True,
+    metavar="DIR",
+    help="Folder for the results (written all at once; a failed or interrupted run leaves it "
+    "as it was).",
+)
 @platform_option
 @format_option(("table", "json"))
 def calibrate(
@@ -49,29 +60,25 @@ def calibrate(
     """Calibrate uncertain quantities from recorded outcomes, by simulation.
 
     Writes DIR/calibrated.toml (usable as --uncertainty everywhere), calibration.json,
-    report.md and calibration.png. The method (a grid likelihood from one sweep under
-    the prior) is in `pushsafe.calibrate`.
+    report.md and calibration.png. The method (a grid likelihood from one run of
+    episodes under the prior) is in `pushsafe.calibrate`. Ctrl-C stops at once and
+    writes nothing.
     """
     from ..calibrate import calibrate as run
-    from ..planning import read_outcomes
-    from ..sweep.uncertainty import load_uncertainty
+    from ..calibrate import read_trials
+    from ..sampling import load_uncertainty
+    from ..sweep.store import new_folder
 
     platform = get_platform(platform_spec)
-    outcomes = read_outcomes(outcomes_file)
+    trials = read_trials(outcomes_file)
     prior = load_uncertainty(unc_spec)
     names = [p.strip() for p in params.split(",") if p.strip()]
-    cal = run(
-        platform,
-        outcomes,
-        prior,
-        names,
-        samples=samples,
-        seed=seed,
-        backend=backend,
-        workers=workers,
-    )
-    out = prepare_out_dir(out_dir)
-    files = cal.write(out)
+    with new_folder(out_dir) as out, interrupted_exits():  # checked before any episode
+        cal = run(
+            platform, trials, prior, names, samples=samples, seed=seed, backend=backend,
+            workers=workers,
+        )  # fmt: skip
+        files = cal.write(out)
     if fmt == "json":
         echo_json(cal.to_dict() | {"files": {k: str(v) for k, v in files.items()}})
     else:

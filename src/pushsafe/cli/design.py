@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ._interrupt import interrupted_exits
 from ._options import (
     echo_json,
     format_option,
@@ -28,7 +29,8 @@ __all__ = ["COMMANDS", "design"]
     "uncertainty",
     default=None,
     metavar="FILE.toml|default",
-    help="Also P(failure) at the point: --samples sampled episodes (static backend).",
+    help="Also P(failure) at each point: --samples sampled episodes (static backend), "
+    "k/n with its 95 % Jeffreys interval.",
 )
 @click.option("--samples", type=int, default=40, show_default=True, help="Episodes for P(failure).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed for P(failure).")
@@ -48,12 +50,14 @@ def design(
     (--beta 30,60,90 --force 2,4,6): the lock-angle table for the rig.
     """
     from ..design import design_for, force_envelope
+    from ..sweep.estimate import design_failures
 
     platform = get_platform(platform_spec)
     bs, fs = parse_float_list(betas, "--beta"), parse_float_list(forces, "--force")
-    result = design_for(
-        platform, bs, fs, eta, model, criterion, uncertainty=uncertainty, samples=samples, seed=seed
-    )
+    result = design_for(platform, bs, fs, eta, model, criterion)
+    if uncertainty is not None:
+        with interrupted_exits():
+            result = design_failures(result, platform, uncertainty, samples=samples, seed=seed)
     written = []
     if figure:
         env = force_envelope(platform, None, eta, model, criterion)

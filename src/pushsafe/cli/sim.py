@@ -181,7 +181,7 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     default=None,
     metavar="FILE.toml",
     help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
-    "calibrated file), beside lambda.",
+    "calibrated file), beside lambda: k/n and its 95 % Jeffreys interval.",
 )
 @click.option(
     "--samples", type=int, default=50, show_default=True, help="Episodes per case for P(failure)."
@@ -208,9 +208,10 @@ def campaign(
     A failed critical case stops the campaign (the paper's rule); so does a failed
     safe case (the model then disagrees with the vehicle).
     """
-    from ..calibrate import plan_failure_probabilities, probability_table
     from ..planning import make_plan
     from ..sim.episode import EpisodeConfig
+    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ._interrupt import interrupted_exits
     from ..sim.executor import (
         CampaignInterrupted,
         SimulationExecutor,
@@ -228,7 +229,8 @@ def campaign(
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
     out = prepare_out_dir(out_dir)
     _need_mujoco()
-    probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
+    with interrupted_exits("no case flown yet"):
+        probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
     executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
     try:

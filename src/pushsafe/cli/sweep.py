@@ -9,9 +9,20 @@ import click
 
 from ..platform import load_platform
 from ..sweep.backends import BACKENDS, make_backend
+from ..sweep.schedulers import WORKERS_PER_CORE
 from ._options import model_options, platform_option
 
-__all__ = ["COMMANDS", "sweep"]
+__all__ = ["COMMANDS", "sweep", "workers_option"]
+
+def workers_option(f):
+    """``--workers``, as every command that flies episodes takes it (the bound in its help)."""
+    return click.option(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"Worker processes (default: all cores; at most {WORKERS_PER_CORE} per core, and "
+        "never more than there are chunks of episodes to run).",
+    )(f)
 
 
 @click.command()
@@ -70,7 +81,7 @@ __all__ = ["COMMANDS", "sweep"]
     metavar="local|dask-local|tcp://HOST:PORT",
     help="Where chunks run: this machine's cores, a local Dask cluster, or a Dask scheduler.",
 )
-@click.option("--workers", type=int, default=None, help="Worker processes (default: all cores).")
+@workers_option
 @click.option(
     "--chunk",
     "chunk_size",
@@ -126,12 +137,15 @@ def sweep(
 ):
     """Fly many simulated pushes per grid point and map P(failure) beside the zones.
 
-    Ctrl-C stops the sweep at once and keeps every finished chunk; the line it
-    prints gives the command that resumes it.
+    Episodes are stored as each chunk finishes (16 sim episodes, a few seconds of a
+    core; 256 static ones). Ctrl-C stops the sweep at once and keeps every finished
+    chunk; the line it prints gives the command that resumes it. A sweep that fails
+    or is stopped before any episode is stored leaves no new folder.
     """
+    from ..sampling import load_uncertainty
     from ..sweep.analysis import run_and_report
-    from ..sweep.core import SweepInterrupted, SweepSpec
-    from ..sweep.uncertainty import load_uncertainty
+    from ..sweep.runner import SweepInterrupted
+    from ..sweep.spec import SweepSpec
 
     platform, unc = load_platform(platform_spec), load_uncertainty(unc_spec)
     be = make_backend(backend, model=model, duration=duration, batched=batched)
@@ -148,11 +162,13 @@ def sweep(
         )  # fmt: skip
     except SweepInterrupted as stop:
         bar.close()
-        click.echo(
-            f"pushsafe: interrupted: {stop.stored} of {stop.total} episodes stored in "
-            f"{stop.out}; resume with: {_resume_command(click.get_current_context())}",
-            err=True,
-        )
+        again = _resume_command(click.get_current_context())
+        if stop.stored:
+            text = f"{stop.stored} of {stop.total} episodes stored in {stop.out}; resume with"
+        else:  # nothing finished: a folder the sweep made is gone again
+            text = f"0 of {stop.total} episodes finished, nothing kept; run again with"
+            again = again.removesuffix(" --resume")
+        click.echo(f"pushsafe: interrupted: {text}: {again}", err=True)
         raise click.exceptions.Exit(130) from None
     finally:
         bar.close()

@@ -4,7 +4,7 @@
 :func:`~pushsafe.planning.make_plan` and :func:`~pushsafe.planning.record`
 (order and stop rule), :func:`~pushsafe.design.design_at_roll` (set-points)
 and, where an uncertainty description is given,
-:func:`~pushsafe.sweep.pfail.failure_probability` (static backend).
+:func:`~pushsafe.sweep.estimate.estimate_failures` (static backend).
 Records are replayed in recording order onto the plan, so the state after a
 restart is the state before it.
 
@@ -147,23 +147,23 @@ class Campaign:
         self, uncertainty, samples: int | None = None, seed: int = 0
     ) -> Campaign:
         """P(failure) of every case in the domain (static backend), kept for the page."""
-        from ..sweep.pfail import DEFAULT_SAMPLES, failure_probability
-        from ..sweep.uncertainty import load_uncertainty
+        from ..sampling import load_uncertainty
+        from ..sweep.estimate import DEFAULT_SAMPLES, estimate_failures
 
-        unc = load_uncertainty(uncertainty)
+        unc = load_uncertainty(uncertainty)  # checked even when no case is in the domain
         n = DEFAULT_SAMPLES if samples is None else samples
+        cases = [
+            (c.beta_deg, c.phi_deg)
+            for c in self.cases
+            if 0 < c.beta_deg <= 90 and 0 <= c.phi_deg < c.beta_deg
+        ]
         est = {}
-        for c in self.cases:
-            if 0 < c.beta_deg <= 90 and 0 <= c.phi_deg < c.beta_deg:
-                est[(c.beta_deg, c.phi_deg)] = failure_probability(
-                    self.platform,
-                    c.beta_deg,
-                    c.phi_deg,
-                    unc,
-                    samples=n,
-                    seed=seed,
-                    model=self.model,
-                )
+        if cases:
+            found = estimate_failures(
+                self.platform, cases, unc, backend="static", samples=n, seed=seed,
+                model=self.model,
+            )  # fmt: skip
+            est = dict(zip(cases, found, strict=True))
         self.pfail = est
         self.pfail_model = next(iter(est.values())).model_text() if est else ""
         return self

@@ -9,7 +9,8 @@ from typing import Any
 from .._util import staged_dir
 from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
-from .episode import Episode, EpisodeConfig, run_episode, write_episode
+from .episode import run_episode, write_episode
+from .result import Episode, EpisodeConfig
 
 __all__ = ["CampaignInterrupted", "SimulationExecutor", "case_folder_name", "fly_campaign"]
 

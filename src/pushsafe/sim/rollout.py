@@ -2,7 +2,7 @@
 
 Every simulated push (``pushsafe simulate``, a campaign case, a sweep
 episode) is an :class:`EpisodePlan`: the case, its sampled physical values
-(:class:`~pushsafe.sweep.uncertainty.Sample`; nominal for ``simulate``), the
+(:class:`~pushsafe.sampling.Sample`; nominal for ``simulate``), the
 initial state, the gusts and the attitude-estimation error the controller
 sees, drawn up front from one random stream in a fixed order (the sampled
 values first, by the caller; then the initial position perturbation, 3
@@ -12,7 +12,10 @@ Python loop with the plan's controller; :func:`run_batch` flies many together
 :class:`~pushsafe.sim.control.BatchInteractionController`). Both use the same
 initial state (:func:`initial_state`), the same stop rule
 (:func:`~pushsafe.sim.judge.stop_code`), the same series and judge, and agree
-to the last bit (the tests check it).
+to the last bit (the tests check it). The result they return
+(:class:`~pushsafe.sim.result.Episode`) is defined below this module, and the
+nominal run that calls them (:func:`pushsafe.sim.episode.run_episode`) above
+it: imports go one way.
 
 The paper's procedure (Sec. IV-A): the vehicle starts
 :data:`APPROACH_DISTANCE` behind the stand-off point, hovering level at rest;
@@ -58,8 +61,19 @@ import numpy as np
 from ..errors import PushsafeError, require
 from ..outcomes import EpisodeOutcome
 from ..platform import Platform
+from ..sampling import Sample
 from .control import BatchInteractionController, Controller, InteractionController
-from .judge import LIMITS, STOPS, ArrayOps, Limits, ScalarOps, series_from_log, stop_code
+from .judge import (
+    LIMITS,
+    STOPS,
+    ArrayOps,
+    Limits,
+    ScalarOps,
+    judge,
+    series_from_log,
+    stop_code,
+)
+from .result import Episode, EpisodeConfig
 from .scene import SENSOR_TOUCH_TIP, Scene, crane_pose
 
 __all__ = [
@@ -124,8 +138,8 @@ class EpisodePlan:
 
     beta_deg: float
     phi_deg: float
-    values: Any
-    config: Any
+    values: Sample
+    config: EpisodeConfig
     scene: Scene
     judge_scene: Scene
     start: np.ndarray
@@ -154,8 +168,8 @@ def plan_episode(
     beta_deg: float,
     phi_deg: float,
     rng: np.random.Generator,
-    values,
-    config,
+    values: Sample,
+    config: EpisodeConfig,
     gust_axes: str = "y",
     controller: Callable[[], Controller] | None = None,
     seed: int = 0,
@@ -297,9 +311,7 @@ def _mj():
     return require("mujoco", "sim")
 
 
-def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv, wall):
-    from .episode import Episode
-
+def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv, wall) -> Episode:
     lim = plan.limits
     series = series_from_log(
         platform,
@@ -344,8 +356,6 @@ def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv
 
 def judge_run(platform, plan: EpisodePlan, series, stop):
     """The judge of :mod:`pushsafe.sim.judge` with the plan's timing, true limit and limits."""
-    from .judge import judge
-
     cfg = plan.config
     return judge(
         platform,
@@ -362,7 +372,7 @@ def judge_run(platform, plan: EpisodePlan, series, stop):
     )
 
 
-def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
+def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
     """Fly one planned episode in a plain Python loop; the judged :class:`Episode`.
 
     ``platform`` is the one the scene was built for (mirrored for a negative ``beta``).
@@ -446,7 +456,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
 
 def run_batch(
     platform: Platform, plans: Sequence[EpisodePlan], base_models: dict, *, threads: int = 1
-):
+) -> list[Episode]:
     """Fly planned episodes together: one rollout call per control period (the batched path).
 
     Every plan must use the default interaction controller (its law is

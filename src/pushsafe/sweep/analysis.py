@@ -1,6 +1,7 @@
 """What a sweep measured: P(failure) per grid point, against the zones and the risk.
 
-* ``P(failure)`` per grid point with a 95 % Wilson score interval;
+* ``P(failure)`` per grid point with its 95 % Jeffreys interval (the one
+  interval of :func:`pushsafe.sweep.estimate.interval95`);
 * the pooled ``P(failure)`` inside the safe zone, and along ``lambda`` in the
   critical zone (binned, and a logistic fit ``P = 1 / (1 + exp(-(a + b lambda)))``);
   grid points at ``phi0 = 0`` ask for ``f_e = 0``, no push at all: they are
@@ -26,11 +27,14 @@ from .._util import atomic_write, json_ready
 from ..errors import PushsafeError
 from ..platform import Platform
 from ..zones import Zone, check_criterion, check_eta, zone_intervals
-from .core import SweepRun, SweepSpec, read_episodes, run_sweep
+from ..sampling import Uncertainty
+from .estimate import INTERVAL, interval95
+from .runner import SweepRun, run_sweep
+from .spec import SweepSpec
+from .store import read_episodes
 
 if TYPE_CHECKING:  # pragma: no cover
     from .backends import Backend
-    from .uncertainty import Uncertainty
 
 __all__ = [
     "ETA_SCAN",
@@ -40,41 +44,11 @@ __all__ = [
     "analyse",
     "check_target",
     "run_and_report",
-    "wilson",
     "write_report",
 ]
 
-#: z of a two-sided 95 % normal interval.
-Z95 = 1.959963984540054
-
 #: The safety factors scanned for the largest eta meeting the target.
 ETA_SCAN = tuple(float(e) for e in np.round(np.arange(0.30, 0.9 + 1e-9, 0.01), 2))
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion ``k / n``.
-
-    Parameters
-    ----------
-    k, n
-        Failures and episodes.
-    z
-        Normal quantile of the interval (default: 95 %, two-sided).
-
-    Returns
-    -------
-    tuple of float
-        ``(low, high)``; ``(0, 1)`` when ``n = 0``.
-    """
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    lo = 0.0 if k == 0 else max(0.0, centre - half)
-    hi = 1.0 if k == n else min(1.0, centre + half)
-    return (lo, hi)
 
 
 @dataclass(frozen=True)
@@ -107,7 +81,7 @@ class GridPoint:
 
     def to_dict(self) -> dict[str, Any]:
         """The point as JSON-ready data, with its 95 % interval."""
-        lo, hi = wilson(self.failures, self.n)
+        lo, hi = interval95(self.failures, self.n)
         return {
             "beta_deg": self.beta_deg,
             "phi_deg": self.phi_deg,
@@ -178,7 +152,7 @@ class SweepAnalysis:
             f"largest eta whose safe zone keeps P(failure) <= {t} (estimate, and at every "
             "smaller eta): "
             + (_eta_text(self.eta_max) if self.eta_max is not None else "none in [0.30, 0.90]"),
-            f"of those, the largest whose 95 % upper bound of P(failure) is <= {t}: "
+            f"of those, the largest whose 95 % {INTERVAL} upper bound of P(failure) is <= {t}: "
             + (
                 _eta_text(self.eta_max_confident)
                 if self.eta_max_confident is not None
@@ -200,12 +174,13 @@ class SweepAnalysis:
                 "failures": k,
                 "episodes": n,
                 "p_failure": k / n if n else None,
-                "ci95": list(wilson(k, n)),
+                "ci95": list(interval95(k, n)),
             }
 
         return {
             "eta": self.eta,
             "target": self.target,
+            "interval": f"95 % {INTERVAL}",
             "model": self.model,
             "rotors": self.criterion,
             "safe_zone": pooled(self.safe_pooled),
@@ -266,7 +241,7 @@ def analyse(
       under ``target`` there **and at every smaller eta** (so a large safe zone
       cannot hide a failing boundary of a smaller one by pooling);
     * ``eta_max_confident`` is the largest eta up to ``eta_max`` whose 95 %
-      Wilson upper bound is at or under ``target``. It is never above
+      Jeffreys upper bound is at or under ``target``. It is never above
       ``eta_max``; smaller etas need not meet the bound themselves (their safe
       zones hold fewer episodes, so their bounds are wider).
 
@@ -276,7 +251,7 @@ def analyse(
     ----------
     table
         The episodes (a ``pyarrow.Table`` from
-        :func:`~pushsafe.sweep.core.read_episodes`).
+        :func:`~pushsafe.sweep.store.read_episodes`).
     platform
         The nominal platform the zones are computed for.
     eta, target, model, criterion
@@ -344,7 +319,7 @@ def analyse(
             eta_max = e
     eta_conf = None
     if eta_max is not None:  # the bound, at etas up to eta_max
-        ok = [e for e, k, n in scan if n and e <= eta_max and wilson(k, n)[1] <= target]
+        ok = [e for e, k, n in scan if n and e <= eta_max and interval95(k, n)[1] <= target]
         eta_conf = max(ok) if ok else None
     if eta_max is None:
         notes.append(f"no eta in [0.30, 0.90] keeps the safe zone's P(failure) <= {target:g}")
@@ -415,8 +390,8 @@ def _pct(kn: tuple[int, int]) -> str:
     k, n = kn
     if not n:
         return "no episodes"
-    lo, hi = wilson(k, n)
-    return f"{100 * k / n:.2f} % ({k}/{n}; 95 % CI {100 * lo:.2f}-{100 * hi:.2f} %)"
+    lo, hi = interval95(k, n)
+    return f"{100 * k / n:.2f} % ({k}/{n}; 95 % {INTERVAL} {100 * lo:.2f}-{100 * hi:.2f} %)"
 
 
 def write_report(
@@ -517,7 +492,7 @@ def run_and_report(
     """Run (or resume) a sweep, analyse every stored episode and write the report.
 
     The analysis settings are checked before the sweep starts. Parameters are
-    those of :func:`~pushsafe.sweep.core.run_sweep` and :func:`analyse`.
+    those of :func:`~pushsafe.sweep.runner.run_sweep` and :func:`analyse`.
 
     Returns
     -------

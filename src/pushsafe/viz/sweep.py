@@ -106,7 +106,7 @@ def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
     list of Path
         The file written, or none when no grid point lies in the critical zone.
     """
-    from ..sweep.analysis import wilson
+    from ..sweep.estimate import INTERVAL, interval95
 
     crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]
     if not crit:
@@ -115,7 +115,7 @@ def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(6, 4))
     lam = np.array([p.risk for p in crit])
     pf = np.array([p.p_failure for p in crit])
-    ci = np.array([wilson(p.failures, p.n) for p in crit])
+    ci = np.array([interval95(p.failures, p.n) for p in crit])
     ax.errorbar(
         lam,
         pf,
@@ -123,7 +123,7 @@ def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
         fmt="o",
         ms=3,
         alpha=0.6,
-        label="grid points (95 % CI)",
+        label=f"grid points (95 % {INTERVAL})",
     )
     if an.logistic is not None:
         a, b = an.logistic

@@ -4,7 +4,7 @@ A backend is any object with the :class:`Backend` protocol. Each registered
 one declares its settings (:meth:`Backend.options`, stored in ``sweep.json``
 so ``--resume`` can refuse a change), its checks of a sweep before anything
 runs (:meth:`Backend.check`), its default chunk size and the row columns it
-adds to the ones every backend writes (:func:`pushsafe.sweep.core.base_row`).
+adds to the ones every backend writes (:func:`base_row`).
 The CLI's ``--backend`` choices are :data:`BACKENDS`' keys.
 
 To add a backend: a module here with a class following :class:`Backend` and a
@@ -24,12 +24,13 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import PushsafeError, require
 
-if TYPE_CHECKING:  # pragma: no cover
-    from ...platform import Platform
-    from ..core import SweepSpec, Task
-    from ..uncertainty import Uncertainty
+from ...platform import Platform
+from ...sampling import Sample, Task, Uncertainty
 
-__all__ = ["BACKENDS", "Backend", "BackendEntry", "make_backend"]
+if TYPE_CHECKING:  # pragma: no cover
+    from ..spec import Spec
+
+__all__ = ["BACKENDS", "Backend", "BackendEntry", "base_row", "make_backend"]
 
 
 class Backend(Protocol):
@@ -39,14 +40,14 @@ class Backend(Protocol):
     name: str
     #: Episodes per chunk (one Parquet file) when the user gives none.
     default_chunk: int
-    #: Columns each row has beyond :func:`pushsafe.sweep.core.base_row`'s.
+    #: Columns each row has beyond :func:`base_row`'s.
     columns: tuple[str, ...]
 
     def options(self) -> dict[str, Any]:
         """Settings that change the rows (stored in ``sweep.json``)."""
         ...
 
-    def check(self, spec: SweepSpec) -> None:
+    def check(self, spec: Spec) -> None:
         """Raise a :class:`~pushsafe.errors.PushsafeError` if the sweep cannot run (before work)."""
         ...
 
@@ -101,3 +102,28 @@ def make_backend(name: str, **settings: Any) -> Backend:
             f"backend {name!r} is unknown; allowed: {', '.join(BACKENDS)}", param="backend"
         )
     return BACKENDS[name].load().from_settings(**settings)
+
+
+def base_row(task: Task, seed: int, values: Sample, backend: str) -> dict[str, Any]:
+    """The columns every backend writes first: the task, the seed and the sampled values.
+
+    Parameters
+    ----------
+    task
+        The episode.
+    seed
+        The run's seed.
+    values
+        The sampled uncertain quantities.
+    backend
+        The backend's registry name.
+    """
+    row: dict[str, Any] = {
+        "beta_deg": float(task.beta_deg),
+        "phi_deg": float(task.phi_deg),
+        "sample": int(task.sample),
+        "seed": int(seed),
+        "backend": backend,
+    }
+    row.update((k, float(x)) for k, x in values.as_dict().items())
+    return row

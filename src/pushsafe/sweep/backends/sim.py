@@ -21,8 +21,8 @@ from ...platform import Platform
 from ...sim.episode import SETTLE_TIME, EpisodeConfig, check_angles
 from ...sim.rollout import EpisodePlan, plan_episode, run_batch, run_one
 from ...sim.scene import build_scene
-from ..core import Task, base_row, iter_tasks_rng
-from ..uncertainty import Uncertainty
+from ...sampling import Task, Uncertainty, draw
+from . import base_row
 
 __all__ = ["SimBackend", "episode_duration", "episode_row"]
 
@@ -99,7 +99,9 @@ class SimBackend:
     threads: int = 1
     gust_axes: str = "y"
     name: str = "sim"
-    default_chunk: int = 64
+    #: A chunk (one Parquet file, the most an interrupt loses per worker) takes a few
+    #: seconds of one core: about 0.1-0.3 s per 9.5 s episode.
+    default_chunk: int = 16
     columns: tuple[str, ...] = (
         "outcome",
         "reason",
@@ -136,8 +138,8 @@ class SimBackend:
         }
 
     def check(self, spec) -> None:
-        """Every grid point's episode must fit in ``duration`` (approach, ramp, hold)."""
-        for f in {f for f in spec.phis_deg if any(0 <= f < b for b in spec.betas_deg)}:
+        """Every point's episode must fit in ``duration`` (approach, ramp, hold)."""
+        for f in sorted({f for _, f in spec.points()}):
             episode_duration(f, self.duration, self.settle)
 
     def plans(
@@ -146,7 +148,7 @@ class SimBackend:
         """Draw every task's episode; the base rows; the nominal scene per grid point."""
         scenes: dict = {}
         plans, rows = [], []
-        for task, rng, v in iter_tasks_rng(tasks, seed, uncertainty):
+        for task, rng, v in draw(tasks, seed, uncertainty):
             key = (round(task.beta_deg, 9), round(task.phi_deg, 9))
             if key not in scenes:
                 b0, f0 = check_angles(task.beta_deg, task.phi_deg)

@@ -18,8 +18,8 @@ from typing import Any
 from ...outcomes import EpisodeOutcome
 from ...platform import Platform, Rotor
 from ...statics import Allocator, equilibrium
-from ..core import Task, base_row, iter_tasks_rng
-from ..uncertainty import Sample, Uncertainty
+from ...sampling import Sample, Task, Uncertainty, draw
+from . import base_row
 
 __all__ = ["StaticBackend", "perturbed_platform"]
 
@@ -108,7 +108,7 @@ class StaticBackend:
         """
         rows = []
         nominal_alloc = Allocator(platform)
-        for task, rng, v in iter_tasks_rng(tasks, seed, uncertainty):
+        for task, rng, v in draw(tasks, seed, uncertainty):
             row = base_row(task, seed, v, self.name)
             beta = math.radians(min(task.beta_deg + v.surface_angle_error_deg, 90.0))
             noise = rng.normal(0.0, v.attitude_noise_deg) if v.attitude_noise_deg else 0.0

@@ -1,6 +1,19 @@
-"""What is uncertain, and how: distributions read from a TOML file.
+"""Sampling: what is uncertain, and each episode's identity and random stream.
 
-Each top-level table names one uncertain quantity and its distribution::
+The layer under both the simulator (:mod:`pushsafe.sim`) and the sweeps
+(:mod:`pushsafe.sweep`): a sweep episode, a calibration episode and
+``pushsafe simulate`` all draw from here, so the same task at the same seed
+is the same push wherever it flies.
+
+**Episode identity.** Every episode is a :class:`Task` ``(beta0, phi0,
+sample)``; its random stream (:func:`episode_rng`) is seeded from ``(seed,
+beta0, phi0, sample)`` alone (NumPy ``SeedSequence``), so a result never
+depends on scheduling, worker count or resumption. The sampled values are
+drawn first from that stream (:func:`draw`), then the simulator draws the
+rest of the episode's randomness from it.
+
+**Uncertain quantities.** Each top-level table of an uncertainty file names
+one uncertain quantity and its distribution::
 
     [thrust_scale]          # factor on T_max (battery sag, prop wear)
     dist = "truncnorm"
@@ -15,30 +28,88 @@ and ``normal`` (mean, std). Every quantity here has a bounded physical range
 (:data:`QUANTITIES`), and a sample is never clipped into it: a distribution
 whose support leaves the range is refused, so ``normal`` (unbounded) is
 refused with a hint to use ``truncnorm``. Quantities not named keep their
-nominal value. Every value is checked; a bad entry is refused with one line
-naming the table, the key and what is allowed.
+nominal value (:class:`Sample`). Every value is checked; a bad entry is
+refused with one line naming the table, the key and what is allowed.
+
+Examples
+--------
+>>> rng = episode_rng(3, Task(60.0, 10.0, 0))
+>>> Uncertainty().sample(rng) == Sample.nominal()
+True
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .._util import read_toml
-from ..errors import PushsafeError
+from ._util import read_toml
+from .errors import PushsafeError
 
 __all__ = [
+    "QUANTITIES",
     "Distribution",
     "Sample",
+    "Task",
     "Uncertainty",
     "UncertaintyError",
+    "draw",
+    "episode_rng",
     "load_uncertainty",
     "to_toml",
     "uncertainty_from_dict",
 ]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One episode: a planned operating point and the sample's number there.
+
+    Attributes
+    ----------
+    beta_deg, phi_deg
+        The planned operating point, degrees (magnitudes).
+    sample
+        The sample's number at this point, ``0 .. samples - 1``.
+    """
+
+    beta_deg: float
+    phi_deg: float
+    sample: int
+
+    def key(self) -> tuple[float, float, int]:
+        """``(beta_deg, phi_deg, sample)`` rounded so stored and planned tasks compare equal."""
+        return (round(self.beta_deg, 9), round(self.phi_deg, 9), int(self.sample))
+
+
+def episode_rng(seed: int, task: Task) -> np.random.Generator:
+    """The random stream of one episode: a function of ``(seed, beta0, phi0, sample)`` only."""
+    b, f, s = task.key()
+    entropy = [int(seed), int(round(b * 1_000_000)), int(round(f * 1_000_000)), s]
+    return np.random.default_rng(np.random.SeedSequence(entropy))
+
+
+def draw(
+    tasks: Iterable[Task], seed: int, uncertainty: Uncertainty
+) -> Iterator[tuple[Task, np.random.Generator, Sample]]:
+    """``(task, rng, sampled values)`` for each task, the values drawn first from its stream.
+
+    Parameters
+    ----------
+    tasks
+        The episodes.
+    seed
+        The seed of every episode's stream (with the task).
+    uncertainty
+        What to sample.
+    """
+    for t in tasks:
+        rng = episode_rng(seed, t)
+        yield t, rng, uncertainty.sample(rng)
 
 
 class UncertaintyError(PushsafeError):
@@ -114,13 +185,14 @@ _DIST_KEYS = {
 
 @dataclass(frozen=True)
 class Distribution:
-    """One quantity's distribution."""
+    """One quantity's distribution (``params`` in the units of :data:`QUANTITIES`)."""
 
     name: str
     dist: str
     params: tuple[tuple[str, float], ...]
 
     def p(self, key: str) -> float:
+        """The parameter ``key`` (``"low"``, ``"mean"``, ...)."""
         return dict(self.params)[key]
 
     def sample(self, rng: np.random.Generator) -> float:
