@@ -68,7 +68,7 @@ from .outcomes import Outcome
 from .planning import Case
 from .platform import Platform
 from .sampling import QUANTITIES, Distribution, Uncertainty, to_toml
-from .sweep.estimate import FailureEstimate, estimate_failures
+from .sweep.estimate import estimate_failures
 
 __all__ = ["Calibration", "calibrate", "read_trials"]
 
@@ -313,9 +313,7 @@ class Calibration:
         names |= {"figure": "calibration.png", "report": "report.md"}
         with staged_dir(out) as tmp:
             atomic_write(tmp / names["calibrated"], to_toml(self.calibrated, notes, header))
-            atomic_write(
-                tmp / names["json"], json.dumps(self.to_dict(), indent=2, allow_nan=False)
-            )
+            atomic_write(tmp / names["json"], json.dumps(self.to_dict(), indent=2, allow_nan=False))
             if self.episodes:
                 buf = io.StringIO()
                 w = csv.DictWriter(buf, fieldnames=list(self.episodes[0]))
@@ -480,9 +478,7 @@ def calibrate(
         mask = allc.copy()
         mask[i] = False
         loo = float(posterior(mask) @ pc[i]) if mask.any() else e.mean
-        lo, hi = _beta_mixture_interval(
-            post, k_eff[i] + PSEUDO, n_eff[i] - k_eff[i] + PSEUDO
-        )
+        lo, hi = _beta_mixture_interval(post, k_eff[i] + PSEUDO, n_eff[i] - k_eff[i] + PSEUDO)
         flown = y[case_of == i]
         word = ("failed" if flown[0] else "success") if flown.size == 1 else (
             f"{int(flown.sum())}/{flown.size} failed"

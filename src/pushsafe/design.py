@@ -537,7 +537,9 @@ class DesignTable:
         est = [p for p in self.points if p.pfail is not None]
         if est:
             body.append("P(failure) at each point (simulated, " + est[0].pfail.model_text() + "):")
-            body += [f"  beta0 = {p.beta_deg:g}, F = {p.force_n:g} N: {p.pfail.short()}" for p in est]
+            body += [
+                f"  beta0 = {p.beta_deg:g}, F = {p.force_n:g} N: {p.pfail.short()}" for p in est
+            ]
         return "\n".join(lines + body)
 
 

@@ -13,14 +13,17 @@ from strategies import platforms
 from pushsafe.design import (
     design,
     design_at_roll,
+    design_for,
     design_table,
     force_envelope,
     force_limits,
     roll_for_force,
 )
 from pushsafe.errors import PushsafeError
+from pushsafe.sampling import Task, load_uncertainty
 from pushsafe.statics import contact_force, equilibrium
-from pushsafe.sweep.pfail import failure_probability
+from pushsafe.sweep.backends.static import StaticBackend
+from pushsafe.sweep.estimate import design_failures, estimate_failures
 from pushsafe.zones import Zone, zone_at, zone_intervals
 
 
@@ -174,17 +177,37 @@ def test_envelope_figure_is_written(paper, tmp_path):
 
 
 # -- P(failure) at a point ----------------------------------------------------------
+def failure_probability(platform, beta, phi, uncertainty=None, **kw):
+    """The one estimator at one point."""
+    return estimate_failures(platform, [(beta, phi)], uncertainty, **kw)[0]
+
+
 def test_failure_probability_is_reproducible_and_states_its_model(paper):
     a = failure_probability(paper, 60, 20, samples=30, seed=3)
     b = failure_probability(paper, 60, 20, samples=30, seed=3)
     assert a == b
-    assert a.samples == 30 and 0 <= a.failures <= 30
+    # k counts the sweep's own episodes at that point: every outcome but success
+    rows = StaticBackend().run(
+        paper, load_uncertainty(), [Task(60.0, 20.0, i) for i in range(30)], 3
+    )
+    assert a.samples == 30 and a.failures == sum(r["outcome"] != "success" for r in rows)
+    assert [r["mass_scale"] for r in a.episodes] == [r["mass_scale"] for r in rows]
     assert a.low <= a.p_failure <= a.high
     assert sum(n for _, n in a.outcomes) == 30
+    assert a.failures == sum(n for w, n in a.outcomes if w != "success")
     text = a.describe()
-    for word in ("static backend", "uncertainty default", "30 samples", "seed 3", "Wilson"):
+    for word in ("static backend", "uncertainty default", "30 samples", "seed 3", "Jeffreys"):
         assert word in text
-    assert a.to_dict()["wilson95"] == [a.low, a.high]
+    assert a.to_dict()["ci95"] == [a.low, a.high] and "Jeffreys" in a.to_dict()["interval"]
+
+
+def test_design_failures_is_the_estimator_at_each_point(paper):
+    table = design_for(paper, [30, 60], [2, 4])
+    got = design_failures(table, paper, "default", samples=20, seed=1)
+    for p in got.points:
+        one = failure_probability(paper, p.beta_deg, p.phi_deg, samples=20, seed=1)
+        assert p.pfail == one
+    assert "Jeffreys" in got.to_table() and "Wilson" not in got.to_table()
 
 
 def test_failure_probability_tracks_the_zones(paper):

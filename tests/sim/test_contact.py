@@ -17,9 +17,9 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
+from pushsafe.sampling import QUANTITIES, Sample  # noqa: E402
 from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
 from pushsafe.sim.scene import PHYSICS, STANDOFF, build_scene  # noqa: E402
-from pushsafe.sampling import QUANTITIES, Sample  # noqa: E402
 
 
 def impact(platform, physics, speed=0.3, beta=90.0, phi=10.0):

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
-from pushsafe.calibrate import calibrate, case_failure_probabilities
+from pushsafe.calibrate import calibrate, read_trials
 from pushsafe.cli import main
+from pushsafe.errors import PushsafeError
 from pushsafe.outcomes import Outcome
 from pushsafe.planning import Case
+from pushsafe.sampling import Task, load_uncertainty, uncertainty_from_dict
 from pushsafe.sweep.backends.static import StaticBackend
-from pushsafe.sweep.core import Task
-from pushsafe.sweep.uncertainty import load_uncertainty, uncertainty_from_dict
+from pushsafe.sweep.estimate import estimate_failures, interval95
 
 PRIOR = {
     "thrust_scale": {"dist": "uniform", "low": 0.6, "high": 1.3},
@@ -39,7 +41,7 @@ def test_calibration_recovers_a_known_thrust_scale(paper, truth):
     assert 0 < sum(o is Outcome.FAILED for o in outcomes.values()) < len(outcomes)
     prior = uncertainty_from_dict(PRIOR, "test prior")
     cal = calibrate(
-        paper, outcomes, prior, ["thrust_scale"], samples=60, seed=1, backend="static", workers=0
+        paper, outcomes, prior, ["thrust_scale"], samples=60, seed=1, backend="static", workers=1
     )
     p = cal.params["thrust_scale"]
     assert p["low"] <= truth <= p["high"], p
@@ -63,7 +65,7 @@ def test_calibrated_file_is_a_usable_uncertainty(paper, tmp_path):
         samples=30,
         seed=0,
         backend="static",
-        workers=0,
+        workers=1,
     )
     files = cal.write(tmp_path)
     u = load_uncertainty(files["calibrated"])
@@ -71,11 +73,9 @@ def test_calibrated_file_is_a_usable_uncertainty(paper, tmp_path):
     assert u.get("thrust_scale").dist == "truncnorm"
     assert u.get("mass_scale") == prior.get("mass_scale")
     assert files["figure"].stat().st_size > 0
-    probs = case_failure_probabilities(
-        paper, CASES[:3], u, samples=20, seed=0, backend="static", workers=0
-    )
+    probs = estimate_failures(paper, CASES[:3], u, samples=20, seed=0, backend="static", workers=1)
     assert all(0 <= c.low <= c.p_failure <= c.high <= 1 for c in probs)
-    assert "samples" in probs[0].model and "calibrated" in probs[0].model
+    assert "samples" in probs[0].model_text() and "calibrated" in probs[0].model_text()
 
 
 def test_calibrate_refuses_what_it_cannot_calibrate(paper):
@@ -83,7 +83,7 @@ def test_calibrate_refuses_what_it_cannot_calibrate(paper):
     out = outcomes_at(paper, 0.8)
     for bad, word in ((["friction"], "not uncertain"), (["nope"], "unknown"), ([], "at least")):
         with pytest.raises(ValueError, match=word):
-            calibrate(paper, out, prior, bad, samples=5, backend="static", workers=0)
+            calibrate(paper, out, prior, bad, samples=5, backend="static", workers=1)
 
 
 def test_cli_calibrate_json(tmp_path, capsys):
@@ -99,3 +99,97 @@ def test_cli_calibrate_json(tmp_path, capsys):
     assert (tmp_path / "c" / "calibrated.toml").exists()
     assert main([str(a) for a in [*argv[:6], "nope", *argv[7:]]]) == 2
     assert "--params nope" in capsys.readouterr().err
+
+
+def test_the_prior_column_is_the_one_estimator(paper):
+    prior = uncertainty_from_dict(PRIOR, "test prior")
+    out = outcomes_at(paper, 0.8)
+    cal = calibrate(paper, out, prior, ["thrust_scale"], samples=12, seed=4, backend="static")
+    est = estimate_failures(
+        paper, [(c.beta_deg, c.phi_deg) for c in out], prior, samples=12, seed=4
+    )
+    for c, e in zip(cal.cases, est, strict=True):
+        assert (c["failures_prior"], c["episodes_prior"]) == (e.failures, e.samples)
+        assert (c["prior_low"], c["prior_high"]) == (e.low, e.high)
+        assert c["p_failure_prior"] == (e.failures + 0.5) / (e.samples + 1)
+
+
+def test_a_quantity_named_twice_is_refused(paper):
+    prior = uncertainty_from_dict(PRIOR, "test prior")
+    with pytest.raises(PushsafeError, match="named twice") as info:
+        calibrate(paper, outcomes_at(paper, 0.8), prior, ["thrust_scale", "thrust_scale"],
+                  samples=5, backend="static")  # fmt: skip
+    assert info.value.param == "params"
+
+
+def test_repeated_flights_are_trials_and_exact_duplicates_are_refused(paper, tmp_path):
+    f = tmp_path / "o.csv"
+    f.write_text(
+        "beta_deg,phi_deg,outcome,recorded_at\n60,15,failed,1\n60,15,success,2\n"
+        "60,15,failed,3\n90,5,success,1\n"
+    )
+    trials = read_trials(f)
+    assert [(c.beta_deg, c.phi_deg, o.value) for c, o in trials] == [
+        (60, 15, "failed"), (60, 15, "success"), (60, 15, "failed"), (90, 5, "success")
+    ]  # fmt: skip
+    prior = uncertainty_from_dict(PRIOR, "test prior")
+    kw = {"samples": 8, "seed": 2, "backend": "static"}
+    cal = calibrate(paper, trials, prior, ["thrust_scale"], **kw)
+    rep = {(c["beta_deg"], c["phi_deg"]): c for c in cal.cases}
+    assert rep[(60.0, 15.0)]["flights"] == 3 and rep[(60.0, 15.0)]["flights_failed"] == 2
+    assert rep[(60.0, 15.0)]["outcome"] == "2/3 failed" and len(cal.cases) == 2
+    # three flights are three factors of the likelihood: not one merged case
+    p = rep[(60.0, 15.0)]["p_failure_prior"]
+    q = rep[(90.0, 5.0)]["p_failure_prior"]
+    want = 2 * math.log(p) + math.log1p(-p) + math.log1p(-q)
+    assert cal.log_likelihood["prior"] == pytest.approx(want, rel=1e-12)
+    once = calibrate(paper, {Case(60, 15): Outcome.FAILED, Case(90, 5): Outcome.SUCCESS}, prior,
+                     ["thrust_scale"], **kw)  # fmt: skip
+    assert once.log_likelihood["prior"] == pytest.approx(math.log(p) + math.log1p(-q), rel=1e-12)
+    f.write_text("beta_deg,phi_deg,outcome\n60,15,failed\n90,5,success\n60,15,failed\n")
+    with pytest.raises(PushsafeError, match="row 3 repeats row 1 exactly"):
+        read_trials(f)
+
+
+def test_few_samples_give_an_interval_as_wide_as_the_episodes_allow(paper):
+    """0 failures in 10 episodes cannot bound P(failure) below the Jeffreys bound of 0/10."""
+    prior = uncertainty_from_dict(PRIOR, "test prior")
+    out = outcomes_at(paper, 1.0)
+    cal = calibrate(paper, out, prior, ["thrust_scale"], samples=10, seed=0, backend="static")
+    zero = [c for c in cal.cases if c["failures_prior"] == 0]
+    assert zero, "the test needs a case without a failed episode"
+    bound = interval95(0, 10)[1]  # 0.217: what ten episodes allow at best
+    for c in zero:
+        assert c["posterior_high"] >= bound, c
+        assert c["posterior_low"] <= c["p_failure_posterior"] <= c["posterior_high"]
+    for c in cal.cases:  # the posterior interval is never narrower than the posterior alone
+        assert c["posterior_high"] - c["posterior_low"] > 0.05
+
+
+def test_calibrate_on_a_full_disk_leaves_nothing(full_dir, tmp_path, capsys):
+    f = tmp_path / "o.csv"
+    f.write_text("beta_deg,phi_deg,outcome\n90,5,success\n60,15,failed\n")
+    argv = ["calibrate", "--outcomes", str(f), "--params", "thrust_scale", "--samples", "40"]
+    argv += ["--backend", "static", "--workers", "1"]
+    for out in (full_dir, full_dir / "new"):
+        assert main([*argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "No space left" in err
+        assert list(full_dir.iterdir()) == []  # no calibrated.toml, no empty new folder
+
+
+def test_calibrate_refuses_before_work_and_leaves_no_new_folder(tmp_path, capsys):
+    f = tmp_path / "o.csv"
+    f.write_text("beta_deg,phi_deg,outcome\n90,5,success\n60,15,failed\n")
+    base = ["calibrate", "--outcomes", str(f), "--backend", "static", "--workers", "1"]
+    cases = [
+        (["--params", "thrust_scale,thrust_scale"], "--params"),
+        (["--params", "thrust_scale", "--seed", "-5"], "--seed -5"),
+        (["--params", "thrust_scale", "--samples", "1"], "--samples"),
+        (["--params", "thrust_scale", "--workers", "100000"], "--workers 100000"),
+    ]
+    for extra, flag in cases:
+        assert main([*base, *extra, "--out", str(tmp_path / "a" / "b")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("pushsafe calibrate: error: " + flag), err
+        assert not (tmp_path / "a").exists()

@@ -49,7 +49,9 @@ def test_the_one_interval_is_jeffreys_and_covers():
     # and it covers: the exact coverage over k ~ Binomial(n, p) is close to 95 %
     for n, p in ((40, 0.1), (100, 0.03), (20, 0.5)):
         cover = sum(
-            binom.pmf(k, n, p) for k in range(n + 1) if interval95(k, n)[0] <= p <= interval95(k, n)[1]
+            binom.pmf(k, n, p)
+            for k in range(n + 1)
+            if interval95(k, n)[0] <= p <= interval95(k, n)[1]
         )
         assert 0.92 <= cover <= 0.99, (n, p, cover)
 

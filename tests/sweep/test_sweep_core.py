@@ -8,7 +8,6 @@ pytest.importorskip("pyarrow")
 
 from sweepdata import rows, spec_for  # noqa: E402
 
-from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sampling import QUANTITIES, Task, UncertaintyError, episode_rng, load_uncertainty
 from pushsafe.sweep import (
     MAX_EPISODES,
@@ -19,6 +18,7 @@ from pushsafe.sweep import (
     read_episodes,
     run_sweep,
 )
+from pushsafe.sweep.backends.static import StaticBackend
 
 
 def test_rng_depends_only_on_the_task():

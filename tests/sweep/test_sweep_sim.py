@@ -1,4 +1,7 @@
-"""The simulator sweep backend: both paths agree, perturbations land, sweeps are reproducible.
+"""The simulator sweep backend: it flies simulate's episode, sweeps are reproducible.
+
+(The runner's own bit-exact tests, batched against one by one, are in
+``tests/sim/test_rollout.py``.)
 
 Episodes are short real pushes of the paper's platform (a few hundredths of
 a second of wall time each); every check is an invariant (same result two
@@ -11,7 +14,6 @@ import math
 import sys
 from dataclasses import dataclass
 
-import numpy as np
 import pytest
 
 mujoco = pytest.importorskip("mujoco")
@@ -19,17 +21,10 @@ pytest.importorskip("pyarrow")
 
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
-from pushsafe.sim.control import BatchInteractionController, InteractionController  # noqa: E402
-from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
-from pushsafe.sim.rollout import perturb_model  # noqa: E402
-from pushsafe.sim.scene import build_scene  # noqa: E402
+from pushsafe.sampling import Task, Uncertainty, load_uncertainty  # noqa: E402
+from pushsafe.sim.episode import run_episode  # noqa: E402
+from pushsafe.sweep import SweepSpec, read_episodes, run_sweep  # noqa: E402
 from pushsafe.sweep.backends.sim import SimBackend  # noqa: E402
-from pushsafe.sweep.core import SweepSpec, Task, read_episodes, run_sweep  # noqa: E402
-from pushsafe.sweep.uncertainty import (  # noqa: E402
-    Uncertainty,
-    load_uncertainty,
-    uncertainty_from_dict,
-)
 
 OUTCOMES = {o.value for o in EpisodeOutcome}
 
@@ -58,126 +53,6 @@ def rows_of(table):
 @pytest.fixture(scope="module")
 def unc():
     return load_uncertainty()
-
-
-@pytest.fixture(scope="module")
-def wide():
-    """Every quantity uncertain, wider than the default (exercises every perturbation)."""
-    return uncertainty_from_dict(
-        {
-            "mass_scale": {"dist": "truncnorm", "mean": 1.0, "std": 0.03, "low": 0.9, "high": 1.1},
-            "com_offset_y": {"dist": "uniform", "low": -0.02, "high": 0.02},
-            "com_offset_z": {"dist": "uniform", "low": -0.02, "high": 0.02},
-            "thrust_scale": {"dist": "uniform", "low": 0.85, "high": 1.0},
-            "motor_time_constant": {"dist": "uniform", "low": 0.02, "high": 0.06},
-            "attitude_bias_deg": {"dist": "uniform", "low": -2.0, "high": 2.0},
-            "attitude_noise_deg": {"dist": "fixed", "value": 0.5},
-            "surface_angle_error_deg": {"dist": "uniform", "low": -4.0, "high": 4.0},
-            "friction": {"dist": "uniform", "low": 0.6, "high": 1.5},
-            "standoff": {"dist": "uniform", "low": 0.02, "high": 0.2},
-            "drag": {"dist": "uniform", "low": 0.0, "high": 1.5},
-            "spring_damping": {"dist": "uniform", "low": 5.0, "high": 100.0},
-            "gust_std": {"dist": "fixed", "value": 0.5},
-        }
-    )
-
-
-def test_batched_and_one_by_one_paths_agree(paper, wide):
-    """Same task, same episode: outcomes and forces agree to the last bit."""
-    tasks = [Task(b, f, s) for b, f in ((60.0, 5.0), (90.0, 10.0), (60.0, 30.0)) for s in (0, 1)]
-    for axes in ("y", "xy"):
-        one = SimBackend(batched=False, gust_axes=axes).run(paper, wide, tasks, 11)
-        # a batch smaller than the chunk, so episodes of different length share batches
-        many = SimBackend(batched=True, batch_size=4, gust_axes=axes).run(paper, wide, tasks, 11)
-        assert len(one) == len(many) == len(tasks)
-        for a, b in zip(one, many, strict=True):
-            assert same(a, b), (a, b)
-            assert a["outcome"] in OUTCOMES and a["backend"] == "sim"
-    # the sampled values vary: the episodes are not all the same push
-    assert len({r["mass_scale"] for r in one}) == len(tasks)
-
-
-def test_paths_agree_when_episodes_end_early(paper):
-    """A vehicle that cannot hover falls before the switch; its batch mates fly on."""
-    weak = uncertainty_from_dict({"thrust_scale": {"dist": "fixed", "value": 0.3}})
-    tasks = [Task(60.0, 5.0, 0), Task(60.0, 20.0, 1)]
-    one = SimBackend(batched=False).run(paper, weak, tasks, 2)
-    many = SimBackend().run(paper, weak, tasks, 2)
-    assert all(same(a, b) for a, b in zip(one, many, strict=True))
-    assert [r["outcome"] for r in one] == ["divergence", "divergence"]  # a runaway fall
-    assert all(r["sim_seconds"] < 2.0 for r in one)  # stopped in the approach
-
-
-def test_batch_controller_equals_scalar_controller(paper):
-    """The vectorised law gives the scalar controller's commands, bit for bit."""
-    cases = [(60.0, 5.0), (90.0, 10.0), (45.0, 30.0)]
-    rng = np.random.default_rng(0)
-
-    def controllers():
-        out = []
-        for b, f in cases:
-            sc = build_scene(paper, math.radians(b), math.radians(f))
-            cfg = EpisodeConfig.for_case(f)
-            c = InteractionController(math.radians(f), cfg.t_switch, cfg.t_ramp)
-            c.reset(sc, paper, 0.008)
-            out.append(c)
-        return out
-
-    scalar, batch = controllers(), BatchInteractionController(controllers())
-    for t in np.arange(0.0, 6.0, 0.008)[::25]:
-        qpos = np.zeros((3, 8))
-        qpos[:, 0:3] = rng.normal(0, 0.2, (3, 3)) + [0, -1, 1]
-        quat = rng.normal(0, 0.05, (3, 4)) + [1, 0, 0, 0]
-        qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        qvel = rng.normal(0, 0.3, (3, 7))
-        touch = rng.choice([0.0, 3.0], 3)
-        want = [
-            c.update(
-                float(t), qpos[i].tolist(), qvel[i].tolist(), [0] * 6 + [touch[i], 0, 0, 0, 0, 0]
-            )
-            for i, c in enumerate(scalar)
-        ]
-        got = batch.update(float(t), qpos, qvel, touch)
-        assert np.array_equal(np.array(want), got)
-        ref = [c.reference_roll(float(t)) for c in scalar]
-        assert np.array_equal(np.array(ref), batch.reference_roll(float(t)))
-
-
-def test_perturbations_reach_the_model(paper, wide):
-    be = SimBackend()
-    plans, _, scenes = be.plans(paper, wide, [Task(60.0, 10.0, 3)], 5)
-    plan = plans[0]
-    v = plan.values
-    base = next(iter(scenes.values())).compile()
-    m = perturb_model(base, plan)
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
-    crane = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "crane")
-    tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "tip")
-    assert m.body_mass[body] == pytest.approx(paper.mass * v.mass_scale)
-    assert np.allclose(m.body_ipos[body], [0, v.com_offset_y, v.com_offset_z])
-    assert np.allclose(m.actuator_ctrlrange[:, 1], paper.t_max * v.thrust_scale)
-    assert np.allclose(m.actuator_dynprm[:, 0], v.motor_time_constant)
-    assert m.geom_friction[tip, 0] == v.friction
-    beta = math.radians(60.0 + v.surface_angle_error_deg)
-    assert np.allclose(m.body_quat[crane], [math.cos(beta / 2), -math.sin(beta / 2), 0, 0])
-    spring = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "spring")
-    assert m.dof_damping[m.jnt_dofadr[spring]] == v.spring_damping
-    assert np.allclose(m.dof_damping[m.body_dofadr[body] : m.body_dofadr[body] + 3], v.drag)
-    # the stand-off: the controller's target is the sampled gap in front of the board
-    n = np.array(plan.scene.normal)
-    assert plan.scene.standoff == v.standoff
-    nominal = build_scene(paper, math.radians(60.0), math.radians(10.0))
-    shift = np.array(nominal.standoff_position) - np.array(plan.scene.standoff_position)
-    assert shift @ n == pytest.approx(v.standoff - nominal.standoff)
-    # gusts: along y only by default, piecewise constant over 0.5 s, of the sampled size
-    assert (plan.gust[:, 0] == 0).all() and 0 < np.std(plan.gust[:, 1]) < 3 * v.gust_std
-    assert len(np.unique(plan.gust[:, 1])) == pytest.approx(plan.config.duration / 0.5, abs=2)
-    # the controller still plans with the nominal scene and platform
-    assert plan.scene.beta0 == pytest.approx(math.radians(60.0))
-    assert base.body_mass[body] == pytest.approx(paper.mass)
-    # draws are fixed per task: planning again gives the same episode
-    again = be.plans(paper, wide, [Task(60.0, 10.0, 3)], 5)[0][0]
-    assert np.array_equal(again.gust, plan.gust) and np.array_equal(again.att_x, plan.att_x)
 
 
 def test_empty_uncertainty_sweep_episode_is_simulate(paper):

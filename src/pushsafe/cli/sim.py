@@ -210,14 +210,14 @@ def campaign(
     """
     from ..planning import make_plan
     from ..sim.episode import EpisodeConfig
-    from ..sweep.estimate import plan_failure_probabilities, probability_table
-    from ._interrupt import interrupted_exits
     from ..sim.executor import (
         CampaignInterrupted,
         SimulationExecutor,
         case_folder_name,
         fly_campaign,
     )
+    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ._interrupt import interrupted_exits
 
     _check_duration(duration)
     _check_seed(seed)

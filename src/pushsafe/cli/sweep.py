@@ -14,6 +14,7 @@ from ._options import model_options, platform_option
 
 __all__ = ["COMMANDS", "sweep", "workers_option"]
 
+
 def workers_option(f):
     """``--workers``, as every command that flies episodes takes it (the bound in its help)."""
     return click.option(

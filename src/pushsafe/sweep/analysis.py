@@ -26,8 +26,8 @@ import numpy as np
 from .._util import atomic_write, json_ready
 from ..errors import PushsafeError
 from ..platform import Platform
-from ..zones import Zone, check_criterion, check_eta, zone_intervals
 from ..sampling import Uncertainty
+from ..zones import Zone, check_criterion, check_eta, zone_intervals
 from .estimate import INTERVAL, interval95
 from .runner import SweepRun, run_sweep
 from .spec import SweepSpec

@@ -167,9 +167,7 @@ class FailureEstimate:
 
     def interval_text(self, digits: int = 2) -> str:
         """``k/n [low, high]``: the count and the 95 % Jeffreys interval."""
-        return (
-            f"{self.failures}/{self.samples} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
-        )
+        return f"{self.failures}/{self.samples} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
 
     def short(self) -> str:
         """``2/40 (95 % Jeffreys 0.012 - 0.150)``."""
@@ -208,7 +206,9 @@ def _cases(cases: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
         try:
             b, f = (abs(float(x)) for x in c)
         except (TypeError, ValueError):
-            raise SweepError(f"cases: {c!r} is not a (beta_deg, phi_deg) pair", param="cases") from None
+            raise SweepError(
+                f"cases: {c!r} is not a (beta_deg, phi_deg) pair", param="cases"
+            ) from None
         out.append((b, f))
     return out
 
@@ -329,7 +329,7 @@ def plan_failure_probabilities(
     backend: str = "sim",
     workers: int | None = None,
 ) -> list[dict[str, Any]] | None:
-    """Each planned case's simulated P(failure) beside its lambda (``None`` without ``uncertainty``).
+    """Each planned case's simulated P(failure) beside its lambda (``None`` without uncertainty).
 
     ``uncertainty`` is a file or preset name (a prior or a calibrated file) or an
     :class:`~pushsafe.sampling.Uncertainty`. Cases outside the model's domain
@@ -348,7 +348,12 @@ def plan_failure_probabilities(
     est = {
         (e.beta_deg, e.phi_deg): e
         for e in estimate_failures(
-            platform, cases, uncertainty, backend=backend, samples=samples, seed=seed,
+            platform,
+            cases,
+            uncertainty,
+            backend=backend,
+            samples=samples,
+            seed=seed,
             workers=workers,
         )  # fmt: skip
     }

@@ -287,7 +287,7 @@ class CaseSpec:
         backend: Backend,
         model: str = "consistent",
     ) -> CaseSpec:
-        """The spec of ``samples`` episodes of ``backend`` at each case (see :meth:`SweepSpec.build`)."""
+        """``samples`` episodes of ``backend`` at each case (as :meth:`SweepSpec.build`)."""
         return cls(
             cases=tuple(cases),
             samples=samples,

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import PushsafeError, require
-
 from ...platform import Platform
 from ...sampling import Sample, Task, Uncertainty
 

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...platform import Platform
+from ...sampling import Task, Uncertainty, draw
 from ...sim.episode import SETTLE_TIME, EpisodeConfig, check_angles
 from ...sim.rollout import EpisodePlan, plan_episode, run_batch, run_one
 from ...sim.scene import build_scene
-from ...sampling import Task, Uncertainty, draw
 from . import base_row
 
 __all__ = ["SimBackend", "episode_duration", "episode_row"]

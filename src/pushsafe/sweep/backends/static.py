@@ -17,8 +17,8 @@ from typing import Any
 
 from ...outcomes import EpisodeOutcome
 from ...platform import Platform, Rotor
-from ...statics import Allocator, equilibrium
 from ...sampling import Sample, Task, Uncertainty, draw
+from ...statics import Allocator, equilibrium
 from . import base_row
 
 __all__ = ["StaticBackend", "perturbed_platform"]
