@@ -7,13 +7,13 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("pyarrow")
 
+import procs  # noqa: E402
 from sweepdata import rows  # noqa: E402
 
 from pushsafe.cli import main  # noqa: E402
@@ -113,35 +113,11 @@ BIG = ["--backend", "static", "--samples", "20", "--chunk", "64", "--workers", "
 
 
 def _start(out: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "pushsafe", "sweep", *BIG, "--out", str(out), *extra],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,  # its own process group, as a terminal's foreground job
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
+    return procs.start("sweep", *BIG, "--out", str(out), *extra)
 
 
 def _wait_for_chunks(out: Path, proc: subprocess.Popen, n: int = 2) -> None:
-    deadline = time.monotonic() + 120
-    while not (out / "episodes" / f"part-{n:06d}.parquet").exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline
-        time.sleep(0.02)
-
-
-def _group(pgid: int) -> list[int]:
-    """Live processes of the process group ``pgid`` (zombies excluded)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(stat.parent.name))
-    return found
+    procs.wait_for(lambda: (out / "episodes" / f"part-{n:06d}.parquet").exists(), proc)
 
 
 @pytest.mark.slow
@@ -162,10 +138,7 @@ def test_ctrl_c_stops_keeps_the_chunks_and_resume_gives_the_uninterrupted_rows(t
     assert 0 < stored < 12680 and f"{stored} of 12680 episodes stored" in lines[0]
     resume = lines[0].split("resume with: ", 1)[1]
     assert resume.endswith("--resume") and f"--out {out}" in resume
-    deadline = time.monotonic() + 10
-    while _group(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not _group(proc.pid)  # no worker outlives the sweep
+    assert not procs.wait_until_empty(proc.pid)  # no worker outlives the sweep
     argv = resume.split()[1:]
     assert main(argv) == 0
     main(["sweep", *BIG, "--out", str(tmp_path / "whole")])
@@ -180,13 +153,10 @@ def test_kill_9_of_the_main_process_leaves_no_worker(tmp_path):
     out = tmp_path / "k"
     proc = _start(out)
     _wait_for_chunks(out, proc, 1)
-    assert len(_group(proc.pid)) >= 3  # the main process and two workers
+    assert len(procs.group(proc.pid)) >= 3  # the main process and two workers
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate()
-    deadline = time.monotonic() + 10
-    while _group(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not _group(proc.pid)
+    assert not procs.wait_until_empty(proc.pid)
 
 
 def test_progress_bar_only_when_asked_and_never_before_an_error(tmp_path, capsys):
@@ -198,3 +168,72 @@ def test_progress_bar_only_when_asked_and_never_before_an_error(tmp_path, capsys
     assert err.count("\n") == 1 and err.startswith("pushsafe sweep: error: --out")
     assert main([*SMALL, "--out", str(tmp_path / "q"), "--workers", "1", "--no-progress"]) == 0
     assert capsys.readouterr().err == ""
+
+
+# -- a full disk, bounded workers, nothing lost ------------------------------------------
+#: 2,800 static episodes: a part file of 300 episodes fits a 64 KiB file system, two do not.
+FILLS = ["--backend", "static", "--samples", "200", "--workers", "1"]
+
+
+def test_a_full_disk_while_storing_episodes_is_one_line_and_keeps_whole_parts(full_dir, capsys):
+    out = full_dir / "x"
+    assert main([*SMALL[:-2], *FILLS, "--chunk", "5000", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("pushsafe sweep: error: --out ")
+    assert "No space left on device" in err and "0 episodes stored" in err
+    assert list(full_dir.iterdir()) == []  # the new folder is gone again, nothing half-written
+    assert main([*SMALL[:-2], *FILLS, "--chunk", "300", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "No space left on device" in err
+    stored = read_episodes(out).num_rows  # every part left is whole and readable
+    assert stored > 0 and f"{stored} episodes stored; resume when there is room" in err
+    assert sorted(p.name for p in (out / "episodes").iterdir()) == [
+        f"part-{i:06d}.parquet" for i in range(stored // 300)
+    ]  # no temporary file left
+
+
+def test_workers_are_bounded_by_a_multiple_of_the_cores(tmp_path, capsys):
+    from pushsafe.sweep.schedulers import WORKERS_PER_CORE
+
+    too_many = WORKERS_PER_CORE * (os.cpu_count() or 1) + 1
+    assert main([*SMALL, "--workers", str(too_many), "--out", str(tmp_path / "w")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"pushsafe sweep: error: --workers {too_many}")
+    assert f"at most {WORKERS_PER_CORE} per core" in err and not (tmp_path / "w").exists()
+    assert f"at most {WORKERS_PER_CORE} per core" in main_help("sweep")
+
+
+def main_help(command: str) -> str:
+    res = subprocess.run(
+        [sys.executable, "-m", "pushsafe", command, "--help"], capture_output=True, text=True
+    )
+    return " ".join(res.stdout.split())
+
+
+#: 32 MuJoCo episodes: two chunks of the sim backend's 16, one worker, one after the other.
+SIM_CUT = ["--beta", "60,90", "--phi", "10", "--samples", "16", "--seed", "3", "--workers", "1"]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_keeps_every_finished_chunk_of_a_sim_sweep_and_resume_runs_only_the_rest(tmp_path):
+    """Ctrl-C once the first chunk is stored: it is kept, the resume runs only the rest, and
+    the rows are the uninterrupted sweep's, bit for bit."""
+    pytest.importorskip("mujoco")
+    out = tmp_path / "cut"
+    proc = procs.start("sweep", *SIM_CUT, "--out", str(out))
+    procs.wait_for(lambda: (out / "episodes" / "part-000000.parquet").exists(), proc, 600)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and len(err.strip().splitlines()) == 1, err
+    stored = read_episodes(out).num_rows
+    assert stored == 16 and "16 of 32 episodes stored" in err
+    resume = err.strip().split("resume with: ", 1)[1].split()[1:]
+    done = subprocess.run(
+        [sys.executable, "-m", "pushsafe", *resume], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("sweep: 16 episodes run, 16 already done")
+    whole = tmp_path / "whole"
+    assert main(["sweep", *SIM_CUT, "--out", str(whole)]) == 0
+    assert rows(read_episodes(out)) == rows(read_episodes(whole))

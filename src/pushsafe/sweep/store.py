@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -163,6 +164,16 @@ def read_episodes(out: str | Path):
             ) from None
     t = pa.concat_tables(tables, promote_options="default")
     return t.sort_by([("beta_deg", "ascending"), ("phi_deg", "ascending"), ("sample", "ascending")])
+
+
+def _reason(exc: BaseException) -> str:
+    """The OS's words for a failed write (pyarrow wraps them in its own message)."""
+    m = re.search(r"\[errno (\d+)\]", str(exc), re.IGNORECASE)
+    if m:
+        return os.strerror(int(m.group(1)))
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc).strip().splitlines()[-1]
 
 
 def _keys(rows) -> set[Key]:
@@ -339,11 +350,11 @@ class ParquetStore:
         except (OSError, pa.ArrowException) as exc:
             with contextlib.suppress(OSError):
                 tmp.unlink()
-            why = getattr(exc, "strerror", None) or str(exc).strip().splitlines()[-1]
             kept = self.count()
+            more = "; resume when there is room" if kept else ""
             raise SweepError(
-                f"out {self.where}: cannot store episodes there ({why}); {kept} episodes "
-                "are stored, resume when there is room",
+                f"out {self.where}: cannot store episodes there ({_reason(exc)}); "
+                f"{kept} episodes stored{more}",
                 param="out",
             ) from None
         self._next += 1
