@@ -307,3 +307,63 @@ def test_spec_build_from_text_equals_the_spec_from_values(paper, unc):
             backend=backend,
         )
     assert info.value.param == "beta"
+
+
+def test_two_seeds_give_other_rows_and_one_seed_the_same(tmp_path, paper, unc):
+    """The seed is part of every episode's stream: dropping it from episode_rng fails here."""
+    spec = spec_for(paper, unc, samples=3)
+    other = SweepSpec(**spec.__dict__ | {"seed": spec.seed + 1})
+    for name, sp in (("a", spec), ("b", spec), ("c", other)):
+        run_sweep(sp, paper, unc, StaticBackend(), tmp_path / name, workers=1)
+    a, b, c = (rows(read_episodes(tmp_path / n)) for n in "abc")
+    assert a == b
+    drawn = [k for k in unc.names()]  # the sampled columns (the seed column differs anyway)
+    assert drawn
+    for ra, rc in zip(a, c, strict=True):
+        assert (ra["beta_deg"], ra["phi_deg"], ra["sample"]) == (
+            rc["beta_deg"],
+            rc["phi_deg"],
+            rc["sample"],
+        )
+        assert all(ra[k] != rc[k] for k in drawn if unc.get(k).dist != "fixed"), (ra, rc)
+    t = Task(60.0, 10.0, 2)
+    assert episode_rng(3, t).random() != episode_rng(4, t).random()
+    assert episode_rng(3, t).random() == episode_rng(3, Task(60.0, 10.0, 2)).random()
+
+
+def test_workers_are_bounded_by_the_chunks_to_run(tmp_path, paper, unc, monkeypatch):
+    from pushsafe.sweep import schedulers
+
+    started = []
+    real = schedulers._LocalPool.__init__
+
+    def spy(self, n_workers):
+        started.append(n_workers)
+        real(self, n_workers)
+
+    monkeypatch.setattr(schedulers._LocalPool, "__init__", spy)
+    spec = spec_for(paper, unc, samples=1)  # 14 episodes
+    run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "a", workers=8, chunk_size=5)
+    assert started == [3]  # three chunks: three workers, not eight
+    run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "b", workers=8)
+    assert started == [3]  # one chunk: run here, no pool at all
+    with pytest.raises(SweepError, match="per core") as info:
+        run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "c", workers=10_000)
+    assert info.value.param == "workers" and not (tmp_path / "c").exists()
+
+
+def test_a_run_stopped_before_any_episode_leaves_no_new_folder(tmp_path, paper, unc):
+    spec = spec_for(paper, unc, samples=1)
+    out = tmp_path / "new" / "sweep"
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(SweepInterrupted) as info:
+        run_sweep(spec, paper, unc, StaticBackend(), out, workers=1, progress=stop)
+    assert info.value.stored == 0 and not (tmp_path / "new").exists()
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "mine.txt").write_text("keep")
+    with pytest.raises(SweepInterrupted):
+        run_sweep(spec, paper, unc, StaticBackend(), tmp_path / "old", workers=1, progress=stop)
+    assert [p.name for p in (tmp_path / "old").iterdir()] == ["mine.txt"]  # only ours removed

@@ -175,8 +175,6 @@ def run_episodes(
             store.open(spec_doc)
             start = time.perf_counter()
             n_done = skipped
-            if progress:
-                progress(n_done, len(all_tasks))
 
             def finished(idx: int, rows: list[dict]) -> None:
                 nonlocal n_done
@@ -186,6 +184,8 @@ def run_episodes(
                     progress(n_done, len(all_tasks))
 
             try:
+                if progress:
+                    progress(n_done, len(all_tasks))
                 if chunks:
                     runner.run(chunks, job, finished)
             except KeyboardInterrupt:
