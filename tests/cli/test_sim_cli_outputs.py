@@ -57,23 +57,30 @@ def test_campaign_refuses_a_read_only_folder(readonly_dir, capsys):
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_cases_flown(tmp_path):
+    """Ctrl-C after the first case: exit 130 with one line, every flown case kept.
+
+    Each case flies 60 simulated seconds, so the ten left cannot finish before the
+    signal lands: an ignored Ctrl-C ends with exit 0 here, and fails."""
     out = tmp_path / "camp"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pushsafe", "campaign", "--out", str(out), "--no-render"],
+        [sys.executable, "-m", "pushsafe", "campaign", "--out", str(out), "--no-render",
+         "--duration", "60"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
-    )
-    deadline = time.time() + 120
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    deadline = time.time() + 300
     while not (out / "campaign.csv").exists() and time.time() < deadline:
+        assert proc.poll() is None, proc.communicate()
         time.sleep(0.05)
     assert (out / "campaign.csv").exists(), "no case was flown in time"
+    t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends
     _, err = proc.communicate(timeout=60)
-    if proc.returncode == 0:
-        pytest.skip("the campaign finished before the interrupt landed")
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err
+    assert time.monotonic() - t0 < 20  # stopped in the case, not after the campaign
     line = _one_line(err)
     assert "interrupted" in line and "cases flown" in line
     rows = list(csv.DictReader((out / "campaign.csv").read_text().splitlines()))

@@ -349,15 +349,48 @@ def test_executor_implements_the_protocol(paper, tmp_path):
     assert (Path(res.details["folder"]) / "episode.json").is_file()
 
 
-def test_rendering_never_fails_the_episode(paper, tmp_path):
-    """An image where a headless GL backend works, else a reason; never an exception."""
+def _gl_works() -> bool:
+    """Whether MuJoCo can make an offscreen renderer here (asked in a fresh interpreter)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import mujoco\n"
+        'm = mujoco.MjModel.from_xml_string(\'<mujoco><worldbody><geom size="1"/>'
+        "</worldbody></mujoco>')\n"
+        "mujoco.Renderer(m, 8, 8).close()\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
+    return res.returncode == 0
+
+
+def test_rendering_never_fails_the_episode(paper, tmp_path, monkeypatch):
+    """An image exactly where a headless GL backend works, else a reason; never an exception."""
+    from pushsafe.sim import render
     from pushsafe.sim.render import render_scene
 
     ep = run_episode(paper, 80, 10, EpisodeConfig.for_case(10, 6.0))
     path = tmp_path / "scene.png"
     why = render_scene(ep.scene_xml, ep.final_qpos, path, width=160, height=120)
-    if why is None:
-        assert path.stat().st_size > 0
+    if _gl_works():  # the oracle is independent of render_scene
+        assert why is None
+        import matplotlib.image
+
+        assert matplotlib.image.imread(path).shape[:2] == (120, 160)
     else:
-        assert isinstance(why, str) and why
-        assert not path.exists()
+        assert isinstance(why, str) and why and not path.exists()
+
+    # and where no backend works (forced here), a reason and no file: the episode is unharmed
+    def broken(*a, **k):
+        raise RuntimeError("no OpenGL context")
+
+    monkeypatch.setattr(render, "_render", broken)
+    monkeypatch.setattr(
+        render.subprocess,
+        "run",
+        lambda *a, **k: render.subprocess.CompletedProcess(a, 1, "", "GLError: none"),
+    )
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    other = tmp_path / "none.png"
+    why = render_scene(ep.scene_xml, ep.final_qpos, other, width=160, height=120)
+    assert "no OpenGL context" in why and "GLError" in why and not other.exists()
