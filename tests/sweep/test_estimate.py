@@ -78,6 +78,16 @@ def test_a_store_makes_the_estimate_resumable(paper, unc, tmp_path):
         estimate_failures(paper, cases, unc, samples=50, seed=1, store=tmp_path / "e")
 
 
+def test_the_estimate_runs_on_dask_like_a_sweep(paper, unc):
+    pytest.importorskip("distributed")
+    cases = [(60.0, 20.0), (30.0, 5.0)]
+    here = estimate_failures(paper, cases, unc, samples=300, seed=3, workers=1)
+    there = estimate_failures(
+        paper, cases, unc, samples=300, seed=3, scheduler="dask-local", workers=2
+    )
+    assert there == here and [e.samples for e in there] == [300, 300]
+
+
 @pytest.mark.parametrize(
     ("kwargs", "param"),
     [

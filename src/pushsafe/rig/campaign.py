@@ -147,10 +147,11 @@ class Campaign:
         self, uncertainty, samples: int | None = None, seed: int = 0
     ) -> Campaign:
         """P(failure) of every case in the domain (static backend), kept for the page."""
-        from ..sampling import load_uncertainty
+        from ..sampling import Uncertainty, load_uncertainty
         from ..sweep.estimate import DEFAULT_SAMPLES, estimate_failures
 
-        unc = load_uncertainty(uncertainty)  # checked even when no case is in the domain
+        # read (and checked) even when no case is in the domain
+        unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
         n = DEFAULT_SAMPLES if samples is None else samples
         cases = [
             (c.beta_deg, c.phi_deg)
