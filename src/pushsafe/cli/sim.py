@@ -194,7 +194,7 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     default=None,
     metavar="FILE.toml",
     help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
-    "calibrated file), beside lambda.",
+    "calibrated file), beside lambda: k/n and its 95 % Jeffreys interval.",
 )
 @click.option(
     "--samples", type=int, default=50, show_default=True, help="Episodes per case for P(failure)."
@@ -221,7 +221,6 @@ def campaign(
     A failed critical case stops the campaign (the paper's rule); so does a failed
     safe case (the model then disagrees with the vehicle).
     """
-    from ..calibrate import plan_failure_probabilities, probability_table
     from ..planning import make_plan
     from ..sim.episode import EpisodeConfig
     from ..sim.executor import (
@@ -230,6 +229,8 @@ def campaign(
         case_folder_name,
         fly_campaign,
     )
+    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ._interrupt import interrupted_exits
 
     _check_duration(duration)
     _check_seed(seed)
@@ -241,7 +242,8 @@ def campaign(
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
-    probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
+    with interrupted_exits("no case flown yet"):
+        probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
     try:  # one run's files, never mixed with an earlier campaign's; Ctrl-C keeps those flown
         with replacing_dir(out_dir, keep_on_interrupt=True) as out:
