@@ -28,11 +28,15 @@ __all__ = [
     "csv_row",
     "json_ready",
     "longest_run",
+    "make_dirs",
     "prepare_out_dir",
     "read_toml",
+    "remove_dirs",
     "replacing_dir",
     "staged_dir",
     "true_runs",
+    "check_out_file",
+    "write_files",
 ]
 
 
@@ -211,7 +215,7 @@ def _existing_ancestor(p: Path) -> Path:
     return Path(".") if not p.is_absolute() else Path(p.anchor)
 
 
-def _make_dirs(folder: Path) -> list[Path]:
+def make_dirs(folder: Path) -> list[Path]:
     """Create ``folder`` and its missing parents; returns those created, outermost first."""
     missing = []
     for q in (folder, *folder.parents):
@@ -224,13 +228,13 @@ def _make_dirs(folder: Path) -> list[Path]:
             q.mkdir()
             created.append(q)
     except BaseException:
-        _remove_dirs(created)
+        remove_dirs(created)
         raise
     return created
 
 
-def _remove_dirs(created: list[Path]) -> None:
-    """Remove the folders :func:`_make_dirs` created, innermost first, where still empty."""
+def remove_dirs(created: list[Path]) -> None:
+    """Remove the folders :func:`make_dirs` created, innermost first, where still empty."""
     for q in reversed(created):
         with contextlib.suppress(OSError):
             q.rmdir()
@@ -252,11 +256,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise OutputError(f"{path}: is a folder, a file is wanted")
     created: list[Path] = []
     try:
-        created = _make_dirs(path.parent)
+        created = make_dirs(path.parent)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
     except OSError as exc:
-        _remove_dirs(created)
+        remove_dirs(created)
         raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
     tmp_path = Path(tmp)
     done = False
@@ -271,7 +275,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
         if not done:
-            _remove_dirs(created)
+            remove_dirs(created)
 
 
 def _umask() -> int:
@@ -401,10 +405,10 @@ def replacing_dir(
                     os.rename(aside / n, p / n)
             with contextlib.suppress(OSError):
                 aside.rmdir()
-        _remove_dirs(created)
+        remove_dirs(created)
 
     try:
-        created = _make_dirs(p)
+        created = make_dirs(p)
         earlier = _written_before(p)
         if earlier:
             aside = Path(tempfile.mkdtemp(prefix=".pushsafe-previous-", dir=p))
@@ -467,10 +471,10 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
     out = Path(out)
     created: list[Path] = []
     try:
-        created = _make_dirs(out)
+        created = make_dirs(out)
         tmp = Path(tempfile.mkdtemp(prefix=".pushsafe-staging-", dir=out))
     except OSError as exc:
-        _remove_dirs(created)
+        remove_dirs(created)
         raise OutputError(f"{out}: cannot write there ({exc.strerror})") from None
     done = False
     try:
@@ -490,7 +494,7 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         if not done:
-            _remove_dirs(created)
+            remove_dirs(created)
 
 
 def check_out_file(path: str | Path, *, force: bool = False, param: str = "out") -> Path:
@@ -538,5 +542,3 @@ def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
                 ) from None
     return list(tmps)
 
-
-__all__ += ["check_out_file", "write_files"]

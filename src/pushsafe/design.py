@@ -218,7 +218,7 @@ def force_limits(
     """
     scalar = np.ndim(beta_deg) == 0
     betas = [check_beta(float(b)) for b in np.atleast_1d(beta_deg)]
-    zis = zone_intervals(platform, np.radians(np.abs(betas)), eta, model, criterion)
+    zis = zone_intervals(platform, np.radians(betas), eta, model, criterion)
     out = [_limits_from_intervals(platform, zi) for zi in zis]
     return out[0] if scalar else out
 
@@ -373,7 +373,7 @@ def _points(
     beta = np.radians(betas_deg)
     phi = sign * phis_rad
     eq = equilibrium(platform, beta, phi, model)
-    uniq = sorted({abs(float(b)) for b in betas_deg})
+    uniq = sorted({float(b) for b in betas_deg})
     zis = dict(
         zip(uniq, zone_intervals(platform, np.radians(uniq), eta, model, criterion), strict=True)
     )
@@ -381,7 +381,7 @@ def _points(
     out = []
     for k in range(betas_deg.size):
         b = float(betas_deg[k])
-        zi = zis[abs(b)]
+        zi = zis[b]
         f0 = float(phis_rad[k])
         risk = zi.risk(f0)
         thrust = tuple(float(t) for t in eq.thrust[k])
@@ -401,7 +401,7 @@ def _points(
                 zone=zi.zone_of(f0),
                 risk=risk,
                 phi_u_deg=None if risk is None else math.degrees(zi.phi_upper(f0)),
-                limits=lims[abs(b)],
+                limits=lims[b],
                 eta=eta,
                 model=model,
                 criterion=criterion,

@@ -160,14 +160,7 @@ WRITERS = {  # command -> argv before --out (tmp_path -> list)
     ],  # fmt: skip
 }
 NEEDS = {"simulate": needs_sim, "campaign": needs_sim, "validate": needs_logs}
-NEEDS["calibrate"] = [
-    needs_sim,
-    pytest.mark.xfail(
-        strict=True,
-        reason="cli/calibrate.py writes its four files one by one: it needs "
-        "`with replacing_dir(out_dir) as out: files = cal.write(out)` (drop this mark then)",
-    ),
-]
+NEEDS["calibrate"] = needs_sim
 
 
 @pytest.mark.parametrize("command", [pytest.param(c, marks=NEEDS.get(c, ())) for c in WRITERS])

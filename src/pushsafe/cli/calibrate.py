@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .._util import replacing_dir
 from ._interrupt import interrupted_exits
 from ._options import echo_json, format_option, get_platform, platform_option
 from .sweep import workers_option
@@ -67,13 +68,12 @@ def calibrate(
     from ..calibrate import calibrate as run
     from ..calibrate import read_trials
     from ..sampling import load_uncertainty
-    from ..sweep.store import new_folder
 
     platform = get_platform(platform_spec)
     trials = read_trials(outcomes_file)
     prior = load_uncertainty(unc_spec)
     names = [p.strip() for p in params.split(",") if p.strip()]
-    with new_folder(out_dir) as out, interrupted_exits():  # checked before any episode
+    with replacing_dir(out_dir) as out, interrupted_exits():  # checked before any episode
         cal = run(
             platform, trials, prior, names, samples=samples, seed=seed, backend=backend,
             workers=workers,

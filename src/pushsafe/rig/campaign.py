@@ -148,7 +148,7 @@ class Campaign:
     ) -> Campaign:
         """P(failure) of every case in the domain (static backend), kept for the page."""
         from ..sampling import Uncertainty, load_uncertainty
-        from ..sweep.estimate import DEFAULT_SAMPLES, estimate_failures
+        from ..sweep.estimate import DEFAULT_SAMPLES, INTERVAL, estimate_failures
 
         # read (and checked) even when no case is in the domain
         unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
@@ -166,7 +166,8 @@ class Campaign:
             )  # fmt: skip
             est = dict(zip(cases, found, strict=True))
         self.pfail = est
-        self.pfail_model = next(iter(est.values())).model_text() if est else ""
+        first = next(iter(est.values()), None)
+        self.pfail_model = f"{first.model_text()}; 95 % {INTERVAL} intervals" if first else ""
         return self
 
     # -- plan -------------------------------------------------------------------

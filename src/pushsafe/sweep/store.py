@@ -21,12 +21,11 @@ import contextlib
 import json
 import os
 import re
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, Protocol
 
-from ..errors import OutputError, require
+from .._util import make_dirs, remove_dirs
+from ..errors import require
 from ..sampling import Task
 from .spec import SweepError
 
@@ -35,7 +34,6 @@ __all__ = [
     "MemoryStore",
     "ParquetStore",
     "check_out",
-    "new_folder",
     "read_episodes",
 ]
 
@@ -75,65 +73,6 @@ def check_out(out: str | Path, param: str = "out") -> Path:
         what = "cannot write there" if probe == out else f"cannot create it in {probe}"
         raise SweepError(f"{param} {out}: {what} (permission denied or read-only)", param=param)
     return out
-
-
-def _make_dirs(out: Path) -> list[Path]:
-    """Make ``out`` and its missing parents; the folders made, outermost first."""
-    missing = []
-    p = out
-    while not p.exists():
-        missing.append(p)
-        p = p.parent
-    made = []
-    try:
-        for d in reversed(missing):
-            d.mkdir()
-            made.append(d)
-    except OSError:
-        _remove_empty(made)
-        raise
-    return made
-
-
-def _remove_empty(made: list[Path]) -> None:
-    for d in reversed(made):
-        with contextlib.suppress(OSError):
-            d.rmdir()  # only when empty: nothing of the user's is removed
-
-
-@contextlib.contextmanager
-def new_folder(out: str | Path, param: str = "out") -> Iterator[Path]:
-    """Make ``out`` for a run that writes there at its end; undo it if the run does not finish.
-
-    ``out`` (and missing parents) is made and checked writable before the body
-    runs, so a bad folder is refused before any work. If the body raises or is
-    interrupted, the folders made here are removed again (those still empty),
-    so a failed run leaves no new empty folder behind.
-
-    Raises
-    ------
-    OutputError
-        ``out`` is a file or cannot be written (one line naming it).
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"{param} = {out}: exists and is not a folder", param=param)
-    made: list[Path] = []
-    try:
-        made = _make_dirs(out)
-        fd, probe = tempfile.mkstemp(prefix=".pushsafe-probe-", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        _remove_empty(made)
-        raise OutputError(
-            f"{param} = {out}: cannot write there ({exc.strerror or exc})", param=param
-        ) from None
-    try:
-        yield out
-    except BaseException:
-        _remove_empty(made)
-        raise
 
 
 def read_episodes(out: str | Path):
@@ -312,7 +251,7 @@ class ParquetStore:
         manifest = out / "sweep.json"
         tmp = out / ".sweep.json.tmp"
         try:
-            self._made += _make_dirs(out)
+            self._made += make_dirs(out)
             self._new_manifest = not manifest.exists()
             with open(tmp, "w", encoding="utf-8") as fh:
                 fh.write(json.dumps(spec_doc, indent=2))
@@ -380,5 +319,5 @@ class ParquetStore:
         if self._new_manifest:
             with contextlib.suppress(OSError):
                 (self.where / "sweep.json").unlink()
-        _remove_empty(self._made)
+        remove_dirs(self._made)
         self._made, self._new_manifest = [], False

@@ -158,7 +158,7 @@ window.pushsafeRig.addSection({
 
   function pfailText(p) {
     if (!p) return "–";
-    return `${p.failures}/${p.samples} (${fmt(p.wilson95[0], 2)}–${fmt(p.wilson95[1], 2)})`;
+    return `${p.failures}/${p.samples} (${fmt(p.ci95[0], 2)}–${fmt(p.ci95[1], 2)})`;
   }
   rig.pfailText = pfailText;
 
