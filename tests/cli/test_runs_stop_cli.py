@@ -58,14 +58,11 @@ def test_ctrl_c_stops_the_workers_with_one_line_and_exit_130(name, tmp_path):
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
-    assert "interrupted" in lines[0] or (name == "rig" and "aborted" in lines[0]), lines
+    assert "interrupted" in lines[0], lines
     assert took < 20, took  # the workers are stopped, not waited for (it was 36 s)
     assert not procs.wait_until_empty(proc.pid)  # no worker outlives the command
     left = [p for p in tmp_path.rglob("*")]
-    if name == "campaign":  # its folder is made (and checked) before the estimate, and left empty
-        assert left == [tmp_path / "camp"]
-    else:
-        assert left == []  # calibrate and the rig wrote nothing
+    assert left == []  # nothing written, and no folder made for a run that flew nothing
 
 
 @pytest.mark.slow

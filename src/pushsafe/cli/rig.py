@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ._interrupt import interrupted_exits
 from ._options import (
     cases_option,
     get_platform,
@@ -54,20 +55,21 @@ def rig(
     from ..rig import open_console
 
     platform = get_platform(platform_spec)
-    console = open_console(
-        platform,
-        load_cases(cases_spec),
-        zone_source(platform, zones_spec, eta, model, criterion),
-        db,
-        eta=eta,
-        model=model,
-        criterion=criterion,
-        uncertainty=uncertainty,
-        samples=samples,
-        host=host,
-        port=port,
-        token=token,
-    )
+    with interrupted_exits("nothing recorded"):  # Ctrl-C during the P(failure) estimate
+        console = open_console(
+            platform,
+            load_cases(cases_spec),
+            zone_source(platform, zones_spec, eta, model, criterion),
+            db,
+            eta=eta,
+            model=model,
+            criterion=criterion,
+            uncertainty=uncertainty,
+            samples=samples,
+            host=host,
+            port=port,
+            token=token,
+        )
     n = len(console.store.records())
     where = "" if console.address == console.host else f"listening on {host}; "
     if console.address_note:
