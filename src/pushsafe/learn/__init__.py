@@ -1,0 +1,44 @@
+"""Learn the vehicle from its own flights, and predict a saturation before flying it.
+
+``pushsafe learn`` reads flown cases (:mod:`.flights`), fits the statics'
+per-rotor thrusts to the logged rotor commands and the outcomes to get a
+posterior over the thrust ceiling, the thrust curve, the CoM offset and the
+noise (:mod:`.model`, from the prior of :mod:`.prior`), and predicts every
+remaining case's largest command and P(failure) against the control
+headroom the simulator measures (:mod:`.headroom`). The method is written
+out in :mod:`.model` and ``docs/learning.md``.
+
+>>> from pushsafe.learn import learn, read_flights          # doctest: +SKIP
+>>> lv = learn(read_flights("pushsafe-campaign"), platform)  # doctest: +SKIP
+>>> lv.predict([(60, 15)])[0].p_failure                      # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from .flights import Flight, FlightLogs, HoverOptions, Window, WindowSettings, read_flights
+from .flights import read_windows
+from .headroom import Headroom, measure_headroom
+from .model import CasePrediction, LearnedVehicle, Quantity, WindowFit, learn
+from .prior import PARAMETERS, Prior, PriorTerm, default_prior, load_prior
+
+__all__ = [
+    "PARAMETERS",
+    "CasePrediction",
+    "Flight",
+    "FlightLogs",
+    "Headroom",
+    "HoverOptions",
+    "LearnedVehicle",
+    "Prior",
+    "PriorTerm",
+    "Quantity",
+    "Window",
+    "WindowFit",
+    "WindowSettings",
+    "default_prior",
+    "learn",
+    "load_prior",
+    "measure_headroom",
+    "read_flights",
+    "read_windows",
+]

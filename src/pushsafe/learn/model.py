@@ -1,0 +1,931 @@
+"""Learn the vehicle from its flights: the forward model, the posterior, the predictions.
+
+Forward model
+-------------
+For parameters ``theta = (s, k, c, sigma)`` (ceiling ``T_max = s T_max0`` of
+the platform file, thrust curve ``k``, CoM offset ``c`` along body ``y``
+towards the surface, noise ``sigma``), a window at surface angle ``beta``
+and measured roll ``phi`` predicts rotor ``i``'s command
+
+    u_i = g_k^-1(t_i(beta, phi; c) / T_max),   g_k(u) = (1 - k) u + k u^2,
+
+with ``t_i`` the statics' rotor thrusts (:func:`pushsafe.statics.equilibrium`,
+platform with ``com_offset = c``). A contact window uses the planned roll (the controller's reference, whose
+feed-forward sets the total thrust) when its measured roll is within
+:data:`ROLL_TOLERANCE_DEG` of it, else its measured roll;
+a hover window is the statics with no contact force: roll 0, the link
+locked at ``alpha0 = beta0 - phi0`` of the case, i.e. ``(alpha0, 0)``.
+
+Likelihood
+----------
+* each window and rotor: the logged median command ``~ N(u_i, sigma^2)``;
+* each outcome that speaks of saturation: with ``u_max`` the largest
+  predicted command at the case as planned and ``u_lim = g_k^-1(1 - h)``
+  (``h`` the control headroom, :mod:`.headroom`), a saturation adds
+  ``log Phi((u_max - u_lim) / sigma_f)`` and a success
+  ``log Phi(-(u_max - u_lim) / sigma_f)``, ``sigma_f^2 = sigma^2 +
+  (sigma_h / g_k'(u_lim))^2`` (a probit: the command reached the limit, or
+  stayed below it). A failure for another reason (tip slip, contact lost)
+  says nothing about the ceiling and adds nothing; a failure with no reason
+  is taken as a saturation (the paper's failure), and the output says so.
+  The contact windows of a failed flight are not used (they are not the
+  steady push the statics describe); its hover windows are.
+
+Posterior
+---------
+The parameters are mapped to an unconstrained space (logistic in each
+bounded range, in ``log sigma`` for the noise); the posterior mode is found
+with ``scipy.optimize.minimize`` (BFGS from the best of several prior draws) and its
+Laplace covariance with ``scipy.differentiate.hessian``. The posterior is
+then sampled by importance sampling from a defensive mixture (80 % a
+multivariate t with 4 degrees of freedom on the Laplace fit, 20 % the prior;
+``scipy.stats``), which corrects the Laplace fit where the posterior is
+skewed or cut by a bound and keeps the weights bounded where it is not
+(Hesterberg 1995). The effective sample size is reported; draws are added
+until it reaches 1000 (or 64 000 draws). The weighted draws are resampled
+to equal weights (the stored posterior). Four parameters and a likelihood
+at statics speed make this exact enough and fast (well under a second);
+MCMC (emcee) would add a dependency and a convergence question for no gain.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import optimize, special, stats
+
+from .._util import json_ready
+from ..errors import PushsafeError
+from ..outcomes import Outcome
+from ..planning import Case
+from ..platform import Platform
+from ..statics import check_model, domain, equilibrium
+from .flights import Flight, Window, WindowSettings, read_windows
+from .headroom import Headroom
+from .prior import PARAMETERS, SCALES, Prior, default_prior
+
+__all__ = [
+    "CasePrediction",
+    "LearnedVehicle",
+    "Quantity",
+    "WindowFit",
+    "curve_command",
+    "learn",
+    "roll_direction",
+]
+
+#: A contact window whose measured roll is this close to the planned one (deg) is the planned
+#: push held: the statics are taken at the planned roll, the controller's reference, whose
+#: feed-forward sets the total thrust (the tip's friction carries what a small roll error
+#: leaves); a window farther from it is taken at its measured roll.
+ROLL_TOLERANCE_DEG = 1.0
+#: Points of the CoM-offset grid on which the statics are tabulated (linear in between).
+COM_GRID = 81
+#: Draws of the stored (equal-weight) posterior.
+POSTERIOR_DRAWS = 4000
+#: Effective sample size the importance sampler aims at.
+TARGET_ESS = 1000
+MAX_DRAWS = 64_000
+DEFENSIVE = 0.2
+T_DOF = 4.0
+
+
+def curve_command(ratio: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Command ``u`` with ``(1 - k) u + k u^2 = ratio`` (the root ``u >= 0``), broadcast.
+
+    Written as ``2 r / ((1 - k) + sqrt((1 - k)^2 + 4 k r))``, which is exact at ``k = 0``.
+
+    >>> float(curve_command(0.375, 0.5))
+    0.5
+    """
+    r = np.asarray(ratio, float)
+    k = np.asarray(k, float)
+    a = 1.0 - k
+    return 2.0 * r / (a + np.sqrt(a * a + 4.0 * k * r))
+
+
+def _curve_slope(u: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """``d ratio / d u = (1 - k) + 2 k u``."""
+    return (1.0 - k) + 2.0 * k * u
+
+
+def _with_offset(platform: Platform, c: float) -> Platform:
+    if hasattr(platform, "com_offset"):
+        return replace(platform, com_offset=float(c))
+    return platform
+
+
+# -- the design: every prediction the likelihood needs, tabulated over c ------------
+@dataclass(frozen=True, eq=False)
+class _Design:
+    """Thrusts of the statics at every point the model predicts, on a grid of CoM offsets."""
+
+    c_grid: np.ndarray  # (G,)
+    thrust: np.ndarray  # (P, G, n)
+
+    def at(self, c: np.ndarray) -> np.ndarray:
+        """Thrusts at offsets ``c`` (N,), shape ``(N, P, n)``."""
+        g = self.c_grid
+        if g.size == 1:
+            return np.broadcast_to(self.thrust[None, :, 0, :], (c.size,) + self.thrust[:, 0].shape)
+        x = np.clip((c - g[0]) / (g[-1] - g[0]) * (g.size - 1), 0.0, g.size - 1 - 1e-12)
+        j = np.floor(x).astype(int)
+        f = (x - j)[:, None, None]
+        t0 = np.moveaxis(self.thrust[:, j, :], 1, 0)
+        t1 = np.moveaxis(self.thrust[:, j + 1, :], 1, 0)
+        return t0 + f * (t1 - t0)
+
+
+def _design(platform: Platform, points: list[tuple[float, float]], c_grid, model) -> _Design:
+    """``points`` are signed ``(beta, phi)`` in rad."""
+    n = platform.n_rotors
+    out = np.full((len(points), c_grid.size, n), np.nan)
+    if points:
+        b = np.array([p[0] for p in points])
+        f = np.array([p[1] for p in points])
+        for j, c in enumerate(c_grid):
+            out[:, j, :] = equilibrium(_with_offset(platform, c), b, f, model).thrust
+    return _Design(np.asarray(c_grid, float), out)
+
+
+# -- parameter transforms -------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class _Space:
+    """Free parameters <-> an unconstrained space (logistic; log for the noise)."""
+
+    prior: Prior
+
+    @property
+    def free(self) -> tuple[str, ...]:
+        return self.prior.free
+
+    def _bounds(self, name: str) -> tuple[float, float, bool]:
+        lo, hi = self.prior.term(name).support
+        log = name in SCALES
+        return (math.log(lo), math.log(hi), True) if log else (lo, hi, False)
+
+    def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Natural parameters ``(6, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
+        z = np.atleast_2d(z)
+        x = np.empty((len(PARAMETERS), z.shape[1]))
+        logj = np.zeros(z.shape[1])
+        fi = 0
+        for i, name in enumerate(PARAMETERS):
+            term = self.prior.term(name)
+            if term.fixed:
+                x[i] = term.p("value")
+                continue
+            lo, hi, log = self._bounds(name)
+            e = special.expit(z[fi])
+            v = lo + (hi - lo) * e
+            # log(e (1 - e)) written stably: -softplus(-z) - softplus(z)
+            logj += math.log(hi - lo) - np.logaddexp(0, -z[fi]) - np.logaddexp(0, z[fi])
+            if log:
+                logj += v
+                v = np.exp(v)
+            x[i] = v
+            fi += 1
+        return x, logj
+
+    def to_z(self, x: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(6, N)``."""
+        rows = []
+        for i, name in enumerate(PARAMETERS):
+            if self.prior.term(name).fixed:
+                continue
+            lo, hi, log = self._bounds(name)
+            v = np.log(x[i]) if log else x[i]
+            p = np.clip((v - lo) / (hi - lo), 1e-12, 1 - 1e-12)
+            rows.append(special.logit(p))
+        return np.array(rows)
+
+    def log_prior(self, x: np.ndarray) -> np.ndarray:
+        return sum(self.prior.term(n).logpdf(x[i]) for i, n in enumerate(PARAMETERS))
+
+    def prior_draws(self, size: int, rng: np.random.Generator) -> np.ndarray:
+        return np.array([self.prior.term(n).rvs(size, rng) for n in PARAMETERS])
+
+
+# -- the likelihood ---------------------------------------------------------------
+def roll_direction(platform: Platform) -> np.ndarray:
+    """``delta``: each rotor's share of a window's roll-torque offset, ``(py - mean) / max|.|``."""
+    d = platform.py - platform.py.mean()
+    return d / np.max(np.abs(d))
+
+
+@dataclass(frozen=True, eq=False)
+class _Likelihood:
+    t_max0: float
+    delta: np.ndarray  # (n,) roll_direction
+    windows: _Design  # one point per used window
+    u_meas: np.ndarray  # (W, n)
+    cases: _Design  # one point per outcome term
+    h: np.ndarray  # (C,)
+    sign: np.ndarray  # (C,) +1 saturation, -1 success
+    h_std: float
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        s, k, c, sig, ta, td = x
+        out = np.zeros(s.shape)
+        if self.u_meas.size:
+            u = curve_command(
+                self.windows.at(c) / (s * self.t_max0)[:, None, None], k[:, None, None]
+            )
+            r = self.u_meas[None] - u  # (N, W, n)
+            n = r.shape[2]
+            nrm = float(np.linalg.norm(self.delta))
+            a = r.sum(axis=2) / math.sqrt(n)  # along 1/sqrt(n)
+            b = r @ (self.delta / nrm)  # along the roll-torque direction
+            rest = np.maximum(np.sum(r * r, axis=2) - a * a - b * b, 0.0)
+            va = sig[:, None] ** 2 + n * ta[:, None] ** 2
+            vb = sig[:, None] ** 2 + nrm**2 * td[:, None] ** 2
+            w = r.shape[1]
+            out += -0.5 * np.sum(a * a / va + np.log(va) + b * b / vb + np.log(vb), axis=1)
+            out += -0.5 * np.sum(rest, axis=1) / sig**2 - w * (n - 2) * np.log(sig)
+            out -= 0.5 * w * n * math.log(2 * np.pi)
+        if self.h.size:
+            umax, ulim, sf, _ = _limit_terms(
+                self.cases, self.t_max0, self.delta, x, self.h, self.h_std
+            )
+            out += np.sum(special.log_ndtr(self.sign[None] * (umax - ulim) / sf), axis=1)
+        return out
+
+
+def _limit_terms(
+    design: _Design, t_max0: float, delta: np.ndarray, x: np.ndarray, h: np.ndarray, h_std: float
+):
+    """At the cases of ``design``: the largest command ``u_max``, the limit ``u_lim``, the
+    probit's ``sigma_f`` and the predictive sd of a logged largest command, each ``(N, C)``."""
+    s, k, c, sig, ta, td = x
+    thr = design.at(c)
+    imax = np.argmax(thr, axis=2)
+    share = np.take_along_axis(thr, imax[..., None], axis=2)[..., 0] / (s * t_max0)[:, None]
+    umax = curve_command(share, k[:, None])
+    ulim = curve_command((1.0 - h)[None, :], k[:, None])
+    sd = np.sqrt(sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[imax]) ** 2)
+    sf = np.sqrt(sd**2 + (h_std / _curve_slope(ulim, k[:, None])) ** 2)
+    return umax, ulim, sf, sd
+
+
+# -- results ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Quantity:
+    """One learned quantity: posterior and prior, 95 % intervals, and whether the data told it.
+
+    Attributes
+    ----------
+    name, unit : str
+    mean, std, low, high : float
+        Posterior mean, standard deviation and central 95 % interval.
+    prior_mean, prior_low, prior_high : float
+        The prior's.
+    told : str
+        ``"learned"`` (the 95 % interval is under 30 % of the prior's), ``"partly"``
+        (under 70 %), ``"not told"`` (the data could not tell: the posterior is
+        about the prior), or ``"fixed"``.
+    """
+
+    name: str
+    unit: str
+    mean: float
+    std: float
+    low: float
+    high: float
+    prior_mean: float
+    prior_low: float
+    prior_high: float
+    told: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class WindowFit:
+    """Measured against predicted command for one window and rotor of a flown case.
+
+    Attributes
+    ----------
+    flight : int
+        Index of the flight (0-based, in the order given).
+    beta_deg, phi_deg : float
+        The case (signed).
+    kind : str
+        ``contact`` or ``hover``.
+    t_start, t_end, phi0_deg : float
+        The window and its measured roll.
+    rotor : int
+        1-based rotor number.
+    measured : float
+        Median logged command.
+    predicted, low, high : float
+        Posterior mean and 95 % interval of the model's command (without the noise).
+    used : bool
+        Whether the window entered the likelihood (not for a failed flight's contact).
+    """
+
+    flight: int
+    beta_deg: float
+    phi_deg: float
+    kind: str
+    t_start: float
+    t_end: float
+    phi0_deg: float
+    rotor: int
+    measured: float
+    predicted: float
+    low: float
+    high: float
+    used: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class CasePrediction:
+    """What the posterior says about one case before it is flown.
+
+    Attributes
+    ----------
+    beta_deg, phi_deg : float
+        The case (magnitudes), deg.
+    rotor : int or None
+        The rotor with the largest command (1-based, at the posterior mean).
+    command, command_low, command_high : float or None
+        The largest rotor's median command as a window would log it: mean and
+        95 % predictive interval (posterior and noise).
+    command_limit : float or None
+        ``g_k^-1(1 - h)`` at the posterior mean: the command above which the push saturates.
+    share : float or None
+        Largest static thrust over the ceiling (posterior mean).
+    headroom : float or None
+        ``h`` used; ``headroom_measured`` whether it was measured at this case.
+    p_failure : float or None
+        ``P(largest command > limit)`` under the posterior (probit with ``sigma_f``).
+    note : str
+        Why a value is missing.
+    """
+
+    beta_deg: float
+    phi_deg: float
+    rotor: int | None
+    command: float | None
+    command_low: float | None
+    command_high: float | None
+    command_limit: float | None
+    share: float | None
+    headroom: float | None
+    headroom_measured: bool
+    p_failure: float | None
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+_UNITS = {"max_per_rotor": "N", "thrust_scale": "ratio", "thrust_curve": "1"}
+_UNITS |= {"com_offset_y": "m", "command_noise": "1", "window_thrust": "1", "window_torque": "1"}
+
+
+def _wquant(x: np.ndarray, q: Sequence[float]) -> np.ndarray:
+    return np.quantile(x, q)
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedVehicle:
+    """The posterior over a vehicle's ceiling, curve, CoM offset and noise, learned from flights.
+
+    Build it with :func:`learn` (or :meth:`load` from a ``learn --out`` folder).
+
+    Attributes
+    ----------
+    platform : Platform
+        The belief (the platform file the prior came from).
+    prior : Prior
+    headroom : Headroom
+    model : str
+        The statics' per-rotor model.
+    flights : tuple of Flight
+        The flights, with their windows.
+    draws : ndarray, shape ``(6, M)``
+        Equal-weight posterior draws, rows in :data:`~.prior.PARAMETERS` order.
+    ess : float
+        Effective sample size of the importance sampler (before resampling).
+    method : str
+        The method, in words.
+    seconds : float
+        Wall time of the update (windows already read), s.
+    notes : tuple of str
+        What the data could not tell, what was assumed, what was not used.
+    """
+
+    platform: Platform
+    prior: Prior
+    headroom: Headroom
+    model: str
+    flights: tuple[Flight, ...]
+    draws: np.ndarray = field(repr=False)
+    ess: float = 0.0
+    method: str = ""
+    seconds: float = 0.0
+    notes: tuple[str, ...] = ()
+    seed: int = 0
+
+    # -- summaries ----------------------------------------------------------
+    def _column(self, name: str) -> np.ndarray:
+        if name == "max_per_rotor":
+            return self.draws[0] * self.platform.t_max
+        return self.draws[PARAMETERS.index(name)]
+
+    def quantities(self) -> dict[str, Quantity]:
+        """Each learned quantity (``max_per_rotor`` in N besides ``thrust_scale``)."""
+        out = {}
+        for name in ("max_per_rotor", *PARAMETERS):
+            x = self._column(name)
+            pname = "thrust_scale" if name == "max_per_rotor" else name
+            term = self.prior.term(pname)
+            scale = self.platform.t_max if name == "max_per_rotor" else 1.0
+            plo, phi_ = term.interval(0.95)
+            lo, hi = _wquant(x, (0.025, 0.975))
+            if term.fixed:
+                told = "fixed"
+            else:
+                ratio = (hi - lo) / max((phi_ - plo) * scale, 1e-300)
+                told = "learned" if ratio < 0.3 else "partly" if ratio < 0.7 else "not told"
+            out[name] = Quantity(
+                name,
+                _UNITS[name],
+                float(np.mean(x)),
+                float(np.std(x)),
+                float(lo),
+                float(hi),
+                term.mean() * scale,
+                plo * scale,
+                phi_ * scale,
+                told,
+            )
+        return out
+
+    def correlation(self, a: str, b: str) -> float:
+        """Posterior correlation of two quantities (NaN if one is fixed)."""
+        x, y = self._column(a), self._column(b)
+        if np.std(x) == 0 or np.std(y) == 0:
+            return math.nan
+        return float(np.corrcoef(x, y)[0, 1])
+
+    def mean(self) -> dict[str, float]:
+        """Posterior means of the parameters."""
+        return {n: float(np.mean(self.draws[i])) for i, n in enumerate(PARAMETERS)}
+
+    # -- predictions ----------------------------------------------------------
+    def _c_grid(self) -> np.ndarray:
+        lo, hi = self.prior.term("com_offset_y").support
+        return np.array([lo]) if lo == hi else np.linspace(lo, hi, COM_GRID)
+
+    def predict(
+        self, cases: Iterable[Case | tuple[float, float]], *, seed: int | None = None
+    ) -> tuple[CasePrediction, ...]:
+        """The largest rotor command (95 % predictive interval) and P(failure) at each case.
+
+        ``P(failure) = P(largest command > g_k^-1(1 - h))`` under the posterior,
+        ``h`` the case's headroom; see the module docstring.
+        """
+        rows: list[tuple[float, float]] = []
+        for c in cases:
+            b, f = (c.beta_deg, c.phi_deg) if isinstance(c, Case) else c
+            rows.append((abs(float(b)), abs(float(f))))
+        ok = [bool(domain(math.radians(b), math.radians(f))[3]) for b, f in rows]
+        pts = [(math.radians(b), math.radians(f)) for (b, f), v in zip(rows, ok, strict=True) if v]
+        design = _design(self.platform, pts, self._c_grid(), self.model)
+        hs = np.array([self.headroom.at(b, f)[0] for (b, f), v in zip(rows, ok, strict=True) if v])
+        x = self.draws
+        rng = np.random.default_rng(self.seed if seed is None else seed)
+        out = []
+        if pts:
+            umax, ulim, sf, sd = _limit_terms(
+                design, self.platform.t_max, roll_direction(self.platform), x, hs,
+                self.headroom.std,
+            )
+            pf = np.mean(special.ndtr((umax - ulim) / sf), axis=0)
+            noisy = umax + rng.standard_normal(umax.shape) * sd
+            lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
+            mean_x = np.array([[v] for v in self.mean().values()])
+            t_mean = design.at(mean_x[2])[0]
+            rotor = np.argmax(t_mean, axis=1) + 1
+            share = np.mean(np.max(design.at(x[2]), axis=2) / (x[0] * self.platform.t_max)[:, None], axis=0)
+        j = 0
+        for (b, f), v in zip(rows, ok, strict=True):
+            if not v:
+                out.append(
+                    CasePrediction(b, f, None, None, None, None, None, None, None, False, None,
+                                   "outside the model's domain")
+                )
+                continue
+            h, measured = self.headroom.at(b, f)
+            out.append(
+                CasePrediction(
+                    b,
+                    f,
+                    int(rotor[j]),
+                    float(np.mean(umax[:, j])),
+                    float(lo[j]),
+                    float(hi[j]),
+                    float(np.mean(ulim[:, j])),
+                    float(share[j]),
+                    h,
+                    measured,
+                    float(pf[j]),
+                    "" if measured else "headroom not measured at this case: the largest measured",
+                )
+            )
+            j += 1
+        return tuple(out)
+
+    def window_fits(self) -> tuple[WindowFit, ...]:
+        """Measured against predicted command, every flown window and rotor."""
+        items = []
+        for fi, fl in enumerate(self.flights):
+            for w in fl.windows or ():
+                items.append((fi, fl, w))
+        if not items:
+            return ()
+        pts = [_window_point(fl, w) for _, fl, w in items]
+        design = _design(self.platform, pts, self._c_grid(), self.model)
+        x = self.draws
+        u = curve_command(design.at(x[2]) / (x[0] * self.platform.t_max)[:, None, None],
+                          x[1][:, None, None])
+        mean = u.mean(axis=0)
+        lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
+        out = []
+        for j, (fi, fl, w) in enumerate(items):
+            used = _window_used(fl, w)
+            for i, um in enumerate(w.u):
+                out.append(
+                    WindowFit(
+                        fi,
+                        fl.beta_deg,
+                        fl.phi_deg,
+                        w.kind,
+                        w.t_start,
+                        w.t_end,
+                        w.phi0_deg,
+                        i + 1,
+                        float(um),
+                        float(mean[j, i]),
+                        float(lo[j, i]),
+                        float(hi[j, i]),
+                        used,
+                    )
+                )
+        return tuple(out)
+
+    # -- conversions -------------------------------------------------------------
+    def to_platform(self) -> Platform:
+        """The belief platform with the posterior means (ceiling, curve, CoM offset)."""
+        m = self.mean()
+        kw: dict[str, Any] = {"t_max": m["thrust_scale"] * self.platform.t_max}
+        if hasattr(self.platform, "thrust_curve"):
+            from ..platform import ThrustCurve
+
+            kw["thrust_curve"] = ThrustCurve(min(max(m["thrust_curve"], 0.0), 1.0))
+        if hasattr(self.platform, "com_offset"):
+            kw["com_offset"] = m["com_offset_y"]
+        name = f"{self.platform.name} (learned)"
+        return replace(self.platform, name=name, source="learned", **kw)
+
+    def to_uncertainty(self, base=None):
+        """An uncertainty (the sampling layer's) for the simulator, to go with :meth:`to_platform`.
+
+        ``thrust_scale`` is the posterior of the ceiling over the learned mean
+        (a truncated normal of its mean and spread, cut at the 0.1 and 99.9 %
+        quantiles); ``com_offset_y`` the posterior of the CoM offset about the
+        learned mean. Every other quantity is ``base``'s (default: the shipped
+        default uncertainty). Independent marginals: the posterior's
+        correlations are not kept. The curve does not enter the simulator's
+        physics (its rotors make the thrust asked, clipped at the ceiling).
+        """
+        from ..sweep.uncertainty import Distribution, Uncertainty, load_uncertainty
+
+        base = load_uncertainty(None) if base is None else base
+        keep = [d for d in base.distributions if d.name not in ("thrust_scale", "com_offset_y")]
+        m = self.mean()
+        new = []
+        s = self.draws[0] / m["thrust_scale"]
+        new.append(_truncnorm_of("thrust_scale", s, Distribution))
+        c = self.draws[2] - m["com_offset_y"]
+        new.append(_truncnorm_of("com_offset_y", c, Distribution))
+        return Uncertainty(tuple(keep + new), "learned")
+
+    # -- output ----------------------------------------------------------------------
+    def to_dict(self, predictions: Sequence[CasePrediction] = ()) -> dict[str, Any]:
+        """JSON-ready: ``learned`` (each quantity's mean, 95 % low/high), fits, predictions."""
+        q = self.quantities()
+        return json_ready(
+            {
+                "platform": {"name": self.platform.name, "source": self.platform.source,
+                             "max_per_rotor": self.platform.t_max},
+                "method": self.method,
+                "model": self.model,
+                "prior": self.prior.to_dict(),
+                "headroom": self.headroom.to_dict(),
+                "learned": {k: v.to_dict() for k, v in q.items()},
+                "correlation_max_per_rotor_thrust_curve": self.correlation(
+                    "max_per_rotor", "thrust_curve"
+                ),
+                "ess": self.ess,
+                "draws": int(self.draws.shape[1]),
+                "seconds": self.seconds,
+                "seed": self.seed,
+                "flights": [f.to_dict() for f in self.flights],
+                "fits": [w.to_dict() for w in self.window_fits()],
+                "predictions": [p.to_dict() for p in predictions],
+                "notes": list(self.notes),
+            }
+        )
+
+    def to_table(self, predictions: Sequence[CasePrediction] = ()) -> str:
+        """The text the CLI prints (see :func:`pushsafe.learn.report.learn_table`)."""
+        from .report import learn_table
+
+        return learn_table(self, predictions)
+
+    def plot(self, path: str | Path, predictions: Sequence[CasePrediction] = ()) -> list[Path]:
+        """The figure: posterior against prior, measured vs predicted, predictions."""
+        from ..viz.learn import learn_figure
+
+        return learn_figure(self, path, predictions)
+
+    def write(
+        self, out: str | Path, predictions: Sequence[CasePrediction] = (), *, base=None,
+        figure: bool = True,
+    ) -> dict[str, Path]:
+        """Write ``learned.toml``, ``learned-uncertainty.toml``, ``learn.json``,
+        ``posterior.csv`` and ``learn.png`` into ``out``, all or nothing."""
+        from .report import write_learned
+
+        return write_learned(self, out, predictions, base=base, figure=figure)
+
+    @classmethod
+    def load(cls, folder: str | Path) -> LearnedVehicle:
+        """Read a ``learn --out`` folder back (predictions then match the ones it wrote)."""
+        from .report import read_learned
+
+        return read_learned(folder)
+
+
+def _truncnorm_of(name: str, v: np.ndarray, Distribution):
+    mu, sd = float(np.mean(v)), float(np.std(v))
+    lo, hi = (float(x) for x in np.quantile(v, (0.001, 0.999)))
+    if sd <= 0 or hi <= lo:
+        return Distribution(name, "fixed", (("value", mu),))
+    return Distribution(
+        name, "truncnorm", (("mean", mu), ("std", sd), ("low", lo), ("high", hi))
+    )
+
+
+def _window_point(fl: Flight, w: Window) -> tuple[float, float]:
+    """Signed ``(beta, phi)`` rad of the statics a window is compared with."""
+    side = fl.side
+    if w.kind == "hover":
+        alpha0 = math.radians(abs(fl.beta_deg) - abs(fl.phi_deg))
+        return side * alpha0, 0.0
+    phi = abs(fl.phi_deg) if abs(w.phi0_deg - abs(fl.phi_deg)) <= ROLL_TOLERANCE_DEG else w.phi0_deg
+    return side * math.radians(abs(fl.beta_deg)), side * math.radians(phi)
+
+
+def _window_used(fl: Flight, w: Window) -> bool:
+    if w.kind == "contact" and fl.outcome is Outcome.FAILED:
+        return False
+    b, f = _window_point(fl, w)
+    return bool(domain(b, f)[3]) and max(w.u) < 0.999
+
+
+# -- learning ------------------------------------------------------------------------
+def learn(
+    flights: Sequence[Flight],
+    platform: Platform,
+    prior: Prior | None = None,
+    *,
+    headroom: Headroom | float = 0.05,
+    model: str = "consistent",
+    settings: WindowSettings | None = None,
+    seed: int = 0,
+) -> LearnedVehicle:
+    """The posterior over the vehicle's ceiling, curve, CoM offset and noise (module docstring).
+
+    Parameters
+    ----------
+    flights
+        The flown cases; logs not yet read are read here (:func:`.flights.read_windows`).
+    platform
+        The belief: masses, geometry and the ``T_max`` the ceiling is a share of.
+    prior
+        Default :func:`~.prior.default_prior` of ``platform``.
+    headroom
+        A :class:`~.headroom.Headroom` (measured) or one value for every case.
+    model
+        The statics' per-rotor model.
+    settings
+        How windows are read from the logs.
+    seed
+        Seed of the sampler (same flights and seed, same posterior).
+
+    Raises
+    ------
+    PushsafeError
+        No flights; a log that cannot be read (``InputFileError``).
+    """
+    check_model(model)
+    if not flights:
+        raise PushsafeError("flights: none given; learning needs at least one flown case",
+                            param="flights")
+    if seed < 0:
+        raise PushsafeError(f"seed = {seed}: must be >= 0", param="seed")
+    prior = prior or default_prior(platform)
+    hr = headroom if isinstance(headroom, Headroom) else Headroom.given(float(headroom))
+    flights = tuple(read_windows(f, platform, settings) for f in flights)
+    t0 = time.perf_counter()
+    notes: list[str] = []
+    c_lo, c_hi = prior.term("com_offset_y").support
+    c_grid = np.array([c_lo]) if c_lo == c_hi else np.linspace(c_lo, c_hi, COM_GRID)
+    if not hasattr(platform, "com_offset") and not prior.term("com_offset_y").fixed:
+        notes.append("this pushsafe's statics have no CoM offset: com_offset_y is the prior's")
+
+    wpts, umeas = [], []
+    for fl in flights:
+        for w in fl.windows or ():
+            if _window_used(fl, w):
+                wpts.append(_window_point(fl, w))
+                umeas.append(w.u)
+    cpts, hs, signs = [], [], []
+    for fl in flights:
+        b, f = math.radians(fl.case.beta_deg), math.radians(fl.case.phi_deg)
+        if not bool(domain(b, f)[3]):
+            notes.append(f"{fl.label}: case outside the model's domain: its outcome is not used")
+            continue
+        sat = fl.saturation
+        if fl.outcome is Outcome.FAILED and sat is False:
+            notes.append(
+                f"{fl.label}: failed ({fl.reason}), not a saturation: says nothing of the ceiling"
+            )
+            continue
+        if fl.outcome is Outcome.FAILED and sat is None:
+            notes.append(f"{fl.label}: failed with no reason given: taken as a saturation")
+        cpts.append((fl.side * b, fl.side * f))
+        hs.append(hr.at(fl.beta_deg, fl.phi_deg)[0])
+        signs.append(1.0 if fl.outcome is Outcome.FAILED else -1.0)
+    n = platform.n_rotors
+    lik = _Likelihood(
+        platform.t_max,
+        roll_direction(platform),
+        _design(platform, wpts, c_grid, model),
+        np.array(umeas, float).reshape(-1, n),
+        _design(platform, cpts, c_grid, model),
+        np.array(hs, float),
+        np.array(signs, float),
+        hr.std,
+    )
+    space = _Space(prior)
+    rng = np.random.default_rng(seed)
+    draws, ess = _posterior(lik, space, rng)
+    if not wpts:
+        notes.append("no window with motor commands: the outcomes alone speak (a wide posterior)")
+    seconds = time.perf_counter() - t0
+    method = (
+        "statics forward model (u = g_k^-1(t_i / T_max)) against the median logged command of "
+        f"each rotor in {len(wpts)} window(s) (Gaussian, noise learned) and {len(cpts)} outcome(s) "
+        "(probit on the largest command against g_k^-1(1 - h)); posterior by Laplace fit "
+        "(scipy.optimize) and defensive importance sampling (scipy.stats), "
+        f"ESS {ess:.0f}"
+    )
+    lv = LearnedVehicle(
+        platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed
+    )
+    return replace(lv, notes=tuple(notes + _what_not_told(lv)))
+
+
+def _what_not_told(lv: LearnedVehicle) -> list[str]:
+    out = []
+    q = lv.quantities()
+    for name in ("max_per_rotor", "thrust_curve", "com_offset_y"):
+        if q[name].told == "not told":
+            out.append(f"{name}: the data could not tell it (the posterior is about the prior)")
+    rho = lv.correlation("max_per_rotor", "thrust_curve")
+    if math.isfinite(rho) and abs(rho) > 0.8:
+        out.append(
+            f"max_per_rotor and thrust_curve are told only together (correlation {rho:+.2f}): "
+            "the commands flown fix the thrust near them, not the curve's shape; pushes at "
+            "other loads would separate them"
+        )
+    return out
+
+
+def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
+    """Equal-weight posterior draws ``(4, POSTERIOR_DRAWS)`` and the sampler's ESS."""
+    d = len(space.free)
+
+    def logpost_z(z: np.ndarray) -> np.ndarray:
+        z = np.asarray(z, float)
+        shape = z.shape[1:]
+        zz = z.reshape(d, -1)
+        x, logj = space.to_x(zz)
+        lp = space.log_prior(x) + logj
+        ok = np.isfinite(lp)
+        out = np.full(lp.shape, -np.inf)
+        if np.any(ok):
+            out[ok] = lp[ok] + lik(x[:, ok])
+        return out.reshape(shape)
+
+    if d == 0:
+        x, _ = space.to_x(np.zeros((0, POSTERIOR_DRAWS)))
+        return x, float(POSTERIOR_DRAWS)
+    # the mode: L-BFGS from the prior mean and the best of a few prior draws
+    starts = space.to_z(space.prior_draws(64, rng))
+    mean_x = np.array([[space.prior.term(n).mean()] for n in PARAMETERS])
+    starts = np.hstack([space.to_z(mean_x), starts])
+    vals = logpost_z(starts)
+    def grad(z):
+        # central differences, every point in one vectorised evaluation
+        h = 1e-5 * np.maximum(1.0, np.abs(z))
+        pts = np.hstack([z[:, None] + np.diag(h), z[:, None] - np.diag(h)])
+        v = logpost_z(pts)
+        g = (v[:d] - v[d:]) / (2 * h)
+        return -np.where(np.isfinite(g), g, 0.0)
+
+    best = None
+    for j in np.argsort(-vals)[:2]:
+        res = optimize.minimize(
+            lambda z: -float(logpost_z(z[:, None])[0]), starts[:, j], jac=grad, method="BFGS"
+        )
+        if best is None or res.fun < best.fun:
+            best = res
+    z0 = best.x
+    cov = _laplace_cov(logpost_z, z0)
+    loc = z0
+    zs, ess = np.zeros((d, 0)), 0.0
+    # adaptive importance sampling: a t on the Laplace fit, then refitted to the weighted
+    # draws (moment matching) while the effective sample size is short
+    for _round in range(4):
+        prop = stats.multivariate_t(loc=loc, shape=cov, df=T_DOF)
+        n = max(4000, TARGET_ESS * 4) if _round == 0 else min(2 * zs.shape[1], MAX_DRAWS // 2)
+        k_prior = int(round(DEFENSIVE * n))
+        zp = space.to_z(space.prior_draws(k_prior, rng))
+        zt = np.atleast_2d(prop.rvs(size=n - k_prior, random_state=rng)).reshape(n - k_prior, d).T
+        z = np.hstack([zp, zt])
+        xz, logj = space.to_x(z)
+        lprior_z = space.log_prior(xz) + logj
+        lq = np.logaddexp(math.log(DEFENSIVE) + lprior_z, math.log(1 - DEFENSIVE) + prop.logpdf(z.T))
+        lw_new = logpost_z(z) - lq
+        if _round == 0:
+            zs, lw = z, lw_new
+        else:  # the new round replaces the old one if it is better
+            w_new = _weights(lw_new)
+            if 1.0 / float(np.sum(w_new**2)) <= ess:
+                break
+            zs, lw = z, lw_new
+        w = _weights(lw)
+        ess = 1.0 / float(np.sum(w * w))
+        if ess >= TARGET_ESS:
+            break
+        loc = np.sum(w * zs, axis=1)
+        dz = zs - loc[:, None]
+        cov = (w * dz) @ dz.T + 1e-9 * np.eye(d)
+    pick = rng.choice(zs.shape[1], size=POSTERIOR_DRAWS, p=w)
+    x, _ = space.to_x(zs[:, pick])
+    return x, ess
+
+
+def _weights(lw: np.ndarray) -> np.ndarray:
+    lw = np.where(np.isfinite(lw), lw, -np.inf)
+    w = np.exp(lw - np.max(lw))
+    return w / w.sum()
+
+
+def _laplace_cov(logpost_z, z0: np.ndarray) -> np.ndarray:
+    """``-H^-1`` at the mode, regularised to a positive-definite matrix of sane size."""
+    from scipy.differentiate import hessian
+
+    d = z0.size
+    try:
+        res = hessian(logpost_z, z0, initial_step=0.05, order=4, maxiter=4)
+        h = np.asarray(res.ddf, float)
+        good = np.all(np.isfinite(h))
+    except (ValueError, FloatingPointError):  # pragma: no cover - defensive
+        good = False
+    if not good:
+        h = -np.eye(d)
+    h = 0.5 * (h + h.T)
+    evals, evecs = np.linalg.eigh(-h)
+    # curvature at least that of a z-space sd of 3 (wider than any logistic prior), at most 1e12
+    evals = np.clip(evals, 1.0 / 9.0, 1e12)
+    return (evecs / evals) @ evecs.T
