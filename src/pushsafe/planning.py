@@ -42,6 +42,7 @@ __all__ = [
     "CaseResult",
     "check_plan_path",
     "Executor",
+    "hold_back",
     "make_plan",
     "paper_cases",
     "Plan",
@@ -65,6 +66,7 @@ class Status(StrEnum):
     NOT_RUN_FAILURE_ZONE = "not run: failure zone"
     NOT_RUN_DOMAIN = "not run: outside the model's domain"
     NOT_RUN_STOPPED = "not run: campaign stopped"
+    NOT_RUN_PREDICTED = "not run: predicted P(failure) above the limit"
 
     @property
     def token(self) -> str:
@@ -75,6 +77,7 @@ class Status(StrEnum):
             Status.NOT_RUN_FAILURE_ZONE: "not_run_failure_zone",
             Status.NOT_RUN_DOMAIN: "not_run_out_of_domain",
             Status.NOT_RUN_STOPPED: "not_run_stopped",
+            Status.NOT_RUN_PREDICTED: "not_run_predicted",
         }[self]
 
 
@@ -431,6 +434,44 @@ def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
             stopped.append(c)
         plan = replace(plan, cases=tuple(stopped))
     return plan
+
+
+def hold_back(
+    plan: Plan, p_failure: dict[Case, float], max_risk: float, source: str = "predicted"
+) -> Plan:
+    """A new plan in which no case still to run has a predicted P(failure) above ``max_risk``.
+
+    Each such case becomes *not run: predicted P(failure) above the limit*, its
+    order dropped; every other case keeps its place in the paper's order (the
+    numbers keep their gaps), and the stop rule applies as before. Cases done,
+    or without a prediction, are left as they are.
+
+    Parameters
+    ----------
+    p_failure
+        Predicted P(failure) per case (magnitudes, degrees).
+    max_risk
+        The largest P(failure) a case may have to be run, in ``[0, 1]``.
+    source
+        Where the predictions come from, for the note.
+
+    Raises
+    ------
+    PushsafeError
+        ``max_risk`` outside ``[0, 1]`` (``param="max_risk"``).
+    """
+    from .errors import PushsafeError
+
+    if not (isinstance(max_risk, (int, float)) and 0.0 <= max_risk <= 1.0):
+        raise PushsafeError(f"max_risk = {max_risk!r}: must be in [0, 1]", param="max_risk")
+    new = []
+    for c in plan.cases:
+        p = next((v for k, v in p_failure.items() if _same(k, c.case)), None)
+        if c.status is Status.TO_RUN and p is not None and p > max_risk:
+            note = f"P(failure) {p:.3f} > {max_risk:g} ({source})"
+            c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=note)
+        new.append(c)
+    return replace(plan, cases=tuple(new))
 
 
 @runtime_checkable

@@ -16,7 +16,7 @@ import click
 
 from .. import __version__
 from ..errors import PushsafeError
-from . import assess, calibrate, design, logs, rig, sim, sweep
+from . import assess, calibrate, design, learn, logs, rig, sim, sweep
 
 __all__ = ["cli", "flag_for", "main", "with_flag"]
 
@@ -100,7 +100,7 @@ def _speak_flags(command: click.Command) -> click.Command:
     return command
 
 
-for _module in (assess, design, sim, logs, sweep, rig, calibrate):
+for _module in (assess, design, sim, logs, sweep, rig, calibrate, learn):
     for _command in _module.COMMANDS:
         cli.add_command(_speak_flags(_command))
 

@@ -12,7 +12,7 @@ import click
 
 from ..assessment import ZoneSettings, assess_point, zones_for
 from ..assessment import assess as run_assessment
-from ..planning import Plan, check_plan_path, make_plan, read_outcomes, write_plan
+from ..planning import Case, Plan, check_plan_path, make_plan, read_outcomes, write_plan
 from ._options import (
     cases_option,
     echo_json,
@@ -111,6 +111,11 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
         click.echo(result.to_table())
 
 
+#: Default of ``plan --max-risk``: a paper-sized campaign (15 cases) run at this risk per case
+#: expects under one failure (15 x 0.05 = 0.75).
+MAX_RISK = 0.05
+
+
 @click.command()
 @cases_option
 @zones_option
@@ -137,6 +142,22 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
 )
 @click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of those episodes.")
+@click.option(
+    "--learned",
+    "learned_dir",
+    default=None,
+    metavar="DIR",
+    help="A `pushsafe learn --out` folder: predict each case to run, and do not run one whose "
+    "P(failure) exceeds --max-risk.",
+)
+@click.option(
+    "--max-risk",
+    type=float,
+    default=MAX_RISK,
+    show_default=True,
+    help="Largest predicted P(failure) of a case run (with --learned): at 0.05 a campaign of the "
+    "paper's 15 cases, each at the limit, expects under one failure (0.75).",
+)
 def plan(
     cases_spec,
     zones_spec,
@@ -150,6 +171,8 @@ def plan(
     unc_spec,
     samples,
     seed,
+    learned_dir,
+    max_risk,
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
     from ..calibrate import plan_failure_probabilities, probability_table
@@ -160,15 +183,43 @@ def plan(
     source = zone_source(platform, zones_spec, eta, model, criterion)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
     p = make_plan(load_cases(cases_spec), source, outcomes)
+    p, learned = _hold_back(p, learned_dir, max_risk)
     probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
         write_plan(p, out_file)
+    if fmt == "json" and learned is not None:
+        echo_json(p.to_dict() | ({} if probs is None else {"p_failure": probs}) | learned[0])
+        return
     if fmt == "json" and probs is not None:
         echo_json(p.to_dict() | {"p_failure": probs})
         return
     _emit_plan(p, fmt)
     if probs is not None and fmt == "table":
         click.echo(probability_table(probs))
+    if learned is not None and fmt == "table":
+        click.echo(learned[1])
+
+
+def _hold_back(p: Plan, learned_dir: str | None, max_risk: float):
+    """``--learned``: the plan without the cases predicted above ``--max-risk``; the predictions
+    as JSON and as text (None without ``--learned``)."""
+    if learned_dir is None:
+        return p, None
+    from ..learn import LearnedVehicle
+    from ..learn.report import predictions_table
+    from ..planning import hold_back
+
+    lv = LearnedVehicle.load(learned_dir)
+    preds = lv.predict([pc.case for pc in p.to_run()])
+    risks = {Case(x.beta_deg, x.phi_deg): x.p_failure for x in preds if x.p_failure is not None}
+    p = hold_back(p, risks, max_risk, f"learned: {learned_dir}")
+    doc = {
+        "predicted": [x.to_dict() for x in preds],
+        "max_risk": max_risk,
+        "learned": str(learned_dir),
+    }
+    text = f"Learned ({learned_dir}), max risk {max_risk:g}:\n" + predictions_table(lv, preds)
+    return p, (doc, text)
 
 
 #: The commands this module adds to the ``pushsafe`` group.

@@ -15,8 +15,7 @@ out in :mod:`.model` and ``docs/learning.md``.
 
 from __future__ import annotations
 
-from .flights import Flight, FlightLogs, HoverOptions, Window, WindowSettings, read_flights
-from .flights import read_windows
+from .flights import Flight, FlightLogs, Window, WindowSettings, read_flights, read_windows
 from .headroom import Headroom, measure_headroom
 from .model import CasePrediction, LearnedVehicle, Quantity, WindowFit, learn
 from .prior import PARAMETERS, Prior, PriorTerm, default_prior, load_prior
@@ -27,7 +26,6 @@ __all__ = [
     "Flight",
     "FlightLogs",
     "Headroom",
-    "HoverOptions",
     "LearnedVehicle",
     "Prior",
     "PriorTerm",

@@ -21,7 +21,7 @@ with a wrench file, or the simulator's CSV / MCAP / bag exports with a
 quasi-static contact windows that ``pushsafe validate`` finds (same
 thresholds, :class:`~pushsafe.logs.validate.WindowOptions`) and hover
 windows (no contact, level, commands steady), each with the median logged
-command of every rotor.
+command of every rotor (:func:`pushsafe.logs.windows.find_flight_windows`).
 """
 
 from __future__ import annotations
@@ -32,27 +32,24 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .._util import json_ready, true_runs
-from ..errors import InputFileError, PushsafeError
+from .._util import json_ready
+from ..errors import InputFileError
+from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
+from ..logs.sources import open_source
+from ..logs.windows import find_flight_windows
+from ..logs.wrench import read_wrench
 from ..outcomes import EpisodeOutcome, Outcome
 from ..planning import Case
 from ..platform import Platform
-from ..logs.series import Attitude, Motors
-from ..logs.validate import SensorMapping, WindowOptions, contact_windows, find_offset
 
 __all__ = [
     "Flight",
     "FlightLogs",
-    "HoverOptions",
     "Window",
     "WindowSettings",
     "read_flights",
     "read_windows",
 ]
-
-WINDOW_KINDS = ("contact", "hover")
 
 
 @dataclass(frozen=True)
@@ -140,8 +137,6 @@ class Window:
         Mean measured normal force, N (None without a wrench).
     u : tuple of float
         Median logged command of each rotor (platform order), normalised 0..1.
-    u_spread : tuple of float
-        Interquartile range of each rotor's command over the span.
     samples : int
         Motor samples in the span.
     """
@@ -152,7 +147,6 @@ class Window:
     phi0_deg: float
     force_n: float | None
     u: tuple[float, ...]
-    u_spread: tuple[float, ...]
     samples: int
 
     def to_dict(self) -> dict[str, Any]:
@@ -213,11 +207,14 @@ class Flight:
         if self.outcome is Outcome.SUCCESS:
             return False
         text = self.reason.lower()
-        if "saturat" in text:
+        sat = EpisodeOutcome.ROTOR_SATURATION
+        if "saturat" in text or sat.message.lower() in text:
             return True
-        others = [o.value for o in EpisodeOutcome if o not in (EpisodeOutcome.SUCCESS,)]
-        if any(o in text for o in others if o != EpisodeOutcome.ROTOR_SATURATION.value):
-            return False
+        for o in EpisodeOutcome:
+            if o not in (EpisodeOutcome.SUCCESS, sat) and (
+                o.value in text or o.message.lower() in text
+            ):
+                return False
         return None
 
     def to_dict(self) -> dict[str, Any]:
@@ -230,9 +227,7 @@ class Flight:
                 "reason": self.reason,
                 "label": self.label,
                 "logs": None if self.logs is None else self.logs.to_dict(),
-                "windows": None
-                if self.windows is None
-                else [w.to_dict() for w in self.windows],
+                "windows": None if self.windows is None else [w.to_dict() for w in self.windows],
                 "notes": list(self.notes),
             }
         )
@@ -359,117 +354,28 @@ def _manifest_logs(rec: dict, base: Path, where: str) -> FlightLogs | None:
 
 # -- windows ----------------------------------------------------------------
 @dataclass(frozen=True)
-class HoverOptions:
-    """What makes a hover window: free flight, level, commands steady.
-
-    Attributes
-    ----------
-    max_roll_deg : float
-        ``|roll|`` below this, deg.
-    max_rate : float
-        Rate of every rotor's smoothed command below this, 1/s (normalised
-        command per second): a vehicle that accelerates changes its commands.
-    min_duration_s : float
-        Shortest window, s (the simulator hovers about a second before a push).
-    smooth_s : float
-        Moving-average span, s.
-    """
-
-    max_roll_deg: float = 1.0
-    max_rate: float = 0.04
-    min_duration_s: float = 0.4
-    smooth_s: float = 0.2
-
-    def __post_init__(self) -> None:
-        for name in ("max_roll_deg", "max_rate", "min_duration_s", "smooth_s"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise PushsafeError(f"{name} = {v!r}: must be > 0", param=name)
-
-
-@dataclass(frozen=True)
 class WindowSettings:
-    """How windows are read from a flight's logs.
+    """How windows are read from a flight's logs (see :func:`.read_windows`).
 
     Attributes
     ----------
     contact : WindowOptions
         The quasi-static contact windows (``pushsafe validate``'s thresholds).
-    hover : HoverOptions
+    hover : HoverWindowOptions
         The hover windows.
     mapping : SensorMapping
         Sensor frame to surface frame.
     offset : float or str
-        Seconds added to the attitude clock to reach the wrench's, or ``"auto"``.
+        Seconds added to the attitude clock to reach the wrench's, ``"auto"`` or ``"onset"``.
     motor_order : tuple of int or None
         Log channel of each platform rotor (None: the same order).
     """
 
     contact: WindowOptions = field(default_factory=WindowOptions)
-    hover: HoverOptions = field(default_factory=HoverOptions)
+    hover: HoverWindowOptions = field(default_factory=HoverWindowOptions)
     mapping: SensorMapping = field(default_factory=SensorMapping)
     offset: float | str = "auto"
     motor_order: tuple[int, ...] | None = None
-
-
-def _median_u(mot: Motors, order: list[int], a: float, b: float):
-    sel = (mot.t >= a) & (mot.t <= b)
-    u = mot.u[sel][:, order]
-    q1, q2, q3 = np.nanpercentile(u, [25, 50, 75], axis=0)
-    return tuple(float(x) for x in q2), tuple(float(x) for x in q3 - q1), int(u.shape[0])
-
-
-def _smooth(t: np.ndarray, x: np.ndarray, span: float) -> tuple[np.ndarray, np.ndarray]:
-    """Moving average on a uniform grid and its rate (per second), NaN at the ends."""
-    dts = np.diff(t)
-    dt = float(np.median(dts[dts > 0])) if np.any(dts > 0) else 1e-3
-    n = int(math.floor((t[-1] - t[0]) / dt)) + 1
-    tg = t[0] + dt * np.arange(n)
-    xg = np.column_stack([np.interp(tg, t, x[:, j]) for j in range(x.shape[1])])
-    h = max(1, int(round(span / dt / 2)))
-    c = np.vstack([np.zeros((1, x.shape[1])), np.cumsum(xg, axis=0)])
-    ma = np.full_like(xg, np.nan)
-    if n > 2 * h:
-        ma[h : n - h] = (c[2 * h + 1 :] - c[: n - 2 * h]) / (2 * h + 1)
-    rate = np.full_like(xg, np.nan)
-    if n > 4 * h:
-        rate[2 * h : n - 2 * h] = (ma[3 * h : n - h] - ma[h : n - 3 * h]) / (2 * h * dt)
-    return tg, rate
-
-
-def _hover_windows(
-    att: Attitude,
-    mot: Motors,
-    order: list[int],
-    opts: HoverOptions,
-    contact_t: np.ndarray | None,
-    contact_f: np.ndarray | None,
-    min_force: float,
-) -> list[Window]:
-    if mot.t.size < 4:
-        return []
-    tg, rate = _smooth(mot.t, mot.u[:, order], opts.smooth_s)
-    roll = np.degrees(np.interp(tg, att.t, np.unwrap(att.roll)))
-    inside = (tg >= att.t[0]) & (tg <= att.t[-1])
-    with np.errstate(invalid="ignore"):
-        ok = inside & (np.abs(roll) < opts.max_roll_deg)
-        ok &= np.all(np.abs(rate) < opts.max_rate, axis=1)
-    if contact_t is not None and contact_t.size:
-        # contact, or no wrench record to tell: not a hover
-        f = np.interp(tg, contact_t, contact_f)
-        covered = (tg >= contact_t[0]) & (tg <= contact_t[-1])
-        ok &= covered & (np.abs(f) < min_force)
-    out = []
-    for k, stop in zip(*true_runs(ok), strict=True):
-        a, b = float(tg[k]), float(tg[stop - 1])
-        if b - a < opts.min_duration_s:
-            continue
-        u, spread, n = _median_u(mot, order, a, b)
-        if n < 3:
-            continue
-        sel = (tg >= a) & (tg <= b)
-        out.append(Window("hover", a, b, float(abs(np.mean(roll[sel]))), None, u, spread, n))
-    return out
 
 
 def read_windows(
@@ -477,76 +383,63 @@ def read_windows(
 ) -> Flight:
     """``flight`` with its :attr:`Flight.windows` read from its logs (and notes on what was not).
 
-    A flight without logs, or whose logs have no motor commands, gets no
-    windows and a note; a flight whose windows were already read is returned
-    as it is.
+    The windows are those of :func:`pushsafe.logs.windows.find_flight_windows`.
+    A flight without logs, without a wrench record or without motor commands,
+    or whose logs hold no window, gets no windows and a note saying why; a
+    flight whose windows were already read is returned as it is.
 
     Raises
     ------
     InputFileError
-        A log that cannot be read (naming the file).
+        A log that cannot be read at all (naming the file).
     """
     if flight.windows is not None:
         return flight
     s = settings or WindowSettings()
     logs = flight.logs
-    if logs is None or logs.attitude is None:
-        why = "no logs: its outcome alone is used" if logs is None else "no attitude log"
+    if logs is None or logs.attitude is None or logs.wrench is None:
+        why = (
+            "no logs: its outcome alone is used"
+            if logs is None
+            else "no attitude log: its outcome alone is used"
+            if logs.attitude is None
+            else "no wrench record (the windows are found on it): its outcome alone is used"
+        )
         return replace(flight, windows=(), notes=flight.notes + (why,))
-    from ..logs.sources import open_source
-    from ..logs.validate import parse_motor_order
-    from ..logs.wrench import read_wrench
-
     src = open_source(logs.attitude, motors=logs.motors)
-    n = platform.n_rotors
-    att = src.attitude()
-    mot = src.motors(n)
-    if mot is None:
-        return replace(
-            flight,
-            windows=(),
-            notes=flight.notes + ("no motor commands in its logs: they cannot tell the ceiling",),
+    if src.motors(platform.n_rotors) is None:
+        why = "no motor commands in its logs (they are what tells the ceiling): outcome only"
+        return replace(flight, windows=(), notes=flight.notes + (why,))
+    wrench = read_wrench(logs.wrench)
+    try:
+        fw = find_flight_windows(
+            wrench,
+            src,
+            platform,
+            mapping=s.mapping,
+            window_options=s.contact,
+            hover_options=s.hover,
+            offset=s.offset,
+            motor_order=s.motor_order,
         )
-    order = list(parse_motor_order(s.motor_order, n) or range(n))
-    if max(order) >= mot.u.shape[1]:
-        raise InputFileError(
-            f"{mot.source}: {mot.u.shape[1]} motor channel(s), the platform has {n} rotors"
+    except InputFileError as exc:
+        return replace(flight, windows=(), notes=flight.notes + (f"no window used: {exc}",))
+    windows = [
+        Window(
+            "contact",
+            w.t_start,
+            w.t_end,
+            abs(w.roll_deg),
+            w.f_meas,
+            w.u_median,
+            w.n_motor_samples,
         )
-    notes: list[str] = []
-    windows: list[Window] = []
-    wt = wf = None
-    if logs.wrench is not None:
-        w = read_wrench(logs.wrench)
-        f_n = s.mapping.normal(w.force)
-        off, _how = find_offset(w, f_n, att, s.offset, utc_offset=src.utc_offset())
-        att, mot = att.shifted(off), mot.shifted(off)
-        wt, wf = w.t, f_n
-        roll_t = np.degrees(np.unwrap(att.roll))
-        for a, b in contact_windows(w.t, f_n, s.contact):
-            ms = (mot.t >= a) & (mot.t <= b)
-            if np.count_nonzero(ms) < 3:
-                notes.append(f"contact window {a:.2f}-{b:.2f} s: too few motor samples")
-                continue
-            rs = (att.t >= a) & (att.t <= b)
-            roll = roll_t[rs] if np.count_nonzero(rs) >= 2 else np.interp([a, b], att.t, roll_t)
-            u, spread, k = _median_u(mot, order, a, b)
-            sel = (w.t >= a) & (w.t <= b)
-            windows.append(
-                Window(
-                    "contact",
-                    a,
-                    b,
-                    float(abs(np.mean(roll))),
-                    float(np.mean(f_n[sel])),
-                    u,
-                    spread,
-                    k,
-                )
-            )
-        if not windows:
-            notes.append("no quasi-static contact window in its wrench record")
-    else:
-        notes.append("no wrench record: hover windows only (contact cannot be told)")
-    windows += _hover_windows(att, mot, order, s.hover, wt, wf, s.contact.min_force)
+        for w in fw.quasi_static
+    ]
+    windows += [
+        Window("hover", w.t_start, w.t_end, abs(w.roll_deg), None, w.u_median, w.n_motor_samples)
+        for w in fw.hover
+    ]
     windows.sort(key=lambda w: w.t_start)
-    return replace(flight, windows=tuple(windows), notes=flight.notes + tuple(notes))
+    notes = () if fw.quasi_static else ("no quasi-static contact window: hover windows only",)
+    return replace(flight, windows=tuple(windows), notes=flight.notes + notes)

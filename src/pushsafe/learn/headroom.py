@@ -2,22 +2,29 @@
 
 A push whose static demand is below the ceiling can still fail: the attitude
 loop needs room above the quasi-static command for its transients (the
-impact, the roll ramp). The simulator measures that room for a platform and
-its controller, per case: the nominal push is flown with the rotor ceiling
-lowered until it saturates, by bisection on the largest rotor's static share
-``s = max_i t_i / T_max`` (the thrusts of the statics, consistent model),
-between a share of 0.8 that holds and 1.0 that does not. The headroom is
-``h = 1 - s*``, with ``s*`` the middle of the last bracket: a push holds when
-its static share stays below ``1 - h``. The ceiling is the only thing
-changed (the controller never reads it), so this is the vehicle whose real
-ceiling is lower than believed; the thrust curve does not enter (the
-simulator's rotors make the thrust asked of them, clipped at the ceiling).
+impact, the roll ramp), and not the same room on every rotor. The simulator
+measures that room for a platform and its controller, per case and rotor,
+from the nominal push: rotor ``i``'s room ``o_i`` is the largest excess of
+its commanded thrust over its quasi-static value (the median over the hold
+window) that lasts the judge's ``saturation_sustain`` (0.25 s) after the
+switch to attitude control, in shares of the platform's ``T_max``. The push
+is flown with the ceiling raised to twice the largest static thrust, so that
+nothing saturates (the controller never reads the ceiling: its commands are
+the ones a vehicle with any ceiling is asked for, until one saturates).
+
+A push then saturates when some rotor's static share plus its room reaches
+full thrust: ``max_i (t_i / T_max + o_i T_max0 / T_max) >= 1``. Checked on the
+paper's platform against flying the push with the ceiling lowered until it
+saturates (bisection to 0.4 % of ``T_max``), with CoM offsets of -15, 0 and
++15 mm: the two agree to 0.01 of ``T_max`` (docs/learning.md), hence
+:data:`HEADROOM_STD`. The thrust curve does not enter (the simulator's rotors
+make the thrust asked, clipped at the ceiling).
 
 Measured once per platform, controller, episode timing and judge (their
 hash is the cache key), for each case asked, and kept in a JSON file in the
 user's cache folder (``$PUSHSAFE_CACHE_DIR``, else ``$XDG_CACHE_HOME/pushsafe``,
-else ``~/.cache/pushsafe``). A case not measured takes the largest headroom
-measured (the cautious choice), and says so.
+else ``~/.cache/pushsafe``). A case not measured takes, per rotor, the largest
+room measured (the cautious choice), and says so.
 """
 
 from __future__ import annotations
@@ -43,27 +50,26 @@ __all__ = [
     "cache_dir",
     "headroom_key",
     "measure_headroom",
+    "transient_room",
 ]
 
-#: Standard deviation given to a measured headroom, share of ``T_max``. It stands for what the
-#: measurement did not vary: the CoM offset and the initial perturbation change the transient by
-#: about a percent of the ceiling; the bisection's own resolution (0.2 %) is smaller.
+#: Standard deviation of a measured room, share of ``T_max``: the per-rotor room of the nominal
+#: push predicts where the ceiling-lowered push saturates to within 0.01 of ``T_max`` at CoM
+#: offsets of -15 to +15 mm (docs/learning.md).
 HEADROOM_STD = 0.01
-
-#: Bracket of the bisection, largest rotor's static share of the ceiling.
-SHARE_BRACKET = (0.8, 1.0)
 
 
 @dataclass(frozen=True)
 class Headroom:
-    """Control headroom per case, share of ``T_max``.
+    """Control headroom per case and rotor, shares of the belief's ``T_max``.
 
     Attributes
     ----------
-    cases : tuple of (float, float, float)
-        ``(beta_deg, phi_deg, h)`` for each case measured (magnitudes).
-    default : float
-        ``h`` of a case not measured.
+    cases : tuple of (float, float, tuple of float)
+        ``(beta_deg, phi_deg, room)`` for each case measured (magnitudes), ``room``
+        one value per rotor.
+    default : float or tuple of float
+        The room of a case not measured (one value, or one per rotor).
     std : float
         Its standard deviation (share of ``T_max``).
     method : str
@@ -71,50 +77,58 @@ class Headroom:
     key : str
         The cache key (platform + controller hash); empty for a given value.
     notes : tuple of str
-        Cases whose headroom could not be measured, and why.
+        Cases whose room could not be measured, and why.
     """
 
-    cases: tuple[tuple[float, float, float], ...] = ()
-    default: float = 0.05
+    cases: tuple[tuple[float, float, tuple[float, ...]], ...] = ()
+    default: float | tuple[float, ...] = 0.05
     std: float = HEADROOM_STD
     method: str = ""
     key: str = ""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
-        for name, v in (("headroom", self.default), ("headroom_std", self.std)):
+        vals = [self.default] if isinstance(self.default, (int, float)) else list(self.default)
+        for v in vals:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 <= v < 0.5):
-                raise PushsafeError(f"{name} = {v!r}: must be in [0, 0.5)", param=name)
+                raise PushsafeError(f"headroom = {v!r}: must be in [0, 0.5)", param="headroom")
+        s = self.std
+        if not (isinstance(s, (int, float)) and math.isfinite(s) and 0 <= s < 0.5):
+            raise PushsafeError(f"headroom_std = {s!r}: must be in [0, 0.5)", param="headroom")
 
     @classmethod
     def given(cls, h: float, std: float = HEADROOM_STD) -> Headroom:
-        """One headroom for every case, as given (not measured)."""
-        return cls((), float(h), float(std), f"given: h = {h:g} for every case")
+        """One room ``h`` (share of ``T_max``) for every case and rotor, as given."""
+        return cls((), float(h), float(std), f"given: h = {h:g} of T_max for every case and rotor")
 
-    def at(self, beta_deg: float, phi_deg: float) -> tuple[float, bool]:
-        """``(h, measured)`` for the case ``(|beta|, |phi|)``."""
+    def at(self, beta_deg: float, phi_deg: float, n_rotors: int) -> tuple[np.ndarray, bool]:
+        """``(room per rotor, measured)`` at the case ``(|beta|, |phi|)``."""
         b, f = abs(beta_deg), abs(phi_deg)
-        for cb, cf, h in self.cases:
+        for cb, cf, room in self.cases:
             if abs(cb - b) < 1e-9 and abs(cf - f) < 1e-9:
-                return h, True
-        return self.default, False
+                return np.asarray(room, float), True
+        return np.broadcast_to(np.asarray(self.default, float), (n_rotors,)).copy(), False
 
     def describe(self) -> str:
         """One line for the output."""
         if not self.cases:
-            return f"control headroom h = {self.default:.3f} +- {self.std:.3f} ({self.method})"
-        hs = [h for *_, h in self.cases]
+            return f"control headroom {self.method} (+- {self.std:.3f})"
+        hs = [max(room) for *_, room in self.cases]
         return (
-            f"control headroom h = {min(hs):.3f} .. {max(hs):.3f} over {len(hs)} measured "
-            f"case(s) (+- {self.std:.3f}; {self.default:.3f} where not measured): {self.method}"
+            f"control headroom: largest rotor room {min(hs):.3f} .. {max(hs):.3f} of T_max over "
+            f"{len(hs)} measured case(s) (+- {self.std:.3f}); {self.method}"
         )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (reads back with :meth:`from_dict`)."""
         return json_ready(
             {
-                "cases": [{"beta_deg": b, "phi_deg": f, "h": h} for b, f, h in self.cases],
-                "default": self.default,
+                "cases": [
+                    {"beta_deg": b, "phi_deg": f, "room": list(room)} for b, f, room in self.cases
+                ],
+                "default": self.default
+                if isinstance(self.default, (int, float))
+                else list(self.default),
                 "std": self.std,
                 "method": self.method,
                 "key": self.key,
@@ -125,10 +139,15 @@ class Headroom:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Headroom:
         """The inverse of :meth:`to_dict`."""
-        cases = tuple((float(c["beta_deg"]), float(c["phi_deg"]), float(c["h"])) for c in d["cases"])
+        cases = tuple(
+            (float(c["beta_deg"]), float(c["phi_deg"]), tuple(float(v) for v in c["room"]))
+            for c in d["cases"]
+        )
+        default = d["default"]
+        default = float(default) if isinstance(default, (int, float)) else tuple(default)
         return cls(
             cases,
-            float(d["default"]),
+            default,
             float(d["std"]),
             str(d.get("method", "")),
             str(d.get("key", "")),
@@ -160,57 +179,87 @@ def headroom_key(platform: Platform) -> str:
             repr(judge.LIMITS),
             f"{episode.RAMP_RATE}:{episode.MIN_RAMP}:{episode.SETTLE_TIME}:{episode.CONTROL_DT}",
             __version__,
+            "room-v1",
         ]
     )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _static_max(platform: Platform, beta_deg: float, phi_deg: float) -> float | None:
+def transient_room(
+    time: np.ndarray,
+    command: np.ndarray,
+    *,
+    t_switch: float,
+    hold_window: float,
+    sustain: float,
+) -> np.ndarray:
+    """Each rotor's largest sustained excess of its command over the hold window's median.
+
+    Parameters
+    ----------
+    time : ndarray, shape ``(k,)``
+        s, uniform steps.
+    command : ndarray, shape ``(k, n)``
+        Commanded thrusts before saturation, N.
+    t_switch
+        Start of attitude control, s (before it the judge counts no saturation).
+    hold_window
+        The last seconds whose median is the quasi-static command.
+    sustain
+        How long an excess must last, s (the judge's ``saturation_sustain``).
+
+    Returns
+    -------
+    ndarray, shape ``(n,)``
+        N, at least 0.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 5, 0.01)
+    >>> u = np.where((t > 2) & (t < 2.5), 7.0, 5.0)[:, None]
+    >>> [round(float(x), 6) for x in transient_room(t, u, t_switch=1, hold_window=1, sustain=0.25)]
+    [2.0]
+    """
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    hold = time >= time[-1] - hold_window
+    med = np.median(command[hold], axis=0)
+    d = command[time >= t_switch] - med
+    dt = float(time[1] - time[0])
+    k = max(1, int(math.ceil(sustain / dt - 1e-9)))
+    if d.shape[0] < k:
+        return np.zeros(command.shape[1])
+    lasting = sliding_window_view(d, k, axis=0).min(axis=-1)
+    return np.maximum(lasting.max(axis=0), 0.0)
+
+
+def _measure(platform: Platform, beta: float, phi: float) -> dict[str, Any]:
+    from ..sim.episode import EpisodeConfig, run_episode
+    from ..sim.judge import LIMITS
     from ..statics import domain, equilibrium
 
-    b, f = math.radians(beta_deg), math.radians(phi_deg)
+    b, f = math.radians(beta), math.radians(phi)
     if not bool(domain(b, f)[3]):
-        return None
-    return float(np.max(equilibrium(platform, b, f, "consistent").thrust))
-
-
-def _bisect(platform: Platform, beta: float, phi: float, resolution: float) -> dict[str, Any]:
-    from ..sim.episode import run_episode
-
-    tm = _static_max(platform, beta, phi)
-    if tm is None:
-        return {"h": None, "episodes": 0, "note": "outside the model's domain"}
-
-    def holds(share: float) -> tuple[bool, str]:
-        p = replace(platform, t_max=tm / share)
-        ep = run_episode(p, beta, phi)
-        return ep.outcome.ok, ep.outcome.value
-
-    lo, hi = SHARE_BRACKET
-    ok_lo, why_lo = holds(lo)
-    n = 1
-    if not ok_lo:
+        return {"room": None, "note": "outside the model's domain"}
+    tm = float(np.max(equilibrium(platform, b, f, "consistent").thrust))
+    # the ceiling out of reach: the transient as asked, whatever the real ceiling
+    high = replace(platform, t_max=max(2.0 * tm, platform.t_max))
+    cfg = EpisodeConfig.for_case(phi)
+    ep = run_episode(high, beta, phi, cfg)
+    if ep.outcome.value not in ("success",):
         return {
-            "h": None,
-            "episodes": n,
-            "note": f"the push fails ({why_lo}) even at a static share of {lo:g}",
+            "room": None,
+            "note": f"the nominal push fails ({ep.outcome.value}) with the ceiling out of reach",
         }
-    ok_hi, _ = holds(hi)
-    n += 1
-    if ok_hi:
-        return {"h": 0.0, "episodes": n, "share_holds": hi, "share_fails": None, "note": ""}
-    while hi - lo > resolution:
-        mid = 0.5 * (lo + hi)
-        ok, _ = holds(mid)
-        n += 1
-        lo, hi = (mid, hi) if ok else (lo, mid)
-    return {
-        "h": 1.0 - 0.5 * (lo + hi),
-        "episodes": n,
-        "share_holds": lo,
-        "share_fails": hi,
-        "note": "",
-    }
+    s = ep.series
+    room = transient_room(
+        s.time,
+        s.command,
+        t_switch=cfg.t_switch,
+        hold_window=LIMITS.hold_window,
+        sustain=LIMITS.saturation_sustain,
+    )
+    return {"room": [float(v) / platform.t_max for v in room], "note": ""}
 
 
 def measure_headroom(
@@ -218,7 +267,6 @@ def measure_headroom(
     cases: Iterable[tuple[float, float]],
     *,
     cache: Path | str | None | bool = None,
-    resolution: float = 0.002,
     on_case: Callable[[float, float, bool], None] | None = None,
 ) -> Headroom:
     """The control headroom of ``platform`` and the default controller at each case, measured.
@@ -226,20 +274,18 @@ def measure_headroom(
     Parameters
     ----------
     platform
-        The vehicle as believed (the ceiling is lowered from it).
+        The vehicle as believed.
     cases
         ``(beta_deg, phi_deg)`` magnitudes.
     cache
         Folder of the cache file (None: :func:`cache_dir`; False: no cache).
-    resolution
-        Width of the last bisection bracket, share of ``T_max``.
     on_case
         Called ``(beta_deg, phi_deg, from_cache)`` per case (progress).
 
     Returns
     -------
     Headroom
-        Measured cases; ``default`` is the largest measured headroom.
+        Measured cases; ``default`` is the largest room measured, per rotor.
     """
     key = headroom_key(platform)
     path = None
@@ -253,7 +299,8 @@ def measure_headroom(
             except (OSError, ValueError):
                 stored = {}  # a damaged cache is measured again
     new = False
-    values, notes = [], []
+    values: list[tuple[float, float, tuple[float, ...]]] = []
+    notes = []
     seen = set()
     for beta, phi in cases:
         b, f = abs(float(beta)), abs(float(phi))
@@ -263,15 +310,15 @@ def measure_headroom(
         seen.add(name)
         hit = name in stored
         if not hit:
-            stored[name] = _bisect(platform, b, f, resolution)
+            stored[name] = _measure(platform, b, f)
             new = True
         if on_case is not None:
             on_case(b, f, hit)
         rec = stored[name]
-        if rec.get("h") is None:
+        if rec.get("room") is None:
             notes.append(f"({b:g}, {f:g}): not measured ({rec.get('note')})")
         else:
-            values.append((b, f, float(rec["h"])))
+            values.append((b, f, tuple(float(v) for v in rec["room"])))
     if new and path is not None:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -279,10 +326,16 @@ def measure_headroom(
             atomic_write(path, json.dumps(json_ready(doc), indent=2))
         except (OSError, PushsafeError):
             notes.append(f"cache {path} could not be written; measured again next time")
-    default = max((h for *_, h in values), default=0.05)
+    if values:
+        default: float | tuple[float, ...] = tuple(
+            float(v) for v in np.max(np.array([room for *_, room in values]), axis=0)
+        )
+    else:
+        default = 0.05
+        notes.append("no case measured: a room of 0.05 of T_max on every rotor is assumed")
     where = f"cached in {path}" if path is not None else "not cached"
     method = (
-        f"simulated, nominal push with the ceiling lowered until it saturates (bisection to "
-        f"{resolution:g} of T_max); {where}"
+        "simulated: each rotor's largest excess over its quasi-static command lasting 0.25 s "
+        f"in the nominal push; {where}"
     )
     return Headroom(tuple(values), default, HEADROOM_STD, method, key, tuple(notes))

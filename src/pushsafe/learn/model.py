@@ -2,50 +2,57 @@
 
 Forward model
 -------------
-For parameters ``theta = (s, k, c, sigma)`` (ceiling ``T_max = s T_max0`` of
-the platform file, thrust curve ``k``, CoM offset ``c`` along body ``y``
-towards the surface, noise ``sigma``), a window at surface angle ``beta``
-and measured roll ``phi`` predicts rotor ``i``'s command
+For a ceiling ``T_max = s T_max0`` (``T_max0`` the platform file's), a thrust
+curve ``k`` and a CoM offset ``c`` along body ``y`` towards the surface, a
+window of a flight at surface angle ``beta`` predicts rotor ``i``'s command
 
     u_i = g_k^-1(t_i(beta, phi; c) / T_max),   g_k(u) = (1 - k) u + k u^2,
 
-with ``t_i`` the statics' rotor thrusts (:func:`pushsafe.statics.equilibrium`,
-platform with ``com_offset = c``). A contact window uses the planned roll (the controller's reference, whose
-feed-forward sets the total thrust) when its measured roll is within
-:data:`ROLL_TOLERANCE_DEG` of it, else its measured roll;
-a hover window is the statics with no contact force: roll 0, the link
-locked at ``alpha0 = beta0 - phi0`` of the case, i.e. ``(alpha0, 0)``.
+with ``t_i`` the statics' rotor thrusts (:func:`pushsafe.statics.equilibrium`
+of the platform with ``com_offset = c``). A contact window is taken at the
+planned roll, the controller's reference whose feed-forward sets the total
+thrust, when its measured roll is within :data:`ROLL_TOLERANCE_DEG` of it
+(else at its measured roll); a hover window is the statics with no contact
+force: roll 0 with the link locked at ``alpha0 = beta0 - phi0``, i.e. the
+point ``(alpha0, 0)``.
 
 Likelihood
 ----------
-* each window and rotor: the logged median command ``~ N(u_i, sigma^2)``;
-* each outcome that speaks of saturation: with ``u_max`` the largest
-  predicted command at the case as planned and ``u_lim = g_k^-1(1 - h)``
-  (``h`` the control headroom, :mod:`.headroom`), a saturation adds
-  ``log Phi((u_max - u_lim) / sigma_f)`` and a success
-  ``log Phi(-(u_max - u_lim) / sigma_f)``, ``sigma_f^2 = sigma^2 +
-  (sigma_h / g_k'(u_lim))^2`` (a probit: the command reached the limit, or
-  stayed below it). A failure for another reason (tip slip, contact lost)
-  says nothing about the ceiling and adds nothing; a failure with no reason
-  is taken as a saturation (the paper's failure), and the output says so.
-  The contact windows of a failed flight are not used (they are not the
-  steady push the statics describe); its hover windows are.
+* Windows: in each window the logged median commands are off the model's by
+  ``e = a 1 + b delta + eps + m``: a window's common offset ``a ~ N(0,
+  window_thrust^2)``, its roll-torque offset ``b ~ N(0, window_torque^2)``
+  along ``delta`` (:func:`roll_direction`), each rotor's own ``eps ~ N(0,
+  command_noise^2)``, and ``m ~ N(0, model_error^2 I)`` shared by every window
+  (what more windows cannot average away). The Gaussian is exact and
+  evaluated per mode of an orthonormal rotor basis (each mode's ``W`` values
+  are equicorrelated).
+* Outcomes: a push saturates when a rotor's static share plus its headroom
+  ``o_i`` (:mod:`.headroom`) reaches full thrust. For the critical rotor
+  (least margin ``1 - t_i / T_max - o_i``) with command ``u`` and limit
+  ``u_lim = g_k^-1(1 - o)``, a saturation adds ``log Phi((u - u_lim) /
+  sigma_f)`` and a success ``log Phi(-(u - u_lim) / sigma_f)`` (a probit;
+  ``sigma_f`` is the noise of a logged command and the headroom's spread). A
+  failure for another reason (tip slip, contact lost) says nothing of the
+  ceiling and adds nothing; a failure with no reason is taken as a
+  saturation (the paper's failure), and the output says so. The contact
+  windows of a failed flight are not used (not the steady push the statics
+  describe); its hover windows are.
 
 Posterior
 ---------
-The parameters are mapped to an unconstrained space (logistic in each
-bounded range, in ``log sigma`` for the noise); the posterior mode is found
-with ``scipy.optimize.minimize`` (BFGS from the best of several prior draws) and its
-Laplace covariance with ``scipy.differentiate.hessian``. The posterior is
-then sampled by importance sampling from a defensive mixture (80 % a
-multivariate t with 4 degrees of freedom on the Laplace fit, 20 % the prior;
-``scipy.stats``), which corrects the Laplace fit where the posterior is
-skewed or cut by a bound and keeps the weights bounded where it is not
-(Hesterberg 1995). The effective sample size is reported; draws are added
-until it reaches 1000 (or 64 000 draws). The weighted draws are resampled
-to equal weights (the stored posterior). Four parameters and a likelihood
-at statics speed make this exact enough and fast (well under a second);
-MCMC (emcee) would add a dependency and a convergence question for no gain.
+The parameters (:data:`~.prior.PARAMETERS`) are mapped to an unconstrained
+space (logistic in each bounded range; of the logarithm for the scales). The
+mode is found with ``scipy.optimize.minimize`` (BFGS from the best of a few
+prior draws) and the Laplace covariance with ``scipy.differentiate.hessian``.
+The posterior is then sampled by importance sampling from a defensive mixture
+(80 % a multivariate t with 4 degrees of freedom, 20 % the prior;
+``scipy.stats``), whose t is refitted to the weighted draws (moment matching)
+while the effective sample size is below 1000; the defensive part keeps the
+weights bounded where the fit is poor (Hesterberg 1995). The weighted draws
+are resampled to 4000 equal-weight draws, the stored posterior. A handful of
+parameters and a likelihood at statics speed make this exact enough and fast
+(about a second); MCMC (emcee) would add a dependency and a convergence
+question for no gain.
 """
 
 from __future__ import annotations
@@ -78,6 +85,7 @@ __all__ = [
     "curve_command",
     "learn",
     "roll_direction",
+    "shortest_interval",
 ]
 
 #: A contact window whose measured roll is this close to the planned one (deg) is the planned
@@ -171,7 +179,7 @@ class _Space:
         return (math.log(lo), math.log(hi), True) if log else (lo, hi, False)
 
     def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Natural parameters ``(6, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
+        """Natural parameters ``(7, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
         z = np.atleast_2d(z)
         x = np.empty((len(PARAMETERS), z.shape[1]))
         logj = np.zeros(z.shape[1])
@@ -194,7 +202,7 @@ class _Space:
         return x, logj
 
     def to_z(self, x: np.ndarray) -> np.ndarray:
-        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(6, N)``."""
+        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(7, N)``."""
         rows = []
         for i, name in enumerate(PARAMETERS):
             if self.prior.term(name).fixed:
@@ -226,51 +234,75 @@ class _Likelihood:
     windows: _Design  # one point per used window
     u_meas: np.ndarray  # (W, n)
     cases: _Design  # one point per outcome term
-    h: np.ndarray  # (C,)
+    room: np.ndarray  # (C, n) the headroom, shares of t_max0
     sign: np.ndarray  # (C,) +1 saturation, -1 success
-    h_std: float
+    room_std: float
+
+    @property
+    def basis(self) -> np.ndarray:
+        """Orthonormal rotor-space basis: common mode, roll-torque mode, then the rest."""
+        n = self.delta.size
+        q, _ = np.linalg.qr(np.column_stack([np.ones(n), self.delta, np.eye(n)]))
+        return q[:, :n] * np.sign(q[0, 0])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        s, k, c, sig, ta, td = x
+        s, k, c, sig, ta, td, te = x
         out = np.zeros(s.shape)
         if self.u_meas.size:
             u = curve_command(
                 self.windows.at(c) / (s * self.t_max0)[:, None, None], k[:, None, None]
             )
-            r = self.u_meas[None] - u  # (N, W, n)
-            n = r.shape[2]
-            nrm = float(np.linalg.norm(self.delta))
-            a = r.sum(axis=2) / math.sqrt(n)  # along 1/sqrt(n)
-            b = r @ (self.delta / nrm)  # along the roll-torque direction
-            rest = np.maximum(np.sum(r * r, axis=2) - a * a - b * b, 0.0)
-            va = sig[:, None] ** 2 + n * ta[:, None] ** 2
-            vb = sig[:, None] ** 2 + nrm**2 * td[:, None] ** 2
-            w = r.shape[1]
-            out += -0.5 * np.sum(a * a / va + np.log(va) + b * b / vb + np.log(vb), axis=1)
-            out += -0.5 * np.sum(rest, axis=1) / sig**2 - w * (n - 2) * np.log(sig)
+            y = (self.u_meas[None] - u) @ self.basis  # (N, W, n): residual per mode
+            w, n = y.shape[1], y.shape[2]
+            v = np.repeat((sig**2)[:, None], n, axis=1)  # (N, n) per-window variance per mode
+            v[:, 0] += n * ta**2
+            v[:, 1] += float(self.delta @ self.delta) * td**2
+            g = (te**2)[:, None]  # the shared offset, every mode
+            s1 = y.sum(axis=1)
+            s2 = np.sum(y * y, axis=1)
+            big = v + w * g
+            # W equicorrelated Gaussians per mode: variance v + g, covariance g
+            out += -0.5 * np.sum(
+                (w - 1) * np.log(v) + np.log(big) + (s2 - g / big * s1 * s1) / v, axis=1
+            )
             out -= 0.5 * w * n * math.log(2 * np.pi)
-        if self.h.size:
-            umax, ulim, sf, _ = _limit_terms(
-                self.cases, self.t_max0, self.delta, x, self.h, self.h_std
+        if self.sign.size:
+            umax, ulim, sf, *_ = _limit_terms(
+                self.cases, self.t_max0, self.delta, x, self.room, self.room_std
             )
             out += np.sum(special.log_ndtr(self.sign[None] * (umax - ulim) / sf), axis=1)
         return out
 
 
 def _limit_terms(
-    design: _Design, t_max0: float, delta: np.ndarray, x: np.ndarray, h: np.ndarray, h_std: float
+    design: _Design,
+    t_max0: float,
+    delta: np.ndarray,
+    x: np.ndarray,
+    room: np.ndarray,
+    room_std: float,
 ):
-    """At the cases of ``design``: the largest command ``u_max``, the limit ``u_lim``, the
-    probit's ``sigma_f`` and the predictive sd of a logged largest command, each ``(N, C)``."""
-    s, k, c, sig, ta, td = x
-    thr = design.at(c)
-    imax = np.argmax(thr, axis=2)
-    share = np.take_along_axis(thr, imax[..., None], axis=2)[..., 0] / (s * t_max0)[:, None]
-    umax = curve_command(share, k[:, None])
-    ulim = curve_command((1.0 - h)[None, :], k[:, None])
-    sd = np.sqrt(sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[imax]) ** 2)
-    sf = np.sqrt(sd**2 + (h_std / _curve_slope(ulim, k[:, None])) ** 2)
-    return umax, ulim, sf, sd
+    """At the cases of ``design``, for the critical rotor (the least margin ``1 - r_i - o_i``):
+    its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the probit's ``sigma_f``,
+    the predictive sd of its logged command and the rotor's index, each ``(N, C)``.
+
+    ``room`` is ``(C, n)``, shares of ``t_max0``; shares of the sample's ceiling are
+    ``room / s``.
+    """
+    s, k, c, sig, ta, td, te = x
+    r = design.at(c) / (s * t_max0)[:, None, None]  # (N, C, n) static shares
+    o = room[None] / s[:, None, None]
+    j = np.argmin(1.0 - r - o, axis=2)
+    rj = np.take_along_axis(r, j[..., None], axis=2)[..., 0]
+    oj = np.take_along_axis(o, j[..., None], axis=2)[..., 0]
+    kk = k[:, None]
+    u = curve_command(rj, kk)
+    ulim = curve_command(np.maximum(1.0 - oj, 0.0), kk)
+    sd = np.sqrt(
+        sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[j]) ** 2 + te[:, None] ** 2
+    )
+    sf = np.sqrt(sd**2 + (room_std / s[:, None] / _curve_slope(ulim, kk)) ** 2)
+    return u, ulim, sf, sd, j, oj
 
 
 # -- results ------------------------------------------------------------------------
@@ -282,7 +314,8 @@ class Quantity:
     ----------
     name, unit : str
     mean, std, low, high : float
-        Posterior mean, standard deviation and central 95 % interval.
+        Posterior mean, standard deviation and 95 % interval (the shortest holding
+        95 % of the draws, :func:`shortest_interval`).
     prior_mean, prior_low, prior_high : float
         The prior's.
     told : str
@@ -359,18 +392,19 @@ class CasePrediction:
     beta_deg, phi_deg : float
         The case (magnitudes), deg.
     rotor : int or None
-        The rotor with the largest command (1-based, at the posterior mean).
+        The critical rotor (1-based): least margin ``1 - t_i / T_max - o_i`` in most draws.
     command, command_low, command_high : float or None
-        The largest rotor's median command as a window would log it: mean and
-        95 % predictive interval (posterior and noise).
+        Its median command as a window would log it: mean and 95 % predictive
+        interval (posterior and noise).
     command_limit : float or None
-        ``g_k^-1(1 - h)`` at the posterior mean: the command above which the push saturates.
+        ``g_k^-1(1 - o)`` (posterior mean): the command above which the push saturates.
     share : float or None
         Largest static thrust over the ceiling (posterior mean).
     headroom : float or None
-        ``h`` used; ``headroom_measured`` whether it was measured at this case.
+        ``o``, the critical rotor's room, share of the learned ceiling;
+        ``headroom_measured`` whether it was measured at this case.
     p_failure : float or None
-        ``P(largest command > limit)`` under the posterior (probit with ``sigma_f``).
+        ``P(command > limit)`` under the posterior (probit with ``sigma_f``).
     note : str
         Why a value is missing.
     """
@@ -395,10 +429,25 @@ class CasePrediction:
 
 _UNITS = {"max_per_rotor": "N", "thrust_scale": "ratio", "thrust_curve": "1"}
 _UNITS |= {"com_offset_y": "m", "command_noise": "1", "window_thrust": "1", "window_torque": "1"}
+_UNITS |= {"model_error": "1"}
 
 
-def _wquant(x: np.ndarray, q: Sequence[float]) -> np.ndarray:
-    return np.quantile(x, q)
+def shortest_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """The shortest interval holding ``level`` of the draws ``x`` (highest density, unimodal).
+
+    For a quantity piled against a bound (a curve factor near 0) it reaches the
+    bound, where a central interval never does.
+
+    >>> shortest_interval(np.arange(100.0), 0.9)
+    (0.0, 89.0)
+    """
+    v = np.sort(np.asarray(x, float))
+    m = int(math.ceil(level * v.size)) - 1
+    if v.size == 0 or m <= 0:
+        return (float(v[0]), float(v[-1])) if v.size else (math.nan, math.nan)
+    widths = v[m:] - v[: v.size - m]
+    i = int(np.argmin(widths))
+    return float(v[i]), float(v[i + m])
 
 
 @dataclass(frozen=True, eq=False)
@@ -417,7 +466,7 @@ class LearnedVehicle:
         The statics' per-rotor model.
     flights : tuple of Flight
         The flights, with their windows.
-    draws : ndarray, shape ``(6, M)``
+    draws : ndarray, shape ``(7, M)``
         Equal-weight posterior draws, rows in :data:`~.prior.PARAMETERS` order.
     ess : float
         Effective sample size of the importance sampler (before resampling).
@@ -456,7 +505,7 @@ class LearnedVehicle:
             term = self.prior.term(pname)
             scale = self.platform.t_max if name == "max_per_rotor" else 1.0
             plo, phi_ = term.interval(0.95)
-            lo, hi = _wquant(x, (0.025, 0.975))
+            lo, hi = shortest_interval(x)
             if term.fixed:
                 told = "fixed"
             else:
@@ -495,60 +544,82 @@ class LearnedVehicle:
     def predict(
         self, cases: Iterable[Case | tuple[float, float]], *, seed: int | None = None
     ) -> tuple[CasePrediction, ...]:
-        """The largest rotor command (95 % predictive interval) and P(failure) at each case.
+        """The critical rotor's command (95 % predictive interval) and P(failure) at each case.
 
-        ``P(failure) = P(largest command > g_k^-1(1 - h))`` under the posterior,
-        ``h`` the case's headroom; see the module docstring.
+        The critical rotor is the one with the least margin ``1 - t_i / T_max - o_i``
+        (``o_i`` its headroom); ``P(failure) = P(its command > g_k^-1(1 - o_i))``
+        under the posterior (see the module docstring).
         """
         rows: list[tuple[float, float]] = []
         for c in cases:
             b, f = (c.beta_deg, c.phi_deg) if isinstance(c, Case) else c
             rows.append((abs(float(b)), abs(float(f))))
         ok = [bool(domain(math.radians(b), math.radians(f))[3]) for b, f in rows]
-        pts = [(math.radians(b), math.radians(f)) for (b, f), v in zip(rows, ok, strict=True) if v]
-        design = _design(self.platform, pts, self._c_grid(), self.model)
-        hs = np.array([self.headroom.at(b, f)[0] for (b, f), v in zip(rows, ok, strict=True) if v])
-        x = self.draws
-        rng = np.random.default_rng(self.seed if seed is None else seed)
+        keep = [r for r, v in zip(rows, ok, strict=True) if v]
+        pts = [(math.radians(b), math.radians(f)) for b, f in keep]
+        n = self.platform.n_rotors
+        rooms = [self.headroom.at(b, f, n) for b, f in keep]
         out = []
-        if pts:
-            umax, ulim, sf, sd = _limit_terms(
-                design, self.platform.t_max, roll_direction(self.platform), x, hs,
+        if keep:
+            design = _design(self.platform, pts, self._c_grid(), self.model)
+            x = self.draws
+            rng = np.random.default_rng(self.seed if seed is None else seed)
+            room = np.array([r for r, _ in rooms]).reshape(-1, n)
+            u, ulim, sf, sd, j, oj = _limit_terms(
+                design,
+                self.platform.t_max,
+                roll_direction(self.platform),
+                x,
+                room,
                 self.headroom.std,
             )
-            pf = np.mean(special.ndtr((umax - ulim) / sf), axis=0)
-            noisy = umax + rng.standard_normal(umax.shape) * sd
+            pf = np.mean(special.ndtr((u - ulim) / sf), axis=0)
+            noisy = u + rng.standard_normal(u.shape) * sd
             lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
-            mean_x = np.array([[v] for v in self.mean().values()])
-            t_mean = design.at(mean_x[2])[0]
-            rotor = np.argmax(t_mean, axis=1) + 1
-            share = np.mean(np.max(design.at(x[2]), axis=2) / (x[0] * self.platform.t_max)[:, None], axis=0)
-        j = 0
+            share = np.mean(
+                np.max(design.at(x[2]), axis=2) / (x[0] * self.platform.t_max)[:, None], axis=0
+            )
+            rotor = [int(np.bincount(j[:, i]).argmax()) + 1 for i in range(len(keep))]
+        i = 0
         for (b, f), v in zip(rows, ok, strict=True):
             if not v:
                 out.append(
-                    CasePrediction(b, f, None, None, None, None, None, None, None, False, None,
-                                   "outside the model's domain")
+                    CasePrediction(
+                        b,
+                        f,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        False,
+                        None,
+                        "outside the model's domain",
+                    )
                 )
                 continue
-            h, measured = self.headroom.at(b, f)
+            measured = rooms[i][1]
             out.append(
                 CasePrediction(
                     b,
                     f,
-                    int(rotor[j]),
-                    float(np.mean(umax[:, j])),
-                    float(lo[j]),
-                    float(hi[j]),
-                    float(np.mean(ulim[:, j])),
-                    float(share[j]),
-                    h,
+                    rotor[i],
+                    float(np.mean(u[:, i])),
+                    float(lo[i]),
+                    float(hi[i]),
+                    float(np.mean(ulim[:, i])),
+                    float(share[i]),
+                    float(np.mean(oj[:, i])),
                     measured,
-                    float(pf[j]),
-                    "" if measured else "headroom not measured at this case: the largest measured",
+                    float(pf[i]),
+                    ""
+                    if measured or not self.headroom.cases
+                    else "headroom not measured at this case: the largest measured",
                 )
             )
-            j += 1
+            i += 1
         return tuple(out)
 
     def window_fits(self) -> tuple[WindowFit, ...]:
@@ -562,8 +633,9 @@ class LearnedVehicle:
         pts = [_window_point(fl, w) for _, fl, w in items]
         design = _design(self.platform, pts, self._c_grid(), self.model)
         x = self.draws
-        u = curve_command(design.at(x[2]) / (x[0] * self.platform.t_max)[:, None, None],
-                          x[1][:, None, None])
+        u = curve_command(
+            design.at(x[2]) / (x[0] * self.platform.t_max)[:, None, None], x[1][:, None, None]
+        )
         mean = u.mean(axis=0)
         lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
         out = []
@@ -632,8 +704,11 @@ class LearnedVehicle:
         q = self.quantities()
         return json_ready(
             {
-                "platform": {"name": self.platform.name, "source": self.platform.source,
-                             "max_per_rotor": self.platform.t_max},
+                "platform": {
+                    "name": self.platform.name,
+                    "source": self.platform.source,
+                    "max_per_rotor": self.platform.t_max,
+                },
                 "method": self.method,
                 "model": self.model,
                 "prior": self.prior.to_dict(),
@@ -666,7 +741,11 @@ class LearnedVehicle:
         return learn_figure(self, path, predictions)
 
     def write(
-        self, out: str | Path, predictions: Sequence[CasePrediction] = (), *, base=None,
+        self,
+        out: str | Path,
+        predictions: Sequence[CasePrediction] = (),
+        *,
+        base=None,
         figure: bool = True,
     ) -> dict[str, Path]:
         """Write ``learned.toml``, ``learned-uncertainty.toml``, ``learn.json``,
@@ -688,9 +767,7 @@ def _truncnorm_of(name: str, v: np.ndarray, Distribution):
     lo, hi = (float(x) for x in np.quantile(v, (0.001, 0.999)))
     if sd <= 0 or hi <= lo:
         return Distribution(name, "fixed", (("value", mu),))
-    return Distribution(
-        name, "truncnorm", (("mean", mu), ("std", sd), ("low", lo), ("high", hi))
-    )
+    return Distribution(name, "truncnorm", (("mean", mu), ("std", sd), ("low", lo), ("high", hi)))
 
 
 def _window_point(fl: Flight, w: Window) -> tuple[float, float]:
@@ -747,8 +824,9 @@ def learn(
     """
     check_model(model)
     if not flights:
-        raise PushsafeError("flights: none given; learning needs at least one flown case",
-                            param="flights")
+        raise PushsafeError(
+            "flights: none given; learning needs at least one flown case", param="flights"
+        )
     if seed < 0:
         raise PushsafeError(f"seed = {seed}: must be >= 0", param="seed")
     prior = prior or default_prior(platform)
@@ -782,7 +860,7 @@ def learn(
         if fl.outcome is Outcome.FAILED and sat is None:
             notes.append(f"{fl.label}: failed with no reason given: taken as a saturation")
         cpts.append((fl.side * b, fl.side * f))
-        hs.append(hr.at(fl.beta_deg, fl.phi_deg)[0])
+        hs.append(hr.at(fl.beta_deg, fl.phi_deg, platform.n_rotors)[0])
         signs.append(1.0 if fl.outcome is Outcome.FAILED else -1.0)
     n = platform.n_rotors
     lik = _Likelihood(
@@ -791,7 +869,7 @@ def learn(
         _design(platform, wpts, c_grid, model),
         np.array(umeas, float).reshape(-1, n),
         _design(platform, cpts, c_grid, model),
-        np.array(hs, float),
+        np.array(hs, float).reshape(-1, n),
         np.array(signs, float),
         hr.std,
     )
@@ -808,9 +886,7 @@ def learn(
         "(scipy.optimize) and defensive importance sampling (scipy.stats), "
         f"ESS {ess:.0f}"
     )
-    lv = LearnedVehicle(
-        platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed
-    )
+    lv = LearnedVehicle(platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed)
     return replace(lv, notes=tuple(notes + _what_not_told(lv)))
 
 
@@ -854,6 +930,7 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
     mean_x = np.array([[space.prior.term(n).mean()] for n in PARAMETERS])
     starts = np.hstack([space.to_z(mean_x), starts])
     vals = logpost_z(starts)
+
     def grad(z):
         # central differences, every point in one vectorised evaluation
         h = 1e-5 * np.maximum(1.0, np.abs(z))
@@ -884,7 +961,9 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
         z = np.hstack([zp, zt])
         xz, logj = space.to_x(z)
         lprior_z = space.log_prior(xz) + logj
-        lq = np.logaddexp(math.log(DEFENSIVE) + lprior_z, math.log(1 - DEFENSIVE) + prop.logpdf(z.T))
+        lq = np.logaddexp(
+            math.log(DEFENSIVE) + lprior_z, math.log(1 - DEFENSIVE) + prop.logpdf(z.T)
+        )
         lw_new = logpost_z(z) - lq
         if _round == 0:
             zs, lw = z, lw_new

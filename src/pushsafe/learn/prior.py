@@ -32,6 +32,16 @@ Four quantities are learned (names as in the uncertainty file where it has them)
     exactly where the file says). Default ``loguniform(1e-4, 0.2)`` each: a
     scale prior over more than three decades, from a simulator's residuals
     (below 1e-3) to a fifth of full command.
+``model_error``
+    What more windows cannot average away: each rotor's command is off the
+    statics' by one offset shared by every window (a link or a mass not quite
+    what the file says, the approach's dynamics inside a hover window). Default
+    ``fixed(0.002)``: where every input is known, the simulator's commands sit
+    within 0.1-0.3 % of full command of the statics' (measured on the paper's
+    platform with the ceiling at 0.8-0.9 of its file's); a real vehicle is no
+    closer. It cannot be learned (it is confounded with the ceiling, the curve
+    and the CoM offset); it bounds how precise they can become. 0 is allowed
+    (independent windows).
 
 A prior file (``--prior FILE.toml``) replaces any of them; each table names
 one quantity and its distribution (``uniform``: low, high; ``truncnorm``:
@@ -79,9 +89,10 @@ PARAMETERS = (
     "command_noise",
     "window_thrust",
     "window_torque",
+    "model_error",
 )
 #: The scale parameters (of the noise model), fitted in log space.
-SCALES = ("command_noise", "window_thrust", "window_torque")
+SCALES = ("command_noise", "window_thrust", "window_torque", "model_error")
 
 #: quantity -> (unit, the allowed support, description)
 _LIMITS: dict[str, tuple[str, tuple[float, float], str]] = {
@@ -91,6 +102,7 @@ _LIMITS: dict[str, tuple[str, tuple[float, float], str]] = {
     "command_noise": ("1", (1e-6, 1.0), "std of one rotor's median command about the model"),
     "window_thrust": ("1", (1e-6, 1.0), "std of a window's common offset of every command"),
     "window_torque": ("1", (1e-6, 1.0), "std of a window's roll-torque offset of the commands"),
+    "model_error": ("1", (0.0, 1.0), "std of each rotor's offset shared by every window"),
 }
 
 _DIST_KEYS = {
@@ -252,35 +264,48 @@ def default_prior(platform: Platform) -> Prior:
     lo = round(1.02 * hover_bound(platform), 4)
     c0 = _com(platform)
     terms = (
-        PriorTerm(
-            "thrust_scale",
-            "truncnorm",
-            (("mean", 1.0), ("std", 0.15), ("low", lo), ("high", 1.5)),
-            "T_max from the hover throttle read as proportional; ESC/prop curves and battery "
-            "sag move the top end by tens of percent (as the uncertainty file); at least "
-            "2 % above the ceiling that just hovers",
-        ),
-        PriorTerm(
-            "thrust_curve",
-            "uniform",
-            (("low", 0.0), ("high", 1.0)),
-            "the whole range of PX4's THR_MDL_FAC, no preference",
-        ),
-        PriorTerm(
-            "com_offset_y",
-            "truncnorm",
-            (("mean", c0), ("std", 0.01), ("low", c0 - 0.04), ("high", c0 + 0.04)),
-            "battery strap and link mount move the CoM by millimetres; twice the uncertainty "
-            "file's 5 mm so that the logs decide",
-        ),
-    ) + tuple(
-        PriorTerm(
-            name,
-            "loguniform",
-            (("low", 1e-4), ("high", 0.2)),
-            "a scale prior from a simulator's residuals to a fifth of full command",
+        (
+            PriorTerm(
+                "thrust_scale",
+                "truncnorm",
+                (("mean", 1.0), ("std", 0.15), ("low", lo), ("high", 1.5)),
+                "T_max from the hover throttle read as proportional; ESC/prop curves and battery "
+                "sag move the top end by tens of percent (as the uncertainty file); at least "
+                "2 % above the ceiling that just hovers",
+            ),
+            PriorTerm(
+                "thrust_curve",
+                "uniform",
+                (("low", 0.0), ("high", 1.0)),
+                "the whole range of PX4's THR_MDL_FAC, no preference",
+            ),
+            PriorTerm(
+                "com_offset_y",
+                "truncnorm",
+                (("mean", c0), ("std", 0.01), ("low", c0 - 0.04), ("high", c0 + 0.04)),
+                "battery strap and link mount move the CoM by millimetres; twice the uncertainty "
+                "file's 5 mm so that the logs decide",
+            ),
         )
-        for name in SCALES
+        + tuple(
+            PriorTerm(
+                name,
+                "loguniform",
+                (("low", 1e-4), ("high", 0.2)),
+                "a scale prior from a simulator's residuals to a fifth of full command",
+            )
+            for name in SCALES
+            if name != "model_error"
+        )
+        + (
+            PriorTerm(
+                "model_error",
+                "fixed",
+                (("value", 0.002),),
+                "the simulator's commands sit within 0.1-0.3 % of full command of the statics' "
+                "where every input is known; cannot be learned, bounds the precision",
+            ),
+        )
     )
     return Prior(terms, "default")
 
@@ -322,7 +347,8 @@ def _term(name: str, table, platform: Platform, source: str) -> PriorTerm:
         if k not in params:
             continue
         v = params[k]
-        too_low = v <= lo_ok if name == "thrust_scale" or name in SCALES else v < lo_ok
+        open_low = name == "thrust_scale" or (name in SCALES and name != "model_error")
+        too_low = v <= lo_ok if open_low else v < lo_ok
         if too_low or v > hi_ok:
             why = (
                 f" (below {lo_ok:.4g} the rotors cannot carry the weight of {platform.name})"

@@ -41,6 +41,7 @@ __all__ = [
     "FILES",
     "learn_table",
     "platform_toml",
+    "predictions_table",
     "read_learned",
     "write_learned",
 ]
@@ -74,8 +75,13 @@ def platform_toml(p: Platform, header: str = "") -> str:
         lines.append(f"com_offset = {_g(p.com_offset)}   # m, along body y towards the surface")
     if p.lever_arm is None:
         for r in p.rotors:
-            lines += ["", "[[vehicle.rotors]]", f"px = {_g(r.px)}", f"py = {_g(r.py)}",
-                      f"km = {_g(r.km)}"]
+            lines += [
+                "",
+                "[[vehicle.rotors]]",
+                f"px = {_g(r.px)}",
+                f"py = {_g(r.py)}",
+                f"km = {_g(r.km)}",
+            ]
     else:
         lines.append(f"lever_arm = {_g(p.lever_arm)}")
     lines += ["", "[manipulator]", f"mass = {_g(p.m_e)}", f"b1 = {_g(p.b1)}", f"b2 = {_g(p.b2)}"]
@@ -133,36 +139,46 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
             )
     no_logs = [f for f in lv.flights if not f.windows]
     for f in no_logs:
-        lines.append(f"  ({f.beta_deg:g}, {f.phi_deg:g}) {f.outcome.value}: outcome only "
-                     f"({'; '.join(f.notes) or 'no windows'})")
-    if predictions:
-        lines += ["", "Predictions (largest rotor's command; P(failure) = P(command > limit)):"]
-        rows = [("beta", "phi", "rotor", "command [95 %]", "limit", "h", "P(failure)", "note")]
-        for p in predictions:
-            if p.p_failure is None:
-                rows.append((f"{p.beta_deg:g}", f"{p.phi_deg:g}", "-", "-", "-", "-", "-", p.note))
-                continue
-            rows.append(
-                (
-                    f"{p.beta_deg:g}",
-                    f"{p.phi_deg:g}",
-                    str(p.rotor),
-                    f"{p.command:.3f} [{p.command_low:.3f}, {p.command_high:.3f}]",
-                    f"{p.command_limit:.3f}",
-                    f"{p.headroom:.3f}" + ("" if p.headroom_measured else "*"),
-                    f"{p.p_failure:.3f}",
-                    p.note,
-                )
-            )
-        lines += ["  " + r for r in _columns(rows)]
         lines.append(
-            "  (a model's number, not a measurement: statics + the learned posterior + the "
-            "simulator's headroom; * headroom not measured at that case)"
+            f"  ({f.beta_deg:g}, {f.phi_deg:g}) {f.outcome.value}: outcome only "
+            f"({'; '.join(f.notes) or 'no windows'})"
         )
+    if predictions:
+        lines += ["", predictions_table(lv, predictions)]
     lines.append("")
     lines.append(f"update time {lv.seconds:.2f} s (statics speed; logs read before)")
     for n in lv.notes:
         lines.append(f"note: {n}")
+    return "\n".join(lines)
+
+
+def predictions_table(lv, predictions: Sequence) -> str:
+    """Each case's largest rotor command [95 %], its limit, ``h`` and P(failure), as text."""
+    lines = ["Predictions (largest rotor's command; P(failure) = P(command > limit)):"]
+    labels = lv.platform.rotor_labels()
+    rows = [("beta", "phi", "rotor", "command [95 %]", "limit", "h", "P(failure)", "note")]
+    for p in predictions:
+        if p.p_failure is None:
+            rows.append((f"{p.beta_deg:g}", f"{p.phi_deg:g}", "-", "-", "-", "-", "-", p.note))
+            continue
+        star = "" if p.headroom_measured or not lv.headroom.cases else "*"
+        rows.append(
+            (
+                f"{p.beta_deg:g}",
+                f"{p.phi_deg:g}",
+                labels[p.rotor - 1],
+                f"{p.command:.3f} [{p.command_low:.3f}, {p.command_high:.3f}]",
+                f"{p.command_limit:.3f}",
+                f"{p.headroom:.3f}{star}",
+                f"{p.p_failure:.3f}",
+                p.note,
+            )
+        )
+    lines += ["  " + r for r in _columns(rows)]
+    lines.append(
+        "  (a model's number, not a measurement: statics + the learned posterior + the "
+        "simulator's headroom" + ("; * not measured at that case)" if lv.headroom.cases else ")")
+    )
     return "\n".join(lines)
 
 
@@ -239,8 +255,9 @@ def read_learned(folder):
 
     folder = Path(folder)
     if not folder.is_dir():
-        raise InputFileError(f"learned {folder}: not a folder (pushsafe learn --out DIR)",
-                             param="learned")
+        raise InputFileError(
+            f"learned {folder}: not a folder (pushsafe learn --out DIR)", param="learned"
+        )
     paths = {k: folder / v for k, v in FILES.items()}
     for k in ("platform", "posterior", "json"):
         if not paths[k].is_file():
@@ -252,10 +269,12 @@ def read_learned(folder):
         doc = json.loads(paths["json"].read_text(encoding="utf-8"))
         t_max0 = float(doc["platform"]["max_per_rotor"])
         learned = load_platform(paths["platform"])
-        belief = replace(learned, t_max=t_max0, name=doc["platform"]["name"],
-                         source=doc["platform"]["source"])
+        belief = replace(
+            learned, t_max=t_max0, name=doc["platform"]["name"], source=doc["platform"]["source"]
+        )
         rows = [
-            r for r in paths["posterior"].read_text(encoding="utf-8").splitlines()
+            r
+            for r in paths["posterior"].read_text(encoding="utf-8").splitlines()
             if r.strip() and not r.startswith("#")
         ]
         if rows[0].split(",") != list(PARAMETERS):
@@ -265,11 +284,21 @@ def read_learned(folder):
         headroom = Headroom.from_dict(doc["headroom"])
         flights = tuple(_flight_from_dict(f) for f in doc["flights"])
     except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:
-        raise InputFileError(f"learned {folder}: damaged ({type(exc).__name__}: {exc})",
-                             param="learned") from None
+        raise InputFileError(
+            f"learned {folder}: damaged ({type(exc).__name__}: {exc})", param="learned"
+        ) from None
     return LearnedVehicle(
-        belief, prior, headroom, doc["model"], flights, draws, float(doc["ess"]),
-        doc["method"], float(doc["seconds"]), tuple(doc["notes"]), int(doc["seed"]),
+        belief,
+        prior,
+        headroom,
+        doc["model"],
+        flights,
+        draws,
+        float(doc["ess"]),
+        doc["method"],
+        float(doc["seconds"]),
+        tuple(doc["notes"]),
+        int(doc["seed"]),
     )
 
 
@@ -290,12 +319,23 @@ def _flight_from_dict(d: dict) -> Flight:
     if d.get("windows") is not None:
         windows = tuple(
             Window(
-                w["kind"], w["t_start"], w["t_end"], w["phi0_deg"], w["force_n"],
-                tuple(w["u"]), tuple(w["u_spread"]), int(w["samples"]),
+                w["kind"],
+                w["t_start"],
+                w["t_end"],
+                w["phi0_deg"],
+                w["force_n"],
+                tuple(w["u"]),
+                int(w["samples"]),
             )
             for w in d["windows"]
         )
     return Flight(
-        float(d["beta_deg"]), float(d["phi_deg"]), Outcome(d["outcome"]), d.get("reason", ""),
-        logs, d.get("label", ""), windows, tuple(d.get("notes", ())),
+        float(d["beta_deg"]),
+        float(d["phi_deg"]),
+        Outcome(d["outcome"]),
+        d.get("reason", ""),
+        logs,
+        d.get("label", ""),
+        windows,
+        tuple(d.get("notes", ())),
     )

@@ -1,0 +1,195 @@
+"""CLI command ``learn``: the vehicle from its own flights, and what it says of the cases left.
+
+A thin command: read the flights, measure (or read back) the control
+headroom, one call to :func:`pushsafe.learn.learn`, predict, print, write.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from ..errors import PushsafeError, require
+from ._options import (
+    cases_option,
+    echo_json,
+    format_option,
+    get_platform,
+    load_cases,
+    platform_option,
+    prepare_out_dir,
+)
+
+__all__ = ["COMMANDS", "learn"]
+
+
+def _headroom(text: str, platform, cases, show: bool):
+    """``--headroom auto`` (measured in the simulator, cached) or a number."""
+    from ..learn import Headroom, measure_headroom
+
+    if text.strip().lower() != "auto":
+        try:
+            h = float(text)
+        except ValueError:
+            raise PushsafeError(
+                f"headroom = {text!r}: 'auto' or a share of T_max in [0, 0.5)", param="headroom"
+            ) from None
+        return Headroom.given(h)
+    try:
+        require("mujoco", "sim")
+    except PushsafeError:
+        raise PushsafeError(
+            "headroom = auto measures it in the simulator, which needs the sim extra "
+            "(pip install 'pushsafe[sim]'); or give it as a number, e.g. --headroom 0.06",
+            param="headroom",
+        ) from None
+
+    def progress(b, f, hit):
+        if show and not hit:
+            click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
+
+    return measure_headroom(platform, cases, on_case=progress)
+
+
+@click.command()
+@click.argument("flights", metavar="FLIGHTS")
+@platform_option
+@cases_option
+@click.option(
+    "--prior",
+    "prior_spec",
+    default=None,
+    metavar="FILE.toml",
+    help="Replace quantities of the stated default prior (see docs/learning.md).",
+)
+@click.option(
+    "--headroom",
+    "headroom_text",
+    default="auto",
+    show_default=True,
+    metavar="auto|H",
+    help="Control headroom (share of T_max): measured in the simulator per case and cached, "
+    "or one number for every case.",
+)
+@click.option(
+    "--model",
+    type=click.Choice(("consistent", "paper")),
+    default="consistent",
+    show_default=True,
+    help="Per-rotor model of the statics.",
+)
+@click.option(
+    "--uncertainty",
+    "unc_spec",
+    default=None,
+    metavar="FILE.toml",
+    help="Base of learned-uncertainty.toml: every quantity not learned is taken from it "
+    "(default: the shipped default).",
+)
+@click.option(
+    "--normal-axis",
+    type=click.Choice(("x", "y", "z", "-x", "-y", "-z")),
+    default="z",
+    show_default=True,
+    help="Axis of the F/T sensor along the surface normal, into the surface.",
+)
+@click.option(
+    "--simulate",
+    is_flag=True,
+    help="Also each remaining case's simulated P(failure) under the learned uncertainty "
+    "(needs the sim extra; slow).",
+)
+@click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sampler.")
+@click.option("--out", "out_dir", default=None, metavar="DIR", help="Folder for the files.")
+@click.option("--no-figure", is_flag=True, help="Skip learn.png.")
+@format_option(("table", "json"))
+def learn(
+    flights,
+    platform_spec,
+    cases_spec,
+    prior_spec,
+    headroom_text,
+    model,
+    unc_spec,
+    normal_axis,
+    simulate,
+    samples,
+    seed,
+    out_dir,
+    no_figure,
+    fmt,
+):
+    """Learn the vehicle's thrust ceiling, curve and CoM offset from its flights; predict the rest.
+
+    FLIGHTS is a campaign folder (pushsafe campaign --out), the rig's
+    outcomes.csv, or a CSV manifest beta_deg,phi_deg,outcome with optional
+    reason, wrench, attitude, motors and logs columns. The rotor commands of
+    the quasi-static and hover windows and the outcomes give a posterior over
+    the ceiling, the curve, the CoM offset and the noise; every remaining case
+    of --cases gets its largest rotor command [95 %] and P(failure).
+    """
+    from ..learn import LearnedVehicle, WindowSettings, load_prior, read_flights
+    from ..learn import learn as run_learn
+    from ..logs.options import SensorMapping
+    from ..sweep.uncertainty import load_uncertainty
+
+    platform = get_platform(platform_spec)
+    prior = load_prior(prior_spec, platform)
+    base = None if unc_spec is None else load_uncertainty(unc_spec)
+    flown = read_flights(flights)
+    flown_cases = {(f.case.beta_deg, f.case.phi_deg) for f in flown}
+    remaining = [c for c in load_cases(cases_spec) if (c.beta_deg, c.phi_deg) not in flown_cases]
+    if samples < 1:
+        raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
+    if out_dir is not None:
+        prepare_out_dir(out_dir)  # checked before any work
+    show = sys.stderr.isatty()
+    every = sorted(flown_cases | {(c.beta_deg, c.phi_deg) for c in remaining})
+    headroom = _headroom(headroom_text, platform, every, show)
+    settings = WindowSettings(mapping=SensorMapping(normal_axis=normal_axis))
+    lv: LearnedVehicle = run_learn(
+        flown, platform, prior, headroom=headroom, model=model, settings=settings, seed=seed
+    )
+    preds = lv.predict(remaining)
+    simulated = None
+    if simulate:
+        simulated = _simulated(lv, remaining, base, samples, seed)
+    files = {}
+    if out_dir is not None:
+        files = lv.write(out_dir, preds, base=base, figure=not no_figure)
+    if fmt == "json":
+        d = lv.to_dict(preds)
+        if simulated is not None:
+            d["p_failure_simulated"] = simulated
+        d["files"] = {k: str(v) for k, v in files.items()}
+        echo_json(d)
+        return
+    click.echo(lv.to_table(preds))
+    if simulated is not None:
+        from ..calibrate import probability_table
+
+        click.echo("")
+        click.echo("Simulated with learned.toml and the learned uncertainty:")
+        click.echo(probability_table(simulated))
+    if files:
+        click.echo(f"wrote {', '.join(str(p) for p in files.values())}")
+
+
+def _simulated(lv, cases, base, samples: int, seed: int):
+    """Each case's simulated P(failure) with the learned platform and uncertainty."""
+    from ..calibrate import plan_failure_probabilities
+    from ..planning import make_plan
+    from ..zones import ModelZones
+
+    require("mujoco", "sim")
+    learned = lv.to_platform()
+    plan = make_plan(cases, ModelZones(learned))
+    return plan_failure_probabilities(
+        learned, plan, lv.to_uncertainty(base), samples=samples, seed=seed
+    )
+
+
+#: The commands this module adds to the ``pushsafe`` group.
+COMMANDS = [learn]

@@ -1,0 +1,140 @@
+"""The figure of ``pushsafe learn``: what was learned, how well it fits, what it predicts."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ._mpl import pyplot, save
+
+__all__ = ["learn_figure"]
+
+_LABELS = {
+    "max_per_rotor": "thrust ceiling T_max (N)",
+    "thrust_curve": "thrust curve k",
+    "com_offset_y": "CoM offset (mm, towards the surface)",
+}
+
+
+def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]:
+    """Six panels.
+
+    Top: the posterior (histogram of the draws) against the prior (line) of the
+    ceiling, the curve and the CoM offset, each with its 95 % interval and the
+    belief's value. Bottom left: the ceiling against the curve (the draws).
+    Bottom middle: measured minus predicted command of every flown window and
+    rotor, with the posterior's 95 % band (hollow: not used, a failed flight's
+    contact). Bottom right: each remaining case's largest command, 95 %
+    predictive interval, against its saturation limit, coloured by P(failure).
+    """
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(15.0, 8.4))
+    q = lv.quantities()
+    scale = {"com_offset_y": 1000.0}
+    for ax, name in zip(axes[0], ("max_per_rotor", "thrust_curve", "com_offset_y"), strict=True):
+        k = scale.get(name, 1.0)
+        x = lv._column(name) * k
+        qq = q[name]
+        ax.hist(x, bins=50, density=True, color="C0", alpha=0.55, label="posterior")
+        term = lv.prior.term("thrust_scale" if name == "max_per_rotor" else name)
+        if not term.fixed:
+            p_scale = lv.platform.t_max if name == "max_per_rotor" else 1.0
+            lo, hi = term.support
+            grid = np.linspace(lo, hi, 400)
+            dens = np.exp(term.logpdf(grid)) / (p_scale * k)
+            ax2 = ax.twinx()
+            ax2.plot(grid * p_scale * k, dens, color="0.4", lw=1.2, label="prior")
+            ax2.set_ylim(0, max(float(np.max(dens)) * 1.1, 1e-12))
+            ax2.set_yticks([])
+        ax.axvspan(qq.low * k, qq.high * k, color="C0", alpha=0.12, label="95 % interval")
+        belief = {
+            "max_per_rotor": lv.platform.t_max,
+            "thrust_curve": lv.platform.thrust_curve.k,
+            "com_offset_y": lv.platform.com_offset,
+        }[name]
+        ax.axvline(belief * k, color="C3", ls="--", lw=1, label="platform file")
+        ax.set_xlabel(_LABELS[name])
+        ax.set_yticks([])
+        ax.set_title(
+            f"{qq.mean * k:.4g} [{qq.low * k:.4g}, {qq.high * k:.4g}]: {qq.told}", fontsize=9
+        )
+        ax.legend(fontsize=7, loc="upper left")
+
+    ax = axes[1, 0]
+    ax.plot(lv._column("thrust_curve"), lv._column("max_per_rotor"), ".", ms=2, alpha=0.3)
+    ax.set_xlabel(_LABELS["thrust_curve"])
+    ax.set_ylabel(_LABELS["max_per_rotor"])
+    rho = lv.correlation("max_per_rotor", "thrust_curve")
+    ax.set_title(f"posterior draws (correlation {rho:+.2f})", fontsize=9)
+
+    ax = axes[1, 1]
+    fits = lv.window_fits()
+    if fits:
+        keys = []
+        for w in fits:
+            key = (w.flight, w.kind, w.t_start)
+            if key not in keys:
+                keys.append(key)
+        n = max(w.rotor for w in fits)
+        for w in fits:
+            j = keys.index((w.flight, w.kind, w.t_start))
+            xpos = j + (w.rotor - (n + 1) / 2) * 0.12
+            col = f"C{(w.rotor - 1) % 10}"
+            ax.errorbar(
+                xpos,
+                w.measured - w.predicted,
+                yerr=[[w.high - w.predicted], [w.predicted - w.low]],
+                fmt="o" if w.kind == "contact" else "^",
+                ms=4,
+                color=col,
+                mfc=col if w.used else "none",
+                lw=0.8,
+                label=f"rotor {w.rotor}" if j == 0 else None,
+            )
+        labels = []
+        for fi, kind, _t in keys:
+            fl = lv.flights[fi]
+            labels.append(f"({fl.beta_deg:g},{fl.phi_deg:g}) {kind}")
+        ax.set_xticks(range(len(keys)), labels, rotation=60, fontsize=7, ha="right")
+        ax.axhline(0, color="0.3", lw=0.8)
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no window with rotor commands", ha="center", transform=ax.transAxes)
+    ax.set_ylabel("measured - predicted command")
+    ax.set_title("flown windows (o contact, ^ hover; hollow: not used)", fontsize=9)
+
+    ax = axes[1, 2]
+    ps = [p for p in predictions if p.p_failure is not None]
+    if ps:
+        cmap = plt.get_cmap("RdYlGn_r")
+        for i, p in enumerate(ps):
+            col = cmap(p.p_failure)
+            ax.errorbar(
+                i,
+                p.command,
+                yerr=[[p.command - p.command_low], [p.command_high - p.command]],
+                fmt="o",
+                color=col,
+                ms=5,
+            )
+            ax.plot([i - 0.35, i + 0.35], [p.command_limit] * 2, color="k", lw=1)
+            ax.annotate(
+                f"{p.p_failure:.2f}", (i, p.command_high), fontsize=7, ha="center", va="bottom"
+            )
+        ax.set_xticks(
+            range(len(ps)), [f"({p.beta_deg:g},{p.phi_deg:g})" for p in ps], rotation=60, fontsize=7
+        )
+        ax.set_ylabel("largest rotor command")
+        ax.set_title("remaining cases: command [95 %], limit (bar), P(failure)", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "no remaining case", ha="center", transform=ax.transAxes)
+        ax.set_axis_off()
+    fig.suptitle(
+        f"pushsafe learn: {lv.platform.name}, {len(lv.flights)} flown case(s); statics model "
+        f"({lv.model}) + learned posterior + simulated headroom; update {lv.seconds:.2f} s",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return save(fig, path)
