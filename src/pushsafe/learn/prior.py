@@ -29,9 +29,10 @@ Four quantities are learned (names as in the uncertainty file where it has them)
     (``window_thrust``: a vertical acceleration, a gust, battery sag) and by one
     along the roll-torque direction (``window_torque``, the largest on the
     rotors farthest from the roll axis: the tip's friction moment, a link not
-    exactly where the file says). Default ``loguniform(1e-4, 0.2)`` each: a
-    scale prior over more than three decades, from a simulator's residuals
-    (below 1e-3) to a fifth of full command.
+    exactly where the file says). Default ``loguniform(1e-4, 0.05)`` each: a
+    scale prior over more than two decades, from a simulator's residuals
+    (below 1e-3) to 5 % of full command (battery sag over a campaign, gusts:
+beyond that the statics are not what the logs measure).
 ``model_error``
     What more windows cannot average away: each rotor's command is off the
     statics' by one offset shared by every window (a link or a mass not quite
