@@ -48,8 +48,11 @@ def windows(vehicle, beta: float, phi: float, rng, noise=0.002, offset=0.002, ho
         pts.insert(0, ("hover", beta - phi, 0.0))
     for kind, b, f in pts:
         u = commands(vehicle, b, f) + rng.normal(0, offset) + rng.normal(0, noise, 4)
-        force = None if kind == "hover" else float(contact_force(vehicle, math.radians(b),
-                                                                 math.radians(f))[0])
+        force = (
+            None
+            if kind == "hover"
+            else float(contact_force(vehicle, math.radians(b), math.radians(f))[0])
+        )
         out.append(Window(kind, 0.0, 1.0, f, force, tuple(float(x) for x in u), 100))
     return tuple(out)
 
@@ -58,8 +61,15 @@ def flights(vehicle, cases, seed=0, **kw) -> list[Flight]:
     """Successful flights at ``cases`` with windows made by :func:`windows`."""
     rng = np.random.default_rng(seed)
     return [
-        Flight(b, f, Outcome.SUCCESS, "", None, f"synthetic ({b:g}, {f:g})",
-               windows(vehicle, b, f, rng, **kw))
+        Flight(
+            b,
+            f,
+            Outcome.SUCCESS,
+            "",
+            None,
+            f"synthetic ({b:g}, {f:g})",
+            windows(vehicle, b, f, rng, **kw),
+        )
         for b, f in cases
     ]
 

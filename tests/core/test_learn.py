@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import learnsynth as ls
 import numpy as np
 import pytest
 from scipy import stats
 
-import learnsynth as ls
 from pushsafe.errors import PushsafeError
 from pushsafe.learn import Flight, Headroom, Window, default_prior, learn, load_prior
 from pushsafe.learn.model import (
@@ -69,8 +69,14 @@ def test_likelihood_is_the_full_gaussian():
     thrust = rng.uniform(4, 7, (w, 1, n))
     u_meas = thrust[:, 0] / p.t_max + rng.normal(0, 0.01, (w, n))
     lik = _Likelihood(
-        p.t_max, roll_direction(p), _Design(np.array([0.0]), thrust), u_meas,
-        _Design(np.array([0.0]), np.zeros((0, 1, n))), np.zeros((0, n)), np.zeros(0), 0.01,
+        p.t_max,
+        roll_direction(p),
+        _Design(np.array([0.0]), thrust),
+        u_meas,
+        _Design(np.array([0.0]), np.zeros((0, 1, n))),
+        np.zeros((0, n)),
+        np.zeros(0),
+        0.01,
     )
     s, k, c, sig, ta, td, te = 1.0, 0.0, 0.0, 0.004, 0.006, 0.003, 0.002
     x = np.array([[s], [k], [c], [sig], [ta], [td], [te]])
@@ -79,7 +85,9 @@ def test_likelihood_is_the_full_gaussian():
     block = sig**2 * np.eye(n) + ta**2 * np.ones((n, n)) + td**2 * np.outer(d, d)
     cov = np.kron(np.eye(w), block) + te**2 * np.kron(np.ones((w, w)), np.eye(n))
     r = (u_meas - thrust[:, 0] / p.t_max).ravel()
-    assert ours == pytest.approx(stats.multivariate_normal(np.zeros(w * n), cov).logpdf(r), rel=1e-10)
+    assert ours == pytest.approx(
+        stats.multivariate_normal(np.zeros(w * n), cov).logpdf(r), rel=1e-10
+    )
 
 
 def test_a_vehicle_unlike_its_file_is_learned(learned):
@@ -137,8 +145,12 @@ def test_a_saturation_lowers_the_ceiling_and_a_tip_slip_says_nothing():
     share /= ls.BELIEF.t_max
     s_sat, s_slip, s_ok = (lv.mean()["thrust_scale"] for lv in (sat, slip, ok))
     assert s_sat < prior_mean - 0.05 and s_ok > prior_mean
-    # a saturation puts most of the ceiling below the demand plus the headroom
-    assert np.mean(sat.draws[0] < share / 0.95 + 0.05) > 0.8
+    # a saturation puts most of the ceiling below the demand plus the headroom (a soft edge:
+    # without logs the noise of a command is the prior's)
+    edge = share / 0.95 + 0.05
+    prior_below = default_prior(ls.BELIEF).term("thrust_scale")._frozen.cdf(edge)
+    assert np.mean(sat.draws[0] < edge) > max(0.6, 3 * prior_below)
+    assert np.mean(ok.draws[0] < edge) < prior_below
     se = 3 * np.std(slip.draws[0]) / math.sqrt(200)  # a generous Monte Carlo bound
     assert abs(s_slip - prior_mean) < se + 0.01
     assert any("says nothing" in n for n in slip.notes)
@@ -163,15 +175,15 @@ def test_per_rotor_headroom_decides_which_rotor_is_critical():
     tr = ls.truth(0.9, 0.0, 0.0)
     lv = learn(ls.flights(tr, CASES[:2], seed=2), ls.BELIEF, headroom=0.05)
     t = equilibrium(ls.BELIEF, math.radians(60), math.radians(10)).thrust
-    top = int(np.argmax(t))
+    top = np.flatnonzero(t >= t.max() - 1e-9)  # the loaded rotors (a symmetric pair)
     room = np.full(4, 0.02)
     room[top] = 0.0
-    hr = Headroom(((60.0, 10.0, tuple(room)),), 0.05)
-    p0 = replace(lv, headroom=hr).predict([(60, 10)])[0]
-    room[[i for i in range(4) if i != top]] = 0.3
+    p0 = replace(lv, headroom=Headroom(((60.0, 10.0, tuple(room)),), 0.05)).predict([(60, 10)])[0]
+    room[[i for i in range(4) if i not in top]] = 0.3
     p1 = replace(lv, headroom=Headroom(((60.0, 10.0, tuple(room)),), 0.05)).predict([(60, 10)])[0]
-    assert p0.rotor == top + 1
-    assert p1.rotor != top + 1 and p1.p_failure > p0.p_failure
+    assert p0.rotor - 1 in top and p0.headroom < 0.01
+    assert p1.rotor - 1 not in top and p1.p_failure > p0.p_failure
+    assert p1.command_limit < p0.command_limit
 
 
 def test_same_seed_same_posterior_and_the_seed_matters(learned):
@@ -255,7 +267,9 @@ def test_no_flights_is_an_error():
 
 def test_saturation_reason_words():
     assert Flight(60, 15, Outcome.FAILED, "rotor saturation (rotors 2 (out))").saturation is True
-    assert Flight(60, 15, Outcome.FAILED, "a rotor command stayed beyond its thrust limit").saturation
+    assert Flight(
+        60, 15, Outcome.FAILED, "a rotor command stayed beyond its thrust limit"
+    ).saturation
     assert Flight(60, 15, Outcome.FAILED, "tip slip (3 mm)").saturation is False
     assert Flight(60, 15, Outcome.FAILED, "").saturation is None
     assert Flight(60, 15, Outcome.SUCCESS, "rotor saturation").saturation is False
@@ -271,8 +285,11 @@ def test_a_failed_flights_contact_window_is_not_used():
         else w
         for w in good
     )
-    a = learn([Flight(60, 10, Outcome.FAILED, "rotor saturation", None, "", wrong)], ls.BELIEF,
-              headroom=0.05)
+    a = learn(
+        [Flight(60, 10, Outcome.FAILED, "rotor saturation", None, "", wrong)],
+        ls.BELIEF,
+        headroom=0.05,
+    )
     fits = a.window_fits()
     assert {f.used for f in fits if f.kind == "contact"} == {False}
     assert {f.used for f in fits if f.kind == "hover"} == {True}

@@ -43,16 +43,20 @@ Posterior
 The parameters (:data:`~.prior.PARAMETERS`) are mapped to an unconstrained
 space (logistic in each bounded range; of the logarithm for the scales). The
 mode is found with ``scipy.optimize.minimize`` (BFGS from the best of a few
-prior draws) and the Laplace covariance with ``scipy.differentiate.hessian``.
-The posterior is then sampled by importance sampling from a defensive mixture
-(80 % a multivariate t with 4 degrees of freedom, 20 % the prior;
-``scipy.stats``), whose t is refitted to the weighted draws (moment matching)
-while the effective sample size is below 1000; the defensive part keeps the
-weights bounded where the fit is poor (Hesterberg 1995). The weighted draws
-are resampled to 4000 equal-weight draws, the stored posterior. A handful of
-parameters and a likelihood at statics speed make this exact enough and fast
-(about a second); MCMC (emcee) would add a dependency and a convergence
-question for no gain.
+prior draws) and its Laplace covariance with ``scipy.differentiate.hessian``.
+Then, in the usual case (pushes at more than one load, every quantity
+told), importance sampling from a defensive mixture (80 % a multivariate t
+with 4 degrees of freedom on the Laplace fit, refitted to the weighted draws
+while the effective sample size is short; 20 % the prior, which keeps the
+weights bounded: Hesterberg 1995; ``scipy.stats``) reaches an effective
+sample size of 1000 in well under a second. Where it does not (the early
+flights, whose posterior is a curved ridge of ceiling against curve that no
+ellipse covers), ``emcee``'s ensemble sampler (differential-evolution moves,
+64 walkers started from the importance draws) runs until the chain's
+effective sample size is 1000 and it is 20 autocorrelation times long (4000
+steps at most): a few seconds. The draws are reduced to 4000 equal-weight
+draws, the stored posterior; the output names the sampler and the
+effective sample size.
 """
 
 from __future__ import annotations
@@ -61,6 +65,7 @@ import math
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -97,11 +102,18 @@ ROLL_TOLERANCE_DEG = 1.0
 COM_GRID = 81
 #: Draws of the stored (equal-weight) posterior.
 POSTERIOR_DRAWS = 4000
-#: Effective sample size the importance sampler aims at.
+#: Effective sample size the sampler aims at.
 TARGET_ESS = 1000
-MAX_DRAWS = 64_000
+#: Importance sampling: first round's draws and the defensive (prior) share of the mixture.
+IS_DRAWS = 8000
 DEFENSIVE = 0.2
 T_DOF = 4.0
+#: The ensemble sampler (where importance sampling falls short): walkers, burn-in, steps
+#: per round and the longest chain.
+WALKERS = 64
+BURN_STEPS = 300
+CHAIN_STEPS = 500
+MAX_STEPS = 4000
 
 
 def curve_command(ratio: np.ndarray, k: np.ndarray) -> np.ndarray:
@@ -178,22 +190,33 @@ class _Space:
         log = name in SCALES
         return (math.log(lo), math.log(hi), True) if log else (lo, hi, False)
 
+    @cached_property
+    def _rows(self) -> list[tuple[int, float, float, float, bool]]:
+        """``(row, value or low, high, log, fixed)`` of each parameter (every call needs them)."""
+        out = []
+        for i, name in enumerate(PARAMETERS):
+            term = self.prior.term(name)
+            if term.fixed:
+                out.append((i, term.p("value"), math.nan, False, True))
+            else:
+                lo, hi, log = self._bounds(name)
+                out.append((i, lo, hi, log, False))
+        return out
+
     def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Natural parameters ``(7, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
         z = np.atleast_2d(z)
         x = np.empty((len(PARAMETERS), z.shape[1]))
         logj = np.zeros(z.shape[1])
         fi = 0
-        for i, name in enumerate(PARAMETERS):
-            term = self.prior.term(name)
-            if term.fixed:
-                x[i] = term.p("value")
+        for i, lo, hi, log, fixed in self._rows:
+            if fixed:
+                x[i] = lo
                 continue
-            lo, hi, log = self._bounds(name)
-            e = special.expit(z[fi])
-            v = lo + (hi - lo) * e
+            zi = z[fi]
+            v = lo + (hi - lo) * special.expit(zi)
             # log(e (1 - e)) written stably: -softplus(-z) - softplus(z)
-            logj += math.log(hi - lo) - np.logaddexp(0, -z[fi]) - np.logaddexp(0, z[fi])
+            logj += math.log(hi - lo) - np.logaddexp(0, -zi) - np.logaddexp(0, zi)
             if log:
                 logj += v
                 v = np.exp(v)
@@ -238,7 +261,7 @@ class _Likelihood:
     sign: np.ndarray  # (C,) +1 saturation, -1 success
     room_std: float
 
-    @property
+    @cached_property
     def basis(self) -> np.ndarray:
         """Orthonormal rotor-space basis: common mode, roll-torque mode, then the rest."""
         n = self.delta.size
@@ -469,7 +492,7 @@ class LearnedVehicle:
     draws : ndarray, shape ``(7, M)``
         Equal-weight posterior draws, rows in :data:`~.prior.PARAMETERS` order.
     ess : float
-        Effective sample size of the importance sampler (before resampling).
+        Effective sample size of the chain (its length over the autocorrelation time).
     method : str
         The method, in words.
     seconds : float
@@ -875,16 +898,15 @@ def learn(
     )
     space = _Space(prior)
     rng = np.random.default_rng(seed)
-    draws, ess = _posterior(lik, space, rng)
+    draws, ess, sampler = _posterior(lik, space, rng)
     if not wpts:
         notes.append("no window with motor commands: the outcomes alone speak (a wide posterior)")
     seconds = time.perf_counter() - t0
     method = (
         "statics forward model (u = g_k^-1(t_i / T_max)) against the median logged command of "
         f"each rotor in {len(wpts)} window(s) (Gaussian, noise learned) and {len(cpts)} outcome(s) "
-        "(probit on the largest command against g_k^-1(1 - h)); posterior by Laplace fit "
-        "(scipy.optimize) and defensive importance sampling (scipy.stats), "
-        f"ESS {ess:.0f}"
+        "(probit on the critical rotor's command against g_k^-1(1 - o)); posterior mode by "
+        f"scipy.optimize, then {sampler}; effective sample size {ess:.0f}"
     )
     lv = LearnedVehicle(platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed)
     return replace(lv, notes=tuple(notes + _what_not_told(lv)))
@@ -907,7 +929,8 @@ def _what_not_told(lv: LearnedVehicle) -> list[str]:
 
 
 def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
-    """Equal-weight posterior draws ``(4, POSTERIOR_DRAWS)`` and the sampler's ESS."""
+    """Equal-weight posterior draws ``(7, POSTERIOR_DRAWS)``, the effective sample size and
+    the sampler used, in words."""
     d = len(space.free)
 
     def logpost_z(z: np.ndarray) -> np.ndarray:
@@ -924,8 +947,8 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
 
     if d == 0:
         x, _ = space.to_x(np.zeros((0, POSTERIOR_DRAWS)))
-        return x, float(POSTERIOR_DRAWS)
-    # the mode: L-BFGS from the prior mean and the best of a few prior draws
+        return x, float(POSTERIOR_DRAWS), "nothing to sample (every quantity fixed)"
+    # the mode: BFGS from the prior mean and the best of a few prior draws
     starts = space.to_z(space.prior_draws(64, rng))
     mean_x = np.array([[space.prior.term(n).mean()] for n in PARAMETERS])
     starts = np.hstack([space.to_z(mean_x), starts])
@@ -948,13 +971,30 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
             best = res
     z0 = best.x
     cov = _laplace_cov(logpost_z, z0)
+    zs, w, ess = _importance(logpost_z, space, z0, cov, rng)
+    method = "importance sampling from the Laplace fit"
+    if ess < TARGET_ESS:
+        zs, ess = _mcmc(logpost_z, zs[:, rng.choice(zs.shape[1], size=4 * WALKERS, p=w)], rng)
+        w = np.full(zs.shape[1], 1.0 / zs.shape[1])
+        method = "MCMC (emcee's ensemble sampler; the Laplace fit did not cover the posterior)"
+    if np.all(w == w[0]):
+        pick = np.linspace(0, zs.shape[1] - 1, POSTERIOR_DRAWS).round().astype(int)
+    else:
+        pick = rng.choice(zs.shape[1], size=POSTERIOR_DRAWS, p=w)
+    x, _ = space.to_x(zs[:, pick])
+    return x, ess, method
+
+
+def _importance(logpost_z, space: _Space, z0, cov, rng):
+    """Adaptive defensive importance sampling: draws ``(d, N)``, weights and the ESS."""
+    d = z0.size
     loc = z0
-    zs, ess = np.zeros((d, 0)), 0.0
-    # adaptive importance sampling: a t on the Laplace fit, then refitted to the weighted
-    # draws (moment matching) while the effective sample size is short
-    for _round in range(4):
+    zs, lw, ess = np.zeros((d, 0)), np.zeros(0), 0.0
+    # a t on the Laplace fit, refitted to the weighted draws (moment matching) while the
+    # effective sample size is short; 20 % prior draws keep the weights bounded
+    for rnd in range(3):
         prop = stats.multivariate_t(loc=loc, shape=cov, df=T_DOF)
-        n = max(4000, TARGET_ESS * 4) if _round == 0 else min(2 * zs.shape[1], MAX_DRAWS // 2)
+        n = IS_DRAWS * 2**rnd
         k_prior = int(round(DEFENSIVE * n))
         zp = space.to_z(space.prior_draws(k_prior, rng))
         zt = np.atleast_2d(prop.rvs(size=n - k_prior, random_state=rng)).reshape(n - k_prior, d).T
@@ -965,23 +1005,56 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
             math.log(DEFENSIVE) + lprior_z, math.log(1 - DEFENSIVE) + prop.logpdf(z.T)
         )
         lw_new = logpost_z(z) - lq
-        if _round == 0:
-            zs, lw = z, lw_new
-        else:  # the new round replaces the old one if it is better
-            w_new = _weights(lw_new)
-            if 1.0 / float(np.sum(w_new**2)) <= ess:
-                break
-            zs, lw = z, lw_new
-        w = _weights(lw)
-        ess = 1.0 / float(np.sum(w * w))
+        w_new = _weights(lw_new)
+        ess_new = 1.0 / float(np.sum(w_new**2))
+        if rnd and ess_new <= ess:
+            break
+        zs, lw, ess = z, lw_new, ess_new
         if ess >= TARGET_ESS:
             break
+        w = _weights(lw)
         loc = np.sum(w * zs, axis=1)
         dz = zs - loc[:, None]
         cov = (w * dz) @ dz.T + 1e-9 * np.eye(d)
-    pick = rng.choice(zs.shape[1], size=POSTERIOR_DRAWS, p=w)
-    x, _ = space.to_x(zs[:, pick])
-    return x, ess
+    return zs, _weights(lw), ess
+
+
+def _mcmc(logpost_z, start: np.ndarray, rng):
+    """emcee's ensemble sampler (differential-evolution moves) from ``start`` ``(d, >= W)``.
+
+    Runs until the effective sample size reaches :data:`TARGET_ESS` and the chain
+    is 20 autocorrelation times long, or :data:`MAX_STEPS`; returns the chain ``(d, N)``
+    and its effective sample size.
+    """
+    import emcee
+
+    d = start.shape[0]
+    nw = max(WALKERS, 4 * d)
+    p0 = start.T[:nw]
+    if p0.shape[0] < nw:  # pragma: no cover - start has 4 W rows
+        p0 = np.vstack([p0, p0[: nw - p0.shape[0]] + 1e-6])
+    # resampled starts repeat: jitter them apart (the ensemble needs distinct walkers)
+    p0 = p0 + 1e-4 * rng.standard_normal(p0.shape)
+    sampler = emcee.EnsembleSampler(
+        nw,
+        d,
+        lambda z: logpost_z(z.T),
+        vectorize=True,
+        moves=[(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)],
+    )
+    seed = int(rng.integers(2**31))
+    state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
+    state = sampler.run_mcmc(state, BURN_STEPS)
+    sampler.reset()
+    steps = 0
+    while True:
+        state = sampler.run_mcmc(state, CHAIN_STEPS)
+        steps += CHAIN_STEPS
+        tau = float(np.max(sampler.get_autocorr_time(tol=0)))
+        ess = steps * nw / max(tau, 1.0)
+        if (ess >= TARGET_ESS and steps >= 20 * tau) or steps >= MAX_STEPS:
+            break
+    return sampler.get_chain(flat=True).T, ess
 
 
 def _weights(lw: np.ndarray) -> np.ndarray:

@@ -141,7 +141,11 @@ class PriorTerm:
 
     def p(self, key: str) -> float:
         """Parameter ``key``."""
-        return dict(self.params)[key]
+        return self._params[key]
+
+    @cached_property
+    def _params(self) -> dict[str, float]:
+        return dict(self.params)
 
     @property
     def fixed(self) -> bool:
@@ -183,7 +187,8 @@ class PriorTerm:
             elif self.dist == "loguniform":
                 v = -np.log(x) - math.log(math.log(hi / lo))
             else:
-                v = self._normal_const - 0.5 * ((x - self.p("mean")) / self.p("std")) ** 2
+                mu, sd = self._params["mean"], self._params["std"]
+                v = self._normal_const - 0.5 * ((x - mu) / sd) ** 2
         return np.where(inside, v, -np.inf)
 
     @cached_property
