@@ -6,6 +6,7 @@ headroom, one call to :func:`pushsafe.learn.learn`, predict, print, write.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import click
@@ -133,7 +134,7 @@ def learn(
     from ..learn import LearnedVehicle, WindowSettings, load_prior, read_flights
     from ..learn import learn as run_learn
     from ..logs.options import SensorMapping
-    from ..sweep.uncertainty import load_uncertainty
+    from ..sampling import load_uncertainty
 
     platform = get_platform(platform_spec)
     prior = load_prior(prior_spec, platform)
@@ -155,39 +156,47 @@ def learn(
     preds = lv.predict(remaining)
     simulated = None
     if simulate:
-        simulated = _simulated(lv, remaining, base, samples, seed)
+        from ._interrupt import interrupted_exits
+
+        with interrupted_exits():
+            simulated = _simulated(lv, remaining, base, samples, seed)
     files = {}
     if out_dir is not None:
         files = lv.write(out_dir, preds, base=base, figure=not no_figure)
     if fmt == "json":
         d = lv.to_dict(preds)
         if simulated is not None:
-            d["p_failure_simulated"] = simulated
+            d["p_failure_simulated"] = [e.to_dict() for e in simulated]
         d["files"] = {k: str(v) for k, v in files.items()}
         echo_json(d)
         return
     click.echo(lv.to_table(preds))
     if simulated is not None:
-        from ..calibrate import probability_table
-
         click.echo("")
-        click.echo("Simulated with learned.toml and the learned uncertainty:")
-        click.echo(probability_table(simulated))
+        click.echo("Simulated with learned.toml and the learned uncertainty (sim backend):")
+        for e in simulated:
+            click.echo(f"  ({e.beta_deg:g}, {e.phi_deg:g})  P(failure) {e.interval_text(3)}")
+        if simulated:
+            click.echo(f"  {simulated[0].model_text()}; 95 % Jeffreys intervals")
     if files:
         click.echo(f"wrote {', '.join(str(p) for p in files.values())}")
 
 
 def _simulated(lv, cases, base, samples: int, seed: int):
-    """Each case's simulated P(failure) with the learned platform and uncertainty."""
-    from ..calibrate import plan_failure_probabilities
-    from ..planning import make_plan
-    from ..zones import ModelZones
+    """The one estimator's P(failure) at each case in the domain (learned platform, uncertainty)."""
+    from ..statics import domain
+    from ..sweep.estimate import estimate_failures
 
     require("mujoco", "sim")
-    learned = lv.to_platform()
-    plan = make_plan(cases, ModelZones(learned))
-    return plan_failure_probabilities(
-        learned, plan, lv.to_uncertainty(base), samples=samples, seed=seed
+    pts = [
+        (c.beta_deg, c.phi_deg)
+        for c in cases
+        if bool(domain(math.radians(c.beta_deg), math.radians(c.phi_deg))[3])
+    ]
+    if not pts:
+        return []
+    return estimate_failures(
+        lv.to_platform(), pts, lv.to_uncertainty(base), backend="sim", samples=samples, seed=seed
     )
 
 

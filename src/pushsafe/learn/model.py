@@ -709,7 +709,7 @@ class LearnedVehicle:
         correlations are not kept. The curve does not enter the simulator's
         physics (its rotors make the thrust asked, clipped at the ceiling).
         """
-        from ..sweep.uncertainty import Distribution, Uncertainty, load_uncertainty
+        from ..sampling import Distribution, Uncertainty, load_uncertainty
 
         base = load_uncertainty(None) if base is None else base
         keep = [d for d in base.distributions if d.name not in ("thrust_scale", "com_offset_y")]
@@ -782,7 +782,7 @@ class LearnedVehicle:
         """Read a ``learn --out`` folder back (predictions then match the ones it wrote)."""
         from .report import read_learned
 
-        return read_learned(folder)
+        return cls(**read_learned(folder))
 
 
 def _truncnorm_of(name: str, v: np.ndarray, Distribution):

@@ -297,8 +297,8 @@ def default_prior(platform: Platform) -> Prior:
             PriorTerm(
                 name,
                 "loguniform",
-                (("low", 1e-4), ("high", 0.2)),
-                "a scale prior from a simulator's residuals to a fifth of full command",
+                (("low", 1e-4), ("high", 0.05)),
+                "a scale prior from a simulator's residuals to 5 % of full command",
             )
             for name in SCALES
             if name != "model_error"

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .._util import atomic_write, json_ready, prepare_out_dir, staged_dir
-from ..errors import InputFileError
+from ..errors import InputFileError, PushsafeError
 from ..outcomes import Outcome
 from ..platform import Platform, load_platform
 from .flights import Flight, FlightLogs, Window
@@ -140,8 +140,9 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
     no_logs = [f for f in lv.flights if not f.windows]
     for f in no_logs:
         lines.append(
-            f"  ({f.beta_deg:g}, {f.phi_deg:g}) {f.outcome.value}: outcome only "
-            f"({'; '.join(f.notes) or 'no windows'})"
+            f"  ({f.beta_deg:g}, {f.phi_deg:g}) {f.outcome.value}"
+            + (f" ({f.reason})" if f.reason else "")
+            + f": outcome only ({'; '.join(f.notes) or 'no windows'})"
         )
     if predictions:
         lines += ["", predictions_table(lv, predictions)]
@@ -177,7 +178,8 @@ def predictions_table(lv, predictions: Sequence) -> str:
     lines += ["  " + r for r in _columns(rows)]
     lines.append(
         "  (a model's number, not a measurement: statics + the learned posterior + the "
-        "simulator's headroom" + ("; * not measured at that case)" if lv.headroom.cases else ")")
+        "simulator's headroom"
+        + ("; * not measured at that case)" if any(r[5].endswith("*") for r in rows) else ")")
     )
     return "\n".join(lines)
 
@@ -204,7 +206,7 @@ def _posterior_csv(lv) -> str:
 
 def write_learned(lv, out, predictions: Sequence = (), *, base=None, figure: bool = True):
     """Write the files of :data:`FILES` into ``out`` (all or nothing); returns their paths."""
-    from ..sweep.uncertainty import to_toml
+    from ..sampling import to_toml
 
     out = prepare_out_dir(out)
     learned = lv.to_platform()
@@ -243,16 +245,15 @@ def write_learned(lv, out, predictions: Sequence = (), *, base=None, figure: boo
     return files
 
 
-def read_learned(folder):
-    """The :class:`~.model.LearnedVehicle` a ``learn --out`` folder holds.
+def read_learned(folder) -> dict:
+    """What a ``learn --out`` folder holds, parsed: the arguments of
+    :class:`~.model.LearnedVehicle` (:meth:`~.model.LearnedVehicle.load` builds it).
 
     Raises
     ------
     InputFileError
         A missing or damaged file of the folder, naming it.
     """
-    from .model import LearnedVehicle
-
     folder = Path(folder)
     if not folder.is_dir():
         raise InputFileError(
@@ -280,26 +281,23 @@ def read_learned(folder):
         if rows[0].split(",") != list(PARAMETERS):
             raise ValueError(f"{FILES['posterior']} has the columns {rows[0]}")
         draws = np.array([[float(v) for v in r.split(",")] for r in rows[1:]]).T
-        prior = _prior_from_dict(doc["prior"])
-        headroom = Headroom.from_dict(doc["headroom"])
-        flights = tuple(_flight_from_dict(f) for f in doc["flights"])
-    except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:
+        return {
+            "platform": belief,
+            "prior": _prior_from_dict(doc["prior"]),
+            "headroom": Headroom.from_dict(doc["headroom"]),
+            "model": doc["model"],
+            "flights": tuple(_flight_from_dict(f) for f in doc["flights"]),
+            "draws": draws,
+            "ess": float(doc["ess"]),
+            "method": doc["method"],
+            "seconds": float(doc["seconds"]),
+            "notes": tuple(doc["notes"]),
+            "seed": int(doc["seed"]),
+        }
+    except (OSError, ValueError, KeyError, TypeError, IndexError, PushsafeError) as exc:
         raise InputFileError(
             f"learned {folder}: damaged ({type(exc).__name__}: {exc})", param="learned"
         ) from None
-    return LearnedVehicle(
-        belief,
-        prior,
-        headroom,
-        doc["model"],
-        flights,
-        draws,
-        float(doc["ess"]),
-        doc["method"],
-        float(doc["seconds"]),
-        tuple(doc["notes"]),
-        int(doc["seed"]),
-    )
 
 
 def _prior_from_dict(d: dict) -> Prior:
