@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 import learnsynth as ls
+import pytest
 from logsynth import run_cli
+
 from pushsafe.learn import read_flights
 from pushsafe.platform import load_platform
 from pushsafe.sampling import load_uncertainty
@@ -74,8 +74,15 @@ def test_the_table(learned):
     manifest, _, _ = learned
     rc, out, err = run_cli(["learn", manifest, "--headroom", "0.05", "--cases", "paper"])
     assert rc == 0, err
-    for words in ("max_per_rotor", "thrust_curve", "com_offset_y", "Predictions", "update time",
-                  "measured / predicted", "rotor saturation"):
+    for words in (
+        "max_per_rotor",
+        "thrust_curve",
+        "com_offset_y",
+        "Predictions",
+        "update time",
+        "measured / predicted",
+        "rotor saturation",
+    ):
         assert words in out, words
 
 

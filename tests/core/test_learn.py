@@ -205,7 +205,7 @@ def test_shortest_interval_reaches_a_bound():
 def test_learned_platform_and_uncertainty(learned, tmp_path):
     from pushsafe.learn.report import platform_toml
     from pushsafe.platform import load_platform
-    from pushsafe.sweep.uncertainty import load_uncertainty, to_toml
+    from pushsafe.sampling import load_uncertainty, to_toml
 
     _, lv = learned
     p = lv.to_platform()
