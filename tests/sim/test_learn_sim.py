@@ -113,3 +113,28 @@ def test_the_headroom_predicts_where_a_vehicle_with_another_com_saturates(tmp_pa
     seen = []
     measure_headroom(BELIEF, [case], cache=tmp_path, on_case=lambda b, f, hit: seen.append(hit))
     assert seen == [True]
+
+
+def test_learn_simulate_uses_the_one_estimator(flown, tmp_path):
+    """``learn --simulate``: the simulator's P(failure) under the learned platform and uncertainty,
+    k/n with the estimator's Jeffreys interval, beside the statics' prediction."""
+    truth, flights, _ = flown
+    manifest = tmp_path / "one.csv"
+    f = flights[0]
+    manifest.write_text(
+        "beta_deg,phi_deg,outcome,wrench,attitude,motors\n"
+        f"{f.beta_deg:g},{f.phi_deg:g},success,{f.logs.wrench},{f.logs.attitude},{f.logs.motors}\n"
+    )
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n90,10\n")
+    rc, out, err = run_cli(
+        ["learn", manifest, "--headroom", "0.05", "--cases", cases, "--simulate", "--samples",
+         "2", "--format", "json"]
+    )  # fmt: skip
+    assert rc == 0, err
+    import json
+
+    sim = json.loads(out)["p_failure_simulated"]
+    assert [(s["beta_deg"], s["phi_deg"], s["samples"]) for s in sim] == [(90.0, 10.0, 2)]
+    assert sim[0]["backend"] == "sim" and sim[0]["interval"] == "95 % Jeffreys"
+    assert sim[0]["uncertainty"] == "learned"
