@@ -62,17 +62,20 @@ def test_prior_densities_are_scipys():
 
 
 def test_likelihood_is_the_full_gaussian():
-    """The per-mode evaluation equals the multivariate normal with the full covariance."""
+    """The per-mode evaluation equals the multivariate normal with the full covariance
+    (windows of two kinds, each kind with its own shared offset)."""
     rng = np.random.default_rng(3)
     p = ls.BELIEF
-    n, w = p.n_rotors, 3
+    n, w = p.n_rotors, 5
     thrust = rng.uniform(4, 7, (w, 1, n))
     u_meas = thrust[:, 0] / p.t_max + rng.normal(0, 0.01, (w, n))
+    kind = np.array([0, 1, 0, 0, 1])
     lik = _Likelihood(
         p.t_max,
         roll_direction(p),
         _Design(np.array([0.0]), thrust),
         u_meas,
+        (np.flatnonzero(kind == 0), np.flatnonzero(kind == 1)),
         _Design(np.array([0.0]), np.zeros((0, 1, n))),
         np.zeros((0, n)),
         np.zeros(0),
@@ -83,11 +86,14 @@ def test_likelihood_is_the_full_gaussian():
     ours = float(lik(x)[0])
     d = roll_direction(p)
     block = sig**2 * np.eye(n) + ta**2 * np.ones((n, n)) + td**2 * np.outer(d, d)
-    cov = np.kron(np.eye(w), block) + te**2 * np.kron(np.ones((w, w)), np.eye(n))
+    same = (kind[:, None] == kind[None, :]).astype(float)
+    cov = np.kron(np.eye(w), block) + te**2 * np.kron(same, np.eye(n))
     r = (u_meas - thrust[:, 0] / p.t_max).ravel()
-    assert ours == pytest.approx(
-        stats.multivariate_normal(np.zeros(w * n), cov).logpdf(r), rel=1e-10
-    )
+    full = stats.multivariate_normal(np.zeros(w * n), cov).logpdf(r)
+    assert ours == pytest.approx(full, rel=1e-10)
+    # and the groups matter: one shared offset for all five is another likelihood
+    one = replace(lik, groups=(np.arange(w),))
+    assert float(one(x)[0]) != pytest.approx(full, rel=1e-6)
 
 
 def test_a_vehicle_unlike_its_file_is_learned(learned):

@@ -23,7 +23,9 @@ Likelihood
   window_thrust^2)``, its roll-torque offset ``b ~ N(0, window_torque^2)``
   along ``delta`` (:func:`roll_direction`), each rotor's own ``eps ~ N(0,
   command_noise^2)``, and ``m ~ N(0, model_error^2 I)`` shared by every window
-  (what more windows cannot average away). The Gaussian is exact and
+  of a kind (hover, contact: the statics of free flight and of a push miss
+  different things, the approach's dynamics and the tip's friction): what more
+  windows cannot average away. The Gaussian is exact and
   evaluated per mode of an orthonormal rotor basis (each mode's ``W`` values
   are equicorrelated).
 * Outcomes: a push saturates when a rotor's static share plus its headroom
@@ -256,6 +258,7 @@ class _Likelihood:
     delta: np.ndarray  # (n,) roll_direction
     windows: _Design  # one point per used window
     u_meas: np.ndarray  # (W, n)
+    groups: tuple[np.ndarray, ...]  # window indices of each kind (one shared offset each)
     cases: _Design  # one point per outcome term
     room: np.ndarray  # (C, n) the headroom, shares of t_max0
     sign: np.ndarray  # (C,) +1 saturation, -1 success
@@ -276,19 +279,22 @@ class _Likelihood:
                 self.windows.at(c) / (s * self.t_max0)[:, None, None], k[:, None, None]
             )
             y = (self.u_meas[None] - u) @ self.basis  # (N, W, n): residual per mode
-            w, n = y.shape[1], y.shape[2]
+            n = y.shape[2]
             v = np.repeat((sig**2)[:, None], n, axis=1)  # (N, n) per-window variance per mode
             v[:, 0] += n * ta**2
             v[:, 1] += float(self.delta @ self.delta) * td**2
-            g = (te**2)[:, None]  # the shared offset, every mode
-            s1 = y.sum(axis=1)
-            s2 = np.sum(y * y, axis=1)
-            big = v + w * g
-            # W equicorrelated Gaussians per mode: variance v + g, covariance g
-            out += -0.5 * np.sum(
-                (w - 1) * np.log(v) + np.log(big) + (s2 - g / big * s1 * s1) / v, axis=1
-            )
-            out -= 0.5 * w * n * math.log(2 * np.pi)
+            g = (te**2)[:, None]  # the shared offset of a kind of window, every mode
+            for grp in self.groups:
+                yg = y[:, grp]
+                w = yg.shape[1]
+                s1 = yg.sum(axis=1)
+                s2 = np.sum(yg * yg, axis=1)
+                big = v + w * g
+                # W equicorrelated Gaussians per mode: variance v + g, covariance g
+                out += -0.5 * np.sum(
+                    (w - 1) * np.log(v) + np.log(big) + (s2 - g / big * s1 * s1) / v, axis=1
+                )
+            out -= 0.5 * y.shape[1] * n * math.log(2 * np.pi)
         if self.sign.size:
             umax, ulim, sf, *_ = _limit_terms(
                 self.cases, self.t_max0, self.delta, x, self.room, self.room_std
@@ -862,12 +868,13 @@ def learn(
     if not hasattr(platform, "com_offset") and not prior.term("com_offset_y").fixed:
         notes.append("this pushsafe's statics have no CoM offset: com_offset_y is the prior's")
 
-    wpts, umeas = [], []
+    wpts, umeas, kinds = [], [], []
     for fl in flights:
         for w in fl.windows or ():
             if _window_used(fl, w):
                 wpts.append(_window_point(fl, w))
                 umeas.append(w.u)
+                kinds.append(w.kind)
     cpts, hs, signs = [], [], []
     for fl in flights:
         b, f = math.radians(fl.case.beta_deg), math.radians(fl.case.phi_deg)
@@ -891,6 +898,7 @@ def learn(
         roll_direction(platform),
         _design(platform, wpts, c_grid, model),
         np.array(umeas, float).reshape(-1, n),
+        tuple(np.flatnonzero(np.array(kinds) == k) for k in sorted(set(kinds))),
         _design(platform, cpts, c_grid, model),
         np.array(hs, float).reshape(-1, n),
         np.array(signs, float),
