@@ -166,3 +166,18 @@ def test_plan_learned_errors(tmp_path, learned):
     assert rc == 2 and "pushsafe plan: error:" in err and "learn --out" in err
     rc, _, err = run_cli(["plan", "--learned", out, "--max-risk", "1.5"])
     assert rc == 2 and "--max-risk" in err
+
+
+def test_the_rigs_export_is_a_manifest_without_logs(tmp_path):
+    f = tmp_path / "outcomes.csv"
+    f.write_text(
+        "beta_deg,phi_deg,outcome,f_measured_n,note,recorded_at\n"
+        "80,15,success,6.1,,2026-01-01T10:00:00\n"
+        "-60,-15,failed,,rotor saturation seen,2026-01-01T10:05:00\n"
+    )
+    fl = read_flights(f)
+    assert [(x.beta_deg, x.phi_deg, x.side) for x in fl] == [(80, 15, 1.0), (-60, -15, -1.0)]
+    assert fl[1].saturation is True and all(x.logs is None for x in fl)
+    f.write_text("beta_deg,phi_deg,outcome\n60,15,maybe\n")
+    rc, _, err = run_cli(["learn", f, "--headroom", "0.05"])
+    assert rc == 2 and "outcome = 'maybe'" in err

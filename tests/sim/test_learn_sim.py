@@ -138,3 +138,31 @@ def test_learn_simulate_uses_the_one_estimator(flown, tmp_path):
     assert [(s["beta_deg"], s["phi_deg"], s["samples"]) for s in sim] == [(90.0, 10.0, 2)]
     assert sim[0]["backend"] == "sim" and sim[0]["interval"] == "95 % Jeffreys"
     assert sim[0]["uncertainty"] == "learned"
+
+
+def test_learn_measures_the_headroom_once(flown, tmp_path, monkeypatch):
+    """``--headroom auto`` (the default): measured in the simulator for the cases, stated in the
+    output, cached: the second run measures nothing."""
+    import json
+
+    _, flights, _ = flown
+    monkeypatch.setenv("PUSHSAFE_CACHE_DIR", str(tmp_path / "cache"))
+    f = flights[0]
+    manifest = tmp_path / "one.csv"
+    manifest.write_text(
+        "beta_deg,phi_deg,outcome,wrench,attitude,motors\n"
+        f"{f.beta_deg:g},{f.phi_deg:g},success,{f.logs.wrench},{f.logs.attitude},{f.logs.motors}\n"
+    )
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n60,15\n")
+    rc, out, err = run_cli(["learn", manifest, "--cases", cases, "--format", "json"])
+    assert rc == 0, err
+    hr = json.loads(out)["headroom"]
+    assert sorted((c["beta_deg"], c["phi_deg"]) for c in hr["cases"]) == [(60, 15), (80, 15)]
+    assert "cached in" in hr["method"] and all(len(c["room"]) == 4 for c in hr["cases"])
+    cached = list((tmp_path / "cache").glob("headroom-*.json"))
+    assert len(cached) == 1
+    stamp = cached[0].stat().st_mtime_ns
+    rc, out2, _ = run_cli(["learn", manifest, "--cases", cases, "--format", "json"])
+    assert rc == 0 and json.loads(out2)["headroom"] == hr
+    assert cached[0].stat().st_mtime_ns == stamp

@@ -35,8 +35,10 @@ Four quantities are learned (names as in the uncertainty file where it has them)
 beyond that the statics are not what the logs measure).
 ``model_error``
     What more windows cannot average away: each rotor's command is off the
-    statics' by one offset shared by every window (a link or a mass not quite
-    what the file says, the approach's dynamics inside a hover window). Default
+    statics' by one offset shared by every window of a kind (one for the hover
+    windows, one for the contact windows: a link or a mass not quite what the
+    file says, the approach's dynamics inside a hover window, the tip's
+    friction in a push). Default
     ``fixed(0.002)``: where every input is known, the simulator's commands sit
     within 0.1-0.3 % of full command of the statics' (measured on the paper's
     platform with the ceiling at 0.8-0.9 of its file's); a real vehicle is no
