@@ -57,8 +57,10 @@ def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]
         ax.axvline(belief * k, color="C3", ls="--", lw=1, label="platform file")
         ax.set_xlabel(_LABELS[name])
         ax.set_yticks([])
+        nd = 2 if name == "com_offset_y" else 3
         ax.set_title(
-            f"{qq.mean * k:.4g} [{qq.low * k:.4g}, {qq.high * k:.4g}]: {qq.told}", fontsize=9
+            f"{qq.mean * k:.{nd}f} [{qq.low * k:.{nd}f}, {qq.high * k:.{nd}f}]: {qq.told}",
+            fontsize=9,
         )
         ax.legend(fontsize=7, loc="upper left")
 
