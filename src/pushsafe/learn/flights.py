@@ -1,0 +1,445 @@
+"""Flown cases for ``pushsafe learn``: what was flown, how it ended, and what its logs measured.
+
+A :class:`Flight` is one flown case: the angles (signed: a mirrored push has
+both negative), the outcome and its reason, and where its logs are
+(:class:`FlightLogs`: the F/T sensor's wrench, the attitude source, the
+motor commands; any the readers of :mod:`pushsafe.logs` accept: a PX4 ULog
+with a wrench file, or the simulator's CSV / MCAP / bag exports with a
+``motors.csv``). :func:`read_flights` reads a set of them from
+
+* a campaign folder (``pushsafe campaign --out``): ``campaign.csv`` and a
+  folder per flown case, whose log files are found by name
+  (``wrench.csv``, ``attitude.csv``, ``motors.csv``, ``episode_mcap/``,
+  ``episode_sqlite3/``, ``episode.bag``, ``*.ulg``);
+* a CSV manifest ``beta_deg,phi_deg,outcome`` with optional columns
+  ``reason`` (or ``note``), ``wrench``, ``attitude``, ``motors`` and
+  ``logs`` (files or folders separated by ``;``, sorted into those roles by
+  name), paths relative to the manifest; the rig's export
+  (``GET /api/outcomes.csv``) is such a manifest without logs.
+
+:func:`read_windows` turns a flight's logs into :class:`Window` s: the
+quasi-static contact windows that ``pushsafe validate`` finds (same
+thresholds, :class:`~pushsafe.logs.validate.WindowOptions`) and hover
+windows (no contact, level, commands steady), each with the median logged
+command of every rotor (:func:`pushsafe.logs.windows.find_flight_windows`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from .._util import json_ready
+from ..errors import InputFileError
+from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
+from ..logs.sources import open_source
+from ..logs.windows import find_flight_windows
+from ..logs.wrench import read_wrench
+from ..outcomes import EpisodeOutcome, Outcome
+from ..planning import Case
+from ..platform import Platform
+
+__all__ = [
+    "Flight",
+    "FlightLogs",
+    "Window",
+    "WindowSettings",
+    "read_flights",
+    "read_windows",
+]
+
+
+@dataclass(frozen=True)
+class FlightLogs:
+    """Where one flight's logs are (each None when not logged).
+
+    Attributes
+    ----------
+    wrench : Path or None
+        The F/T sensor's record: a bag, a ROS 2 bag folder, an ``.mcap`` or a CSV.
+    attitude : Path or None
+        The attitude source: a PX4 ULog (which carries the motor commands too),
+        a bag or a CSV.
+    motors : Path or None
+        The motor-commands CSV (``time_s,u1,...``) that goes with a bag / CSV attitude.
+    """
+
+    wrench: Path | None = None
+    attitude: Path | None = None
+    motors: Path | None = None
+
+    @classmethod
+    def from_paths(cls, paths: list[Path], where: str) -> FlightLogs:
+        """Sort files into the three roles by name and kind (see the module docstring).
+
+        A bag (``.bag``, ``.mcap``, a ROS 2 folder) holds the wrench and, unless a
+        ULog or an attitude CSV is also given, the attitude.
+        """
+        wrench = attitude = motors = None
+        bags = []
+        for p in paths:
+            name = p.name.lower()
+            if not p.exists():
+                raise InputFileError(f"{where}: log {p}: no such file or folder")
+            if name.endswith(".ulg"):
+                attitude = _one(attitude, p, "attitude", where)
+            elif p.is_dir() or name.endswith((".bag", ".mcap")):
+                bags.append(p)
+            elif "motor" in name:
+                motors = _one(motors, p, "motors", where)
+            elif "wrench" in name or "ft" in name.split("."):
+                wrench = _one(wrench, p, "wrench", where)
+            elif "attitude" in name:
+                attitude = _one(attitude, p, "attitude", where)
+            else:
+                raise InputFileError(
+                    f"{where}: log {p}: cannot tell its role from its name; name it "
+                    "*wrench*.csv, *attitude*.csv, *motors*.csv, a .ulg or a bag, or use the "
+                    "manifest's wrench / attitude / motors columns"
+                )
+        if bags:
+            wrench = wrench or bags[0]
+            attitude = attitude or bags[0]
+        return cls(wrench, attitude, motors)
+
+    @property
+    def empty(self) -> bool:
+        """Whether no log is named."""
+        return self.wrench is None and self.attitude is None and self.motors is None
+
+    def to_dict(self) -> dict[str, str | None]:
+        """JSON-ready dict of the paths."""
+        return {k: None if v is None else str(v) for k, v in vars(self).items()}
+
+
+def _one(have: Path | None, p: Path, role: str, where: str) -> Path:
+    if have is not None:
+        raise InputFileError(f"{where}: two {role} logs ({have.name}, {p.name}); give one")
+    return p
+
+
+@dataclass(frozen=True)
+class Window:
+    """A time span of a flight in which the statics hold, and what the motors did in it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"contact"`` (a quasi-static push) or ``"hover"`` (free flight, level).
+    t_start, t_end : float
+        The span, s (the wrench's clock; the log's own clock without a wrench).
+    phi0_deg : float
+        ``|mean roll|`` over the span, deg (0 is used for a hover in the model).
+    force_n : float or None
+        Mean measured normal force, N (None without a wrench).
+    u : tuple of float
+        Median logged command of each rotor (platform order), normalised 0..1.
+    samples : int
+        Motor samples in the span.
+    """
+
+    kind: str
+    t_start: float
+    t_end: float
+    phi0_deg: float
+    force_n: float | None
+    u: tuple[float, ...]
+    samples: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flown case: its angles, outcome, reason, logs and (once read) its windows.
+
+    Attributes
+    ----------
+    beta_deg, phi_deg : float
+        Surface orientation and planned roll, deg, signed (both negative for a
+        mirrored push).
+    outcome : Outcome
+        ``success`` or ``failed``.
+    reason : str
+        How it ended, in words (``"rotor saturation (rotors 2 (out))"``), if known.
+    logs : FlightLogs or None
+        Its logs; None for an outcome without logs.
+    label : str
+        Where the record came from (file and row, or folder).
+    windows : tuple of Window or None
+        The windows of its logs; None until :func:`read_windows` ran.
+    notes : tuple of str
+        What could not be used, and why.
+    """
+
+    beta_deg: float
+    phi_deg: float
+    outcome: Outcome
+    reason: str = ""
+    logs: FlightLogs | None = None
+    label: str = ""
+    windows: tuple[Window, ...] | None = None
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def case(self) -> Case:
+        """The case (magnitudes)."""
+        return Case(abs(self.beta_deg), abs(self.phi_deg))
+
+    @property
+    def side(self) -> float:
+        """``+1``, or ``-1`` for a mirrored push."""
+        return -1.0 if self.beta_deg < 0 else 1.0
+
+    @property
+    def saturation(self) -> bool | None:
+        """Whether a failure was a rotor saturation: True, False (another reason) or None.
+
+        None means the record gives no reason (a failure with the bare word
+        "failed"): the learner then takes it as the paper's failure, a saturation,
+        and says so. Always False for a success.
+        """
+        if self.outcome is Outcome.SUCCESS:
+            return False
+        text = self.reason.lower()
+        sat = EpisodeOutcome.ROTOR_SATURATION
+        if "saturat" in text or sat.message.lower() in text:
+            return True
+        for o in EpisodeOutcome:
+            if o not in (EpisodeOutcome.SUCCESS, sat) and (
+                o.value in text or o.message.lower() in text
+            ):
+                return False
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (windows included once read)."""
+        return json_ready(
+            {
+                "beta_deg": self.beta_deg,
+                "phi_deg": self.phi_deg,
+                "outcome": self.outcome.value,
+                "reason": self.reason,
+                "label": self.label,
+                "logs": None if self.logs is None else self.logs.to_dict(),
+                "windows": None if self.windows is None else [w.to_dict() for w in self.windows],
+                "notes": list(self.notes),
+            }
+        )
+
+
+# -- reading the records ---------------------------------------------------
+def read_flights(path: str | Path) -> list[Flight]:
+    """The flown cases of a campaign folder or a CSV manifest (see the module docstring).
+
+    Cases not flown (``not run``, ``to run``) are left out. Nothing is read
+    from the logs yet (:func:`read_windows` does that).
+
+    Raises
+    ------
+    InputFileError
+        A missing or unreadable file, a row without the needed columns, an
+        unknown outcome word, a log that does not exist.
+    """
+    p = Path(path)
+    if p.is_dir():
+        if not (p / "campaign.csv").is_file():
+            raise InputFileError(
+                f"flights {p}: a folder must be a campaign folder (pushsafe campaign --out) "
+                "with campaign.csv; found none",
+                param="flights",
+            )
+        return _read_csv_flights(p / "campaign.csv", campaign=True)
+    if not p.is_file():
+        raise InputFileError(f"flights {p}: no such file or folder", param="flights")
+    return _read_csv_flights(p, campaign=False)
+
+
+def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
+    what = "campaign file" if campaign else "flights file"
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{what} {path}: cannot be read ({exc})") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    need = ("beta_deg", "phi_deg", "outcome")
+    cols = reader.fieldnames or []
+    missing = [c for c in need if c not in cols]
+    if missing:
+        raise InputFileError(
+            f"{what} {path}: needs the columns {','.join(need)}; found {','.join(cols) or 'none'}"
+        )
+    out: list[Flight] = []
+    for n, rec in enumerate(reader, start=1):
+        where = f"{what} {path}: row {n}"
+        word = (rec.get("outcome") or "").strip().lower()
+        if word not in ("success", "failed"):
+            if campaign or word in ("to_run", "not_run_failure_zone", "not_run_stopped"):
+                continue  # a case not flown
+            if word.startswith("not_run") or word == "":
+                continue
+            raise InputFileError(f"{where}: outcome = {rec['outcome']!r}; allowed: success, failed")
+        beta, phi = _angle(rec, "beta_deg", where), _angle(rec, "phi_deg", where)
+        if phi != 0 and (beta < 0) != (phi < 0):
+            raise InputFileError(
+                f"{where}: beta = {beta:g}, phi = {phi:g} deg must have the same sign "
+                "(a mirrored push has both negative)"
+            )
+        reason = (rec.get("reason") or rec.get("note") or "").strip()
+        if campaign:
+            logs = _case_folder_logs(path.parent, beta, phi, where)
+        else:
+            logs = _manifest_logs(rec, path.parent, where)
+        out.append(Flight(beta, phi, Outcome(word), reason, logs, where))
+    if not out:
+        raise InputFileError(f"{what} {path}: no flown case (no row with success or failed)")
+    return out
+
+
+def _angle(rec: dict, key: str, where: str) -> float:
+    try:
+        v = float(rec[key])
+    except (TypeError, ValueError):
+        raise InputFileError(f"{where}: {key} = {rec.get(key)!r} is not a number (deg)") from None
+    if not math.isfinite(v):
+        raise InputFileError(f"{where}: {key} = {v} is not finite")
+    return v
+
+
+def _case_folder_logs(root: Path, beta: float, phi: float, where: str) -> FlightLogs | None:
+    folders = [
+        f for f in sorted(root.glob(f"case-*_beta{abs(beta):g}_phi{abs(phi):g}")) if f.is_dir()
+    ]
+    if not folders:
+        return None
+    folder = folders[0]
+
+    def have(name: str) -> Path | None:
+        return folder / name if (folder / name).exists() else None
+
+    ulg = sorted(folder.glob("*.ulg"))
+    bag = have("episode_mcap") or have("episode_sqlite3") or have("episode.bag")
+    wrench = have("wrench.csv") or bag
+    attitude = ulg[0] if ulg else (have("attitude.csv") or bag)
+    motors = None if ulg else have("motors.csv")
+    if wrench is None and attitude is None:
+        return None
+    return FlightLogs(wrench, attitude, motors)
+
+
+def _manifest_logs(rec: dict, base: Path, where: str) -> FlightLogs | None:
+    def path(v: str) -> Path:
+        p = Path(v.strip())
+        return p if p.is_absolute() else base / p
+
+    listed = [path(v) for v in (rec.get("logs") or "").split(";") if v.strip()]
+    logs = FlightLogs.from_paths(listed, where) if listed else FlightLogs()
+    given = {}
+    for role in ("wrench", "attitude", "motors"):
+        v = (rec.get(role) or "").strip()
+        if v:
+            p = path(v)
+            if not p.exists():
+                raise InputFileError(f"{where}: {role} log {p}: no such file or folder")
+            given[role] = p
+    logs = replace(logs, **given)
+    return None if logs.empty else logs
+
+
+# -- windows ----------------------------------------------------------------
+@dataclass(frozen=True)
+class WindowSettings:
+    """How windows are read from a flight's logs (see :func:`.read_windows`).
+
+    Attributes
+    ----------
+    contact : WindowOptions
+        The quasi-static contact windows (``pushsafe validate``'s thresholds).
+    hover : HoverWindowOptions
+        The hover windows.
+    mapping : SensorMapping
+        Sensor frame to surface frame.
+    offset : float or str
+        Seconds added to the attitude clock to reach the wrench's, ``"auto"`` or ``"onset"``.
+    motor_order : tuple of int or None
+        Log channel of each platform rotor (None: the same order).
+    """
+
+    contact: WindowOptions = field(default_factory=WindowOptions)
+    hover: HoverWindowOptions = field(default_factory=HoverWindowOptions)
+    mapping: SensorMapping = field(default_factory=SensorMapping)
+    offset: float | str = "auto"
+    motor_order: tuple[int, ...] | None = None
+
+
+def read_windows(
+    flight: Flight, platform: Platform, settings: WindowSettings | None = None
+) -> Flight:
+    """``flight`` with its :attr:`Flight.windows` read from its logs (and notes on what was not).
+
+    The windows are those of :func:`pushsafe.logs.windows.find_flight_windows`.
+    A flight without logs, without a wrench record or without motor commands,
+    or whose logs hold no window, gets no windows and a note saying why; a
+    flight whose windows were already read is returned as it is.
+
+    Raises
+    ------
+    InputFileError
+        A log that cannot be read at all (naming the file).
+    """
+    if flight.windows is not None:
+        return flight
+    s = settings or WindowSettings()
+    logs = flight.logs
+    if logs is None or logs.attitude is None or logs.wrench is None:
+        why = (
+            "no logs: its outcome alone is used"
+            if logs is None
+            else "no attitude log: its outcome alone is used"
+            if logs.attitude is None
+            else "no wrench record (the windows are found on it): its outcome alone is used"
+        )
+        return replace(flight, windows=(), notes=flight.notes + (why,))
+    src = open_source(logs.attitude, motors=logs.motors)
+    if src.motors(platform.n_rotors) is None:
+        why = "no motor commands in its logs (they are what tells the ceiling): outcome only"
+        return replace(flight, windows=(), notes=flight.notes + (why,))
+    wrench = read_wrench(logs.wrench)
+    try:
+        fw = find_flight_windows(
+            wrench,
+            src,
+            platform,
+            mapping=s.mapping,
+            window_options=s.contact,
+            hover_options=s.hover,
+            offset=s.offset,
+            motor_order=s.motor_order,
+        )
+    except InputFileError as exc:
+        return replace(flight, windows=(), notes=flight.notes + (f"no window used: {exc}",))
+    windows = [
+        Window(
+            "contact",
+            w.t_start,
+            w.t_end,
+            abs(w.roll_deg),
+            w.f_meas,
+            w.u_median,
+            w.n_motor_samples,
+        )
+        for w in fw.quasi_static
+    ]
+    windows += [
+        Window("hover", w.t_start, w.t_end, abs(w.roll_deg), None, w.u_median, w.n_motor_samples)
+        for w in fw.hover
+    ]
+    windows.sort(key=lambda w: w.t_start)
+    notes = () if fw.quasi_static else ("no quasi-static contact window: hover windows only",)
+    return replace(flight, windows=tuple(windows), notes=flight.notes + notes)
