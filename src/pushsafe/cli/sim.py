@@ -30,6 +30,7 @@ from ._options import (
     zone_source,
     zones_option,
 )
+from .assess import MAX_RISK
 
 __all__ = ["COMMANDS"]
 
@@ -199,6 +200,38 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
 @click.option(
     "--samples", type=int, default=50, show_default=True, help="Episodes per case for P(failure)."
 )
+@click.option(
+    "--truth",
+    "truth_spec",
+    default=None,
+    metavar="TRUTH.toml",
+    help="Fly this platform file (the vehicle as it is) while planning, and telling the "
+    "controller, --platform (the belief); each case's folder gets its logs (wrench.csv, "
+    "attitude.csv, motors.csv) and each case's predicted command is shown beside the measured.",
+)
+@click.option(
+    "--learn",
+    "learn_each",
+    is_flag=True,
+    help="With --truth: learn the vehicle from the logs after every flown case (as "
+    "`pushsafe learn`), and do not run a case whose predicted P(failure) exceeds --max-risk.",
+)
+@click.option(
+    "--max-risk",
+    type=float,
+    default=MAX_RISK,
+    show_default=True,
+    help="Largest predicted P(failure) of a case run (with --learn); as `plan --max-risk`.",
+)
+@click.option(
+    "--headroom",
+    "headroom_text",
+    default="auto",
+    show_default=True,
+    metavar="auto|H",
+    help="With --truth: the belief's control headroom (share of T_max), measured in the "
+    "simulator per case and cached, or one number for every case (as `pushsafe learn`).",
+)
 @format_option(("table", "json"))
 def campaign(
     cases_spec,
@@ -214,14 +247,22 @@ def campaign(
     no_progress,
     unc_spec,
     samples,
+    truth_spec,
+    learn_each,
+    max_risk,
+    headroom_text,
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
 
     A failed critical case stops the campaign (the paper's rule); so does a failed
     safe case (the model then disagrees with the vehicle).
+
+    With --truth the simulator flies another vehicle than the one planned with:
+    a rehearsal of a campaign whose platform file is wrong. With --learn it
+    learns after every flight and holds back what it then predicts will fail.
     """
-    from ..planning import make_plan
+    from ..planning import hold_back, make_plan
     from ..sim.episode import EpisodeConfig
     from ..sim.executor import (
         CampaignInterrupted,
@@ -235,20 +276,35 @@ def campaign(
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
+    truth = _truth(truth_spec, learn_each)
     plan = make_plan(
         load_cases(cases_spec), zone_source(platform, zones_spec, eta, model, criterion)
     )
+    if learn_each:
+        hold_back(plan, {}, max_risk)  # --max-risk checked before any work
     for pc in plan.to_run():  # every case's timing and the folder, before any work
         EpisodeConfig.for_case(pc.case.phi_deg, duration)
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
+    headroom = None
     with interrupted_exits("no case flown yet"):
         probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
+        if truth is not None:
+            headroom = _campaign_headroom(headroom_text, platform, plan, fmt == "table")
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
+    rehearsal = None
     try:  # one run's files, never mixed with an earlier campaign's; Ctrl-C keeps those flown
         with replacing_dir(out_dir, keep_on_interrupt=True) as out:
-            executor = SimulationExecutor(platform, duration, seed, out, render=not no_render)
-            plan = fly_campaign(plan, executor, on_case=bar.update)
+            executor = SimulationExecutor(
+                platform, duration, seed, out, render=not no_render, truth=truth
+            )
+            if truth is None:
+                plan = fly_campaign(plan, executor, on_case=bar.update)
+            else:
+                rehearsal = _rehearse(
+                    plan, executor, platform, learn_each, headroom, max_risk, seed, bar.update
+                )
+                plan = rehearsal.plan
     except CampaignInterrupted as stop:
         bar.close()
         click.echo(
@@ -260,6 +316,8 @@ def campaign(
     bar.close()
     for note in sorted(set(executor.render_notes)):
         click.echo(f"pushsafe: no scene image ({note})", err=True)
+    if rehearsal is not None:
+        return _emit_rehearsal(rehearsal, truth_spec, out, probs, fmt)
     if fmt == "json":
         d = plan.to_dict() | {"files": {"campaign": str(out / "campaign.csv")}}
         d["files"]["evaluation"] = str(out / "evaluation.png")
@@ -275,6 +333,103 @@ def campaign(
     if probs is not None:
         click.echo(probability_table(probs))
     click.echo(f"wrote {out / 'campaign.csv'}, {out / 'evaluation.png'} and a folder per case")
+    return 0
+
+
+def _truth(truth_spec: str | None, learn_each: bool):
+    """``--truth``'s platform (``--learn`` needs it), or None."""
+    if truth_spec is None:
+        if learn_each:
+            raise PushsafeError(
+                "--learn needs --truth TRUTH.toml (the vehicle the simulator flies)",
+                param="learn",
+            )
+        return None
+    try:
+        return get_platform(truth_spec)
+    except PushsafeError as exc:
+        raise PushsafeError(f"truth: {exc}", param="truth") from None
+
+
+def _campaign_headroom(text: str, platform, plan, show: bool):
+    """``--headroom``: measured for the belief at every case to run (cached), or one number."""
+    from ..learn import Headroom, measure_headroom
+
+    if text.strip().lower() != "auto":
+        try:
+            return Headroom.given(float(text))
+        except ValueError:
+            raise PushsafeError(
+                f"headroom = {text!r}: 'auto' or a share of T_max in [0, 0.5)", param="headroom"
+            ) from None
+
+    def progress(b, f, hit):
+        if show and not hit:
+            click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
+
+    cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
+    return measure_headroom(platform, cases, on_case=progress)
+
+
+def _rehearse(plan, executor, platform, learn_each, headroom, max_risk, seed, on_case):
+    """Fly the plan against the truth, predicting each case first; campaign.csv kept current."""
+    from .._util import atomic_write
+    from ..learn.rehearse import rehearse
+    from ..sim.executor import CampaignInterrupted
+
+    out = Path(executor.out)
+    total = len(plan.to_run())
+    state = {"plan": plan}
+
+    def record(pc, current):
+        state["plan"] = current
+        atomic_write(out / "campaign.csv", current.to_csv())
+        on_case(pc, current)
+
+    try:
+        reh = rehearse(
+            plan,
+            executor,
+            platform,
+            learn_each=learn_each,
+            headroom=headroom,
+            max_risk=max_risk,
+            seed=seed,
+            on_case=record,
+        )
+    except KeyboardInterrupt:
+        done = sum(1 for c in state["plan"].cases if c.status.value == "done")
+        raise CampaignInterrupted(done, total, out) from None
+    atomic_write(out / "campaign.csv", reh.plan.to_csv())
+    reh.plan.plot(out / "evaluation.png", svg=False)
+    return reh
+
+
+def _emit_rehearsal(reh, truth_spec: str, out: Path, probs, fmt: str) -> int:
+    """``campaign --truth``'s output: each case predicted (before it flew) against measured."""
+    from ..sweep.estimate import probability_table
+
+    files = {"campaign": str(out / "campaign.csv"), "evaluation": str(out / "evaluation.png")}
+    if fmt == "json":
+        d = reh.to_dict() | {"truth": str(truth_spec), "files": files}
+        if probs is not None:
+            d["p_failure"] = probs
+        echo_json(d)
+        return 0
+    how = "learning after every flight" if reh.learned_each else "the paper's rule, not learning"
+    click.echo(f"Campaign ({reh.plan.zones_description}), simulated against {truth_spec} ({how}):")
+    click.echo(reh.plan.to_table())
+    click.echo(
+        "Largest rotor command, predicted before each flight (95 %) and measured (median over "
+        "the quasi-static window); P(sat): predicted P(failure) against the control headroom "
+        f"({reh.history[0].headroom.describe() if reh.history else 'none flown'}):"
+    )
+    click.echo(reh.to_table())
+    if probs is not None:
+        click.echo(probability_table(probs))
+    click.echo(
+        f"wrote {files['campaign']}, {files['evaluation']} and a folder per case with its logs"
+    )
     return 0
 
 

@@ -91,6 +91,7 @@ __all__ = [
     "WindowFit",
     "curve_command",
     "learn",
+    "prior_vehicle",
     "roll_direction",
     "shortest_interval",
 ]
@@ -918,6 +919,31 @@ def learn(
     )
     lv = LearnedVehicle(platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed)
     return replace(lv, notes=tuple(notes + _what_not_told(lv)))
+
+
+def prior_vehicle(
+    platform: Platform,
+    prior: Prior | None = None,
+    *,
+    headroom: Headroom | float = 0.05,
+    model: str = "consistent",
+    seed: int = 0,
+) -> LearnedVehicle:
+    """What is known before any flight: a :class:`LearnedVehicle` whose draws are the prior's.
+
+    Its :meth:`~LearnedVehicle.predict` is the prediction a campaign makes of
+    its first case (nothing flown yet); :func:`learn` with flights replaces it.
+    """
+    check_model(model)
+    if seed < 0:
+        raise PushsafeError(f"seed = {seed}: must be >= 0", param="seed")
+    prior = prior or default_prior(platform)
+    hr = headroom if isinstance(headroom, Headroom) else Headroom.given(float(headroom))
+    draws = _Space(prior).prior_draws(POSTERIOR_DRAWS, np.random.default_rng(seed))
+    method = f"the prior alone ({POSTERIOR_DRAWS} draws): no flight yet"
+    return LearnedVehicle(
+        platform, prior, hr, model, (), draws, float(POSTERIOR_DRAWS), method, 0.0, (), seed
+    )
 
 
 def _what_not_told(lv: LearnedVehicle) -> list[str]:

@@ -6,19 +6,78 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._util import staged_dir
 from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
-from .episode import run_episode, write_episode
+from .episode import nominal_plan, run_episode, write_episode
 from .result import Episode, EpisodeConfig
+from .rollout import run_one
+from .scene import build_scene
 
-__all__ = ["CampaignInterrupted", "SimulationExecutor", "case_folder_name", "fly_campaign"]
+__all__ = [
+    "LOG_FILES",
+    "CampaignInterrupted",
+    "SimulationExecutor",
+    "case_folder_name",
+    "fly_campaign",
+    "run_truth_episode",
+    "write_logs",
+]
+
+#: The log files a case flown against a truth gets (what ``simulate --export csv`` writes).
+LOG_FILES = {"wrench": "wrench.csv", "attitude": "attitude.csv", "motors": "motors.csv"}
 
 
 def case_folder_name(case: PlannedCase) -> str:
     """Folder of a case's files: ``case-03_beta60_phi15`` (order, then the angles)."""
     order = "xx" if case.order is None else f"{case.order:02d}"
     return f"case-{order}_beta{case.case.beta_deg:g}_phi{case.case.phi_deg:g}"
+
+
+def run_truth_episode(
+    truth: Platform,
+    belief: Platform,
+    beta_deg: float,
+    phi_deg: float,
+    config: EpisodeConfig | None = None,
+    seed: int = 0,
+) -> Episode:
+    """Fly the vehicle as it is (``truth``) with a controller that believes ``belief``.
+
+    The MuJoCo scene, the actuators' limit and the judge are the truth's
+    (:func:`~pushsafe.sim.episode.nominal_plan` of ``truth``); the controller is
+    reset with ``belief`` and the belief's scene of the same case, so it
+    allocates and feeds forward with the thrusts, ceiling and CoM it believes.
+    With ``truth == belief`` this is :func:`~pushsafe.sim.episode.run_episode`.
+    """
+    plan, flown = nominal_plan(truth, beta_deg, phi_deg, config, seed)
+    told = belief.mirrored() if beta_deg < 0 else belief
+    sc = plan.scene
+    scene = build_scene(told, sc.beta0, sc.phi0).with_standoff(sc.standoff)
+    return run_one(flown, plan, belief=(scene, told))
+
+
+def write_logs(ep: Episode, vehicle: Platform, out: Path) -> dict[str, Path]:
+    """The episode's logs as ``simulate --export csv`` writes them (:data:`LOG_FILES`).
+
+    The wrench is the one the tip applies to the board (sensor frame, ``+z``
+    into the board); the motor commands are ``vehicle``'s normalised commands
+    of the simulated thrusts (:meth:`~pushsafe.platform.Platform.command`:
+    through its thrust curve, as a flight controller logs them).
+    """
+    from ..logs import writers
+
+    s = ep.series
+    on_board = -np.asarray(s.wrench)
+    return {
+        "wrench": writers.write_wrench_csv(out / LOG_FILES["wrench"], s.time, on_board),
+        "attitude": writers.write_attitude_csv(out / LOG_FILES["attitude"], s.time, s.quaternion),
+        "motors": writers.write_motors_csv(
+            out / LOG_FILES["motors"], s.time, vehicle.command(s.thrust)
+        ),
+    }
 
 
 @dataclass
@@ -28,7 +87,7 @@ class SimulationExecutor:
     Parameters
     ----------
     platform
-        The vehicle.
+        The vehicle (as believed, when ``truth`` is given).
     duration
         Episode length, s (``None``: :meth:`EpisodeConfig.for_case`).
     seed
@@ -37,6 +96,11 @@ class SimulationExecutor:
         Folder for per-case folders (episode files); ``None`` writes nothing.
     render
         Also render ``scene.png`` for each case.
+    truth
+        The vehicle as it is: flown instead of ``platform``, whose controller
+        still believes ``platform`` (:func:`run_truth_episode`); each case's
+        folder then also holds its logs (:func:`write_logs`). ``None``: fly
+        ``platform`` itself, exactly as before.
 
     Attributes
     ----------
@@ -49,13 +113,18 @@ class SimulationExecutor:
     seed: int = 0
     out: Path | None = None
     render: bool = True
+    truth: Platform | None = None
     episodes: list[Episode] = field(default_factory=list)
     render_notes: list[str] = field(default_factory=list)
 
     def execute(self, case: PlannedCase) -> CaseResult:
         """Run one episode; ``SUCCESS`` only if the push settled and held."""
         cfg = EpisodeConfig.for_case(case.case.phi_deg, self.duration)
-        ep = run_episode(self.platform, case.case.beta_deg, case.case.phi_deg, cfg, self.seed)
+        b, f = case.case.beta_deg, case.case.phi_deg
+        if self.truth is None:
+            ep = run_episode(self.platform, b, f, cfg, self.seed)
+        else:
+            ep = run_truth_episode(self.truth, self.platform, b, f, cfg, self.seed)
         self.episodes.append(ep)
         details: dict[str, Any] = {
             k: v
@@ -76,6 +145,8 @@ class SimulationExecutor:
             folder = Path(self.out) / case_folder_name(case)
             with staged_dir(self.out) as tmp:
                 written = write_episode(ep, tmp / folder.name, render=self.render)
+                if self.truth is not None:
+                    write_logs(ep, self.truth, tmp / folder.name)
             details["folder"] = str(folder)
             if written["render"] not in (None, "not requested"):
                 self.render_notes.append(written["render"])

@@ -285,11 +285,13 @@ def seen_attitude_batch(qpos: np.ndarray, aw: np.ndarray, ax: np.ndarray) -> np.
     return q
 
 
-def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform):
+def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform, belief=None):
     """Reset ``d`` to the plan's start, in trim; return the F/T tare and the reset controller.
 
     The vehicle hovers level at rest at :attr:`EpisodePlan.start`; the
     controller is asked once at ``t = 0`` and the rotors start at that command.
+    ``belief``: the ``(scene, platform)`` the controller is reset with, the
+    vehicle as believed (default the plan's scene and ``platform``).
     """
     mujoco.mj_resetData(m, d)
     d.qpos[0:3] = plan.start
@@ -300,7 +302,7 @@ def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform):
     mujoco.mj_forward(m, d)
     tare = d.sensordata[0:6].copy()  # the board's own weight, as a zeroed F/T sensor
     ctrl = plan.controller()
-    ctrl.reset(plan.scene, platform, plan.dt_c)
+    ctrl.reset(*(belief or (plan.scene, platform)), plan.dt_c)
     q = seen_attitude(plan, 0, d.qpos.tolist())
     u0 = ctrl.update(0.0, q, d.qvel.tolist(), d.sensordata.tolist())
     d.act[:] = np.clip(u0, platform.t_min, plan.t_max_true)
@@ -372,17 +374,18 @@ def judge_run(platform, plan: EpisodePlan, series, stop):
     )
 
 
-def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
+def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=None) -> Episode:
     """Fly one planned episode in a plain Python loop; the judged :class:`Episode`.
 
-    ``platform`` is the one the scene was built for (mirrored for a negative ``beta``).
+    ``platform`` is the one the scene was built for (mirrored for a negative ``beta``);
+    ``belief`` is what the controller is told (:func:`initial_state`).
     """
     mujoco = _mj()
     if base_model is None:
         base_model = plan.scene.compile()
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
-    tare, ctrl = initial_state(mujoco, m, d, plan, platform)
+    tare, ctrl = initial_state(mujoco, m, d, plan, platform, belief)
     n, nq, nv, nsub = platform.n_rotors, m.nq, m.nv, plan.nsub
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     size = mujoco.mj_stateSize(m, spec)
