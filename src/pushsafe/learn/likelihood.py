@@ -1,0 +1,192 @@
+"""The likelihood of :mod:`.model`: flown windows and outcomes against the forward model.
+
+* Windows: in each window the logged median commands are off the model's by
+  ``e = a 1 + b delta + eps + m``: a window's common offset ``a ~ N(0,
+  window_thrust^2)``, its roll-torque offset ``b ~ N(0, window_torque^2)``
+  along ``delta`` (:func:`roll_direction`), each rotor's own ``eps ~ N(0,
+  command_noise^2)``, and ``m ~ N(0, model_error^2 I)`` shared by every window
+  of a kind (hover, contact: the statics of free flight and of a push miss
+  different things, the approach's dynamics and the tip's friction): what more
+  windows cannot average away. The Gaussian is exact and
+  evaluated per mode of an orthonormal rotor basis (each mode's ``W`` values
+  are equicorrelated).
+* Outcomes: a push saturates when a rotor's static share plus its headroom
+  ``o_i`` (:mod:`.headroom`) reaches full thrust. For the critical rotor
+  (least margin ``1 - t_i / T_max - o_i``) with command ``u`` and limit
+  ``u_lim = g_k^-1(1 - o)``, a saturation adds ``log Phi((u - u_lim) /
+  sigma_f)`` and a success ``log Phi(-(u - u_lim) / sigma_f)`` (a probit;
+  ``sigma_f`` is the noise of a logged command and the headroom's spread). A
+  failure for another reason (tip slip, contact lost) says nothing of the
+  ceiling and adds nothing; a failure with no reason is taken as a
+  saturation (the paper's failure), and the output says so. The contact
+  windows of a failed flight are not used (not the steady push the statics
+  describe); its hover windows are.
+
+The parameters live in an unconstrained space (:class:`_Space`, logistic in each bounded
+range, of the logarithm for the scales), where the sampler works.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy import special
+
+from .forward import _curve_slope, _Design, curve_command
+from .prior import PARAMETERS, SCALES, Prior
+
+__all__: list[str] = []  # the likelihood and the parameter space are internal to .model
+
+
+# -- parameter transforms -------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class _Space:
+    """Free parameters <-> an unconstrained space (logistic; log for the noise)."""
+
+    prior: Prior
+
+    @property
+    def free(self) -> tuple[str, ...]:
+        return self.prior.free
+
+    def _bounds(self, name: str) -> tuple[float, float, bool]:
+        lo, hi = self.prior.term(name).support
+        log = name in SCALES
+        return (math.log(lo), math.log(hi), True) if log else (lo, hi, False)
+
+    @cached_property
+    def _rows(self) -> list[tuple[int, float, float, float, bool]]:
+        """``(row, value or low, high, log, fixed)`` of each parameter (every call needs them)."""
+        out = []
+        for i, name in enumerate(PARAMETERS):
+            term = self.prior.term(name)
+            if term.fixed:
+                out.append((i, term.p("value"), math.nan, False, True))
+            else:
+                lo, hi, log = self._bounds(name)
+                out.append((i, lo, hi, log, False))
+        return out
+
+    def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Natural parameters ``(7, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
+        z = np.atleast_2d(z)
+        x = np.empty((len(PARAMETERS), z.shape[1]))
+        logj = np.zeros(z.shape[1])
+        fi = 0
+        for i, lo, hi, log, fixed in self._rows:
+            if fixed:
+                x[i] = lo
+                continue
+            zi = z[fi]
+            v = lo + (hi - lo) * special.expit(zi)
+            # log(e (1 - e)) written stably: -softplus(-z) - softplus(z)
+            logj += math.log(hi - lo) - np.logaddexp(0, -zi) - np.logaddexp(0, zi)
+            if log:
+                logj += v
+                v = np.exp(v)
+            x[i] = v
+            fi += 1
+        return x, logj
+
+    def to_z(self, x: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(7, N)``."""
+        rows = []
+        for i, name in enumerate(PARAMETERS):
+            if self.prior.term(name).fixed:
+                continue
+            lo, hi, log = self._bounds(name)
+            v = np.log(x[i]) if log else x[i]
+            p = np.clip((v - lo) / (hi - lo), 1e-12, 1 - 1e-12)
+            rows.append(special.logit(p))
+        return np.array(rows)
+
+    def log_prior(self, x: np.ndarray) -> np.ndarray:
+        return sum(self.prior.term(n).logpdf(x[i]) for i, n in enumerate(PARAMETERS))
+
+    def prior_draws(self, size: int, rng: np.random.Generator) -> np.ndarray:
+        return np.array([self.prior.term(n).rvs(size, rng) for n in PARAMETERS])
+
+
+@dataclass(frozen=True, eq=False)
+class _Likelihood:
+    t_max0: float
+    delta: np.ndarray  # (n,) roll_direction
+    windows: _Design  # one point per used window
+    u_meas: np.ndarray  # (W, n)
+    groups: tuple[np.ndarray, ...]  # window indices of each kind (one shared offset each)
+    cases: _Design  # one point per outcome term
+    room: np.ndarray  # (C, n) the headroom, shares of t_max0
+    sign: np.ndarray  # (C,) +1 saturation, -1 success
+    room_std: float
+
+    @cached_property
+    def basis(self) -> np.ndarray:
+        """Orthonormal rotor-space basis: common mode, roll-torque mode, then the rest."""
+        n = self.delta.size
+        q, _ = np.linalg.qr(np.column_stack([np.ones(n), self.delta, np.eye(n)]))
+        return q[:, :n] * np.sign(q[0, 0])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        s, k, c, sig, ta, td, te = x
+        out = np.zeros(s.shape)
+        if self.u_meas.size:
+            u = curve_command(
+                self.windows.at(c) / (s * self.t_max0)[:, None, None], k[:, None, None]
+            )
+            y = (self.u_meas[None] - u) @ self.basis  # (N, W, n): residual per mode
+            n = y.shape[2]
+            v = np.repeat((sig**2)[:, None], n, axis=1)  # (N, n) per-window variance per mode
+            v[:, 0] += n * ta**2
+            v[:, 1] += float(self.delta @ self.delta) * td**2
+            g = (te**2)[:, None]  # the shared offset of a kind of window, every mode
+            for grp in self.groups:
+                yg = y[:, grp]
+                w = yg.shape[1]
+                s1 = yg.sum(axis=1)
+                s2 = np.sum(yg * yg, axis=1)
+                big = v + w * g
+                # W equicorrelated Gaussians per mode: variance v + g, covariance g
+                out += -0.5 * np.sum(
+                    (w - 1) * np.log(v) + np.log(big) + (s2 - g / big * s1 * s1) / v, axis=1
+                )
+            out -= 0.5 * y.shape[1] * n * math.log(2 * np.pi)
+        if self.sign.size:
+            umax, ulim, sf, *_ = _limit_terms(
+                self.cases, self.t_max0, self.delta, x, self.room, self.room_std
+            )
+            out += np.sum(special.log_ndtr(self.sign[None] * (umax - ulim) / sf), axis=1)
+        return out
+
+
+def _limit_terms(
+    design: _Design,
+    t_max0: float,
+    delta: np.ndarray,
+    x: np.ndarray,
+    room: np.ndarray,
+    room_std: float,
+):
+    """At the cases of ``design``, for the critical rotor (the least margin ``1 - r_i - o_i``):
+    its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the probit's ``sigma_f``,
+    the predictive sd of its logged command and the rotor's index, each ``(N, C)``.
+
+    ``room`` is ``(C, n)``, shares of ``t_max0``; shares of the sample's ceiling are
+    ``room / s``.
+    """
+    s, k, c, sig, ta, td, te = x
+    r = design.at(c) / (s * t_max0)[:, None, None]  # (N, C, n) static shares
+    o = room[None] / s[:, None, None]
+    j = np.argmin(1.0 - r - o, axis=2)
+    rj = np.take_along_axis(r, j[..., None], axis=2)[..., 0]
+    oj = np.take_along_axis(o, j[..., None], axis=2)[..., 0]
+    kk = k[:, None]
+    u = curve_command(rj, kk)
+    ulim = curve_command(np.maximum(1.0 - oj, 0.0), kk)
+    sd = np.sqrt(
+        sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[j]) ** 2 + te[:, None] ** 2
+    )
+    sf = np.sqrt(sd**2 + (room_std / s[:, None] / _curve_slope(ulim, kk)) ** 2)
+    return u, ulim, sf, sd, j, oj

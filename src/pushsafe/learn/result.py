@@ -1,0 +1,489 @@
+"""The result of :func:`.model.learn`: the learned vehicle, its quantities and predictions."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import special
+
+from .._util import json_ready
+from ..planning import Case
+from ..platform import Platform
+from ..statics import domain
+from .flights import Flight
+from .forward import COM_GRID, _design, _window_point, _window_used, curve_command, roll_direction
+from .headroom import Headroom
+from .likelihood import _limit_terms
+from .prior import PARAMETERS, Prior
+
+__all__ = ["CasePrediction", "LearnedVehicle", "Quantity", "WindowFit", "shortest_interval"]
+
+
+# -- results ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Quantity:
+    """One learned quantity: posterior and prior, 95 % intervals, and whether the data told it.
+
+    Attributes
+    ----------
+    name, unit : str
+    mean, std, low, high : float
+        Posterior mean, standard deviation and 95 % interval (the shortest holding
+        95 % of the draws, :func:`shortest_interval`).
+    prior_mean, prior_low, prior_high : float
+        The prior's.
+    told : str
+        ``"learned"`` (the 95 % interval is under 30 % of the prior's), ``"partly"``
+        (under 70 %), ``"not told"`` (the data could not tell: the posterior is
+        about the prior), or ``"fixed"``.
+    """
+
+    name: str
+    unit: str
+    mean: float
+    std: float
+    low: float
+    high: float
+    prior_mean: float
+    prior_low: float
+    prior_high: float
+    told: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class WindowFit:
+    """Measured against predicted command for one window and rotor of a flown case.
+
+    Attributes
+    ----------
+    flight : int
+        Index of the flight (0-based, in the order given).
+    beta_deg, phi_deg : float
+        The case (signed).
+    kind : str
+        ``contact`` or ``hover``.
+    t_start, t_end, phi0_deg : float
+        The window and its measured roll.
+    rotor : int
+        1-based rotor number.
+    measured : float
+        Median logged command.
+    predicted, low, high : float
+        Posterior mean and 95 % interval of the model's command (without the noise).
+    used : bool
+        Whether the window entered the likelihood (not for a failed flight's contact).
+    """
+
+    flight: int
+    beta_deg: float
+    phi_deg: float
+    kind: str
+    t_start: float
+    t_end: float
+    phi0_deg: float
+    rotor: int
+    measured: float
+    predicted: float
+    low: float
+    high: float
+    used: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class CasePrediction:
+    """What the posterior says about one case before it is flown.
+
+    Attributes
+    ----------
+    beta_deg, phi_deg : float
+        The case (magnitudes), deg.
+    rotor : int or None
+        The critical rotor (1-based): least margin ``1 - t_i / T_max - o_i`` in most draws.
+    command, command_low, command_high : float or None
+        Its median command as a window would log it: mean and 95 % predictive
+        interval (posterior and noise).
+    command_limit : float or None
+        ``g_k^-1(1 - o)`` (posterior mean): the command above which the push saturates.
+    share : float or None
+        Largest static thrust over the ceiling (posterior mean).
+    headroom : float or None
+        ``o``, the critical rotor's room, share of the learned ceiling;
+        ``headroom_measured`` whether it was measured at this case.
+    p_failure : float or None
+        ``P(command > limit)`` under the posterior (probit with ``sigma_f``).
+    note : str
+        Why a value is missing.
+    """
+
+    beta_deg: float
+    phi_deg: float
+    rotor: int | None
+    command: float | None
+    command_low: float | None
+    command_high: float | None
+    command_limit: float | None
+    share: float | None
+    headroom: float | None
+    headroom_measured: bool
+    p_failure: float | None
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+_UNITS = {"max_per_rotor": "N", "thrust_scale": "ratio", "thrust_curve": "1"}
+_UNITS |= {"com_offset_y": "m", "command_noise": "1", "window_thrust": "1", "window_torque": "1"}
+_UNITS |= {"model_error": "1"}
+
+
+def shortest_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """The shortest interval holding ``level`` of the draws ``x`` (highest density, unimodal).
+
+    For a quantity piled against a bound (a curve factor near 0) it reaches the
+    bound, where a central interval never does.
+
+    >>> shortest_interval(np.arange(100.0), 0.9)
+    (0.0, 89.0)
+    """
+    v = np.sort(np.asarray(x, float))
+    m = int(math.ceil(level * v.size)) - 1
+    if v.size == 0 or m <= 0:
+        return (float(v[0]), float(v[-1])) if v.size else (math.nan, math.nan)
+    widths = v[m:] - v[: v.size - m]
+    i = int(np.argmin(widths))
+    return float(v[i]), float(v[i + m])
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedVehicle:
+    """The posterior over a vehicle's ceiling, curve, CoM offset and noise, learned from flights.
+
+    Build it with :func:`learn` (or :meth:`load` from a ``learn --out`` folder).
+
+    Attributes
+    ----------
+    platform : Platform
+        The belief (the platform file the prior came from).
+    prior : Prior
+    headroom : Headroom
+    model : str
+        The statics' per-rotor model.
+    flights : tuple of Flight
+        The flights, with their windows.
+    draws : ndarray, shape ``(7, M)``
+        Equal-weight posterior draws, rows in :data:`~.prior.PARAMETERS` order.
+    ess : float
+        Effective sample size of the chain (its length over the autocorrelation time).
+    method : str
+        The method, in words.
+    seconds : float
+        Wall time of the update (windows already read), s.
+    notes : tuple of str
+        What the data could not tell, what was assumed, what was not used.
+    """
+
+    platform: Platform
+    prior: Prior
+    headroom: Headroom
+    model: str
+    flights: tuple[Flight, ...]
+    draws: np.ndarray = field(repr=False)
+    ess: float = 0.0
+    method: str = ""
+    seconds: float = 0.0
+    notes: tuple[str, ...] = ()
+    seed: int = 0
+
+    # -- summaries ----------------------------------------------------------
+    def _column(self, name: str) -> np.ndarray:
+        if name == "max_per_rotor":
+            return self.draws[0] * self.platform.t_max
+        return self.draws[PARAMETERS.index(name)]
+
+    def quantities(self) -> dict[str, Quantity]:
+        """Each learned quantity (``max_per_rotor`` in N besides ``thrust_scale``)."""
+        out = {}
+        for name in ("max_per_rotor", *PARAMETERS):
+            x = self._column(name)
+            pname = "thrust_scale" if name == "max_per_rotor" else name
+            term = self.prior.term(pname)
+            scale = self.platform.t_max if name == "max_per_rotor" else 1.0
+            plo, phi_ = term.interval(0.95)
+            lo, hi = shortest_interval(x)
+            if term.fixed:
+                told = "fixed"
+            else:
+                ratio = (hi - lo) / max((phi_ - plo) * scale, 1e-300)
+                told = "learned" if ratio < 0.3 else "partly" if ratio < 0.7 else "not told"
+            out[name] = Quantity(
+                name,
+                _UNITS[name],
+                float(np.mean(x)),
+                float(np.std(x)),
+                float(lo),
+                float(hi),
+                term.mean() * scale,
+                plo * scale,
+                phi_ * scale,
+                told,
+            )
+        return out
+
+    def correlation(self, a: str, b: str) -> float:
+        """Posterior correlation of two quantities (NaN if one is fixed)."""
+        x, y = self._column(a), self._column(b)
+        if np.std(x) == 0 or np.std(y) == 0:
+            return math.nan
+        return float(np.corrcoef(x, y)[0, 1])
+
+    def mean(self) -> dict[str, float]:
+        """Posterior means of the parameters."""
+        return {n: float(np.mean(self.draws[i])) for i, n in enumerate(PARAMETERS)}
+
+    # -- predictions ----------------------------------------------------------
+    def _c_grid(self) -> np.ndarray:
+        lo, hi = self.prior.term("com_offset_y").support
+        return np.array([lo]) if lo == hi else np.linspace(lo, hi, COM_GRID)
+
+    def predict(
+        self, cases: Iterable[Case | tuple[float, float]], *, seed: int | None = None
+    ) -> tuple[CasePrediction, ...]:
+        """The critical rotor's command (95 % predictive interval) and P(failure) at each case.
+
+        The critical rotor is the one with the least margin ``1 - t_i / T_max - o_i``
+        (``o_i`` its headroom); ``P(failure) = P(its command > g_k^-1(1 - o_i))``
+        under the posterior (see the module docstring).
+        """
+        rows: list[tuple[float, float]] = []
+        for c in cases:
+            b, f = (c.beta_deg, c.phi_deg) if isinstance(c, Case) else c
+            rows.append((abs(float(b)), abs(float(f))))
+        ok = [bool(domain(math.radians(b), math.radians(f))[3]) for b, f in rows]
+        keep = [r for r, v in zip(rows, ok, strict=True) if v]
+        pts = [(math.radians(b), math.radians(f)) for b, f in keep]
+        n = self.platform.n_rotors
+        rooms = [self.headroom.at(b, f, n) for b, f in keep]
+        out = []
+        if keep:
+            design = _design(self.platform, pts, self._c_grid(), self.model)
+            x = self.draws
+            rng = np.random.default_rng(self.seed if seed is None else seed)
+            room = np.array([r for r, _ in rooms]).reshape(-1, n)
+            u, ulim, sf, sd, j, oj = _limit_terms(
+                design,
+                self.platform.t_max,
+                roll_direction(self.platform),
+                x,
+                room,
+                self.headroom.std,
+            )
+            pf = np.mean(special.ndtr((u - ulim) / sf), axis=0)
+            noisy = u + rng.standard_normal(u.shape) * sd
+            lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
+            share = np.mean(
+                np.max(design.at(x[2]), axis=2) / (x[0] * self.platform.t_max)[:, None], axis=0
+            )
+            rotor = [int(np.bincount(j[:, i]).argmax()) + 1 for i in range(len(keep))]
+        i = 0
+        for (b, f), v in zip(rows, ok, strict=True):
+            if not v:
+                out.append(
+                    CasePrediction(
+                        b,
+                        f,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        False,
+                        None,
+                        "outside the model's domain",
+                    )
+                )
+                continue
+            measured = rooms[i][1]
+            out.append(
+                CasePrediction(
+                    b,
+                    f,
+                    rotor[i],
+                    float(np.mean(u[:, i])),
+                    float(lo[i]),
+                    float(hi[i]),
+                    float(np.mean(ulim[:, i])),
+                    float(share[i]),
+                    float(np.mean(oj[:, i])),
+                    measured,
+                    float(pf[i]),
+                    ""
+                    if measured or not self.headroom.cases
+                    else "headroom not measured at this case: the largest measured",
+                )
+            )
+            i += 1
+        return tuple(out)
+
+    def window_fits(self) -> tuple[WindowFit, ...]:
+        """Measured against predicted command, every flown window and rotor."""
+        items = []
+        for fi, fl in enumerate(self.flights):
+            for w in fl.windows or ():
+                items.append((fi, fl, w))
+        if not items:
+            return ()
+        pts = [_window_point(fl, w) for _, fl, w in items]
+        design = _design(self.platform, pts, self._c_grid(), self.model)
+        x = self.draws
+        u = curve_command(
+            design.at(x[2]) / (x[0] * self.platform.t_max)[:, None, None], x[1][:, None, None]
+        )
+        mean = u.mean(axis=0)
+        lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
+        out = []
+        for j, (fi, fl, w) in enumerate(items):
+            used = _window_used(fl, w)
+            for i, um in enumerate(w.u):
+                out.append(
+                    WindowFit(
+                        fi,
+                        fl.beta_deg,
+                        fl.phi_deg,
+                        w.kind,
+                        w.t_start,
+                        w.t_end,
+                        w.phi0_deg,
+                        i + 1,
+                        float(um),
+                        float(mean[j, i]),
+                        float(lo[j, i]),
+                        float(hi[j, i]),
+                        used,
+                    )
+                )
+        return tuple(out)
+
+    # -- conversions -------------------------------------------------------------
+    def to_platform(self) -> Platform:
+        """The belief platform with the posterior means (ceiling, curve, CoM offset)."""
+        m = self.mean()
+        kw: dict[str, Any] = {"t_max": m["thrust_scale"] * self.platform.t_max}
+        if hasattr(self.platform, "thrust_curve"):
+            from ..platform import ThrustCurve
+
+            kw["thrust_curve"] = ThrustCurve(min(max(m["thrust_curve"], 0.0), 1.0))
+        if hasattr(self.platform, "com_offset"):
+            kw["com_offset"] = m["com_offset_y"]
+        name = f"{self.platform.name} (learned)"
+        return replace(self.platform, name=name, source="learned", **kw)
+
+    def to_uncertainty(self, base=None):
+        """An uncertainty (the sampling layer's) for the simulator, to go with :meth:`to_platform`.
+
+        ``thrust_scale`` is the posterior of the ceiling over the learned mean
+        (a truncated normal of its mean and spread, cut at the 0.1 and 99.9 %
+        quantiles); ``com_offset_y`` the posterior of the CoM offset about the
+        learned mean. Every other quantity is ``base``'s (default: the shipped
+        default uncertainty). Independent marginals: the posterior's
+        correlations are not kept. The curve does not enter the simulator's
+        physics (its rotors make the thrust asked, clipped at the ceiling).
+        """
+        from ..sampling import Distribution, Uncertainty, load_uncertainty
+
+        base = load_uncertainty(None) if base is None else base
+        keep = [d for d in base.distributions if d.name not in ("thrust_scale", "com_offset_y")]
+        m = self.mean()
+        new = []
+        s = self.draws[0] / m["thrust_scale"]
+        new.append(_truncnorm_of("thrust_scale", s, Distribution))
+        c = self.draws[2] - m["com_offset_y"]
+        new.append(_truncnorm_of("com_offset_y", c, Distribution))
+        return Uncertainty(tuple(keep + new), "learned")
+
+    # -- output ----------------------------------------------------------------------
+    def to_dict(self, predictions: Sequence[CasePrediction] = ()) -> dict[str, Any]:
+        """JSON-ready: ``learned`` (each quantity's mean, 95 % low/high), fits, predictions."""
+        q = self.quantities()
+        return json_ready(
+            {
+                "platform": {
+                    "name": self.platform.name,
+                    "source": self.platform.source,
+                    "max_per_rotor": self.platform.t_max,
+                },
+                "method": self.method,
+                "model": self.model,
+                "prior": self.prior.to_dict(),
+                "headroom": self.headroom.to_dict(),
+                "learned": {k: v.to_dict() for k, v in q.items()},
+                "correlation_max_per_rotor_thrust_curve": self.correlation(
+                    "max_per_rotor", "thrust_curve"
+                ),
+                "ess": self.ess,
+                "draws": int(self.draws.shape[1]),
+                "seconds": self.seconds,
+                "seed": self.seed,
+                "flights": [f.to_dict() for f in self.flights],
+                "fits": [w.to_dict() for w in self.window_fits()],
+                "predictions": [p.to_dict() for p in predictions],
+                "notes": list(self.notes),
+            }
+        )
+
+    def to_table(self, predictions: Sequence[CasePrediction] = ()) -> str:
+        """The text the CLI prints (see :func:`pushsafe.learn.report.learn_table`)."""
+        from .report import learn_table
+
+        return learn_table(self, predictions)
+
+    def plot(self, path: str | Path, predictions: Sequence[CasePrediction] = ()) -> list[Path]:
+        """The figure: posterior against prior, measured vs predicted, predictions."""
+        from ..viz.learn import learn_figure
+
+        return learn_figure(self, path, predictions)
+
+    def write(
+        self,
+        out: str | Path,
+        predictions: Sequence[CasePrediction] = (),
+        *,
+        base=None,
+        figure: bool = True,
+    ) -> dict[str, Path]:
+        """Write ``learned.toml``, ``learned-uncertainty.toml``, ``learn.json``,
+        ``posterior.csv`` and ``learn.png`` into ``out``, all or nothing."""
+        from .report import write_learned
+
+        return write_learned(self, out, predictions, base=base, figure=figure)
+
+    @classmethod
+    def load(cls, folder: str | Path) -> LearnedVehicle:
+        """Read a ``learn --out`` folder back (predictions then match the ones it wrote)."""
+        from .report import read_learned
+
+        return cls(**read_learned(folder))
+
+
+def _truncnorm_of(name: str, v: np.ndarray, Distribution):
+    mu, sd = float(np.mean(v)), float(np.std(v))
+    lo, hi = (float(x) for x in np.quantile(v, (0.001, 0.999)))
+    if sd <= 0 or hi <= lo:
+        return Distribution(name, "fixed", (("value", mu),))
+    return Distribution(name, "truncnorm", (("mean", mu), ("std", sd), ("low", lo), ("high", hi)))
