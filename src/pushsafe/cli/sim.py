@@ -375,6 +375,7 @@ def _rehearse(plan, executor, platform, learn_each, headroom, max_risk, seed, on
     """Fly the plan against the truth, predicting each case first; campaign.csv kept current."""
     from .._util import atomic_write
     from ..learn.rehearse import rehearse
+    from ..planning import Status
     from ..sim.executor import CampaignInterrupted
 
     out = Path(executor.out)
@@ -398,7 +399,7 @@ def _rehearse(plan, executor, platform, learn_each, headroom, max_risk, seed, on
             on_case=record,
         )
     except KeyboardInterrupt:
-        done = sum(1 for c in state["plan"].cases if c.status.value == "done")
+        done = sum(1 for c in state["plan"].cases if c.status is Status.DONE)
         raise CampaignInterrupted(done, total, out) from None
     atomic_write(out / "campaign.csv", reh.plan.to_csv())
     reh.plan.plot(out / "evaluation.png", svg=False)

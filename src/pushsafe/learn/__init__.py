@@ -6,7 +6,9 @@ posterior over the thrust ceiling, the thrust curve, the CoM offset and the
 noise (:mod:`.model`, from the prior of :mod:`.prior`), and predicts every
 remaining case's largest command and P(failure) against the control
 headroom the simulator measures (:mod:`.headroom`). The method is written
-out in :mod:`.model` and ``docs/learning.md``.
+out in :mod:`.model` and ``docs/learning.md``. :mod:`.rehearse` flies a
+campaign against a vehicle other than the belief, learning after each
+flight (``campaign --truth --learn``).
 
 >>> from pushsafe.learn import learn, read_flights          # doctest: +SKIP
 >>> lv = learn(read_flights("pushsafe-campaign"), platform)  # doctest: +SKIP
