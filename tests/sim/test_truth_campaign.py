@@ -167,3 +167,50 @@ def test_truth_flies_while_the_controller_believes_the_belief(tmp_path, monkeypa
     assert np.max(expect) - np.max(BELIEF.command(
         equilibrium(BELIEF, math.radians(80), math.radians(15)).thrust
     )) > 0.1  # fmt: skip
+
+
+def _study():
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "learning_study.py"
+    spec = importlib.util.spec_from_file_location("learning_study", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault(spec.name, mod)  # its dataclass looks its module up
+    spec.loader.exec_module(sys.modules[spec.name])
+    mod = sys.modules[spec.name]
+    return path, mod
+
+
+def test_study_truths_are_drawn_from_the_stated_ranges_and_seeded():
+    _, study = _study()
+    a, b = study.draw_truths(50, 7), study.draw_truths(50, 7)
+    assert [x[:3] for x in a] == [x[:3] for x in b]
+    assert [x[:3] for x in a] != [x[:3] for x in study.draw_truths(50, 8)]
+    for s, k, c, t in a:
+        assert 0.7 <= s <= 1.15 and 0 <= k <= 0.5 and -0.015 <= c <= 0.015
+        assert t.t_max == pytest.approx(s * BELIEF.t_max)
+        assert t.thrust_curve.k == k and t.com_offset == c
+        assert t.mass == BELIEF.mass and t.rotors == BELIEF.rotors
+
+
+@pytest.mark.slow
+def test_study_quick_runs_and_its_counts_add_up():
+    import re
+    import subprocess
+    import sys
+
+    path, _ = _study()
+    res = subprocess.run(
+        [sys.executable, str(path), "--quick"], capture_output=True, text=True, timeout=600
+    )
+    assert res.returncode == 0, res.stderr
+    rows = [ln for ln in res.stdout.splitlines() if re.match(r"\s+\d+\s+\d\.\d{3}\s", ln)]
+    assert len(rows) == 2
+    for ln in rows:
+        nums = [float(x) for x in ln.replace("|", " ").split()]
+        allowed, a_flown, a_sat, a_ok, b_flown, b_sat, b_ok = nums[4:]
+        assert a_ok <= min(a_flown, allowed) and b_ok <= min(b_flown, allowed)
+        assert a_sat <= a_flown and b_sat <= b_flown
+    assert "one learning update: median" in res.stdout
