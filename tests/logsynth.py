@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import os
@@ -89,16 +87,6 @@ def strict_json(text):
         raise ValueError(f"non-standard JSON constant {c}")
 
     return json.loads(text, parse_constant=bad)
-
-
-def run_cli(args):
-    """``pushsafe ARGS``: exit code, stdout, stderr."""
-    from pushsafe.cli import main
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in args])
-    return rc, out.getvalue(), err.getvalue()
 
 
 def quiet_log(path, **kw):

@@ -3,41 +3,30 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
-from pathlib import Path
 
 import pytest
 
 from pushsafe import load_platform
-from pushsafe.cli import main
-
-
-def _run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
 
 B1 = ("--beta", "30,60,90", "--vary", "manipulator.b1=0.02:0.4")
 
 
-def test_optimize_json_and_table(capsys):
-    code, out, err = _run(capsys, "optimize", *B1, "--format", "json")
+def test_optimize_json_and_table(cli):
+    code, out, err = cli("optimize", *B1, "--format", "json")
     assert code == 0, err
     doc = json.loads(out)
     assert doc["vary"] == {"manipulator.b1": [0.02, 0.4]} and doc["surfaces"] == [30, 60, 90]
     assert doc["value_n"] > doc["baseline"]["value_n"]
-    code, out, err = _run(capsys, "optimize", *B1, "--grid", "21")
+    code, out, err = cli("optimize", *B1, "--grid", "21")
     assert code == 0, err
     assert "Grid check: 21 points" in out and "Method: scipy.optimize.differential_evolution" in out
     assert "model = consistent, rotors checked = all, eta = 0.7" in out
     assert "Statics only" in out
 
 
-def test_optimize_out_writes_a_platform_file_the_json_figures_and_report(capsys, tmp_path):
+def test_optimize_out_writes_a_platform_file_the_json_figures_and_report(cli, tmp_path):
     out_dir = tmp_path / "opt"
-    code, out, err = _run(capsys, "optimize", *B1, "--rotors", "outer", "--out", str(out_dir))
+    code, out, err = cli("optimize", *B1, "--rotors", "outer", "--out", str(out_dir))
     assert code == 0, err
     names = {p.name for p in out_dir.iterdir()}
     assert {"optimized.toml", "optimize.json", "report.html", "fig_objective.png",
@@ -66,41 +55,33 @@ def test_optimize_out_writes_a_platform_file_the_json_figures_and_report(capsys,
         (["--vary", "manipulator.b1=0.1:0.2", "--objective", "best"], "--objective"),
     ],
 )
-def test_bad_input_is_one_line_exit_2(capsys, argv, flag):
+def test_bad_input_is_one_line_exit_2(cli, argv, flag):
     argv = list(argv)
     if "--beta" not in argv:
         argv += ["--beta", "30,60"]
-    code, out, err = _run(capsys, "optimize", *argv)
+    code, out, err = cli("optimize", *argv)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1, err
     assert err.startswith("pushsafe optimize: error:") and flag in err
 
 
-def test_a_bad_out_is_refused_before_the_work(capsys, tmp_path):
+def test_a_bad_out_is_refused_before_the_work(cli, tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
-    code, out, err = _run(capsys, "optimize", *B1, "--out", str(f))
+    code, out, err = cli("optimize", *B1, "--out", str(f))
     assert code == 2 and out == "" and "--out" in err and len(err.strip().splitlines()) == 1
 
 
-CHROMIUM = os.environ.get("PUSHSAFE_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
-
-
 @pytest.mark.browser
-def test_the_report_fits_a_phone_without_sideways_scrolling(capsys, tmp_path):
-    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"no Chromium at {CHROMIUM}")
+def test_the_report_fits_a_phone_without_sideways_scrolling(cli, tmp_path, browser):
     out_dir = tmp_path / "a-rather-long-folder-name-for-the-optimised-platform-files"
     argv = ["optimize", "--beta", "30,60,90", "--vary", "manipulator.b1=0.02:0.4",
             "--vary", "manipulator.b2=0.2:0.8", "--grid", "11", "--out", str(out_dir)]  # fmt: skip
-    code, _, err = _run(capsys, *argv)
+    code, _, err = cli(*argv)
     assert code == 0, err
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": 390, "height": 844})
-        page.goto((out_dir / "report.html").as_uri())
-        width = page.evaluate("document.documentElement.scrollWidth")
-        figures = page.locator("figure svg").count()
-        browser.close()
+    page = browser.new_page(viewport={"width": 390, "height": 844})
+    page.goto((out_dir / "report.html").as_uri())
+    width = page.evaluate("document.documentElement.scrollWidth")
+    figures = page.locator("figure svg").count()
+    page.close()
     assert width <= 390 and figures == 2

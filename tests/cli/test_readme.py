@@ -9,15 +9,7 @@ import shutil
 import warnings
 from pathlib import Path
 
-from pushsafe.cli import main
-
 REPO = Path(__file__).resolve().parents[2]
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def readme_quick_start():
@@ -103,7 +95,7 @@ def test_every_command_the_docs_show_parses(tmp_path, monkeypatch):
             raise AssertionError(f"{cmd}: {type(exc).__name__}: {exc}") from None
 
 
-def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
+def test_the_readme_quick_commands_run(tmp_path, monkeypatch, cli):
     """Every assess/point/zones/plan/design command of the README runs and exits 0.
 
     From a folder holding the repository's examples/ (the files the README names), as a
@@ -114,7 +106,7 @@ def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
     cmds = [c for c in shown_commands("README.md") if shlex.split(c)[1] in QUICK]
     assert len(cmds) >= 8
     for cmd in cmds:
-        code, _, err = run(capsys, *shlex.split(cmd)[1:])
+        code, _, err = cli(*shlex.split(cmd)[1:])
         assert code == 0, (cmd, err)
     # the README's images of the model are what `pushsafe assess --out pushsafe-out` draws today
     assert "pushsafe assess --out pushsafe-out" in cmds
@@ -127,7 +119,7 @@ def test_the_readme_quick_commands_run(tmp_path, monkeypatch, capsys):
         assert abs(a - b).mean() < 0.01, shown  # fonts may differ by machine; a layout may not
 
 
-def test_the_readme_plan_outcomes_example_uses_the_shipped_file(tmp_path, monkeypatch, capsys):
+def test_the_readme_plan_outcomes_example_uses_the_shipped_file(tmp_path, monkeypatch, cli):
     """`plan --outcomes examples/outcomes.csv`: the file exists and gives the paper's campaign."""
     cmds = [c for c in shown_commands("README.md") if "--outcomes" in c and " plan " in f" {c}"]
     assert cmds, "the README shows no plan --outcomes example"
@@ -136,7 +128,7 @@ def test_the_readme_plan_outcomes_example_uses_the_shipped_file(tmp_path, monkey
     for cmd in cmds:
         argv = shlex.split(cmd)[1:]
         assert argv[argv.index("--outcomes") + 1] == "examples/outcomes.csv"
-        code, out, err = run(capsys, *argv)
+        code, out, err = cli(*argv)
         assert code == 0, (cmd, err)
         rows = list(csv.DictReader(out.splitlines()))
         assert sum(r["status"].startswith("done") for r in rows) == 10

@@ -14,49 +14,33 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the simulator extra (pushsafe[sim]) is not installed")
 
-from pushsafe.cli import main  # noqa: E402
 
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _one_line(err: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
-
-
-def test_simulate_refuses_a_read_only_folder_before_flying(readonly_dir, capsys):
+def test_simulate_refuses_a_read_only_folder_before_flying(readonly_dir, cli, one_line):
     t0 = time.perf_counter()
-    code, out, err = run(
-        capsys, "simulate", "--beta", "60", "--phi", "10", "--out", str(readonly_dir)
-    )
+    code, out, err = cli("simulate", "--beta", "60", "--phi", "10", "--out", str(readonly_dir))
     assert code == 2 and out == ""
-    assert "Read-only" in _one_line(err)
+    assert "Read-only" in one_line(err)
     assert time.perf_counter() - t0 < 30  # refused up front (generous: a shared machine)
 
 
-def test_simulate_on_a_full_disk_leaves_the_folder_as_it_was(full_dir, capsys):
+def test_simulate_on_a_full_disk_leaves_the_folder_as_it_was(full_dir, cli, one_line):
     (full_dir / "note.txt").write_text("keep me")
-    code, _, err = run(
-        capsys, "simulate", "--beta", "60", "--phi", "10", "--out", str(full_dir), "--no-render"
+    code, _, err = cli(
+        "simulate", "--beta", "60", "--phi", "10", "--out", str(full_dir), "--no-render"
     )
     assert code == 2
-    assert "No space left" in _one_line(err)
+    assert "No space left" in one_line(err)
     assert sorted(p.name for p in full_dir.iterdir()) == ["note.txt"]
 
 
-def test_campaign_refuses_a_read_only_folder(readonly_dir, capsys):
-    code, out, err = run(capsys, "campaign", "--out", str(readonly_dir), "--no-render")
+def test_campaign_refuses_a_read_only_folder(readonly_dir, cli, one_line):
+    code, out, err = cli("campaign", "--out", str(readonly_dir), "--no-render")
     assert code == 2 and out == ""
-    assert "Read-only" in _one_line(err)
+    assert "Read-only" in one_line(err)
 
 
 @pytest.mark.slow
-def test_ctrl_c_keeps_the_cases_flown(tmp_path):
+def test_ctrl_c_keeps_the_cases_flown(tmp_path, one_line):
     """Ctrl-C after the first case: exit 130 with one line, every flown case kept.
 
     Each case flies 60 simulated seconds, so the ten left cannot finish before the
@@ -81,7 +65,7 @@ def test_ctrl_c_keeps_the_cases_flown(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert time.monotonic() - t0 < 20  # stopped in the case, not after the campaign
-    line = _one_line(err)
+    line = one_line(err)
     assert "interrupted" in line and "cases flown" in line
     rows = list(csv.DictReader((out / "campaign.csv").read_text().splitlines()))
     done = [r for r in rows if r["status"].startswith("done")]
@@ -93,11 +77,11 @@ def test_ctrl_c_keeps_the_cases_flown(tmp_path):
         assert not f.name.startswith(".")
 
 
-def test_plan_with_uncertainty_shows_p_failure_beside_lambda(tmp_path, capsys):
+def test_plan_with_uncertainty_shows_p_failure_beside_lambda(tmp_path, cli):
     cases = tmp_path / "cases.csv"
     cases.write_text("beta_deg,phi_deg\n60,15\n10,15\n")
-    code, out, err = run(
-        capsys, "plan", "--cases", str(cases), "--uncertainty", "default", "--samples", "4",
+    code, out, err = cli(
+        "plan", "--cases", str(cases), "--uncertainty", "default", "--samples", "4",
         "--format", "json",
     )  # fmt: skip
     assert code == 0, err

@@ -14,16 +14,7 @@ import pytest
 
 pytestmark = pytest.mark.browser
 
-sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
-
-CHROMIUM = os.environ.get("PUSHSAFE_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
-if not Path(CHROMIUM).exists() and os.environ.get("CI") == "true":
-    pytest.fail(f"no Chromium at {CHROMIUM}: in CI the browser tests must run", pytrace=False)
-if not Path(CHROMIUM).exists():
-    pytest.skip(
-        f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium; .ci/run installs it)",
-        allow_module_level=True,
-    )
+pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
 
 from pushsafe.assessment import assess  # noqa: E402
 from pushsafe.platform import load_platform  # noqa: E402
@@ -37,14 +28,6 @@ def report(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("report")
     assess(load_platform("x500-paper")).write(out)
     return out / "report.html"
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        yield b
-        b.close()
 
 
 def _shot(page, tmp_path, name: str) -> None:

@@ -12,8 +12,6 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("rosbags")
 
-from logsynth import run_cli  # noqa: E402
-
 from pushsafe.logs.writers import (  # noqa: E402
     write_attitude_csv,
     write_episode_mcap,
@@ -42,37 +40,35 @@ def _check(out: str, ep) -> dict:
     return d
 
 
-def test_simulate_mcap_validate(episode, tmp_path):
+def test_simulate_mcap_validate(episode, tmp_path, cli):
     s = episode.series
     bag = write_episode_mcap(tmp_path / "episode", s.time, s.wrench, s.quaternion)
     # the simulated sensor reads the push on -z of the board frame
-    rc, out, err = run_cli(
-        [
-            "validate",
-            "--wrench",
-            bag,
-            "--attitude",
-            bag,
-            "--beta",
-            "60",
-            "--normal-axis",
-            "-z",
-            "--format",
-            "json",
-        ]
+    rc, out, err = cli(
+        "validate",
+        "--wrench",
+        bag,
+        "--attitude",
+        bag,
+        "--beta",
+        "60",
+        "--normal-axis",
+        "-z",
+        "--format",
+        "json",
     )
     assert rc == 0, err
     _check(out, episode)
 
 
-def test_simulate_csv_validate(episode, tmp_path):
+def test_simulate_csv_validate(episode, tmp_path, cli):
     s = episode.series
     t_max = load_platform("x500-paper").t_max
     w = write_wrench_csv(tmp_path / "wrench.csv", s.time, s.wrench)
     a = write_attitude_csv(tmp_path / "attitude.csv", s.time, s.quaternion)
     m = write_motors_csv(tmp_path / "motors.csv", s.time, s.thrust / t_max)
     args = ["--wrench", w, "--attitude", a, "--motors", m, "--beta", "60"]
-    rc, out, err = run_cli(["validate", *args, "--normal-axis", "-z", "--format", "json"])
+    rc, out, err = cli("validate", *args, "--normal-axis", "-z", "--format", "json")
     assert rc == 0, err
     d = _check(out, episode)
     win = d["windows"][0]
@@ -81,26 +77,24 @@ def test_simulate_csv_validate(episode, tmp_path):
         assert logged == pytest.approx(pred, abs=0.03)
 
 
-def test_simulator_timeseries_csv_reads_with_column_names(episode, tmp_path):
+def test_simulator_timeseries_csv_reads_with_column_names(episode, tmp_path, cli):
     s = episode.series
     p = tmp_path / "timeseries.csv"
     s.write_csv(p)
     cols = [x for k in ("fx", "fy", "fz") for x in ("--column", f"{k}=ft_{k}_N")]
-    rc, out, err = run_cli(
-        [
-            "validate",
-            "--wrench",
-            p,
-            "--attitude",
-            p,
-            "--beta",
-            "60",
-            "--normal-axis",
-            "-z",
-            "--format",
-            "json",
-            *cols,
-        ]
+    rc, out, err = cli(
+        "validate",
+        "--wrench",
+        p,
+        "--attitude",
+        p,
+        "--beta",
+        "60",
+        "--normal-axis",
+        "-z",
+        "--format",
+        "json",
+        *cols,
     )
     assert rc == 0, err
     _check(out, episode)

@@ -10,7 +10,6 @@ ways) or a physical expectation at a point far from any boundary.
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass
 
@@ -19,40 +18,16 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("pyarrow")
 
+from sweepdata import rows as rows_of  # noqa: E402
+
 from pushsafe.cli import main  # noqa: E402
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
-from pushsafe.sampling import Task, Uncertainty, load_uncertainty  # noqa: E402
+from pushsafe.sampling import Task, Uncertainty  # noqa: E402
 from pushsafe.sim.episode import run_episode  # noqa: E402
 from pushsafe.sweep import SweepSpec, read_episodes, run_sweep  # noqa: E402
 from pushsafe.sweep.backends.sim import SimBackend  # noqa: E402
 
 OUTCOMES = {o.value for o in EpisodeOutcome}
-
-
-def same(a, b) -> bool:
-    """Rows equal, NaN equal to NaN."""
-    if a.keys() != b.keys():
-        return False
-    for k in a:
-        x, y = a[k], b[k]
-        if isinstance(x, float) and math.isnan(x):
-            if not (isinstance(y, float) and math.isnan(y)):
-                return False
-        elif x != y:
-            return False
-    return True
-
-
-def rows_of(table):
-    return [
-        {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in r.items()}
-        for r in table.to_pylist()
-    ]
-
-
-@pytest.fixture(scope="module")
-def unc():
-    return load_uncertainty()
 
 
 def test_empty_uncertainty_sweep_episode_is_simulate(paper):
