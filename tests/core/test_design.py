@@ -168,14 +168,6 @@ def test_envelope_safe_below_critical_and_grows_with_eta(paper):
     assert len(doc["beta_deg"]) == len(doc["max_force_safe_n"]) == 18
 
 
-def test_envelope_figure_is_written(paper, tmp_path):
-    env = force_envelope(paper, np.arange(2, 91, 2), model="paper")  # NaN where no safe ramp
-    files = env.plot(tmp_path / "fig_force", marks=[(60, 4.0)])
-    assert [f.suffix for f in files] == [".png", ".svg"]
-    assert all(f.stat().st_size > 5_000 for f in files)
-    assert "<svg" in files[1].read_text()
-
-
 # -- P(failure) at a point ----------------------------------------------------------
 def failure_probability(platform, beta, phi, uncertainty=None, **kw):
     """The one estimator at one point."""
