@@ -19,9 +19,13 @@ def spec_for(paper, unc, betas=(30.0, 60.0, 90.0), phis=(0.0, 5.0, 10.0, 20.0, 3
     )
 
 
-def rows(table):
-    """Rows with NaN made comparable (NaN != NaN)."""
+def comparable(rows):
+    """Rows (dicts) with NaN made comparable (NaN != NaN)."""
     return [
-        {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in r.items()}
-        for r in table.to_pylist()
+        {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in r.items()} for r in rows
     ]
+
+
+def rows(table):
+    """A table's rows with NaN made comparable."""
+    return comparable(table.to_pylist())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from sweepdata import comparable as _comparable
 
 from pushsafe.cli import main
 from pushsafe.design import design
@@ -23,10 +24,6 @@ from pushsafe.sweep.estimate import (
 from pushsafe.zones import ModelZones
 
 pytest.importorskip("pyarrow")
-
-
-def _comparable(rows):
-    return [{k: "nan" if v != v else v for k, v in r.items()} for r in rows]
 
 
 def test_the_estimate_counts_the_sweep_s_episodes(paper, unc, tmp_path):
