@@ -4,6 +4,8 @@ Chromium for the browser tests."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import shutil
 import subprocess
@@ -43,29 +45,31 @@ def _one_line(err: str) -> str:
     return lines[0]
 
 
-@pytest.fixture
-def cli(capsys):
+@pytest.fixture(scope="session")
+def cli():
     """``cli(*argv) -> (exit code, stdout, stderr)``: ``pushsafe ARGV...`` run in this process.
 
-    Arguments may be paths or numbers (each is passed as its ``str``).
+    Arguments may be paths or numbers (each is passed as its ``str``). Session-scoped, so a
+    module's fixture can run a command once for all its tests.
     """
     from pushsafe.cli import main
 
     def run(*argv):
-        code = main([str(a) for a in argv])
-        out, err = capsys.readouterr()
-        return code, out, err
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([str(a) for a in argv])
+        return code, out.getvalue(), err.getvalue()
 
     return run
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def one_line():
     """``one_line(err) -> str``: ``err`` is one line and holds no traceback; that line."""
     return _one_line
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def one_line_error(cli):
     """``one_line_error(argv, *needles) -> str``: ``pushsafe ARGV`` exits with code 2 and one
     line on stderr (no traceback) holding every needle; that line."""
