@@ -6,7 +6,6 @@ import json
 
 import learnsynth as ls
 import pytest
-from logsynth import run_cli
 
 from pushsafe.learn import read_flights
 from pushsafe.platform import load_platform
@@ -16,7 +15,7 @@ TRUTH = ls.truth(0.85, 0.3, 0.006)
 
 
 @pytest.fixture(scope="module")
-def learned(tmp_path_factory):
+def learned(tmp_path_factory, cli):
     """Three flights with logs, one failure without, learned once with --out and JSON."""
     root = tmp_path_factory.mktemp("learn")
     manifest = ls.write_manifest(
@@ -32,8 +31,7 @@ def learned(tmp_path_factory):
     cases = root / "cases.csv"
     cases.write_text("beta_deg,phi_deg\n80,15\n60,10\n60,15\n90,10\n10,15\n")
     out = root / "out"
-    rc, stdout, err = run_cli(
-        ["learn", manifest, "--headroom", "0.05", "--cases", cases, "--out", out, "--format",
+    rc, stdout, err = cli(*["learn", manifest, "--headroom", "0.05", "--cases", cases, "--out", out, "--format",
          "json"]
     )  # fmt: skip
     assert rc == 0, err
@@ -70,9 +68,9 @@ def test_files_load_back(learned):
     assert json.loads((out / "learn.json").read_text())["learned"] == d["learned"]
 
 
-def test_the_table(learned):
+def test_the_table(learned, cli):
     manifest, _, _ = learned
-    rc, out, err = run_cli(["learn", manifest, "--headroom", "0.05", "--cases", "paper"])
+    rc, out, err = cli(*["learn", manifest, "--headroom", "0.05", "--cases", "paper"])
     assert rc == 0, err
     for words in (
         "max_per_rotor",
@@ -86,9 +84,9 @@ def test_the_table(learned):
         assert words in out, words
 
 
-def test_plan_holds_back_what_the_learned_vehicle_would_not_hold(learned):
+def test_plan_holds_back_what_the_learned_vehicle_would_not_hold(learned, cli):
     _, out, _ = learned
-    rc, text, err = run_cli(["plan", "--learned", out, "--format", "json"])
+    rc, text, err = cli(*["plan", "--learned", out, "--format", "json"])
     assert rc == 0, err
     d = json.loads(text)
     pred = {(p["beta_deg"], p["phi_deg"]): p["p_failure"] for p in d["predicted"]}
@@ -100,13 +98,13 @@ def test_plan_holds_back_what_the_learned_vehicle_would_not_hold(learned):
         if c["status"] == "to run":
             assert pred[(c["beta_deg"], c["phi_deg"])] <= 0.05
     # the order of what is run is the paper's: held-back cases leave gaps, nothing moves
-    rc, plain, _ = run_cli(["plan", "--format", "json"])
+    rc, plain, _ = cli(*["plan", "--format", "json"])
     base = {(c["beta_deg"], c["phi_deg"]): c["order"] for c in json.loads(plain)["cases"]}
     for c in d["cases"]:
         if c["status"] == "to run":
             assert c["order"] == base[(c["beta_deg"], c["phi_deg"])]
     # a higher limit runs more
-    rc, text2, _ = run_cli(["plan", "--learned", out, "--max-risk", "1", "--format", "json"])
+    rc, text2, _ = cli(*["plan", "--learned", out, "--max-risk", "1", "--format", "json"])
     assert not [c for c in json.loads(text2)["cases"] if c["outcome"] == "not_run_predicted"]
 
 
@@ -137,15 +135,15 @@ def test_a_campaign_folder_is_read(tmp_path):
         (["--seed", "-1"], "seed"),
     ],
 )
-def test_bad_options_are_one_line(learned, args, words):
+def test_bad_options_are_one_line(learned, args, words, cli):
     manifest, _, _ = learned
-    rc, out, err = run_cli(["learn", manifest, *args])
+    rc, out, err = cli(*["learn", manifest, *args])
     assert rc == 2 and out == ""
     assert err.startswith("pushsafe learn: error: ") and words in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_bad_inputs_write_nothing(tmp_path, learned):
+def test_bad_inputs_write_nothing(tmp_path, learned, cli):
     manifest, _, _ = learned
     out = tmp_path / "never"
     prior = tmp_path / "prior.toml"
@@ -155,20 +153,20 @@ def test_bad_inputs_write_nothing(tmp_path, learned):
         ([manifest, "--prior", prior], "thrust_curve"),
         ([tmp_path], "campaign.csv"),
     ):
-        rc, _, err = run_cli(["learn", *args, "--headroom", "0.05", "--out", out])
+        rc, _, err = cli(*["learn", *args, "--headroom", "0.05", "--out", out])
         assert rc == 2 and words in err and len(err.strip().splitlines()) == 1, err
         assert not out.exists()
 
 
-def test_plan_learned_errors(tmp_path, learned):
+def test_plan_learned_errors(tmp_path, learned, cli):
     _, out, _ = learned
-    rc, _, err = run_cli(["plan", "--learned", tmp_path / "nothing"])
+    rc, _, err = cli(*["plan", "--learned", tmp_path / "nothing"])
     assert rc == 2 and "pushsafe plan: error:" in err and "learn --out" in err
-    rc, _, err = run_cli(["plan", "--learned", out, "--max-risk", "1.5"])
+    rc, _, err = cli(*["plan", "--learned", out, "--max-risk", "1.5"])
     assert rc == 2 and "--max-risk" in err
 
 
-def test_the_rigs_export_is_a_manifest_without_logs(tmp_path):
+def test_the_rigs_export_is_a_manifest_without_logs(tmp_path, cli):
     f = tmp_path / "outcomes.csv"
     f.write_text(
         "beta_deg,phi_deg,outcome,f_measured_n,note,recorded_at\n"
@@ -179,5 +177,5 @@ def test_the_rigs_export_is_a_manifest_without_logs(tmp_path):
     assert [(x.beta_deg, x.phi_deg, x.side) for x in fl] == [(80, 15, 1.0), (-60, -15, -1.0)]
     assert fl[1].saturation is True and all(x.logs is None for x in fl)
     f.write_text("beta_deg,phi_deg,outcome\n60,15,maybe\n")
-    rc, _, err = run_cli(["learn", f, "--headroom", "0.05"])
+    rc, _, err = cli(*["learn", f, "--headroom", "0.05"])
     assert rc == 2 and "outcome = 'maybe'" in err

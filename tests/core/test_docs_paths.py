@@ -84,9 +84,7 @@ def test_the_readme_development_section_cites_only_what_exists():
     assert missing("README.md", text, strict=False) == []
 
 
-STALE = {
-    "docs/simulation.md": "cites tests/test_contact.py and tests/test_sim.py, now under tests/sim/",
-}
+STALE: dict[str, str] = {}  # doc -> why it may cite a missing path (a strict xfail)
 
 
 @pytest.mark.parametrize(

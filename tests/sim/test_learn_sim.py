@@ -14,7 +14,6 @@ from dataclasses import replace
 import learnsynth as ls
 import numpy as np
 import pytest
-from logsynth import run_cli
 
 from pushsafe.learn import learn, measure_headroom, read_flights
 from pushsafe.learn.report import platform_toml
@@ -30,7 +29,7 @@ CASES = [(80, 15), (60, 10), (90, 10), (30, 5)]
 
 
 @pytest.fixture(scope="module")
-def flown(tmp_path_factory):
+def flown(tmp_path_factory, cli):
     """A truth (85 % ceiling, curve 0.2, CoM 10 mm towards the surface) flown at CASES."""
     root = tmp_path_factory.mktemp("truth")
     truth = replace(
@@ -41,8 +40,7 @@ def flown(tmp_path_factory):
     rows = []
     for b, f in CASES:
         out = root / f"b{b}_f{f}"
-        rc, _, err = run_cli(
-            ["simulate", "--beta", b, "--phi", f, "--platform", spec, "--out", out,
+        rc, _, err = cli(*["simulate", "--beta", b, "--phi", f, "--platform", spec, "--out", out,
              "--export", "csv", "--no-render", "--format", "json"]
         )  # fmt: skip
         assert rc == 0, err
@@ -115,7 +113,7 @@ def test_the_headroom_predicts_where_a_vehicle_with_another_com_saturates(tmp_pa
     assert seen == [True]
 
 
-def test_learn_simulate_uses_the_one_estimator(flown, tmp_path):
+def test_learn_simulate_uses_the_one_estimator(flown, tmp_path, cli):
     """``learn --simulate``: the simulator's P(failure) under the learned platform and uncertainty,
     k/n with the estimator's Jeffreys interval, beside the statics' prediction."""
     truth, flights, _ = flown
@@ -127,8 +125,7 @@ def test_learn_simulate_uses_the_one_estimator(flown, tmp_path):
     )
     cases = tmp_path / "cases.csv"
     cases.write_text("beta_deg,phi_deg\n90,10\n")
-    rc, out, err = run_cli(
-        ["learn", manifest, "--headroom", "0.05", "--cases", cases, "--simulate", "--samples",
+    rc, out, err = cli(*["learn", manifest, "--headroom", "0.05", "--cases", cases, "--simulate", "--samples",
          "2", "--format", "json"]
     )  # fmt: skip
     assert rc == 0, err
@@ -140,7 +137,7 @@ def test_learn_simulate_uses_the_one_estimator(flown, tmp_path):
     assert sim[0]["uncertainty"] == "learned"
 
 
-def test_learn_measures_the_headroom_once(flown, tmp_path, monkeypatch):
+def test_learn_measures_the_headroom_once(flown, tmp_path, monkeypatch, cli):
     """``--headroom auto`` (the default): measured in the simulator for the cases, stated in the
     output, cached: the second run measures nothing."""
     import json
@@ -155,7 +152,7 @@ def test_learn_measures_the_headroom_once(flown, tmp_path, monkeypatch):
     )
     cases = tmp_path / "cases.csv"
     cases.write_text("beta_deg,phi_deg\n60,15\n")
-    rc, out, err = run_cli(["learn", manifest, "--cases", cases, "--format", "json"])
+    rc, out, err = cli(*["learn", manifest, "--cases", cases, "--format", "json"])
     assert rc == 0, err
     hr = json.loads(out)["headroom"]
     assert sorted((c["beta_deg"], c["phi_deg"]) for c in hr["cases"]) == [(60, 15), (80, 15)]
@@ -163,6 +160,6 @@ def test_learn_measures_the_headroom_once(flown, tmp_path, monkeypatch):
     cached = list((tmp_path / "cache").glob("headroom-*.json"))
     assert len(cached) == 1
     stamp = cached[0].stat().st_mtime_ns
-    rc, out2, _ = run_cli(["learn", manifest, "--cases", cases, "--format", "json"])
+    rc, out2, _ = cli(*["learn", manifest, "--cases", cases, "--format", "json"])
     assert rc == 0 and json.loads(out2)["headroom"] == hr
     assert cached[0].stat().st_mtime_ns == stamp

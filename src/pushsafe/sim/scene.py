@@ -90,7 +90,7 @@ class ScenePhysics:
         the 1.5 kN/m spring behind the tip, so the contact must be the stiff,
         dissipative element and the spring the compliant one, as the paper's
         design intends: 2 ms (two steps, the stiffest MuJoCo resolves here),
-        critically damped. Measured (``tests/test_contact.py``): about 1 mm
+        critically damped. Measured (``tests/sim/test_contact.py``): about 1 mm
         penetration at impact and a restitution set by the spring's damping.
         MuJoCo's default (20 ms) is as soft as the spring and returned 75-83 %
         of the impact speed whatever the spring damping.
