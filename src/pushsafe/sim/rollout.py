@@ -59,7 +59,7 @@ from ..errors import PushsafeError, require
 from ..outcomes import EpisodeOutcome
 from ..platform import Platform
 from .control import BatchInteractionController, Controller, InteractionController
-from .judge import LIMITS, STOPS, ArrayOps, Limits, ScalarOps, series_from_log, stop_code
+from .judge import LIMITS, STOPS, ArrayOps, Limits, series_from_log, stop_code
 from .scene import SENSOR_TOUCH_TIP, Scene, crane_pose
 
 __all__ = [
@@ -374,9 +374,9 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform)
     n, nq, nv, nsub = platform.n_rotors, m.nq, m.nv, plan.nsub
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    size = mujoco.mj_stateSize(m, spec)
-    states = np.empty((plan.n_ctrl, size))
+    na = m.na
+    # the logged state is time, qpos, qvel, act: the leading columns of mjSTATE_FULLPHYSICS
+    states = np.empty((plan.n_ctrl, 1 + nq + nv + na))
     commands = np.empty((plan.n_ctrl, n))
     sensors = np.empty((plan.n_ctrl, m.nsensordata))
     refs = np.empty(plan.n_ctrl)
@@ -385,50 +385,79 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     ref = getattr(ctrl, "reference_roll", None)
     phi0 = plan.scene.phi0
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
-    qpos, qvel, sdat, xfrc = d.qpos, d.qvel, d.sensordata, d.xfrc_applied
-    dctrl, warm, warnings = d.ctrl, d.qacc_warmstart, [d.warning[w] for w in bad]
-    get_state, step = mujoco.mj_getState, mujoco.mj_step
+    qpos, qvel, act, sdat, xfrc = d.qpos, d.qvel, d.act, d.sensordata, d.xfrc_applied
+    dctrl, warnings = d.ctrl, [d.warning[w] for w in bad]
+    no_warm = d.qacc_warmstart.fill
+    step, update = mujoco.mj_step, ctrl.update
     aw, ax, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.bias
     gust = plan.gust.tolist()
     qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
     for w in warnings:  # a warning ends the run, so they are reset once
         w.number = 0
     w0, w1, w2, w3 = warnings
+    # The stop rule runs on blocks of logged periods (vectorised), not after each one: the
+    # run ends at the first period it flags, and the periods flown after it are dropped, so
+    # the series and the outcome are those of a check after every period.
+    block = 32
+    log_t, log_q, log_v, log_a, log_s = [], [], [], [], []
+    last = plan.n_ctrl - 1
+    check = min(block - 1, last)
+    k0 = 0
+    kk = plan.n_ctrl
     g_now = None
     stop = None
-    k = 0
+    t = d.time
     wall0 = time.perf_counter()
     for k in range(plan.n_ctrl):
-        t = d.time
         # the attitude as the estimator reads it (seen_attitude, inlined)
         a, b = aw[k], ax[k]
         qw, qx, qy, qz = qp[3], qp[4], qp[5], qp[6]
-        qp[3], qp[4], qp[5], qp[6] = (
+        q = qp.copy()
+        q[3], q[4], q[5], q[6] = (
             a * qw - b * qx,
             a * qx + b * qw,
             a * qy - b * qz,
             a * qz + b * qy,
         )
-        u = ctrl.update(t, qp, qv, sd)
+        u = update(t, q, qv, sd)
         dctrl[:] = u
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
             xfrc[vid, 0:2] = g_now
         commands[k] = u
         refs[k] = (ref(t) if ref is not None else phi0) - bias
-        warm[:] = 0.0  # as a rollout call starts: no warm start carried
+        no_warm(0.0)  # as a rollout call starts: no warm start carried
         step(m, d, nsub)
-        get_state(m, d, states[k], spec)
-        sensors[k] = sdat
-        if w0.number or w1.number or w2.number or w3.number:
-            stop = EpisodeOutcome.DIVERGENCE
-            break
+        t = d.time
         qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
-        stop = STOPS[stop_code(ScalarOps, sd, qp, start, half, lim)]
-        if stop is not None:
-            break
+        log_t.append(t)
+        log_q.append(qp)
+        log_v.append(qv)
+        log_a.append(act.tolist())
+        log_s.append(sd)
+        diverged = w0.number or w1.number or w2.number or w3.number
+        if k == check or diverged:
+            k1 = k + 1
+            states[k0:k1, 0] = log_t
+            states[k0:k1, 1 : 1 + nq] = log_q
+            states[k0:k1, 1 + nq : 1 + nq + nv] = log_v
+            states[k0:k1, 1 + nq + nv :] = log_a
+            sensors[k0:k1] = log_s
+            with np.errstate(invalid="ignore", over="ignore"):
+                code = stop_code(
+                    ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim
+                )
+            if diverged:
+                code[-1] = 1
+            hit = np.flatnonzero(code)
+            if hit.size:
+                stop = STOPS[int(code[hit[0]])]
+                kk = k0 + int(hit[0]) + 1
+                break
+            k0, check = k1, min(k1 + block - 1, last)
+            for x in (log_t, log_q, log_v, log_a, log_s):
+                x.clear()
     wall = time.perf_counter() - wall0
-    kk = k + 1
     return _episode(
         platform,
         plan,
