@@ -444,15 +444,15 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
             states[k0:k1, 1 + nq + nv :] = log_a
             sensors[k0:k1] = log_s
             with np.errstate(invalid="ignore", over="ignore"):
-                code = stop_code(
-                    ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim
-                )
-            if diverged:
-                code[-1] = 1
-            hit = np.flatnonzero(code)
-            if hit.size:
+                code = stop_code(ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim)
+            hit = np.flatnonzero(code[:-1] if diverged else code)
+            if hit.size:  # the first period the rule flags ends the run
                 stop = STOPS[int(code[hit[0]])]
                 kk = k0 + int(hit[0]) + 1
+                break
+            if diverged:  # the warning's period is kept, as the engine left it
+                stop = EpisodeOutcome.DIVERGENCE
+                kk = k1
                 break
             k0, check = k1, min(k1 + block - 1, last)
             for x in (log_t, log_q, log_v, log_a, log_s):
