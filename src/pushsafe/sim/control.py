@@ -147,13 +147,12 @@ class Mixer:
         self.n = platform.n_rotors
         self.has_yaw = p.shape[1] == 4
         self._cols = [tuple(float(v) for v in p[:, j]) for j in range(p.shape[1])]
+        self._rows = tuple(zip(*self._cols, strict=True))  # one tuple per rotor
 
     def __call__(self, t: float, tx: float, ty: float, tz: float) -> list[float]:
-        c0, c1, c2 = self._cols[0], self._cols[1], self._cols[2]
         if self.has_yaw:
-            c3 = self._cols[3]
-            return [t * c0[i] + tx * c1[i] + ty * c2[i] + tz * c3[i] for i in range(self.n)]
-        return [t * c0[i] + tx * c1[i] + ty * c2[i] for i in range(self.n)]
+            return [t * a + tx * b + ty * c + tz * e for a, b, c, e in self._rows]
+        return [t * a + tx * b + ty * c for a, b, c in self._rows]
 
 
 def smoothstep(u: float) -> float:
@@ -360,7 +359,10 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         b1x = b2y * b3z - b2z * b3y
         b1y = b2z * b3x - b2x * b3z
         b1z = b2x * b3y - b2y * b3x
-        d = ((b1x, b2x, b3x), (b1y, b2y, b3y), (b1z, b2z, b3z))
+        # Rd = [b1 b2 b3], entry dij in row i, column j
+        d00, d01, d02 = b1x, b2x, b3x
+        d10, d11, d12 = b1y, b2y, b3y
+        d20, d21, d22 = b1z, b2z, b3z
         thrust = fx * r02 + fy * r12 + fz * r22
         tau_contact = 0.0
         attitude = False
@@ -368,21 +370,25 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         c.start_ramp(r12, r22)
         phi = c.reference_roll(t)
         co, si = ops.cos(phi), ops.sin(phi)
-        d = ((1.0, 0.0, 0.0), (0.0, co, si), (0.0, -si, co))
+        d00, d01, d02 = 1.0, 0.0, 0.0
+        d10, d11, d12 = 0.0, co, si
+        d20, d21, d22 = 0.0, -si, co
         thrust, tau_contact = c.lookup(phi)
         touching = ops.where(touch > 0.0, 1.0, 0.0)
         c.blend = c.blend + (touching - c.blend) * g.blend_rate
         attitude = True
 
-    # E = Rd^T R ; e_R = 0.5 vee(E - E^T)
-    rr = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-
-    def e(i: int, j: int):
-        return d[0][i] * rr[0][j] + d[1][i] * rr[1][j] + d[2][i] * rr[2][j]
-
-    ex = 0.5 * (e(2, 1) - e(1, 2))
-    ey = 0.5 * (e(0, 2) - e(2, 0))
-    ez = 0.5 * (e(1, 0) - e(0, 1))
+    # E = Rd^T R, eij = d0i r0j + d1i r1j + d2i r2j (every product kept, also by 0 and 1,
+    # so that floats and arrays round alike); e_R = 0.5 vee(E - E^T)
+    e21 = d02 * r01 + d12 * r11 + d22 * r21
+    e12 = d01 * r02 + d11 * r12 + d21 * r22
+    e02 = d00 * r02 + d10 * r12 + d20 * r22
+    e20 = d02 * r00 + d12 * r10 + d22 * r20
+    e10 = d01 * r00 + d11 * r10 + d21 * r20
+    e01 = d00 * r01 + d10 * r11 + d20 * r21
+    ex = 0.5 * (e21 - e12)
+    ey = 0.5 * (e02 - e20)
+    ez = 0.5 * (e10 - e01)
     c.integral = ops.clip(c.integral + ex * g.dt, -g.i_max, g.i_max)
     kr, kw = g.kr, g.kw
     if attitude:
