@@ -387,6 +387,8 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
     qpos, qvel, act, sdat, xfrc = d.qpos, d.qvel, d.act, d.sensordata, d.xfrc_applied
     dctrl, warnings = d.ctrl, [d.warning[w] for w in bad]
+    # the four counters are adjacent in mjtWarning: one view reads them all
+    bad_count = d.warning.number[min(bad) : max(bad) + 1].tolist
     no_warm = d.qacc_warmstart.fill
     step, update = mujoco.mj_step, ctrl.update
     aw, ax, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.bias
@@ -394,7 +396,6 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
     for w in warnings:  # a warning ends the run, so they are reset once
         w.number = 0
-    w0, w1, w2, w3 = warnings
     # The stop rule runs on blocks of logged periods (vectorised), not after each one: the
     # run ends at the first period it flags, and the periods flown after it are dropped, so
     # the series and the outcome are those of a check after every period.
@@ -424,7 +425,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
             xfrc[vid, 0:2] = g_now
-        commands[k] = u
+        commands[k] = dctrl  # what the engine was given (a copy of u)
         refs[k] = (ref(t) if ref is not None else phi0) - bias
         no_warm(0.0)  # as a rollout call starts: no warm start carried
         step(m, d, nsub)
@@ -435,7 +436,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         log_v.append(qv)
         log_a.append(act.tolist())
         log_s.append(sd)
-        diverged = w0.number or w1.number or w2.number or w3.number
+        diverged = any(bad_count())
         if k == check or diverged:
             k1 = k + 1
             states[k0:k1, 0] = log_t
