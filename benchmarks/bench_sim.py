@@ -1,13 +1,22 @@
 """Real-time factor of a simulated push, against the engine's own limit on the same scene.
 
-Runs one contact episode of the paper's platform (beta0 = 90, phi0 = 10 deg)
-with the interaction controller and logging, then steps the same compiled
-scene on from the episode's settled end (tip on the board, constant rotor
-commands) with no Python in the loop (one ``mj_step(m, d, nstep)`` call):
-the engine's own limit here. Each is timed ``--repeat`` times, alternating, and the best is
-kept (the machine is shared). The last line is ``realtime_factor=<x>``.
+Episode: one contact push of the paper's platform (beta0 = 90, phi0 = 10 deg,
+``pushsafe simulate``'s nominal run). Its time is the runner's loop
+(:func:`pushsafe.sim.rollout.run_one`): every control period the controller
+(plain Python floats), one ``mj_step(m, d, nstep=8)`` call, the logging and,
+every 32 periods, the stop rule; not the scene's compile before it nor the
+judge after it (``Episode.wall_seconds``; the whole ``run_episode`` call is
+printed beside it). Engine: the same compiled scene stepped on from the
+episode's settled end (tip on the board, constant rotor commands) for as many
+simulated seconds, in one ``mj_step(m, d, nstep)`` call with no Python in the
+loop: what the engine alone can do. Each is timed ``--repeat`` times,
+alternating, so both see the same load on a shared machine; the best of each
+is kept, and the ratio of each pair gives the spread.
 
-    python benchmarks/bench_sim.py [--repeat 5]
+    python benchmarks/bench_sim.py [--repeat 7] [--quick]
+
+The last lines are ``ratio_episode_engine=<best episode / best engine>`` and
+``realtime_factor=<x>``. ``--quick`` times two pairs (a few seconds).
 """
 
 from __future__ import annotations
@@ -27,13 +36,16 @@ BETA, PHI = 90.0, 10.0
 
 
 def episode_rtf(platform):
+    """The episode, its loop's real-time factor and the whole call's wall time."""
+    t0 = time.perf_counter()
     ep = run_episode(platform, BETA, PHI)
-    assert ep.outcome.ok, ep.reason
-    contact_share = float(np.mean(ep.series.contact))
-    return ep.realtime_factor, contact_share, ep.sim_seconds, ep
+    call = time.perf_counter() - t0
+    if not ep.outcome.ok:
+        raise SystemExit(f"the benchmark's push did not succeed: {ep.reason}")
+    return ep.realtime_factor, call, ep
 
 
-def engine_rtf(platform, ep, seconds: float) -> tuple[float, int]:
+def engine_rtf(platform, ep) -> tuple[float, int]:
     """Step the settled episode's final state on, constant commands, no Python per step."""
     m = build_scene(platform, math.radians(BETA), math.radians(PHI)).compile()
     d2 = mujoco.MjData(m)
@@ -41,36 +53,47 @@ def engine_rtf(platform, ep, seconds: float) -> tuple[float, int]:
     d2.act[:] = ep.series.thrust[-1]
     d2.ctrl[:] = ep.series.command[-1]
     mujoco.mj_forward(m, d2)
-    n = int(round(seconds / m.opt.timestep))
+    n = int(round(ep.sim_seconds / m.opt.timestep))
     t0 = time.perf_counter()
     mujoco.mj_step(m, d2, n)
     wall = time.perf_counter() - t0
-    return seconds / wall, int(d2.ncon)
+    return ep.sim_seconds / wall, int(d2.ncon)
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
-    args = ap.parse_args()
+    ap.add_argument("--repeat", type=int, default=7, help="pairs timed (best kept)")
+    ap.add_argument("--quick", action="store_true", help="two pairs: a check that it runs")
+    args = ap.parse_args(argv)
+    repeat = 2 if args.quick else max(1, args.repeat)
     p = load_platform("x500-paper")
     run_episode(p, BETA, PHI)  # warm up (imports, first compile)
     # episode and engine alternate, so both see the same load on the shared machine
     eps, eng = [], []
-    for _ in range(args.repeat):
+    for _ in range(repeat):
         eps.append(episode_rtf(p))
-        eng.append(engine_rtf(p, eps[-1][3], eps[-1][2]))
+        eng.append(engine_rtf(p, eps[-1][2]))
     best = max(eps, key=lambda e: e[0])
-    sim_s = best[2]
+    ep = best[2]
     best_eng = max(eng, key=lambda e: e[0])
+    pairs = [a[0] / b[0] for a, b in zip(eps, eng, strict=True)]
+    contact = 100 * float(np.mean(ep.series.contact))
+    ratio = best[0] / best_eng[0]
     print(
-        f"episode (beta0={BETA:g}, phi0={PHI:g} deg, {sim_s:.1f} s simulated, tip in contact "
-        f"{100 * best[1]:.0f} % of the time): {best[0]:.0f}x real time"
+        f"episode (beta0={BETA:g}, phi0={PHI:g} deg, {ep.sim_seconds:.1f} s simulated, "
+        f"{len(ep.series.time)} control periods, tip in contact {contact:.0f} % of the time): "
+        f"runner loop {best[0]:.0f}x real time; the whole run_episode call (scene, loop, "
+        f"judge) {ep.sim_seconds / min(e[1] for e in eps):.0f}x"
     )
     print(
         f"engine only, the same scene stepped on from the episode's end in contact "
-        f"({best_eng[1]} contacts after {sim_s:.1f} s): {best_eng[0]:.0f}x real time"
+        f"({best_eng[1]} contacts): {best_eng[0]:.0f}x real time"
     )
-    print(f"ratio episode / engine: {best[0] / best_eng[0]:.2f}")
+    print(
+        f"ratio episode / engine: {ratio:.2f} (best of {repeat} each; "
+        f"pair by pair {min(pairs):.2f}-{max(pairs):.2f})"
+    )
+    print(f"ratio_episode_engine={ratio:.3f}")
     print(f"realtime_factor={best[0]:.1f}")
 
 

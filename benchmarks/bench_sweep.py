@@ -14,7 +14,9 @@ With ``--sweep500`` it then times a 510-episode ``run_sweep`` end to end
 (sim backend, ``local`` scheduler with 2 worker processes), batched and one
 by one.
 
-    python benchmarks/bench_sweep.py [--samples 12] [--repeat 3] [--sweep500]
+    python benchmarks/bench_sweep.py [--samples 12] [--repeat 3] [--sweep500] [--quick]
+
+``--quick``: one sample per grid point, 2 s holds, one run of each path (a few seconds).
 
 The last lines are ``batched_speedup=<ratio>`` (one core each) and
 ``engine_share=<fraction>``: the share of the batched path's wall time spent
@@ -59,19 +61,23 @@ def timed(backend, platform, unc, tasks, repeat, inside=None):
     return best, rows, best_inside
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=12, help="episodes per grid point")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--sweep500", action="store_true", help="also time a 500-episode sweep")
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true", help="4 episodes, one run each")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.samples, args.repeat, args.sweep500 = 1, 1, False
     p = load_platform("x500-paper")
     unc = load_uncertainty()
     tasks = [Task(b, f, s) for b, f in GRID for s in range(args.samples)]
     n = len(tasks)
-    SimBackend().run(p, unc, tasks[:2], 0)  # warm up: imports, first compile
+    kw = {"settle": 2.0} if args.quick else {}  # quick: shorter holds
+    SimBackend(**kw).run(p, unc, tasks[:2], 0)  # warm up: imports, first compile
 
-    t_one, one, _ = timed(SimBackend(batched=False), p, unc, tasks, args.repeat)
+    t_one, one, _ = timed(SimBackend(batched=False, **kw), p, unc, tasks, args.repeat)
     # time inside the rollout calls (the engine) of the batched run
     inside = [0.0]
     orig = mj_rollout.Rollout.rollout
@@ -85,10 +91,12 @@ def main() -> None:
 
     mj_rollout.Rollout.rollout = counting
     try:
-        t_bat, bat, engine = timed(SimBackend(batched=True), p, unc, tasks, args.repeat, inside)
+        t_bat, bat, engine = timed(
+            SimBackend(batched=True, **kw), p, unc, tasks, args.repeat, inside
+        )
     finally:
         mj_rollout.Rollout.rollout = orig
-    t_two, two, _ = timed(SimBackend(batched=True, threads=2), p, unc, tasks, args.repeat)
+    t_two, two, _ = timed(SimBackend(batched=True, threads=2, **kw), p, unc, tasks, args.repeat)
     if not (_same(one, bat) and _same(one, two)):
         raise SystemExit("the batched and one-by-one paths disagree")
     outcomes: dict[str, int] = {}

@@ -21,8 +21,10 @@ subset (``--hex-lp-beta``, ``--hex-lp-points``) and scaled per beta0 / point.
 Same answer: the interval ends agree within 1e-9 rad and the map codes are
 equal on the subset.
 
-Prints the timings and ratios; the last line is ``speedup_vs_python_loop=<map ratio>``.
-Run: ``python benchmarks/bench_zones.py [--n-beta 1000] [--n-map 1000]``.
+Prints the timings and ratios; the last lines are ``name=<ratio>``, the last
+``speedup_vs_python_loop=<map ratio>``. ``--quick`` does both sides of every
+comparison on small sizes (a few seconds; the ratios are then not the ones to quote).
+Run: ``python benchmarks/bench_zones.py [--n-beta 1000] [--n-map 1000] [--quick]``.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from pushsafe import load_platform, paper_platform
-from pushsafe.statics import Allocator, _forces, domain
+from pushsafe.statics import Allocator, domain, forces
 from pushsafe.zones import CODE_CRITICAL, CODE_FAILURE, CODE_SAFE, classify, zone_intervals
 
 HEX = Path(__file__).resolve().parents[1] / "examples" / "hexarotor.toml"
@@ -92,7 +94,7 @@ def python_intervals(p, pinv, eta, beta0, n_scan=200):
 def lp_codes(p, alloc, eta, beta, phi):
     """Zone codes with one linear programme per point (the method before the table)."""
     dom = domain(beta, phi)
-    _, t_sum, tau = _forces(p, *dom)
+    _, t_sum, tau = forces(p, *dom)
     t = alloc.lp_thrust(t_sum, tau)
     with np.errstate(invalid="ignore"):
         hi, lo = t.max(-1), t.min(-1)
@@ -123,10 +125,7 @@ def lp_ends(p, alloc, eta, beta0, n_scan=400):
 
 def hexarotor(args, eta):
     """The min-max cases; returns (intervals ratio, map ratio)."""
-    from pushsafe.statics import _min_max_table_cached
-
-    p = load_platform(HEX)
-    _min_max_table_cached.cache_clear()  # the first call pays for the table
+    p = load_platform(HEX)  # nothing before has used it: the first call pays for the table
     betas = np.radians(np.linspace(0.5, 90, args.n_beta))
     t0 = time.perf_counter()
     zis = zone_intervals(p, betas, eta)
@@ -174,7 +173,7 @@ def best_of(fn, repeat):
     return best, out
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-beta", type=int, default=1000)
     ap.add_argument("--n-map", type=int, default=1000)
@@ -183,7 +182,11 @@ def main() -> None:
     )
     ap.add_argument("--hex-lp-beta", type=int, default=4, help="beta0 the LP baseline does")
     ap.add_argument("--hex-lp-points", type=int, default=2000, help="map points the LP does")
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true", help="small sizes: a check that it runs")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.n_beta, args.n_map, args.loop_rows = 40, 100, 20
+        args.hex_lp_beta, args.hex_lp_points = 1, 50
     p = paper_platform()
     eta = 0.7
     pinv = Allocator(p).pinv.tolist()

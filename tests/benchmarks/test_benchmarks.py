@@ -1,0 +1,70 @@
+"""Every benchmark runs: each ``benchmarks/*.py`` with ``--quick``, as a user would start it.
+
+A benchmark prints ratios against a baseline measured in the same run, and
+ends with machine-readable ``name=<number>`` lines (``realtime_factor=...``,
+``batched_speedup=...``). Here each script found in ``benchmarks/`` (a new
+one is picked up by the glob) runs in its own process on this checkout's
+``src``; the test asserts that it exits 0 and that its ``name=<number>``
+lines are there and finite. It never judges the timings: the machine is
+shared, and ``--quick`` sizes are too small to quote.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mujoco")
+
+REPO = Path(__file__).resolve().parents[2]
+SCRIPTS = sorted((REPO / "benchmarks").glob("*.py"))
+#: A result line: ``name=<number>``, the whole line.
+RESULT = re.compile(r"^([a-z][a-z0-9_]*)=(\S+)$")
+
+
+def results(stdout: str) -> dict[str, str]:
+    """The ``name=<number>`` lines of a benchmark's output, as printed."""
+    return {m[1]: m[2] for m in map(RESULT.match, stdout.splitlines()) if m}
+
+
+def test_results_are_read_from_the_whole_line_only():
+    out = "ratio episode / engine: 0.81\nratio_episode_engine=0.812\nx = 3\nspeedup=nan\n"
+    assert results(out) == {"ratio_episode_engine": "0.812", "speedup": "nan"}
+
+
+def test_every_benchmark_is_found():
+    names = {p.name for p in SCRIPTS}
+    assert {"bench_sim.py", "bench_sweep.py", "bench_zones.py"} <= names
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
+def test_benchmark_runs_quick_and_prints_finite_ratios(script: Path):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(REPO / "src")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+    )
+    env["MPLBACKEND"] = "Agg"
+    res = subprocess.run(
+        [sys.executable, str(script), "--quick"],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert res.returncode == 0, f"{script.name} --quick failed:\n{res.stdout}\n{res.stderr}"
+    found = results(res.stdout)
+    assert found, f"{script.name} printed no name=<number> line:\n{res.stdout}"
+    for name, value in found.items():
+        try:
+            x = float(value)
+        except ValueError:
+            pytest.fail(f"{script.name}: {name}={value} is not a number")
+        assert math.isfinite(x), f"{script.name}: {name}={value} is not finite"
