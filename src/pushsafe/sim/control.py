@@ -476,10 +476,26 @@ class InteractionController:
 
     def reference_roll(self, t: float) -> float:
         """Roll reference at time ``t``, rad (0 before the switch: hover)."""
-        if t < self.t_switch or self.phi_start is None:
+        ps = self.phi_start
+        if t < self.t_switch or ps is None:
             return 0.0
-        u = _Scalar.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
-        return self.phi_start + (self.phi_ref - self.phi_start) * (u * u * (3.0 - 2.0 * u))
+        u = (t - self.t_switch) / self.t_ramp
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)  # _Scalar.clip, inlined
+        return ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
+
+    def reference_rolls(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`reference_roll` at many times at once, the same operations per element.
+
+        After a flight the ramp's start is known, so the runner asks for the
+        references of the whole log in one call instead of once per period.
+        """
+        t = np.asarray(t, float)
+        ps = self.phi_start
+        if ps is None:
+            return np.zeros(t.shape)
+        u = np.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
+        r = ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
+        return np.where(t < self.t_switch, 0.0, r)
 
     def update(
         self, t: float, qpos: list[float], qvel: list[float], sensors: list[float]

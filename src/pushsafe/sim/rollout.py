@@ -382,7 +382,10 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     refs = np.empty(plan.n_ctrl)
     vid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
     bad = [int(getattr(mujoco.mjtWarning, w)) for w in _BAD_WARNINGS]
-    ref = getattr(ctrl, "reference_roll", None)
+    # the references of the whole log in one call after the flight where the controller can
+    # (InteractionController.reference_rolls), else one call per period
+    rolls = getattr(ctrl, "reference_rolls", None)
+    ref = None if rolls is not None else getattr(ctrl, "reference_roll", None)
     phi0 = plan.scene.phi0
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
     qpos, qvel, act, sdat, xfrc = d.qpos, d.qvel, d.act, d.sensordata, d.xfrc_applied
@@ -400,14 +403,14 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     # run ends at the first period it flags, and the periods flown after it are dropped, so
     # the series and the outcome are those of a check after every period.
     block = 32
-    log_t, log_q, log_v, log_a, log_s = [], [], [], [], []
+    log = []  # (t, qpos, qvel, act, sensors) of the periods since the last check
     last = plan.n_ctrl - 1
     check = min(block - 1, last)
     k0 = 0
     kk = plan.n_ctrl
     g_now = None
     stop = None
-    t = d.time
+    t = t0 = d.time
     wall0 = time.perf_counter()
     for k in range(plan.n_ctrl):
         # the attitude as the estimator reads it (seen_attitude, inlined)
@@ -426,24 +429,22 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
             g_now = gust[k]
             xfrc[vid, 0:2] = g_now
         commands[k] = dctrl  # what the engine was given (a copy of u)
-        refs[k] = (ref(t) if ref is not None else phi0) - bias
+        if ref is not None:
+            refs[k] = ref(t) - bias
         no_warm(0.0)  # as a rollout call starts: no warm start carried
         step(m, d, nsub)
         t = d.time
         qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
-        log_t.append(t)
-        log_q.append(qp)
-        log_v.append(qv)
-        log_a.append(act.tolist())
-        log_s.append(sd)
+        log.append((t, qp, qv, act.tolist(), sd))
         diverged = any(bad_count())
         if k == check or diverged:
             k1 = k + 1
-            states[k0:k1, 0] = log_t
-            states[k0:k1, 1 : 1 + nq] = log_q
-            states[k0:k1, 1 + nq : 1 + nq + nv] = log_v
-            states[k0:k1, 1 + nq + nv :] = log_a
-            sensors[k0:k1] = log_s
+            ts, qs, vs, acts, ss = zip(*log, strict=True)
+            states[k0:k1, 0] = ts
+            states[k0:k1, 1 : 1 + nq] = qs
+            states[k0:k1, 1 + nq : 1 + nq + nv] = vs
+            states[k0:k1, 1 + nq + nv :] = acts
+            sensors[k0:k1] = ss
             with np.errstate(invalid="ignore", over="ignore"):
                 code = stop_code(ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim)
             hit = np.flatnonzero(code[:-1] if diverged else code)
@@ -456,8 +457,11 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
                 kk = k1
                 break
             k0, check = k1, min(k1 + block - 1, last)
-            for x in (log_t, log_q, log_v, log_a, log_s):
-                x.clear()
+            log.clear()
+    if rolls is not None:  # the periods' start times: t0, then each logged end but the last
+        refs[:kk] = rolls(np.concatenate(([t0], states[: kk - 1, 0]))) - bias
+    elif ref is None:
+        refs[:kk] = phi0 - bias
     wall = time.perf_counter() - wall0
     return _episode(
         platform,
