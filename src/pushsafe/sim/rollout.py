@@ -374,9 +374,10 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform)
     n, nq, nv, nsub = platform.n_rotors, m.nq, m.nv, plan.nsub
-    na = m.na
+    st = mujoco.mjtState
     # the logged state is time, qpos, qvel, act: the leading columns of mjSTATE_FULLPHYSICS
-    states = np.empty((plan.n_ctrl, 1 + nq + nv + na))
+    spec = int(st.mjSTATE_TIME) | int(st.mjSTATE_QPOS) | int(st.mjSTATE_QVEL) | int(st.mjSTATE_ACT)
+    states = np.empty((plan.n_ctrl, mujoco.mj_stateSize(m, spec)))
     commands = np.empty((plan.n_ctrl, n))
     sensors = np.empty((plan.n_ctrl, m.nsensordata))
     refs = np.empty(plan.n_ctrl)
@@ -388,12 +389,12 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     ref = None if rolls is not None else getattr(ctrl, "reference_roll", None)
     phi0 = plan.scene.phi0
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
-    qpos, qvel, act, sdat, xfrc = d.qpos, d.qvel, d.act, d.sensordata, d.xfrc_applied
+    qpos, qvel, sdat, xfrc = d.qpos, d.qvel, d.sensordata, d.xfrc_applied
     dctrl, warnings = d.ctrl, [d.warning[w] for w in bad]
     # the four counters are adjacent in mjtWarning: one view reads them all
     bad_count = d.warning.number[min(bad) : max(bad) + 1].tolist
     no_warm = d.qacc_warmstart.fill
-    step, update = mujoco.mj_step, ctrl.update
+    get_state, step, update = mujoco.mj_getState, mujoco.mj_step, ctrl.update
     aw, ax, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.bias
     gust = plan.gust.tolist()
     qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
@@ -402,8 +403,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     # The stop rule runs on blocks of logged periods (vectorised), not after each one: the
     # run ends at the first period it flags, and the periods flown after it are dropped, so
     # the series and the outcome are those of a check after every period.
-    block = 32
-    log = []  # (t, qpos, qvel, act, sensors) of the periods since the last check
+    block = 64
     last = plan.n_ctrl - 1
     check = min(block - 1, last)
     k0 = 0
@@ -434,17 +434,12 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         no_warm(0.0)  # as a rollout call starts: no warm start carried
         step(m, d, nsub)
         t = d.time
+        get_state(m, d, states[k], spec)
+        sensors[k] = sdat
         qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
-        log.append((t, qp, qv, act.tolist(), sd))
         diverged = any(bad_count())
         if k == check or diverged:
             k1 = k + 1
-            ts, qs, vs, acts, ss = zip(*log, strict=True)
-            states[k0:k1, 0] = ts
-            states[k0:k1, 1 : 1 + nq] = qs
-            states[k0:k1, 1 + nq : 1 + nq + nv] = vs
-            states[k0:k1, 1 + nq + nv :] = acts
-            sensors[k0:k1] = ss
             with np.errstate(invalid="ignore", over="ignore"):
                 code = stop_code(ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim)
             hit = np.flatnonzero(code[:-1] if diverged else code)
@@ -457,7 +452,6 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
                 kk = k1
                 break
             k0, check = k1, min(k1 + block - 1, last)
-            log.clear()
     if rolls is not None:  # the periods' start times: t0, then each logged end but the last
         refs[:kk] = rolls(np.concatenate(([t0], states[: kk - 1, 0]))) - bias
     elif ref is None:
