@@ -359,10 +359,13 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         b1x = b2y * b3z - b2z * b3y
         b1y = b2z * b3x - b2x * b3z
         b1z = b2x * b3y - b2y * b3x
-        # Rd = [b1 b2 b3], entry dij in row i, column j
-        d00, d01, d02 = b1x, b2x, b3x
-        d10, d11, d12 = b1y, b2y, b3y
-        d20, d21, d22 = b1z, b2z, b3z
+        # E = Rd^T R with Rd = [b1 b2 b3]: e_ij = (column i of Rd) . (column j of R)
+        e21 = b3x * r01 + b3y * r11 + b3z * r21
+        e12 = b2x * r02 + b2y * r12 + b2z * r22
+        e02 = b1x * r02 + b1y * r12 + b1z * r22
+        e20 = b3x * r00 + b3y * r10 + b3z * r20
+        e10 = b2x * r00 + b2y * r10 + b2z * r20
+        e01 = b1x * r01 + b1y * r11 + b1z * r21
         thrust = fx * r02 + fy * r12 + fz * r22
         tau_contact = 0.0
         attitude = False
@@ -370,22 +373,20 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         c.start_ramp(r12, r22)
         phi = c.reference_roll(t)
         co, si = ops.cos(phi), ops.sin(phi)
-        d00, d01, d02 = 1.0, 0.0, 0.0
-        d10, d11, d12 = 0.0, co, si
-        d20, d21, d22 = 0.0, -si, co
+        # E = Rd^T R with Rd = Rx(phi) (rows (1, 0, 0), (0, co, si), (0, -si, co)); its
+        # products by 1 are exact and those by 0 only add a signed zero, so they are left out
+        e21 = si * r11 + co * r21
+        e12 = co * r12 - si * r22
+        e02 = r02
+        e20 = si * r10 + co * r20
+        e10 = co * r10 - si * r20
+        e01 = r01
         thrust, tau_contact = c.lookup(phi)
         touching = ops.where(touch > 0.0, 1.0, 0.0)
         c.blend = c.blend + (touching - c.blend) * g.blend_rate
         attitude = True
 
-    # E = Rd^T R, eij = d0i r0j + d1i r1j + d2i r2j (every product kept, also by 0 and 1,
-    # so that floats and arrays round alike); e_R = 0.5 vee(E - E^T)
-    e21 = d02 * r01 + d12 * r11 + d22 * r21
-    e12 = d01 * r02 + d11 * r12 + d21 * r22
-    e02 = d00 * r02 + d10 * r12 + d20 * r22
-    e20 = d02 * r00 + d12 * r10 + d22 * r20
-    e10 = d01 * r00 + d11 * r10 + d21 * r20
-    e01 = d00 * r01 + d10 * r11 + d20 * r21
+    # e_R = 0.5 vee(E - E^T)
     ex = 0.5 * (e21 - e12)
     ey = 0.5 * (e02 - e20)
     ez = 0.5 * (e10 - e01)
