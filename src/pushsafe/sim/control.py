@@ -455,6 +455,7 @@ class InteractionController:
         self.blend = 0.0
         self.phi_start: float | None = None
         self.table: FeedforwardTable | None = None
+        self._ff_phi, self._ff = math.nan, (math.nan, math.nan)
         #: Phase log: ``"position"`` or ``"attitude"``.
         self.phase = "position"
 
@@ -473,7 +474,9 @@ class InteractionController:
             )
 
     def lookup(self, phi: float) -> tuple[float, float]:
-        return self.table.lookup(phi)
+        if phi != self._ff_phi:  # after the ramp the roll holds: one look-up, then kept
+            self._ff_phi, self._ff = phi, self.table.lookup(phi)
+        return self._ff
 
     def reference_roll(self, t: float) -> float:
         """Roll reference at time ``t``, rad (0 before the switch: hover)."""

@@ -416,14 +416,13 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         # the attitude as the estimator reads it (seen_attitude, inlined)
         a, b = aw[k], ax[k]
         qw, qx, qy, qz = qp[3], qp[4], qp[5], qp[6]
-        q = qp.copy()
-        q[3], q[4], q[5], q[6] = (
+        qp[3], qp[4], qp[5], qp[6] = (
             a * qw - b * qx,
             a * qx + b * qw,
             a * qy - b * qz,
             a * qz + b * qy,
         )
-        u = update(t, q, qv, sd)
+        u = update(t, qp, qv, sd)
         dctrl[:] = u
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
