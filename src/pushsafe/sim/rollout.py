@@ -373,12 +373,15 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform)
-    n, nq, nv, nsub = platform.n_rotors, m.nq, m.nv, plan.nsub
+    nq, nv, nsub = m.nq, m.nv, plan.nsub
     st = mujoco.mjtState
-    # the logged state is time, qpos, qvel, act: the leading columns of mjSTATE_FULLPHYSICS
+    # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
+    # then the period's command, which the step leaves in d.ctrl
     spec = int(st.mjSTATE_TIME) | int(st.mjSTATE_QPOS) | int(st.mjSTATE_QVEL) | int(st.mjSTATE_ACT)
+    size = mujoco.mj_stateSize(m, spec)
+    spec |= int(st.mjSTATE_CTRL)
     states = np.empty((plan.n_ctrl, mujoco.mj_stateSize(m, spec)))
-    commands = np.empty((plan.n_ctrl, n))
+    commands = states[:, size:]
     sensors = np.empty((plan.n_ctrl, m.nsensordata))
     refs = np.empty(plan.n_ctrl)
     vid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
@@ -427,7 +430,6 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
             xfrc[vid, 0:2] = g_now
-        commands[k] = dctrl  # what the engine was given (a copy of u)
         if ref is not None:
             refs[k] = ref(t) - bias
         no_warm(0.0)  # as a rollout call starts: no warm start carried
