@@ -491,7 +491,8 @@ class InteractionController:
         """:meth:`reference_roll` at many times at once, the same operations per element.
 
         After a flight the ramp's start is known, so the runner asks for the
-        references of the whole log in one call instead of once per period.
+        references of the whole log in one call instead of once per period (a
+        subclass that changes :meth:`reference_roll` must change this too).
         """
         t = np.asarray(t, float)
         ps = self.phi_start

@@ -56,7 +56,6 @@ from .scene import SENSOR_FT, SENSOR_TIP_ON_BOARD, SENSOR_TOUCH_TIP, TIP_RADIUS,
 __all__ = [
     "ArrayOps",
     "Limits",
-    "ScalarOps",
     "Series",
     "Verdict",
     "judge",
@@ -123,20 +122,6 @@ STOPS = (
 )
 
 
-class ScalarOps:
-    """:func:`stop_code`'s operations on floats."""
-
-    isfinite = staticmethod(math.isfinite)
-
-    @staticmethod
-    def where(cond, a, b):
-        return a if cond else b
-
-    @staticmethod
-    def abs(x):
-        return -x if x < 0 else x
-
-
 class ArrayOps:
     """:func:`stop_code`'s operations on arrays."""
 
@@ -148,9 +133,12 @@ class ArrayOps:
 def stop_code(ops, sensors, pos, start, board_half, limits: Limits = LIMITS):
     """The one stop rule of every episode, after each control period.
 
-    ``sensors`` is the sensor vector (floats, or an array ``(N, nsensor)``
-    read column-wise by the caller: ``sensors[i]`` must give sensor ``i``),
-    ``pos`` the vehicle position, ``start`` its initial position. Returns an
+    Elementwise over arrays (``ops`` is :class:`ArrayOps`): the batched runner
+    checks its episodes after each period, the one-by-one runner a block of
+    logged periods at a time. ``sensors`` is read column-wise by the caller
+    (``sensors[i]`` must give sensor ``i`` of every row, e.g. the transposed
+    ``(k, nsensor)`` log), ``pos`` the vehicle position (``pos[0]`` the x of
+    every row), ``start`` its initial position. Returns an
     index into :data:`STOPS`: 1 non-finite state, 2 crash, 3 tip off board,
     4 runaway, 0 none (in that priority).
     """

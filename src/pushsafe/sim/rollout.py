@@ -366,6 +366,13 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None):
     """Fly one planned episode in a plain Python loop; the judged :class:`Episode`.
 
     ``platform`` is the one the scene was built for (mirrored for a negative ``beta``).
+    Each control period: the controller on plain floats, one ``mj_step`` of
+    ``nsub`` physics steps, the state (with the command) and the sensors logged
+    into preallocated arrays. The stop rule runs on blocks of 64 logged periods
+    at once, so a run is flown up to 63 periods past its stop and cut back to
+    it (same series, same outcome). A controller with ``reference_rolls(t)``
+    (:class:`~pushsafe.sim.control.InteractionController`) gives the logged roll
+    references in one call after the flight. ``wall_seconds`` is the loop's time.
     """
     mujoco = _mj()
     if base_model is None:
