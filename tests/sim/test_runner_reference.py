@@ -165,6 +165,22 @@ def test_sweep_rows_are_the_recorded_ones_bit_for_bit(reference):
         assert got[axes] == want, axes
 
 
+def test_reference_rolls_are_reference_roll_at_each_time(paper):
+    """The runner's one call after the flight gives what one call per period gave."""
+    from pushsafe.sim.control import InteractionController
+    from pushsafe.sim.scene import build_scene
+
+    c = InteractionController(math.radians(12.0), t_switch=2.0, t_ramp=1.7)
+    c.reset(build_scene(paper, math.radians(60.0), math.radians(12.0)), paper, 0.008)
+    t = np.concatenate([np.arange(0, 2.0, 0.008), 2.0 + np.arange(700) * 0.008 + 1e-13])
+    assert (c.reference_rolls(t) == 0.0).all()  # before the ramp starts: hover
+    c.start_ramp(0.01, 0.99)  # the roll at the switch
+    one = np.array([c.reference_roll(float(x)) for x in t])
+    assert np.array_equal(c.reference_rolls(t), one)
+    assert one[0] == 0.0 and one[-1] == pytest.approx(math.radians(12.0), abs=1e-15)
+    assert np.ptp(one) > 0.2  # the ramp is in the times asked
+
+
 def test_the_divergence_counters_are_adjacent():
     """The runner reads the four counters that end a run through one slice of them."""
     from pushsafe.sim.rollout import _BAD_WARNINGS
