@@ -9,14 +9,15 @@ judge after it (``Episode.wall_seconds``; the whole ``run_episode`` call is
 printed beside it). Engine: the same compiled scene stepped on from the
 episode's settled end (tip on the board, constant rotor commands) for as many
 simulated seconds, in one ``mj_step(m, d, nstep)`` call with no Python in the
-loop: what the engine alone can do. Each is timed ``--repeat`` times,
-alternating, so both see the same load on a shared machine; the best of each
-is kept, and the ratio of each pair gives the spread.
+loop: what the engine alone can do. The two are timed in ``--repeat``
+pairs, one right after the other, so both sides of a pair see the same load
+on a shared machine. The ratio is the median over the pairs (their range
+beside it); the real-time factors are the best of each side.
 
-    python benchmarks/bench_sim.py [--repeat 7] [--quick]
+    python benchmarks/bench_sim.py [--repeat 9] [--quick]
 
-The last lines are ``ratio_episode_engine=<best episode / best engine>`` and
-``realtime_factor=<x>``. ``--quick`` times two pairs (a few seconds).
+The last lines are ``ratio_episode_engine=<median pair ratio>`` and
+``realtime_factor=<best episode loop>``. ``--quick`` times two pairs (a few seconds).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def engine_rtf(platform, ep) -> tuple[float, int]:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="pairs timed (best kept)")
+    ap.add_argument("--repeat", type=int, default=9, help="pairs timed")
     ap.add_argument("--quick", action="store_true", help="two pairs: a check that it runs")
     args = ap.parse_args(argv)
     repeat = 2 if args.quick else max(1, args.repeat)
@@ -78,7 +79,7 @@ def main(argv=None) -> None:
     best_eng = max(eng, key=lambda e: e[0])
     pairs = [a[0] / b[0] for a, b in zip(eps, eng, strict=True)]
     contact = 100 * float(np.mean(ep.series.contact))
-    ratio = best[0] / best_eng[0]
+    ratio = float(np.median(pairs))
     print(
         f"episode (beta0={BETA:g}, phi0={PHI:g} deg, {ep.sim_seconds:.1f} s simulated, "
         f"{len(ep.series.time)} control periods, tip in contact {contact:.0f} % of the time): "
@@ -90,8 +91,8 @@ def main(argv=None) -> None:
         f"({best_eng[1]} contacts): {best_eng[0]:.0f}x real time"
     )
     print(
-        f"ratio episode / engine: {ratio:.2f} (best of {repeat} each; "
-        f"pair by pair {min(pairs):.2f}-{max(pairs):.2f})"
+        f"ratio episode / engine: {ratio:.2f}, the median of {repeat} pairs "
+        f"({min(pairs):.2f}-{max(pairs):.2f}); best / best {best[0] / best_eng[0]:.2f}"
     )
     print(f"ratio_episode_engine={ratio:.3f}")
     print(f"realtime_factor={best[0]:.1f}")
