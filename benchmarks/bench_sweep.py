@@ -33,9 +33,9 @@ import time
 from mujoco import rollout as mj_rollout
 
 from pushsafe.platform import load_platform
+from pushsafe.sampling import Task, load_uncertainty
+from pushsafe.sweep import SweepSpec, run_sweep
 from pushsafe.sweep.backends.sim import SimBackend
-from pushsafe.sweep.core import SweepSpec, Task, run_sweep
-from pushsafe.sweep.uncertainty import load_uncertainty
 
 GRID = [(60.0, 5.0), (60.0, 20.0), (90.0, 10.0), (30.0, 10.0)]
 

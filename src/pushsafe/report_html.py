@@ -39,7 +39,8 @@ CAPTIONS = {
 
 _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; color: #1c232b;
-  max-width: 60rem; margin: 1.5rem auto; padding: 0 1rem; line-height: 1.45; }
+  max-width: 60rem; margin: 1.5rem auto; padding: 0 1rem; line-height: 1.45;
+  overflow-wrap: anywhere; }
 h1 { font-size: 1.4rem; margin-bottom: .2rem; } h2 { font-size: 1.15rem; margin-top: 1.8rem; }
 table { border-collapse: collapse; margin: .6rem 0; font-size: .9rem; }
 th, td { border: 1px solid #c9d1d9; padding: .25rem .55rem; text-align: left; vertical-align: top; }
@@ -49,6 +50,19 @@ th { background: #f0f3f6; } td.num { font-variant-numeric: tabular-nums; }
 .muted { color: #5b6673; } figure { margin: 1.2rem 0; page-break-inside: avoid; }
 figure svg, figure img { max-width: 100%; height: auto; } figcaption { font-size: .9rem; }
 ul.diff li { margin: .15rem 0; }
+@media screen and (max-width: 40rem) {
+  /* a phone: each table row becomes a card of "column: value" lines, no sideways scrolling */
+  body { margin: 1rem auto; padding: 0 .75rem; }
+  table.cards, table.cards tbody, table.cards tr, table.cards td { display: block; }
+  table.cards tr.head { display: none; }
+  table.cards tr { border: 1px solid #c9d1d9; border-radius: 4px; margin: .5rem 0;
+    padding: .3rem .5rem; }
+  table.cards td { border: none; padding: .05rem 0; }
+  table.cards td:empty { display: none; }
+  table.cards td::before { content: attr(data-label) ": "; color: #5b6673; }
+  table.cards td.side { border-left: none; }
+}
+@page { margin: 12mm; }  /* the print width the figures are drawn for (viz._mpl.PRINT_WIDTH_IN) */
 @media print { body { margin: 0; max-width: none; } h2 { page-break-after: avoid; } }
 """
 
@@ -88,34 +102,47 @@ def _zones_table(a: Assessment) -> str:
     head = ["beta0 (deg)", "safe", "critical", "failure", "boundaries (deg, exact)"]
     if zr.table is not None:
         head += ["Table 1 safe", "Table 1 critical"]
-    rows = ["<tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"]
+    rows = [_head_row(head)]
     for zi in zr.zones:
         runs = integer_degree_zones(zi)
         b = math.degrees(zi.beta0)
         bounds = ", ".join(f"{math.degrees(hi):.3f}" for _, hi, _ in zi.pieces()[:-1]) or "-"
         cells = [
-            f'<td class="num">{b:g}</td>',
-            f'<td class="safe">{_e(format_runs(runs[Zone.SAFE]))}</td>',
-            f'<td class="critical">{_e(format_runs(runs[Zone.CRITICAL]))}</td>',
-            f'<td class="failure">{_e(format_runs(runs[Zone.FAILURE]))}</td>',
-            f'<td class="num">{_e(bounds)}</td>',
+            ("num", f"{b:g}"),
+            ("safe", format_runs(runs[Zone.SAFE])),
+            ("critical", format_runs(runs[Zone.CRITICAL])),
+            ("failure", format_runs(runs[Zone.FAILURE])),
+            ("num", bounds),
         ]
         if zr.table is not None:
             try:
                 r = zr.table.row(b)
                 cells += [
-                    f'<td class="side">{r.safe_from_deg:g} -> {r.safe_to_deg:g}</td>',
-                    f"<td>{r.critical_from_deg:g} -> {r.critical_to_deg:g}</td>",
+                    ("side", f"{r.safe_from_deg:g} -> {r.safe_to_deg:g}"),
+                    ("", f"{r.critical_from_deg:g} -> {r.critical_to_deg:g}"),
                 ]
             except PushsafeError:
-                cells += ['<td class="side">-</td>', "<td>-</td>"]
-        rows.append("<tr>" + "".join(cells) + "</tr>")
-    return "<table>" + "".join(rows) + "</table>"
+                cells += [("side", "-"), ("", "-")]
+        rows.append(_row(head, cells))
+    return '<table class="cards">' + "".join(rows) + "</table>"
+
+
+def _head_row(head: Sequence[str]) -> str:
+    return '<tr class="head">' + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"
+
+
+def _row(head: Sequence[str], cells: Sequence[tuple[str, object]]) -> str:
+    """A table row; each cell carries its column's name, shown beside it on a phone."""
+    tds = []
+    for h, (cls, v) in zip(head, cells, strict=True):
+        c = f' class="{cls}"' if cls else ""
+        tds.append(f'<td{c} data-label="{_e(h)}">{_e(v)}</td>')
+    return "<tr>" + "".join(tds) + "</tr>"
 
 
 def _plan_table(a: Assessment) -> str:
     head = ["order", "beta0", "phi0", "zone", "lambda", "status", "note"]
-    rows = ["<tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>"]
+    rows = [_head_row(head)]
     for pc in a.plan.cases:
         d = pc.to_dict()
         cells = [
@@ -127,12 +154,9 @@ def _plan_table(a: Assessment) -> str:
             d["status"],
             d["note"],
         ]
-        tds = [
-            f'<td class="{pc.zone.value}">{_e(v)}</td>' if i == 3 else f"<td>{_e(v)}</td>"
-            for i, v in enumerate(cells)
-        ]
-        rows.append("<tr>" + "".join(tds) + "</tr>")
-    return "<table>" + "".join(rows) + "</table>"
+        classes = ["", "", "", pc.zone.value, "", "", ""]
+        rows.append(_row(head, list(zip(classes, cells, strict=True))))
+    return '<table class="cards">' + "".join(rows) + "</table>"
 
 
 def build_report(a: Assessment, figures: Sequence[Path] = ()) -> str:
@@ -202,3 +226,111 @@ def write_report(a: Assessment, path: str | Path, figures: Sequence[Path] = ()) 
     path = Path(path)
     path.write_text(build_report(a, figures), encoding="utf-8")
     return path
+
+
+# -- the report of `pushsafe optimize` --------------------------------------------------
+if TYPE_CHECKING:  # pragma: no cover
+    from .optimize import OptimizeResult
+
+#: What each figure of ``optimize --out`` shows, by file stem.
+OPTIMIZE_CAPTIONS = {
+    "fig_objective": "The objective over the varied keys: the optimum (star), the file's "
+    "platform (cross).",
+    "fig_surfaces": "Each surface's largest ramp force: the file's platform and the optimum.",
+}
+
+# long words (paths, keys) wrap rather than push a phone's page sideways
+_OPTIMIZE_STYLE = "td, th, p, li, code { overflow-wrap: anywhere; } table { max-width: 100%; }"
+
+
+def build_optimize_report(r: OptimizeResult, figures: Sequence[Path] = ()) -> str:
+    """The page of ``pushsafe optimize --out DIR``: the optimum beside the file's values,
+    each surface before and after, the cross-check, the method, the limits, the figures.
+
+    Parameters
+    ----------
+    r
+        The result.
+    figures
+        The figure files (PNG paths; the SVG beside each is inlined when present).
+    """
+    title = f"pushsafe optimize: {r.platform}"
+    keys = [v.key for v in r.vary]
+
+    def num(v, unit=""):
+        return "default" if v is None else f"{v:.6g}{unit}"
+
+    def row(cells, head=False):
+        tag = "th" if head else "td"
+        return "<tr>" + "".join(f"<{tag}>{_e(c)}</{tag}>" for c in cells) + "</tr>"
+
+    best_rows = [row(["", "the file", "optimum"], head=True)]
+    best_rows += [row([k, num(r.baseline[k]), num(r.best[k])]) for k in keys]
+    best_rows.append(row(["objective", f"{r.baseline_value_n:.3f} N", f"{r.value_n:.3f} N"]))
+    surf_rows = [row(["beta0 (deg)", "the file (N)", "optimum (N)"], head=True)]
+    surf_rows += [
+        row([f"{s.beta_deg:g}", f"{s.baseline_n:.3f}", f"{s.best_n:.3f}"]) for s in r.per_surface
+    ]
+    g = r.grid
+    skipped = sum(n for _, n in r.skipped)
+    parts = [
+        "<!doctype html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{_e(title)}</title><style>{_STYLE}{_OPTIMIZE_STYLE}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+        f'<p class="muted">{_e(r.source)}; {_e(r.settings.describe())}</p>',
+        f"<p>Objective: {_e(r.objective_text)}. Varied: "
+        + _e(", ".join(f"{v.key} in [{v.low:g}, {v.high:g}]" for v in r.vary))
+        + ".</p>",
+        "<h2>The optimum</h2>",
+        "<table>" + "".join(best_rows) + "</table>",
+    ]
+    if r.plateau is not None:
+        parts.append(f"<p><strong>Not one point:</strong> {_e(r.plateau.describe())}.</p>")
+    parts += [
+        "<h2>Each surface</h2>",
+        "<table>" + "".join(surf_rows) + "</table>",
+        "<h2>How it was found</h2>",
+        f"<p>{_e(r.method)}.</p>",
+        f"<p>Cross-check: a grid of {g.points} points of the same objective; its best is "
+        f"{g.best_value_n:.4f} N, the optimum is {g.gap:+.2g} N from it.</p>",
+        f"<p>Skipped candidates (a platform check fails): {skipped} of {r.evaluated}.</p>",
+    ]
+    if r.skipped:
+        parts.append("<ul>" + "".join(f"<li>{n} x {_e(t)}</li>" for t, n in r.skipped) + "</ul>")
+    if r.notes:
+        parts.append("<ul>" + "".join(f"<li>{_e(n)}</li>" for n in r.notes) + "</ul>")
+    parts.append("<h2>Figures</h2>")
+    pngs = [Path(f) for f in figures if Path(f).suffix == ".png"]
+    for n, f in enumerate(pngs, start=1):
+        caption = OPTIMIZE_CAPTIONS.get(f.stem, f.stem)
+        svg = f.with_suffix(".svg")
+        if svg.exists():
+            inner = _svg_inline(svg.read_text(encoding="utf-8"), f"f{n}-")
+        else:
+            data = base64.b64encode(f.read_bytes()).decode("ascii")
+            inner = f'<img alt="{_e(caption)}" src="data:image/png;base64,{data}">'
+        parts.append(f"<figure>{inner}<figcaption>{_e(caption)}</figcaption></figure>")
+    if not pngs:
+        parts.append('<p class="muted">No figures.</p>')
+    parts.append(
+        f'<p class="muted">Written by pushsafe {_e(__version__)}. Statics only (docs/model.md): '
+        "a longer or heavier link also changes the inertia and the dynamics of the push; "
+        "rehearse the optimised platform (optimized.toml) with <code>pushsafe campaign</code> "
+        "before building it.</p></body></html>"
+    )
+    return "\n".join(parts) + "\n"
+
+
+def write_optimize_report(
+    r: OptimizeResult, path: str | Path, figures: Sequence[Path] = ()
+) -> Path:
+    """Write :func:`build_optimize_report` to ``path``; returns it."""
+    path = Path(path)
+    path.write_text(build_optimize_report(r, figures), encoding="utf-8")
+    return path
+
+
+__all__ += ["OPTIMIZE_CAPTIONS", "build_optimize_report", "write_optimize_report"]

@@ -37,10 +37,9 @@ pytest.importorskip("pyarrow")
 
 from pushsafe import paper_platform  # noqa: E402
 from pushsafe.platform import load_platform, platform_from_dict  # noqa: E402
+from pushsafe.sampling import Task, uncertainty_from_dict  # noqa: E402
 from pushsafe.sim.episode import EpisodeConfig, run_episode  # noqa: E402
 from pushsafe.sweep.backends.sim import SimBackend  # noqa: E402
-from pushsafe.sweep.core import Task  # noqa: E402
-from pushsafe.sweep.uncertainty import uncertainty_from_dict  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parent / "data" / "runner_reference.json"

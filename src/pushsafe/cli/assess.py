@@ -54,22 +54,24 @@ def _emit_plan(plan: Plan, fmt: str) -> None:
     default="pushsafe-out",
     show_default=True,
     metavar="DIR",
-    help="Folder for zones.json, zones.csv, plan.csv and the figures.",
+    help="Folder for zones.json, zones.csv, plan.csv, report.html and the figures. A folder an "
+    "earlier run wrote is replaced as a whole (files pushsafe did not write are left alone).",
 )
 @click.option("--no-figures", is_flag=True, help="Skip the figures (faster).")
 def assess(platform_spec, eta, model, criterion, out_dir, no_figures):
     """The main job: zones, Table 1 comparison, the paper's plan, files and figures."""
-    from .._util import prepare_out_dir
+    from .._util import replacing_dir
 
     platform = get_platform(platform_spec)
     result = run_assessment(platform, ZoneSettings(eta, model, criterion))
-    prepare_out_dir(out_dir)  # refuse an unwritable --out before printing anything
     show = sys.stderr.isatty()
-    written = result.write(
-        out_dir,
-        figures=not no_figures,
-        progress=(lambda name: click.echo(f"  writing {name} ...", err=True)) if show else None,
-    )
+    # refuses an unwritable --out before printing anything; never a mix of two runs' files
+    with replacing_dir(out_dir) as out:
+        written = result.write(
+            out,
+            figures=not no_figures,
+            progress=(lambda name: click.echo(f"  writing {name} ...", err=True)) if show else None,
+        )
     click.echo(result.to_table())
     click.echo("")
     click.echo(f"Wrote to {out_dir}/: {', '.join(p.name for p in written)}")
@@ -119,7 +121,9 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
     "outcomes_file",
     default=None,
     metavar="FILE.csv",
-    help="Outcomes so far: CSV beta_deg,phi_deg,outcome (success|failed).",
+    help="Outcomes so far: CSV beta_deg,phi_deg,outcome (success|failed), rows in any order "
+    "(applied in plan order; one after a recorded failure is refused). The rig console takes "
+    "only the next case.",
 )
 @platform_option
 @model_options
@@ -133,10 +137,12 @@ def zones(betas, platform_spec, eta, model, criterion, fmt):
     default=None,
     metavar="FILE.toml",
     help="Also show each case's simulated P(failure) under this uncertainty (a prior or a "
-    "calibrated file; needs the sim extra), beside lambda.",
+    "calibrated file; needs the sim extra), beside lambda: k/n and its 95 % Jeffreys interval.",
 )
 @click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of those episodes.")
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of those episodes, >= 0."
+)
 def plan(
     cases_spec,
     zones_spec,
@@ -152,7 +158,8 @@ def plan(
     seed,
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
-    from ..calibrate import plan_failure_probabilities, probability_table
+    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ._interrupt import interrupted_exits
 
     if out_file:
         check_plan_path(out_file)  # before any work
@@ -160,7 +167,8 @@ def plan(
     source = zone_source(platform, zones_spec, eta, model, criterion)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
     p = make_plan(load_cases(cases_spec), source, outcomes)
-    probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
+    with interrupted_exits():
+        probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
         write_plan(p, out_file)
     if fmt == "json" and probs is not None:
