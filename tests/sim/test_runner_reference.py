@@ -150,7 +150,8 @@ def reference():
 
 
 @pytest.mark.slow
-def test_episodes_are_the_recorded_ones_bit_for_bit(reference):
+def test_episodes_are_the_recorded_ones_bit_for_bit(reference, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the engine logs its warning to ./MUJOCO_LOG.TXT
     got = _episodes()
     assert got.keys() == reference["episodes"].keys()
     for name, want in reference["episodes"].items():
