@@ -18,15 +18,18 @@ by one.
 
 ``--quick``: one sample per grid point, 2 s holds, one run of each path (a few seconds).
 
-The last lines are ``batched_speedup=<ratio>`` (one core each) and
+The paths take turns, ``--repeat`` rounds; episodes per second are each
+path's best round. The last lines are ``batched_speedup=<ratio>`` (one core
+each, the median over the rounds of one by one / batched) and
 ``engine_share=<fraction>``: the share of the batched path's wall time spent
-inside ``mujoco.rollout`` (the engine).
+inside ``mujoco.rollout`` (the engine), median over the rounds.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import tempfile
 import time
 
@@ -47,24 +50,20 @@ def _same(a, b) -> bool:
     return [norm(r) for r in a] == [norm(r) for r in b]
 
 
-def timed(backend, platform, unc, tasks, repeat, inside=None):
-    """Best wall time of ``repeat`` runs, the rows, and the rollout time of the best run."""
-    best, rows, best_inside = math.inf, None, 0.0
-    for _ in range(repeat):
-        if inside is not None:
-            inside[0] = 0.0
-        t0 = time.perf_counter()
-        rows = backend.run(platform, unc, tasks, 0)
-        wall = time.perf_counter() - t0
-        if wall < best:
-            best, best_inside = wall, (inside[0] if inside is not None else 0.0)
-    return best, rows, best_inside
+def timed(backend, platform, unc, tasks, inside=None):
+    """Wall time of one run, its rows, and the time inside the rollout calls."""
+    if inside is not None:
+        inside[0] = 0.0
+    t0 = time.perf_counter()
+    rows = backend.run(platform, unc, tasks, 0)
+    wall = time.perf_counter() - t0
+    return wall, rows, (inside[0] if inside is not None else 0.0)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=12, help="episodes per grid point")
-    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds of the three paths")
     ap.add_argument("--sweep500", action="store_true", help="also time a 500-episode sweep")
     ap.add_argument("--quick", action="store_true", help="4 episodes, one run each")
     args = ap.parse_args(argv)
@@ -77,8 +76,7 @@ def main(argv=None) -> None:
     kw = {"settle": 2.0} if args.quick else {}  # quick: shorter holds
     SimBackend(**kw).run(p, unc, tasks[:2], 0)  # warm up: imports, first compile
 
-    t_one, one, _ = timed(SimBackend(batched=False, **kw), p, unc, tasks, args.repeat)
-    # time inside the rollout calls (the engine) of the batched run
+    # time inside the rollout calls (the engine) of the batched runs
     inside = [0.0]
     orig = mj_rollout.Rollout.rollout
 
@@ -89,14 +87,23 @@ def main(argv=None) -> None:
         finally:
             inside[0] += time.perf_counter() - t0
 
-    mj_rollout.Rollout.rollout = counting
-    try:
-        t_bat, bat, engine = timed(
-            SimBackend(batched=True, **kw), p, unc, tasks, args.repeat, inside
-        )
-    finally:
-        mj_rollout.Rollout.rollout = orig
-    t_two, two, _ = timed(SimBackend(batched=True, threads=2, **kw), p, unc, tasks, args.repeat)
+    # the three paths take turns, so that each round's ratio compares runs under one load
+    ones, bats, twos, shares = [], [], [], []
+    for _ in range(args.repeat):
+        t_one, one, _ = timed(SimBackend(batched=False, **kw), p, unc, tasks)
+        mj_rollout.Rollout.rollout = counting
+        try:
+            t_bat, bat, engine = timed(SimBackend(batched=True, **kw), p, unc, tasks, inside)
+        finally:
+            mj_rollout.Rollout.rollout = orig
+        t_two, two, _ = timed(SimBackend(batched=True, threads=2, **kw), p, unc, tasks)
+        ones.append(t_one)
+        bats.append(t_bat)
+        twos.append(t_two)
+        shares.append(engine / t_bat)
+    speedups = [a / b for a, b in zip(ones, bats, strict=True)]
+    speedup, share = statistics.median(speedups), statistics.median(shares)
+    t_one, t_bat, t_two = min(ones), min(bats), min(twos)
     if not (_same(one, bat) and _same(one, two)):
         raise SystemExit("the batched and one-by-one paths disagree")
     outcomes: dict[str, int] = {}
@@ -110,7 +117,7 @@ def main(argv=None) -> None:
     print(f"one by one, 1 core:            {n / t_one:7.1f} episodes/s ({t_one:.2f} s)")
     print(
         f"batched, 1 core:               {n / t_bat:7.1f} episodes/s ({t_bat:.2f} s; "
-        f"{100 * engine / t_bat:.0f} % of it inside mujoco.rollout)"
+        f"{100 * share:.0f} % of it inside mujoco.rollout)"
     )
     print(
         f"batched, 2 rollout threads:    {n / t_two:7.1f} episodes/s ({t_two:.2f} s; "
@@ -133,8 +140,12 @@ def main(argv=None) -> None:
                 f"{walls[label]:.1f} s, {total / walls[label]:.1f} episodes/s"
             )
         print(f"sweep speedup, 2 workers each: {walls['one by one'] / walls['batched']:.2f}")
-    print(f"batched_speedup={t_one / t_bat:.2f}")
-    print(f"engine_share={engine / t_bat:.3f}")
+    print(
+        f"batched / one by one, round by round: median {speedup:.2f} "
+        f"({min(speedups):.2f}-{max(speedups):.2f} over {len(speedups)} rounds)"
+    )
+    print(f"batched_speedup={speedup:.2f}")
+    print(f"engine_share={share:.3f}")
 
 
 if __name__ == "__main__":
