@@ -147,13 +147,12 @@ class Mixer:
         self.n = platform.n_rotors
         self.has_yaw = p.shape[1] == 4
         self._cols = [tuple(float(v) for v in p[:, j]) for j in range(p.shape[1])]
+        self._rows = tuple(zip(*self._cols, strict=True))  # one tuple per rotor
 
     def __call__(self, t: float, tx: float, ty: float, tz: float) -> list[float]:
-        c0, c1, c2 = self._cols[0], self._cols[1], self._cols[2]
         if self.has_yaw:
-            c3 = self._cols[3]
-            return [t * c0[i] + tx * c1[i] + ty * c2[i] + tz * c3[i] for i in range(self.n)]
-        return [t * c0[i] + tx * c1[i] + ty * c2[i] for i in range(self.n)]
+            return [t * a + tx * b + ty * c + tz * e for a, b, c, e in self._rows]
+        return [t * a + tx * b + ty * c for a, b, c in self._rows]
 
 
 def smoothstep(u: float) -> float:
@@ -360,7 +359,13 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         b1x = b2y * b3z - b2z * b3y
         b1y = b2z * b3x - b2x * b3z
         b1z = b2x * b3y - b2y * b3x
-        d = ((b1x, b2x, b3x), (b1y, b2y, b3y), (b1z, b2z, b3z))
+        # E = Rd^T R with Rd = [b1 b2 b3]: e_ij = (column i of Rd) . (column j of R)
+        e21 = b3x * r01 + b3y * r11 + b3z * r21
+        e12 = b2x * r02 + b2y * r12 + b2z * r22
+        e02 = b1x * r02 + b1y * r12 + b1z * r22
+        e20 = b3x * r00 + b3y * r10 + b3z * r20
+        e10 = b2x * r00 + b2y * r10 + b2z * r20
+        e01 = b1x * r01 + b1y * r11 + b1z * r21
         thrust = fx * r02 + fy * r12 + fz * r22
         tau_contact = 0.0
         attitude = False
@@ -368,21 +373,23 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
         c.start_ramp(r12, r22)
         phi = c.reference_roll(t)
         co, si = ops.cos(phi), ops.sin(phi)
-        d = ((1.0, 0.0, 0.0), (0.0, co, si), (0.0, -si, co))
+        # E = Rd^T R with Rd = Rx(phi) (rows (1, 0, 0), (0, co, si), (0, -si, co)); its
+        # products by 1 are exact and those by 0 only add a signed zero, so they are left out
+        e21 = si * r11 + co * r21
+        e12 = co * r12 - si * r22
+        e02 = r02
+        e20 = si * r10 + co * r20
+        e10 = co * r10 - si * r20
+        e01 = r01
         thrust, tau_contact = c.lookup(phi)
         touching = ops.where(touch > 0.0, 1.0, 0.0)
         c.blend = c.blend + (touching - c.blend) * g.blend_rate
         attitude = True
 
-    # E = Rd^T R ; e_R = 0.5 vee(E - E^T)
-    rr = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-
-    def e(i: int, j: int):
-        return d[0][i] * rr[0][j] + d[1][i] * rr[1][j] + d[2][i] * rr[2][j]
-
-    ex = 0.5 * (e(2, 1) - e(1, 2))
-    ey = 0.5 * (e(0, 2) - e(2, 0))
-    ez = 0.5 * (e(1, 0) - e(0, 1))
+    # e_R = 0.5 vee(E - E^T)
+    ex = 0.5 * (e21 - e12)
+    ey = 0.5 * (e02 - e20)
+    ez = 0.5 * (e10 - e01)
     c.integral = ops.clip(c.integral + ex * g.dt, -g.i_max, g.i_max)
     kr, kw = g.kr, g.kw
     if attitude:
@@ -448,6 +455,7 @@ class InteractionController:
         self.blend = 0.0
         self.phi_start: float | None = None
         self.table: FeedforwardTable | None = None
+        self._ff_phi, self._ff = math.nan, (math.nan, math.nan)
         #: Phase log: ``"position"`` or ``"attitude"``.
         self.phase = "position"
 
@@ -466,14 +474,33 @@ class InteractionController:
             )
 
     def lookup(self, phi: float) -> tuple[float, float]:
-        return self.table.lookup(phi)
+        if phi != self._ff_phi:  # after the ramp the roll holds: one look-up, then kept
+            self._ff_phi, self._ff = phi, self.table.lookup(phi)
+        return self._ff
 
     def reference_roll(self, t: float) -> float:
         """Roll reference at time ``t``, rad (0 before the switch: hover)."""
-        if t < self.t_switch or self.phi_start is None:
+        ps = self.phi_start
+        if t < self.t_switch or ps is None:
             return 0.0
-        u = _Scalar.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
-        return self.phi_start + (self.phi_ref - self.phi_start) * (u * u * (3.0 - 2.0 * u))
+        u = (t - self.t_switch) / self.t_ramp
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)  # _Scalar.clip, inlined
+        return ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
+
+    def reference_rolls(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`reference_roll` at many times at once, the same operations per element.
+
+        After a flight the ramp's start is known, so the runner asks for the
+        references of the whole log in one call instead of once per period (a
+        subclass that changes :meth:`reference_roll` must change this too).
+        """
+        t = np.asarray(t, float)
+        ps = self.phi_start
+        if ps is None:
+            return np.zeros(t.shape)
+        u = np.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
+        r = ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
+        return np.where(t < self.t_switch, 0.0, r)
 
     def update(
         self, t: float, qpos: list[float], qvel: list[float], sensors: list[float]

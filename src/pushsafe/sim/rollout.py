@@ -68,7 +68,6 @@ from .judge import (
     STOPS,
     ArrayOps,
     Limits,
-    ScalarOps,
     judge,
     series_from_log,
     stop_code,
@@ -376,6 +375,13 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
     """Fly one planned episode in a plain Python loop; the judged :class:`Episode`.
 
     ``platform`` is the one the scene was built for (mirrored for a negative ``beta``).
+    Each control period: the controller on plain floats, one ``mj_step`` of
+    ``nsub`` physics steps, the state (with the command) and the sensors logged
+    into preallocated arrays. The stop rule runs on blocks of 64 logged periods
+    at once, so a run is flown up to 63 periods past its stop and cut back to
+    it (same series, same outcome). A controller with ``reference_rolls(t)``
+    (:class:`~pushsafe.sim.control.InteractionController`) gives the logged roll
+    references in one call after the flight. ``wall_seconds`` is the loop's time.
     """
     mujoco = _mj()
     if base_model is None:
@@ -383,33 +389,49 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform)
-    n, nq, nv, nsub = platform.n_rotors, m.nq, m.nv, plan.nsub
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    nq, nv, nsub = m.nq, m.nv, plan.nsub
+    st = mujoco.mjtState
+    # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
+    # then the period's command, which the step leaves in d.ctrl
+    spec = int(st.mjSTATE_TIME) | int(st.mjSTATE_QPOS) | int(st.mjSTATE_QVEL) | int(st.mjSTATE_ACT)
     size = mujoco.mj_stateSize(m, spec)
-    states = np.empty((plan.n_ctrl, size))
-    commands = np.empty((plan.n_ctrl, n))
+    spec |= int(st.mjSTATE_CTRL)
+    states = np.empty((plan.n_ctrl, mujoco.mj_stateSize(m, spec)))
+    commands = states[:, size:]
     sensors = np.empty((plan.n_ctrl, m.nsensordata))
     refs = np.empty(plan.n_ctrl)
     vid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
     bad = [int(getattr(mujoco.mjtWarning, w)) for w in _BAD_WARNINGS]
-    ref = getattr(ctrl, "reference_roll", None)
+    # the references of the whole log in one call after the flight where the controller can
+    # (InteractionController.reference_rolls), else one call per period
+    rolls = getattr(ctrl, "reference_rolls", None)
+    ref = None if rolls is not None else getattr(ctrl, "reference_roll", None)
     phi0 = plan.scene.phi0
     start, half, lim = tuple(plan.start), plan.scene.physics.board_half, plan.limits
     qpos, qvel, sdat, xfrc = d.qpos, d.qvel, d.sensordata, d.xfrc_applied
-    dctrl, warm, warnings = d.ctrl, d.qacc_warmstart, [d.warning[w] for w in bad]
-    get_state, step = mujoco.mj_getState, mujoco.mj_step
+    dctrl, warnings = d.ctrl, [d.warning[w] for w in bad]
+    # the four counters are adjacent in mjtWarning: one view reads them all
+    bad_count = d.warning.number[min(bad) : max(bad) + 1].tolist
+    no_warm = d.qacc_warmstart.fill
+    get_state, step, update = mujoco.mj_getState, mujoco.mj_step, ctrl.update
     aw, ax, bias = plan.att_w.tolist(), plan.att_x.tolist(), plan.bias
     gust = plan.gust.tolist()
     qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
     for w in warnings:  # a warning ends the run, so they are reset once
         w.number = 0
-    w0, w1, w2, w3 = warnings
+    # The stop rule runs on blocks of logged periods (vectorised), not after each one: the
+    # run ends at the first period it flags, and the periods flown after it are dropped, so
+    # the series and the outcome are those of a check after every period.
+    block = 64
+    last = plan.n_ctrl - 1
+    check = min(block - 1, last)
+    k0 = 0
+    kk = plan.n_ctrl
     g_now = None
     stop = None
-    k = 0
+    t = t0 = d.time
     wall0 = time.perf_counter()
     for k in range(plan.n_ctrl):
-        t = d.time
         # the attitude as the estimator reads it (seen_attitude, inlined)
         a, b = aw[k], ax[k]
         qw, qx, qy, qz = qp[3], qp[4], qp[5], qp[6]
@@ -419,26 +441,39 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
             a * qy - b * qz,
             a * qz + b * qy,
         )
-        u = ctrl.update(t, qp, qv, sd)
+        u = update(t, qp, qv, sd)
         dctrl[:] = u
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
             xfrc[vid, 0:2] = g_now
-        commands[k] = u
-        refs[k] = (ref(t) if ref is not None else phi0) - bias
-        warm[:] = 0.0  # as a rollout call starts: no warm start carried
+        if ref is not None:
+            refs[k] = ref(t) - bias
+        no_warm(0.0)  # as a rollout call starts: no warm start carried
         step(m, d, nsub)
+        t = d.time
         get_state(m, d, states[k], spec)
         sensors[k] = sdat
-        if w0.number or w1.number or w2.number or w3.number:
-            stop = EpisodeOutcome.DIVERGENCE
-            break
         qp, qv, sd = qpos.tolist(), qvel.tolist(), sdat.tolist()
-        stop = STOPS[stop_code(ScalarOps, sd, qp, start, half, lim)]
-        if stop is not None:
-            break
+        diverged = any(bad_count())
+        if k == check or diverged:
+            k1 = k + 1
+            with np.errstate(invalid="ignore", over="ignore"):
+                code = stop_code(ArrayOps, sensors[k0:k1].T, states[k0:k1, 1:4].T, start, half, lim)
+            hit = np.flatnonzero(code[:-1] if diverged else code)
+            if hit.size:  # the first period the rule flags ends the run
+                stop = STOPS[int(code[hit[0]])]
+                kk = k0 + int(hit[0]) + 1
+                break
+            if diverged:  # the warning's period is kept, as the engine left it
+                stop = EpisodeOutcome.DIVERGENCE
+                kk = k1
+                break
+            k0, check = k1, min(k1 + block - 1, last)
+    if rolls is not None:  # the periods' start times: t0, then each logged end but the last
+        refs[:kk] = rolls(np.concatenate(([t0], states[: kk - 1, 0]))) - bias
+    elif ref is None:
+        refs[:kk] = phi0 - bias
     wall = time.perf_counter() - wall0
-    kk = k + 1
     return _episode(
         platform,
         plan,
