@@ -541,4 +541,3 @@ def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
                     f"{path}: cannot be written ({exc.strerror})", param=param
                 ) from None
     return list(tmps)
-

@@ -34,7 +34,7 @@ call on a 3-vector costs more than the whole law: about 40 us per call, measured
 on this project's machine) and
 :class:`BatchInteractionController` on arrays of episodes, with the same
 floating-point operations in the same order, so the two agree bit for bit
-(``tests/test_sweep_sim.py`` checks it).
+(``tests/sim/test_rollout.py`` checks it).
 """
 
 from __future__ import annotations

@@ -277,7 +277,7 @@ def series_from_log(
     s_spring = qpos[:, 7]
     a = scene.alpha0
     dist = platform.tip_distance - TIP_RADIUS + s_spring
-    ly = dist * math.sin(a)
+    ly = dist * math.sin(a) - platform.com_offset  # the body origin is the vehicle CoM
     lz = platform.b1 + dist * math.cos(a)
     rot = quat_to_matrix(quat)
     tip = pos + rot[:, :, 1] * ly[:, None] + rot[:, :, 2] * lz[:, None]
