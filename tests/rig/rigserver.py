@@ -14,8 +14,17 @@ import urllib.request
 from contextlib import contextmanager
 
 
-def call(base: str, method: str, path: str, body=None, headers=None, raw: bytes | None = None):
-    """``(status, parsed JSON or text, headers)`` of one request."""
+def call(
+    base: str,
+    method: str,
+    path: str,
+    body=None,
+    headers=None,
+    raw: bytes | None = None,
+    timeout: float = 10,
+):
+    """``(status, parsed JSON or text, headers)`` of one request (``timeout`` s; a request
+    that learns takes seconds)."""
     h = {"Accept": "application/json"}
     data = raw
     if body is not None:
@@ -24,7 +33,7 @@ def call(base: str, method: str, path: str, body=None, headers=None, raw: bytes 
     h.update(headers or {})
     req = urllib.request.Request(base + path, data=data, method=method, headers=h)
     try:
-        with urllib.request.urlopen(req, timeout=10) as r:
+        with urllib.request.urlopen(req, timeout=timeout) as r:
             status, text, hdrs = r.status, r.read().decode(), r.headers
     except urllib.error.HTTPError as e:
         status, text, hdrs = e.code, e.read().decode(), e.headers

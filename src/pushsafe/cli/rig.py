@@ -5,6 +5,8 @@ from __future__ import annotations
 import click
 
 from ._interrupt import interrupted_exits
+from .assess import MAX_RISK
+from .learn import _headroom
 from ._options import (
     cases_option,
     get_platform,
@@ -39,16 +41,35 @@ __all__ = ["COMMANDS", "rig"]
     envvar="PUSHSAFE_RIG_TOKEN",
     help="Secret every API request must carry (needed off loopback; or $PUSHSAFE_RIG_TOKEN).",
 )
+@click.option(
+    "--headroom",
+    "headroom_text",
+    default=None,
+    metavar="auto|H",
+    help="Learn from the logs uploaded in the page: control headroom, share of T_max, "
+    "measured in the simulator per case and cached (auto) or given. Without it logs are "
+    "kept but nothing is learned.",
+)
+@click.option(
+    "--max-risk",
+    type=float,
+    default=MAX_RISK,
+    show_default=True,
+    help="With --headroom: a case whose learned P(failure) exceeds this is not run "
+    f"(as plan --learned: {MAX_RISK:g} x 15 cases expects under one failure).",
+)
 @platform_option
 @model_options
 def rig(
-    cases_spec, zones_spec, db, uncertainty, samples, host, port, token, platform_spec, eta,
-    model, criterion,
+    cases_spec, zones_spec, db, uncertainty, samples, host, port, token, headroom_text,
+    max_risk, platform_spec, eta, model, criterion,
 ):  # fmt: skip
     """A campaign console in the browser: plan, next case, set-points, record, undo.
 
     Every record is committed to --db before the page is answered; restart on
-    the same --db to resume. Binds to loopback unless --host and --token say otherwise;
+    the same --db to resume. After a record, the page takes that case's log files
+    (kept in --db); with --headroom it learns from them and holds back a case whose
+    P(failure) exceeds --max-risk. Binds to loopback unless --host and --token say otherwise;
     with a token every API request carries it. For --host 0.0.0.0 the printed link
     names this machine's outward address.
     """
@@ -56,9 +77,13 @@ def rig(
 
     platform = get_platform(platform_spec)
     with interrupted_exits("nothing recorded"):  # Ctrl-C during the P(failure) estimate
+        cases = load_cases(cases_spec)
+        headroom = None
+        if headroom_text is not None:
+            headroom = _headroom(headroom_text, platform, cases, show=True)
         console = open_console(
             platform,
-            load_cases(cases_spec),
+            cases,
             zone_source(platform, zones_spec, eta, model, criterion),
             db,
             eta=eta,
@@ -69,6 +94,8 @@ def rig(
             host=host,
             port=port,
             token=token,
+            headroom=headroom,
+            max_risk=max_risk,
         )
     n = len(console.store.records())
     where = "" if console.address == console.host else f"listening on {host}; "

@@ -6,6 +6,7 @@ runs the page and its JSON API with uvicorn until Ctrl-C.
 
 * :mod:`.store`: the SQLite file (WAL, one committed transaction per record);
 * :mod:`.campaign`: plan, stop rule, set-points and record checks;
+* :mod:`.learning`: the uploaded logs, the learned vehicle and its predictions;
 * :mod:`.app`: the Starlette application and the server.
 
 Needs ``pip install 'pushsafe[rig]'`` (Starlette and uvicorn).
@@ -18,11 +19,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import PushsafeError
 from ..planning import Case
 from ..platform import Platform
 from ..zones import ZoneSource
 from .app import check_bind, create_app, is_loopback, listen, outward_host, serve
 from .campaign import Campaign
+from .learning import RigLearner
 from .store import RigStore
 
 __all__ = ["Campaign", "Console", "RigStore", "create_app", "open_console"]
@@ -78,7 +81,13 @@ class Console:
         try:
             serve(self.app, self.sock)
         finally:
-            self.store.close()
+            self.close()
+
+    def close(self) -> None:
+        """Close the store and remove the learner's private copies of the logs."""
+        self.store.close()
+        if self.campaign.learner is not None:
+            self.campaign.learner.close()
 
 
 def open_console(
@@ -95,6 +104,9 @@ def open_console(
     host: str = "127.0.0.1",
     port: int = 8000,
     token: str | None = None,
+    headroom=None,
+    max_risk: float = 0.05,
+    seed: int = 0,
 ) -> Console:
     """Check the inputs, open (or create) the campaign file and bind the socket.
 
@@ -115,6 +127,15 @@ def open_console(
     token
         Required for a non-loopback ``host``; every API request (reads
         included) then carries it.
+    headroom
+        A :class:`~pushsafe.learn.Headroom` or one number (share of ``T_max``):
+        the console learns from the uploaded logs and outcomes, shows its
+        predictions and does not run a case whose predicted P(failure)
+        exceeds ``max_risk``. ``None``: uploaded logs are kept, nothing is learned.
+    max_risk
+        See ``headroom``.
+    seed
+        The learning sampler's seed.
 
     Raises
     ------
@@ -122,7 +143,15 @@ def open_console(
         One line for any input that cannot be used; nothing listens then.
     """
     check_bind(host, token)
+    if not (isinstance(max_risk, (int, float)) and 0.0 <= max_risk <= 1.0):
+        raise PushsafeError(f"max_risk = {max_risk!r}: must be in [0, 1]", param="max_risk")
+    if headroom is not None and not hasattr(headroom, "at"):
+        from ..learn import Headroom
+
+        headroom = Headroom.given(float(headroom))
     campaign = Campaign(platform, list(cases), zones, eta, model, criterion)
+    campaign.learner = RigLearner(platform, headroom, model, seed)
+    campaign.max_risk = max_risk
     campaign.plan([])  # the cases and zones work before a file is made
     if uncertainty is not None:
         campaign.with_failure_probability(uncertainty, samples)
@@ -131,6 +160,7 @@ def open_console(
         store = RigStore(db, campaign.fingerprint())
     except BaseException:
         sock.close()
+        campaign.learner.close()
         raise
     try:
         campaign.plan(store.records())
@@ -138,6 +168,7 @@ def open_console(
     except BaseException:
         store.close()
         sock.close()
+        campaign.learner.close()
         raise
     address, note = outward_host(host)
     return Console(campaign, store, app, sock, host, token, address, note)

@@ -8,7 +8,15 @@ Routes:
 * ``POST /api/outcomes`` record the next case: 201 and the new state; 400 for a
   malformed body, 409 for a case that is not to be run now;
 * ``DELETE /api/outcomes/last`` undo the last record: 200 and the new state (409 if none);
-* ``GET /api/outcomes.csv`` the records in the ``plan --outcomes`` format.
+* ``GET /api/outcomes.csv`` the records in the ``plan --outcomes`` format;
+* ``POST /api/logs`` the log files of a recorded case (JSON: ``beta_deg``,
+  ``phi_deg`` and ``files``, a list of ``{"name", "data"}`` with the bytes in
+  base64; names as ``pushsafe learn`` sorts them: ``*wrench*.csv``,
+  ``*attitude*.csv``, ``*motors*.csv``, a ``.ulg``, a ``.bag`` / ``.mcap``):
+  201 and the new state, learned again; 413 for a body over
+  :data:`UPLOAD_MAX` bytes, 400 for a file the log readers refuse (naming
+  it), 409 for a case with no record. The files are kept in the ``--db``
+  file in one committed transaction.
 
 Every ``/api/`` answer is 503, naming the ``--db`` file and the cause, when
 the file cannot keep a record (deleted or replaced under the server, full
@@ -26,8 +34,11 @@ without the token can ask for it.
 
 from __future__ import annotations
 
+import base64
+import binascii
 import hmac
 import ipaddress
+import itertools
 import json
 import socket
 from importlib import resources
@@ -35,11 +46,14 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import PushsafeError, require
-from .campaign import Campaign, RigConflict, RigInputError, outcomes_csv, parse_record
+from .campaign import Campaign, RigConflict, RigInputError, _number, outcomes_csv, parse_record
+from .learning import LogRefused, check_log_name
 from .store import RigStore, RigStoreUnavailable
 
 __all__ = [
     "BODY_MAX",
+    "UPLOAD_FILES",
+    "UPLOAD_MAX",
     "TOKEN_HEADER",
     "TOKEN_MIN",
     "check_bind",
@@ -52,6 +66,11 @@ __all__ = [
 
 #: Largest request body accepted, bytes.
 BODY_MAX = 16_384
+#: Largest ``POST /api/logs`` body, bytes (the files' bytes in base64 are 4/3 of them:
+#: about 24 MiB of log files; a 10 min PX4 ULog at default rates is a few MiB).
+UPLOAD_MAX = 32 * 1024 * 1024
+#: Most files in one upload.
+UPLOAD_FILES = 8
 #: Shortest token accepted for a non-loopback bind, characters.
 TOKEN_MIN = 16
 TOKEN_HEADER = "x-pushsafe-token"
@@ -196,6 +215,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     """
     require("starlette", "rig")
     from starlette.applications import Starlette
+    from starlette.concurrency import run_in_threadpool
     from starlette.middleware import Middleware
     from starlette.middleware.trustedhost import TrustedHostMiddleware
     from starlette.requests import Request
@@ -211,8 +231,21 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     def error(status: int, message: str) -> Response:
         return respond({"error": message}, status)
 
-    def state() -> dict:
-        return campaign.state(store.records())
+    learner = campaign.learner
+    trials = itertools.count(1)
+
+    def learned_of(records):
+        """The learned state of these records (learns where not cached), or None."""
+        return learner.learned(store, records) if campaign.learning_on else None
+
+    def state_now() -> dict:
+        records = store.records()
+        return campaign.state(
+            records, learned_of(records), store.predictions(), store.log_names()
+        )
+
+    async def state() -> dict:
+        return await run_in_threadpool(state_now)
 
     def refuse(request: Request, write: bool) -> Response | None:
         """The checks every API request passes first: origin (writes), then the token."""
@@ -250,7 +283,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             store.check_file()
         except RigStoreUnavailable as exc:
             return error(503, str(exc))
-        return respond(state())
+        return respond(await state())
 
     async def post_outcome(request: Request) -> Response:
         kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -270,13 +303,16 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             )
         try:
             rec = parse_record(doc)
+            # the state before it flew: its prediction is kept with the record
+            before = await run_in_threadpool(learned_of, store.records())
             store.add(
                 rec.beta_deg,
                 rec.phi_deg,
                 rec.outcome,
                 rec.f_measured_n,
                 rec.note,
-                check=lambda records: campaign.check_next(records, rec),
+                check=lambda records: campaign.check_next(records, rec, before),
+                prediction=campaign.prediction_for(before, rec.beta_deg, rec.phi_deg),
             )
         except RigInputError as exc:
             return error(400, str(exc))
@@ -284,7 +320,81 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(409, str(exc))
         except RigStoreUnavailable as exc:  # nothing was recorded: say why
             return error(503, f"not recorded: {exc}")
-        return respond(state(), 201)
+        return respond(await state(), 201)
+
+    async def read_capped(request: Request, limit: int) -> bytes | None:
+        """The body, or None once it passes ``limit`` bytes (not read further)."""
+        chunks, n = [], 0
+        async for chunk in request.stream():
+            n += len(chunk)
+            if n > limit:
+                return None
+            chunks.append(chunk)
+        return b"".join(chunks)
+
+    def too_large() -> Response:
+        return error(
+            413,
+            f"the upload is over {UPLOAD_MAX // (1024 * 1024)} MiB (base64 included; about "
+            f"{UPLOAD_MAX * 3 // 4 // (1024 * 1024)} MiB of log files): upload fewer or "
+            "shorter logs",
+        )
+
+    async def post_logs(request: Request) -> Response:
+        kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        if kind != "application/json":
+            return error(400, "the body must be JSON (Content-Type: application/json)")
+        length = request.headers.get("content-length", "")
+        if length.isdigit() and int(length) > UPLOAD_MAX:
+            return too_large()
+        raw = await read_capped(request, UPLOAD_MAX)
+        if raw is None:
+            return too_large()
+        try:
+            doc = json.loads(raw)
+        except (ValueError, UnicodeDecodeError):
+            return error(400, "the body is not valid JSON")
+        where = _text_problem(doc)
+        if where is not None:
+            return error(
+                400, f"{where} holds a lone surrogate (such as \\ud800), which is not text"
+            )
+        try:
+            beta, phi, files = _parse_logs(doc)
+        except (RigInputError, LogRefused) as exc:
+            return error(400, str(exc))
+        records = store.records()
+        rec = next(
+            (r for r in reversed(records) if _same(r.beta_deg, beta) and _same(r.phi_deg, phi)),
+            None,
+        )
+        if rec is None:
+            return error(
+                409,
+                f"case ({beta:g}, {phi:g}) has no recorded outcome: record how it ended first, "
+                "then upload its logs",
+            )
+        try:
+            flight = await run_in_threadpool(
+                learner.read_upload, rec, files, f"trial-{next(trials)}"
+            )
+        except LogRefused as exc:
+            return error(400, f"not kept: {exc}")
+
+        def still_there(now):
+            if all(r.id != rec.id for r in now):
+                raise RigConflict(
+                    f"case ({beta:g}, {phi:g}): its record was undone meanwhile; not kept"
+                )
+
+        try:
+            upload = store.add_logs(rec.id, files, check=still_there)
+        except RigConflict as exc:
+            return error(409, str(exc))
+        except RigStoreUnavailable as exc:
+            return error(503, f"not kept: {exc}")
+        learner.remember(upload, flight)
+        return respond(await state(), 201)
 
     async def undo_last(request: Request) -> Response:
         try:
@@ -293,7 +403,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(503, f"not undone: {exc}")
         if undone is None:
             return error(409, "nothing to undo: no outcome is recorded")
-        return respond(state())
+        return respond(await state())
 
     async def get_csv(request: Request) -> Response:
         # served even when the file is gone: the open connection still holds the records
@@ -310,12 +420,48 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         Route("/api/outcomes", api(post_outcome, write=True), methods=["POST"]),
         Route("/api/outcomes/last", api(undo_last, write=True), methods=["DELETE"]),
         Route("/api/outcomes.csv", api(get_csv), methods=["GET"]),
+        Route("/api/logs", api(post_logs, write=True), methods=["POST"]),
     ]
     middleware = []
     if loopback:
         allowed = ["127.0.0.1", "localhost", "::1", "[::1]"]
         middleware.append(Middleware(TrustedHostMiddleware, allowed_hosts=allowed))
     return Starlette(routes=routes, middleware=middleware, exception_handlers={500: on_error})
+
+
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) < 1e-9
+
+
+def _parse_logs(doc: Any) -> tuple[float, float, list[tuple[str, bytes]]]:
+    """Check a ``POST /api/logs`` body: the case and its files (names checked, base64 decoded)."""
+    if not isinstance(doc, dict):
+        raise RigInputError("the body must be a JSON object")
+    extra = sorted(set(doc) - {"beta_deg", "phi_deg", "files"})
+    if extra:
+        raise RigInputError(f"unknown field {extra[0]!r}; allowed: beta_deg, phi_deg, files")
+    beta, phi = abs(_number(doc, "beta_deg")), abs(_number(doc, "phi_deg"))
+    files = doc.get("files")
+    if not isinstance(files, list) or not 1 <= len(files) <= UPLOAD_FILES:
+        raise RigInputError(f"files: a list of 1 to {UPLOAD_FILES} {{name, data}} objects")
+    out, seen = [], set()
+    for i, f in enumerate(files):
+        if not isinstance(f, dict) or set(f) != {"name", "data"}:
+            raise RigInputError(f"files[{i}]: an object with name and data (base64)")
+        name = check_log_name(f["name"])
+        if name in seen:
+            raise RigInputError(f"files: {name} is given twice")
+        seen.add(name)
+        if not isinstance(f["data"], str):
+            raise RigInputError(f"{name}: data must be the file's bytes in base64")
+        try:
+            data = base64.b64decode(f["data"], validate=True)
+        except (binascii.Error, ValueError):
+            raise RigInputError(f"{name}: data is not valid base64") from None
+        if not data:
+            raise LogRefused(f"{name}: the file is empty")
+        out.append((name, data))
+    return beta, phi, out
 
 
 def listen(host: str, port: int) -> socket.socket:

@@ -23,7 +23,16 @@ from typing import Any
 from .._util import json_ready
 from ..design import design_at_roll
 from ..errors import PushsafeError
-from ..planning import Case, CaseResult, Outcome, Plan, PlannedCase, make_plan, record
+from ..planning import (
+    Case,
+    CaseResult,
+    Outcome,
+    Plan,
+    PlannedCase,
+    hold_back,
+    make_plan,
+    record,
+)
 from ..platform import Platform
 from ..zones import ZoneSource
 from .store import Record
@@ -133,6 +142,13 @@ class Campaign:
     criterion: str = "all"
     pfail: dict = field(default_factory=dict)
     pfail_model: str = ""
+    learner: Any = None
+    max_risk: float = 0.05
+
+    @property
+    def learning_on(self) -> bool:
+        """Whether the console learns from the uploaded logs (``--headroom`` given)."""
+        return self.learner is not None and self.learner.on
 
     def fingerprint(self) -> dict[str, Any]:
         """What a campaign file must have been made for."""
@@ -171,17 +187,30 @@ class Campaign:
         return self
 
     # -- plan -------------------------------------------------------------------
-    def plan(self, records: Sequence[Record]) -> Plan:
-        """The plan with every record applied in recording order (stop rule included)."""
+    def plan(self, records: Sequence[Record], learned=None) -> Plan:
+        """The plan with every record applied in recording order (stop rule included).
+
+        With ``learned`` (a :class:`~.learning.LearnedState` of these records),
+        no case still to run whose predicted P(failure) exceeds
+        :attr:`max_risk` is run (:func:`~pushsafe.planning.hold_back`).
+        """
         plan = make_plan(self.cases, self.zones)
         for r in records:
             details = {"id": r.id, "f_measured_n": r.f_measured_n, "note": r.note}
             plan = record(plan, Case(r.beta_deg, r.phi_deg), CaseResult(r.outcome, details=details))
+        if learned is not None and learned.vehicle is not None and self.learning_on:
+            preds = self.learner.predict(learned, [pc.case for pc in plan.to_run()])
+            risks = {Case(*k): p.p_failure for k, p in preds.items() if p.p_failure is not None}
+            plan = hold_back(plan, risks, self.max_risk, "learned from the flights at the rig")
         return plan
 
-    def check_next(self, records: Sequence[Record], rec: NewRecord) -> None:
+    def check_next(self, records: Sequence[Record], rec: NewRecord, learned=None) -> None:
         """Raise :class:`RigConflict` unless ``rec`` is for the plan's next case."""
-        plan = self.plan(records)
+        if learned is not None and tuple(r.id for r in records) != tuple(
+            k[0] for k in learned.key
+        ):
+            raise RigConflict("the records changed while this one was sent: reload and retry")
+        plan = self.plan(records, learned)
         todo = plan.to_run()
         label = Case(rec.beta_deg, rec.phi_deg).label()
         if not todo:
@@ -238,9 +267,20 @@ class Campaign:
         e = self.pfail.get((c.beta_deg, c.phi_deg))
         return None if e is None else e.to_dict()
 
-    def state(self, records: Sequence[Record]) -> dict[str, Any]:
-        """The ``GET /api/state`` document."""
-        plan = self.plan(records)
+    def state(
+        self,
+        records: Sequence[Record],
+        learned=None,
+        before: dict | None = None,
+        logs: dict | None = None,
+    ) -> dict[str, Any]:
+        """The ``GET /api/state`` document.
+
+        ``learned`` is the :class:`~.learning.LearnedState` of ``records``,
+        ``before`` the predictions made before each case flew (by record id),
+        ``logs`` the uploaded file names (by record id).
+        """
+        plan = self.plan(records, learned)
         by_case = {(r.beta_deg, r.phi_deg): r for r in records}
         cases = []
         for pc in plan.cases:
@@ -263,8 +303,93 @@ class Campaign:
                 "finished": not todo,
                 "records": len(records),
                 "last": records[-1].to_dict() if records else None,
+                **self._learning(plan, records, learned, before or {}, logs or {}),
             }
         )
+
+    def _learning(self, plan: Plan, records, learned, before: dict, logs: dict) -> dict:
+        """``learning``, ``learned`` and ``predictions`` of the state document."""
+        on = self.learning_on
+        lv = learned.vehicle if learned is not None else None
+        why = ""
+        if not on:
+            why = "learning is off: start pushsafe rig with --headroom auto or a number"
+        elif lv is None:
+            why = learned.why if learned is not None else "nothing learned yet"
+        doc: dict[str, Any] = {
+            "learning": {
+                "on": on,
+                "max_risk": self.max_risk,
+                "headroom": self.learner.headroom.describe() if on else None,
+                "why": why,
+                "method": lv.method if lv is not None else None,
+                "notes": list(lv.notes) if lv is not None else [],
+            },
+            "learned": None,
+            "predictions": [],
+        }
+        if lv is not None:
+            q = lv.quantities()
+            doc["learned"] = {
+                name: {k: getattr(q[name], k) for k in ("mean", "low", "high", "unit", "told")}
+                for name in ("max_per_rotor", "thrust_curve", "com_offset_y")
+            }
+            doc["learned"]["flights"] = len(records)
+            doc["learned"]["seconds"] = lv.seconds
+        todo = [pc.case for pc in plan.cases if pc.outcome is None]
+        now = self.learner.predict(learned, todo) if on and learned is not None else {}
+        measured = (learned.measured or {}) if learned is not None else {}
+        flown = learned.flights if learned is not None else ()
+        rows = []
+        for i, r in enumerate(records):
+            p = before.get(r.id)
+            notes = list(flown[i].notes) if i < len(flown) and r.id in logs else []
+            rows.append(
+                {
+                    "beta_deg": r.beta_deg,
+                    "phi_deg": r.phi_deg,
+                    "flown": True,
+                    "outcome": r.outcome.value,
+                    "logs": logs.get(r.id, []),
+                    "predicted_max_command": None if p is None else p.get("command"),
+                    "predicted_max_command_low": None if p is None else p.get("command_low"),
+                    "predicted_max_command_high": None if p is None else p.get("command_high"),
+                    "p_saturation": None if p is None else p.get("p_failure"),
+                    "measured_max_command": measured.get(r.id),
+                    "log_notes": notes,
+                }
+            )
+        for pc in plan.cases:
+            if pc.outcome is not None:
+                continue
+            p = now.get((pc.case.beta_deg, pc.case.phi_deg))
+            rows.append(
+                {
+                    "beta_deg": pc.case.beta_deg,
+                    "phi_deg": pc.case.phi_deg,
+                    "flown": False,
+                    "status": pc.status.value,
+                    "predicted_max_command": None if p is None else p.command,
+                    "predicted_max_command_low": None if p is None else p.command_low,
+                    "predicted_max_command_high": None if p is None else p.command_high,
+                    "p_saturation": None if p is None else p.p_failure,
+                    "note": "" if p is None else p.note,
+                }
+            )
+        doc["predictions"] = rows
+        return doc
+
+    def prediction_for(self, learned, beta_deg: float, phi_deg: float) -> dict | None:
+        """The prediction of a case under ``learned``, JSON-ready, to keep with its record."""
+        if not self.learning_on or learned is None or learned.vehicle is None:
+            return None
+        p = self.learner.predict(learned, [Case(beta_deg, phi_deg)])
+        got = next(iter(p.values()), None)
+        if got is None:
+            return None
+        doc = got.to_dict()
+        doc["learned_from"] = len(learned.key)
+        return json_ready(doc)
 
 
 def _stopped(plan: Plan) -> bool:

@@ -13,6 +13,12 @@ the running server gives :class:`RigStoreUnavailable` (HTTP 503), not a record
 that a restart would not find. A full disk, a read-only file or an I/O error
 is the same error, saying which.
 
+Log files uploaded for a recorded case are kept in the same file (table
+``log_files``, the bytes as BLOBs), one committed transaction per upload; a
+later upload for the same record supersedes the earlier one (both are kept).
+The prediction the console made for a case before it flew is kept with its
+record (table ``predictions``), in the record's own transaction.
+
 The file remembers what it was made for (the platform's physics, the cases,
 the zone source): opening it for anything else is refused with one line.
 """
@@ -24,7 +30,7 @@ import os
 import sqlite3
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -32,7 +38,7 @@ from typing import Any
 from ..errors import PushsafeError
 from ..planning import Outcome
 
-__all__ = ["SCHEMA_VERSION", "Record", "RigStore", "RigStoreError", "RigStoreUnavailable"]
+__all__ = ["SCHEMA_VERSION", "LogFile", "Record", "RigStore", "RigStoreError", "RigStoreUnavailable"]
 
 SCHEMA_VERSION = 1
 
@@ -47,6 +53,18 @@ CREATE TABLE IF NOT EXISTS records (
     note TEXT NOT NULL DEFAULT '',
     recorded_at TEXT NOT NULL,
     undone_at TEXT
+);
+CREATE TABLE IF NOT EXISTS log_files (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    record_id INTEGER NOT NULL REFERENCES records (id),
+    upload INTEGER NOT NULL,
+    name TEXT NOT NULL,
+    data BLOB NOT NULL,
+    uploaded_at TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS predictions (
+    record_id INTEGER PRIMARY KEY REFERENCES records (id),
+    prediction TEXT NOT NULL
 );
 """
 
@@ -97,6 +115,28 @@ class Record:
             "note": self.note,
             "recorded_at": self.recorded_at,
         }
+
+
+@dataclass(frozen=True)
+class LogFile:
+    """One uploaded log file of a recorded case.
+
+    Attributes
+    ----------
+    record_id : int
+        The record (flown case) it belongs to.
+    upload : int
+        Which upload it came in (increasing; the latest upload of a record counts).
+    name : str
+        The file's name as uploaded (it tells the readers its role).
+    data : bytes
+        Its content.
+    """
+
+    record_id: int
+    upload: int
+    name: str
+    data: bytes = field(repr=False)
 
 
 def _now() -> str:
@@ -292,11 +332,14 @@ class RigStore:
         f_measured_n: float | None = None,
         note: str = "",
         check: Callable[[list[Record]], None] | None = None,
+        prediction: dict[str, Any] | None = None,
     ) -> Record:
         """Record one outcome in one committed transaction.
 
         ``check(records)`` runs inside the transaction, on the records as they
         are on disk, and may raise to refuse the record (nothing is written).
+        ``prediction`` (JSON-ready), made before the case flew, is kept with
+        the record in the same transaction.
 
         Raises
         ------
@@ -313,6 +356,11 @@ class RigStore:
                 "recorded_at) VALUES (?, ?, ?, ?, ?, ?)",
                 (beta_deg, phi_deg, outcome.value, f_measured_n, note, at),
             )
+            if prediction is not None:
+                self._db.execute(
+                    "INSERT INTO predictions (record_id, prediction) VALUES (?, ?)",
+                    (cur.lastrowid, json.dumps(prediction, allow_nan=False)),
+                )
             return cur.lastrowid, at
 
         rid, at = self._write(body)
@@ -336,6 +384,67 @@ class RigStore:
             return recs[-1] if recs else None
 
         return self._write(body)
+
+    def add_logs(
+        self,
+        record_id: int,
+        files: list[tuple[str, bytes]],
+        check: Callable[[list[Record]], None] | None = None,
+    ) -> int:
+        """Keep the log files of a recorded case, all in one committed transaction.
+
+        ``check(records)`` runs inside the transaction and may raise to refuse
+        them (nothing is written). Returns the upload's number.
+
+        Raises
+        ------
+        RigStoreUnavailable
+            If the files cannot be kept in the file (nothing was kept).
+        """
+
+        def body() -> int:
+            if check is not None:
+                check(self._records())
+            row = self._db.execute("SELECT COALESCE(MAX(upload), 0) + 1 FROM log_files")
+            upload = int(row.fetchone()[0])
+            at = _now()
+            self._db.executemany(
+                "INSERT INTO log_files (record_id, upload, name, data, uploaded_at) "
+                "VALUES (?, ?, ?, ?, ?)",
+                [(record_id, upload, name, sqlite3.Binary(data), at) for name, data in files],
+            )
+            return upload
+
+        return self._write(body)
+
+    def uploads(self) -> dict[int, int]:
+        """``record id -> number of its latest upload``, for records not undone."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT l.record_id, MAX(l.upload) FROM log_files l JOIN records r "
+                "ON r.id = l.record_id WHERE r.undone_at IS NULL GROUP BY l.record_id"
+            ).fetchall()
+        return {int(a): int(b) for a, b in rows}
+
+    def log_files(self, upload: int) -> list[LogFile]:
+        """The files of one upload, in the order given."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT record_id, upload, name, data FROM log_files WHERE upload = ? ORDER BY id",
+                (upload,),
+            ).fetchall()
+        return [LogFile(int(r[0]), int(r[1]), r[2], bytes(r[3])) for r in rows]
+
+    def log_names(self) -> dict[int, list[str]]:
+        """``record id -> names of the files of its latest upload``, records not undone."""
+        latest = self.uploads()
+        return {rid: [f.name for f in self.log_files(up)] for rid, up in latest.items()}
+
+    def predictions(self) -> dict[int, dict[str, Any]]:
+        """``record id -> the prediction made before that case flew`` (where one was made)."""
+        with self._lock:
+            rows = self._db.execute("SELECT record_id, prediction FROM predictions").fetchall()
+        return {int(a): json.loads(b) for a, b in rows}
 
     def close(self) -> None:
         with self._lock:

@@ -1,0 +1,221 @@
+"""Learning at the rig: the uploaded logs of the flown cases, the posterior, the predictions.
+
+:class:`RigLearner` turns the records and their uploaded log files (kept in
+the campaign file, :mod:`.store`) into :class:`~pushsafe.learn.Flight` s and
+calls :func:`pushsafe.learn.learn` on them: a record's note is its reason (a
+failure noted "rotor saturation" is one; a bare failure is taken as a
+saturation, as ``pushsafe learn`` does). The posterior is cached by what it
+was learned from (the records and their latest uploads), so a page refresh
+does not learn again; the windows of an upload are read once.
+
+Log files are read from a private folder the bytes are written to (the
+readers take paths); the campaign file is what keeps them.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tempfile
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from ..errors import PushsafeError
+from ..planning import Case
+from ..platform import Platform
+from .store import Record, RigStore
+
+__all__ = ["LearnedState", "LogRefused", "RigLearner", "check_log_name", "measured_command"]
+
+#: What a file name may hold (the readers tell a file's role by its name).
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+
+
+class LogRefused(PushsafeError):
+    """An uploaded file that the readers refuse (HTTP 400), naming it."""
+
+
+def check_log_name(name: Any) -> str:
+    """The file's name if it is a plain one (no folder, no odd characters), else raise."""
+    if not isinstance(name, str) or not _NAME.match(name) or name in (".", ".."):
+        raise LogRefused(
+            f"file name {name!r}: a plain name of letters, digits, '.', '_' or '-' (up to "
+            "100 characters), such as wrench.csv, attitude.csv, motors.csv or flight.ulg"
+        )
+    return name
+
+
+def measured_command(flight) -> float | None:
+    """The largest rotor's median command over the flight's quasi-static contact windows."""
+    us = [max(w.u) for w in flight.windows or () if w.kind == "contact" and w.u]
+    return max(us) if us else None
+
+
+@dataclass(frozen=True)
+class LearnedState:
+    """What was learned from one set of records and uploads.
+
+    ``vehicle`` is None (with ``why``) where nothing could be learned yet.
+    """
+
+    key: tuple
+    vehicle: Any = None
+    flights: tuple = ()
+    measured: dict | None = None
+    why: str = ""
+
+
+class RigLearner:
+    """Learns the vehicle from the campaign file's records and uploaded logs.
+
+    Parameters
+    ----------
+    platform
+        The belief.
+    headroom
+        A :class:`~pushsafe.learn.Headroom` (measured or given); None: logs are
+        read and kept, but nothing is learned.
+    model
+        The statics' per-rotor model.
+    seed
+        The sampler's seed (same records, same posterior).
+    """
+
+    def __init__(self, platform: Platform, headroom, model: str = "consistent", seed: int = 0):
+        self.platform = platform
+        self.headroom = headroom
+        self.model = model
+        self.seed = seed
+        self._lock = threading.Lock()
+        self._cache: dict[tuple, LearnedState] = {}
+        self._flights: dict[int, Any] = {}  # upload -> Flight with its windows read
+        self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
+
+    @property
+    def on(self) -> bool:
+        """Whether it learns (a headroom was given)."""
+        return self.headroom is not None
+
+    def close(self) -> None:
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+    # -- reading one upload ---------------------------------------------------
+    def read_upload(self, record: Record, files: Sequence[tuple[str, bytes]], tag: str):
+        """The flight of ``record`` with the windows of these files, or :class:`LogRefused`.
+
+        ``tag`` names a private folder for the files (an upload number, or a
+        trial name before the upload is kept).
+        """
+        from ..errors import InputFileError
+        from ..learn import Flight, FlightLogs, read_windows
+
+        folder = self._dir / tag
+        shutil.rmtree(folder, ignore_errors=True)
+        folder.mkdir(parents=True)
+        paths = []
+        for name, data in files:
+            p = folder / check_log_name(name)
+            p.write_bytes(data)
+            paths.append(p)
+        where = f"case ({record.beta_deg:g}, {record.phi_deg:g})"
+        prefix = str(folder) + "/"
+        try:
+            logs = FlightLogs.from_paths(paths, where)
+            flight = Flight(
+                record.beta_deg,
+                record.phi_deg,
+                record.outcome,
+                record.note,
+                logs,
+                f"record {record.id} {where}",
+            )
+            flight = read_windows(flight, self.platform)
+        except InputFileError as exc:
+            raise LogRefused(str(exc).replace(prefix, "")) from None
+        except PushsafeError as exc:
+            raise LogRefused(str(exc).replace(prefix, "")) from None
+        except Exception as exc:  # a reader's own error on a damaged file: say which files
+            names = ", ".join(n for n, _ in files)
+            raise LogRefused(
+                f"{names}: the log readers cannot read them ({type(exc).__name__}: "
+                f"{str(exc).replace(prefix, '')})"
+            ) from None
+        return flight
+
+    def _flight(self, store: RigStore, record: Record, upload: int | None):
+        from ..learn import Flight
+
+        if upload is None:
+            where = f"case ({record.beta_deg:g}, {record.phi_deg:g})"
+            return Flight(
+                record.beta_deg,
+                record.phi_deg,
+                record.outcome,
+                record.note,
+                None,
+                f"record {record.id} {where}",
+            )
+        fl = self._flights.get(upload)
+        if fl is None:
+            files = [(f.name, f.data) for f in store.log_files(upload)]
+            try:
+                fl = self.read_upload(record, files, f"upload-{upload}")
+            except LogRefused as exc:  # kept, but no longer readable: its outcome alone
+                fl = replace(self._flight(store, record, None), notes=(str(exc),))
+            self._flights[upload] = fl
+        # the outcome and note are the record's (an upload keeps its windows)
+        return replace(fl, outcome=record.outcome, reason=record.note)
+
+    def remember(self, upload: int, flight) -> None:
+        """Keep the flight read at upload time (its windows are not read again)."""
+        with self._lock:
+            self._flights[upload] = flight
+
+    # -- learning ---------------------------------------------------------------
+    @staticmethod
+    def key(records: Sequence[Record], uploads: dict[int, int]) -> tuple:
+        return tuple((r.id, r.outcome.value, r.note, uploads.get(r.id)) for r in records)
+
+    def cached(self, key: tuple) -> LearnedState | None:
+        with self._lock:
+            return self._cache.get(key)
+
+    def learned(self, store: RigStore, records: Sequence[Record]) -> LearnedState:
+        """The posterior from these records and the file's uploads (cached by what it used)."""
+        uploads = store.uploads()
+        key = self.key(records, uploads)
+        with self._lock:
+            hit = self._cache.get(key)
+            if hit is not None:
+                return hit
+            if not records:
+                st = LearnedState(key, why="nothing flown yet: nothing to learn from")
+            else:
+                flights = [self._flight(store, r, uploads.get(r.id)) for r in records]
+                st = self._learn(key, records, flights)
+            self._cache = {key: st}  # only the latest: an undo relearns (a second or so)
+            return st
+
+    def _learn(self, key: tuple, records: Sequence[Record], flights: list) -> LearnedState:
+        from ..learn import learn
+
+        if self.headroom is None:
+            return LearnedState(key, flights=tuple(flights), why="learning is off")
+        try:
+            lv = learn(
+                flights, self.platform, headroom=self.headroom, model=self.model, seed=self.seed
+            )
+        except PushsafeError as exc:
+            return LearnedState(key, flights=tuple(flights), why=f"not learned: {exc}")
+        measured = {r.id: measured_command(f) for r, f in zip(records, lv.flights, strict=True)}
+        return LearnedState(key, lv, tuple(lv.flights), measured)
+
+    def predict(self, st: LearnedState, cases: Sequence[Case]) -> dict:
+        """``(beta, phi) -> CasePrediction`` of ``cases`` under ``st`` (none without a vehicle)."""
+        if st is None or st.vehicle is None or not cases:
+            return {}
+        preds = st.vehicle.predict(list(cases))
+        return {(p.beta_deg, p.phi_deg): p for p in preds}
