@@ -164,6 +164,8 @@ def open_console(
         raise
     try:
         campaign.plan(store.records())
+        if campaign.learning_on:  # learned once before listening; the page then answers at once
+            campaign.learner.learned(store, store.records())
         app = create_app(campaign, store, token=token, loopback=is_loopback(host))
     except BaseException:
         store.close()

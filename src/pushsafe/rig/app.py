@@ -240,9 +240,9 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
 
     def state_now() -> dict:
         records = store.records()
-        return campaign.state(
-            records, learned_of(records), store.predictions(), store.log_names()
-        )
+        doc = campaign.state(records, learned_of(records), store.predictions(), store.log_names())
+        doc["learning"]["upload_max_bytes"] = UPLOAD_MAX
+        return doc
 
     async def state() -> dict:
         return await run_in_threadpool(state_now)
