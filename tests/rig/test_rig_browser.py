@@ -25,6 +25,7 @@ from rigserver import RigProcess, call  # noqa: E402
 
 PHONE = {"width": 390, "height": 844}
 LAPTOP = {"width": 1366, "height": 900}
+LEARN = 180_000  # ms: a request that learns takes seconds (more on a loaded test machine)
 
 
 @pytest.fixture(scope="module")
@@ -278,4 +279,69 @@ def test_the_page_fits_a_phone_and_a_laptop(browser, tmp_path):
             finally:
                 page.close()
     finally:
+        rig.stop()
+
+
+def test_logs_uploaded_in_the_page_are_learned_and_fit_a_phone_and_a_laptop(browser, tmp_path):
+    """Record, upload the case's logs through the file input, see the learned ceiling and the
+    predictions; the page still fits 390 px and 1366 px (screenshots)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import learnsynth as ls
+
+    truth = ls.truth(scale=0.85, k=0.3, c=0.008)
+    rig = RigProcess("--db", str(tmp_path / "c.sqlite"), "--headroom", "0.05")
+    page = browser.new_page(viewport=PHONE)
+    page.set_default_timeout(LEARN)
+    try:
+        page.goto(rig.url + "/")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 1")
+        sync_api.expect(page.locator("#upload-none")).to_be_visible()
+        s = call(rig.url, "GET", "/api/state")[1]
+        b, f = s["next"]["beta_deg"], s["next"]["phi_deg"]
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#campaign-status")).to_contain_text(
+            "1 recorded", timeout=LEARN
+        )
+        logs = ls.write_flight(tmp_path / "logs", truth, b, f)
+        page.set_input_files("#log-files", [str(logs.wrench), str(logs.attitude), str(logs.motors)])
+        page.click("#btn-upload")
+        sync_api.expect(page.locator("#message")).to_contain_text("Kept 3 log", timeout=LEARN)
+        sync_api.expect(page.locator("#learned")).to_contain_text("Thrust ceiling per rotor")
+        sync_api.expect(page.locator("#learn-model")).to_contain_text("Predicted, not measured")
+        first = page.locator(f'#predictions tr[data-beta="{b:g}"][data-phi="{f:g}"]')
+        measured = float(first.locator("td.p-4").text_content())
+        assert measured == pytest.approx(ls.commands(truth, b, f).max(), abs=0.01)
+        q = call(rig.url, "GET", "/api/state", timeout=180)[1]["learned"]["max_per_rotor"]
+        sync_api.expect(page.locator("#learned")).to_contain_text(f"{q['mean']:.2f} N")
+        # the page's next case is the state's, which obeys the rule
+        nxt = call(rig.url, "GET", "/api/state")[1]["next"]
+        sync_api.expect(page.locator("#next-case")).to_contain_text(f"β₀ = {nxt['beta_deg']}°")
+        sync_api.expect(page.locator("#plan")).to_contain_text("predicted P(failure)")
+        # a file the readers refuse: the page names it, nothing more is kept
+        bad = tmp_path / "bad" / "wrench.csv"
+        bad.parent.mkdir()
+        bad.write_text("when,what\n1,2\n")
+        page.set_input_files("#log-files", [str(bad), str(logs.attitude), str(logs.motors)])
+        page.click("#btn-upload")
+        sync_api.expect(page.locator("#message")).to_contain_text("wrench.csv", timeout=LEARN)
+        for viewport, name in ((PHONE, "rig-learn-390.png"), (LAPTOP, "rig-learn-1366.png")):
+            page.set_viewport_size(viewport)
+            fit = page.evaluate(_OVERFLOW)
+            assert fit["page"] <= fit["width"] == viewport["width"], fit
+            assert fit["outside"] == [], fit
+            wrap = page.evaluate(
+                "() => { const w = document.querySelector('#predictions-wrap');"
+                " return [w.scrollWidth, w.clientWidth]; }"
+            )
+            assert wrap[0] <= wrap[1], wrap
+            page.screenshot(path=str(tmp_path / name), full_page=True)
+            assert (tmp_path / name).stat().st_size > 20_000
+        shots = os.environ.get("PUSHSAFE_SHOTS")
+        if shots:
+            for name in ("rig-learn-390.png", "rig-learn-1366.png"):
+                shutil.copy(tmp_path / name, Path(shots) / name)
+    finally:
+        page.close()
         rig.stop()

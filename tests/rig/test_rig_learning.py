@@ -93,9 +93,7 @@ def test_upload_learns_predicts_before_flying_holds_back_and_survives_kill_9(tmp
         nxt = s["next"]
         assert by_case[(nxt["beta_deg"], nxt["phi_deg"])]["status"] == Status.TO_RUN.value
         shown = row(s, nxt["beta_deg"], nxt["phi_deg"])  # the prediction before it flies
-        held_case = next(
-            c for c in s["cases"] if c["status"] == Status.NOT_RUN_PREDICTED.value
-        )
+        held_case = next(c for c in s["cases"] if c["status"] == Status.NOT_RUN_PREDICTED.value)
         status, doc, _ = record(rig.url, held_case, headers=h)
         assert status == 409 and "not to be run now" in doc["error"]
 

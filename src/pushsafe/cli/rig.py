@@ -5,8 +5,6 @@ from __future__ import annotations
 import click
 
 from ._interrupt import interrupted_exits
-from .assess import MAX_RISK
-from .learn import _headroom
 from ._options import (
     cases_option,
     get_platform,
@@ -16,6 +14,8 @@ from ._options import (
     zone_source,
     zones_option,
 )
+from .assess import MAX_RISK
+from .learn import _headroom
 
 __all__ = ["COMMANDS", "rig"]
 

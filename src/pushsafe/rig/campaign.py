@@ -206,9 +206,7 @@ class Campaign:
 
     def check_next(self, records: Sequence[Record], rec: NewRecord, learned=None) -> None:
         """Raise :class:`RigConflict` unless ``rec`` is for the plan's next case."""
-        if learned is not None and tuple(r.id for r in records) != tuple(
-            k[0] for k in learned.key
-        ):
+        if learned is not None and tuple(r.id for r in records) != tuple(k[0] for k in learned.key):
             raise RigConflict("the records changed while this one was sent: reload and retry")
         plan = self.plan(records, learned)
         todo = plan.to_run()

@@ -38,7 +38,14 @@ from typing import Any
 from ..errors import PushsafeError
 from ..planning import Outcome
 
-__all__ = ["SCHEMA_VERSION", "LogFile", "Record", "RigStore", "RigStoreError", "RigStoreUnavailable"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "LogFile",
+    "Record",
+    "RigStore",
+    "RigStoreError",
+    "RigStoreUnavailable",
+]
 
 SCHEMA_VERSION = 1
 
