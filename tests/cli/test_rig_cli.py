@@ -31,3 +31,18 @@ def test_cli_refusals_are_one_line_exit_2(tmp_path, capsys):
     lines = [ln for ln in err.splitlines() if ln]
     assert len(lines) == 4 and all(ln.startswith("pushsafe") for ln in lines)
     assert "Traceback" not in err and "other cases" in lines[-1]
+
+
+def test_learning_options_are_checked_before_anything_listens(tmp_path, capsys):
+    db = tmp_path / "c.sqlite"
+    for extra, named in (
+        (["--headroom", "lots"], "headroom"),
+        (["--headroom", "0.9"], "headroom"),
+        (["--headroom", "0.05", "--max-risk", "2"], "max-risk"),
+    ):
+        assert main(["rig", "--db", str(db), "--port", "0", *extra]) == 2
+        err = capsys.readouterr().err
+        lines = [ln for ln in err.splitlines() if ln]
+        assert len(lines) == 1 and lines[0].startswith("pushsafe rig: error:"), err
+        assert named in lines[0] and "Traceback" not in err
+    assert not db.exists()  # nothing made
