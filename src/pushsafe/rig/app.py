@@ -281,9 +281,9 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     async def get_state(request: Request) -> Response:
         try:
             store.check_file()
+            return respond(await state())
         except RigStoreUnavailable as exc:
             return error(503, str(exc))
-        return respond(await state())
 
     async def post_outcome(request: Request) -> Response:
         kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -363,7 +363,10 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             beta, phi, files = _parse_logs(doc)
         except (RigInputError, LogRefused) as exc:
             return error(400, str(exc))
-        records = store.records()
+        try:
+            records = store.records()
+        except RigStoreUnavailable as exc:
+            return error(503, f"not kept: {exc}")
         rec = next(
             (r for r in reversed(records) if _same(r.beta_deg, beta) and _same(r.phi_deg, phi)),
             None,

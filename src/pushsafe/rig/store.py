@@ -245,9 +245,18 @@ class RigStore:
 
     # -- reading ------------------------------------------------------------------
     def records(self) -> list[Record]:
-        """Records not undone, in recording order."""
+        """Records not undone, in recording order.
+
+        Raises
+        ------
+        RigStoreUnavailable
+            If the file cannot be read (its connection is gone, an I/O error).
+        """
         with self._lock:
-            return self._records()
+            try:
+                return self._records()
+            except sqlite3.Error as exc:
+                raise RigStoreUnavailable(_why(self.path, exc), param="db") from None
 
     def _records(self) -> list[Record]:
         rows = self._db.execute(
@@ -445,7 +454,12 @@ class RigStore:
     def log_names(self) -> dict[int, list[str]]:
         """``record id -> names of the files of its latest upload``, records not undone."""
         latest = self.uploads()
-        return {rid: [f.name for f in self.log_files(up)] for rid, up in latest.items()}
+        with self._lock:  # the names only: the bytes stay in the file
+            rows = self._db.execute("SELECT upload, name FROM log_files ORDER BY id").fetchall()
+        names: dict[int, list[str]] = {}
+        for up, name in rows:
+            names.setdefault(int(up), []).append(name)
+        return {rid: names.get(up, []) for rid, up in latest.items()}
 
     def predictions(self) -> dict[int, dict[str, Any]]:
         """``record id -> the prediction made before that case flew`` (where one was made)."""
