@@ -9,7 +9,8 @@
 // static/ loaded after this one (<script src="/NAME.js" defer>; every file of static/ is
 // served). rig.call(method, url, body) talks to the API with the tab's token; rig.render(doc)
 // draws a state the API answered; rig.say(text, kind) shows a message; rig.refresh()
-// re-reads the state; rig.el and rig.fmt build elements and numbers.
+// re-reads the state; rig.el and rig.fmt build elements and numbers. upload.js (the log
+// upload and what was learned from it) is such a file.
 "use strict";
 
 window.pushsafeRig = (function () {
@@ -231,6 +232,7 @@ window.pushsafeRig.addSection({
     const note = $("note").value.replace(/[\r\n\t]+/g, " ").trim();
     if (note) body.note = note;
     rig.setBusy(true);
+    if (s.learning && s.learning.on) rig.say("Recording and learning again… (a few seconds)");
     try {
       const { status, doc } = await rig.call("POST", "/api/outcomes", body);
       rig.setBusy(false);
