@@ -61,7 +61,7 @@ def thread_server(console):
     finally:
         server.should_exit = True
         t.join(timeout=10)
-        console.store.close()
+        console.close()
 
 
 class RigProcess:
