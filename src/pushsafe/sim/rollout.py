@@ -284,11 +284,13 @@ def seen_attitude_batch(qpos: np.ndarray, aw: np.ndarray, ax: np.ndarray) -> np.
     return q
 
 
-def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform):
+def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform, belief=None):
     """Reset ``d`` to the plan's start, in trim; return the F/T tare and the reset controller.
 
     The vehicle hovers level at rest at :attr:`EpisodePlan.start`; the
     controller is asked once at ``t = 0`` and the rotors start at that command.
+    ``belief``: the ``(scene, platform)`` the controller is reset with, the
+    vehicle as believed (default the plan's scene and ``platform``).
     """
     mujoco.mj_resetData(m, d)
     d.qpos[0:3] = plan.start
@@ -299,7 +301,7 @@ def initial_state(mujoco, m, d, plan: EpisodePlan, platform: Platform):
     mujoco.mj_forward(m, d)
     tare = d.sensordata[0:6].copy()  # the board's own weight, as a zeroed F/T sensor
     ctrl = plan.controller()
-    ctrl.reset(plan.scene, platform, plan.dt_c)
+    ctrl.reset(*(belief or (plan.scene, platform)), plan.dt_c)
     q = seen_attitude(plan, 0, d.qpos.tolist())
     u0 = ctrl.update(0.0, q, d.qvel.tolist(), d.sensordata.tolist())
     d.act[:] = np.clip(u0, platform.t_min, plan.t_max_true)
@@ -371,10 +373,11 @@ def judge_run(platform, plan: EpisodePlan, series, stop):
     )
 
 
-def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
+def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=None) -> Episode:
     """Fly one planned episode in a plain Python loop; the judged :class:`Episode`.
 
-    ``platform`` is the one the scene was built for (mirrored for a negative ``beta``).
+    ``platform`` is the one the scene was built for (mirrored for a negative ``beta``);
+    ``belief`` is what the controller is told (:func:`initial_state`).
     Each control period: the controller on plain floats, one ``mj_step`` of
     ``nsub`` physics steps, the state (with the command) and the sensors logged
     into preallocated arrays. The stop rule runs on blocks of 64 logged periods
@@ -388,7 +391,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None) -> Episode:
         base_model = plan.scene.compile()
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
-    tare, ctrl = initial_state(mujoco, m, d, plan, platform)
+    tare, ctrl = initial_state(mujoco, m, d, plan, platform, belief)
     nq, nv, nsub = m.nq, m.nv, plan.nsub
     st = mujoco.mjtState
     # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
