@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import importlib.util
 import json
+from pathlib import Path
 
 import pytest
+
+REPO = Path(__file__).resolve().parents[2]
 
 needs_sim = pytest.mark.skipif(
     importlib.util.find_spec("mujoco") is None, reason="the simulator extra (pushsafe[sim])"
@@ -225,7 +228,29 @@ def test_a_second_campaign_replaces_the_first_ones_case_folders(tmp_path, cli):
     assert names == ["campaign.csv", "case-01_beta80_phi5", "evaluation.png"], names
 
 
-@pytest.mark.parametrize("command", ["assess", "simulate", "campaign"])
+@pytest.mark.parametrize("command", ["optimize", "learn"])
+def test_a_used_out_is_replaced_as_a_whole_and_a_users_file_kept(command, tmp_path, cli):
+    out = tmp_path / "res"
+    argv = {
+        "optimize": ["optimize", "--beta", "60,90", "--vary", "manipulator.b1=0.08:0.2"],
+        "learn": ["learn", str(REPO / "examples" / "outcomes.csv"), "--headroom", "0.05",
+                  "--no-figure"],
+    }[command]  # fmt: skip
+    assert cli(*argv, "--out", out)[0] == 0
+    first = _visible(out)
+    (out / "notes.txt").write_text("mine")
+    (out / first[0]).write_text("stale")  # a file of the earlier run, changed since
+    code, _, err = cli(*argv, "--out", out)
+    assert code == 0, err
+    assert _visible(out) == sorted([*first, "notes.txt"])
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / first[0]).read_bytes() != b"stale"
+    listed = json.loads((out / ".pushsafe-written.json").read_text())["entries"]
+    assert "notes.txt" not in listed and set(first) <= set(listed)
+
+
+@pytest.mark.parametrize("command", ["assess", "simulate", "campaign", "optimize", "learn",
+                                     "calibrate"])  # fmt: skip
 def test_help_says_a_used_out_is_replaced_as_a_whole(command, cli):
     code, out, _ = cli(command, "--help")
     assert code == 0

@@ -145,5 +145,5 @@ def echo_json(obj: Any) -> None:
 
 
 def prepare_out_dir(path: str | Path) -> Path:
-    """Create the output folder (and parents), checked writable; one clear line if not."""
+    """Check the output folder can be made and written (made when written); one line if not."""
     return _prepare_out_dir(path)

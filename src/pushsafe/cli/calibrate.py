@@ -51,7 +51,7 @@ __all__ = ["COMMANDS"]
     required=True,
     metavar="DIR",
     help="Folder for the results (written all at once; a failed or interrupted run leaves it "
-    "as it was).",
+    "as it was; what an earlier run wrote there is replaced as a whole).",
 )
 @platform_option
 @format_option(("table", "json"))

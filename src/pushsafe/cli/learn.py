@@ -11,6 +11,7 @@ import sys
 
 import click
 
+from .._util import replacing_dir
 from ..errors import PushsafeError, require
 from ._options import (
     cases_option,
@@ -103,7 +104,14 @@ def _headroom(text: str, platform, cases, show: bool):
 )
 @click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sampler.")
-@click.option("--out", "out_dir", default=None, metavar="DIR", help="Folder for the files.")
+@click.option(
+    "--out",
+    "out_dir",
+    default=None,
+    metavar="DIR",
+    help="Folder for the files (a used DIR: what an earlier run wrote there is replaced as a "
+    "whole).",
+)
 @click.option("--no-figure", is_flag=True, help="Skip learn.png.")
 @format_option(("table", "json"))
 def learn(
@@ -162,7 +170,8 @@ def learn(
             simulated = _simulated(lv, remaining, base, samples, seed)
     files = {}
     if out_dir is not None:
-        files = lv.write(out_dir, preds, base=base, figure=not no_figure)
+        with replacing_dir(out_dir) as out:  # a used --out is replaced as a whole
+            files = lv.write(out, preds, base=base, figure=not no_figure)
     if fmt == "json":
         d = lv.to_dict(preds)
         if simulated is not None:

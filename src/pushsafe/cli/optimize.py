@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .._util import replacing_dir
 from ._options import (
     echo_json,
     format_option,
@@ -59,7 +60,8 @@ __all__ = ["COMMANDS", "optimize"]
     "out_dir",
     default=None,
     metavar="DIR",
-    help="Also write optimized.toml, optimize.json, the figures and report.html there.",
+    help="Also write optimized.toml, optimize.json, the figures and report.html there "
+    "(a used DIR: what an earlier run wrote there is replaced as a whole).",
 )
 def optimize(
     betas, vary, objective, limit, platform_spec, eta, model, criterion, grid_points, fmt, out_dir
@@ -80,7 +82,10 @@ def optimize(
         platform_spec, bs, list(vary), objective=objective, limit=limit, settings=settings,
         grid_points=grid_points,
     )  # fmt: skip
-    written = result.write(out_dir) if out_dir else []
+    written = []
+    if out_dir:  # a used --out is replaced as a whole (what an earlier run wrote there)
+        with replacing_dir(out_dir) as out:
+            written = result.write(out)
     if fmt == "json":
         echo_json(result.to_dict())
         return
