@@ -221,6 +221,11 @@ def main() -> None:
         f"{statistics.median(ups) / ep:.1f}x)"
     )
     print(f"study wall time {time.perf_counter() - t_start:.0f} s")
+    # machine-readable results (tests/benchmarks reads the name=<number> lines)
+    print(f"saturations_paper={tot['a_sat']}")
+    print(f"saturations_learning={tot['b_sat']}")
+    print(f"allowed_flown_learning_over_paper={tot['b_allowed'] / max(1, tot['a_allowed']):.4g}")
+    print(f"update_over_episode={statistics.median(ups) / ep:.4g}")
 
 
 if __name__ == "__main__":
