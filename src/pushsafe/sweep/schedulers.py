@@ -150,6 +150,26 @@ class _Serial:
         pass
 
 
+@contextlib.contextmanager
+def _interrupt_between_waits() -> Iterator[Callable[[], bool]]:
+    """Ctrl-C noted, not raised, while waiting on futures; the caller raises it between waits.
+
+    ``concurrent.futures.wait`` holds every future's lock while it looks at them: a
+    KeyboardInterrupt raised in there can leave a lock held, and the pool's manager
+    thread then blocks on it for ever, so the process never exits (seen under load).
+    Off the main thread, Ctrl-C is left as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    seen = threading.Event()
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: seen.set())
+    try:
+        yield seen.is_set
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class _LocalPool:
     """A process pool whose workers ignore Ctrl-C and die with the main process."""
 
@@ -161,10 +181,13 @@ class _LocalPool:
     def run(self, chunks, job, finished) -> None:
         futs = {self.pool.submit(_run_chunk, *job, tasks): i for i, tasks in enumerate(chunks)}
         pending = set(futs)
-        while pending:
-            ready, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in sorted(ready, key=futs.__getitem__):
-                finished(futs[f], f.result())
+        with _interrupt_between_waits() as asked:
+            while pending:
+                ready, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+                for f in sorted(ready, key=futs.__getitem__):
+                    finished(futs[f], f.result())
+                if asked():
+                    raise KeyboardInterrupt
 
     def abort(self) -> None:
         # shutdown(wait=True) would run every queued chunk: cancel them and end the
