@@ -20,49 +20,11 @@ thrust, when its measured roll is within :data:`.forward.ROLL_TOLERANCE_DEG` of 
 force: roll 0 with the link locked at ``alpha0 = beta0 - phi0``, i.e. the
 point ``(alpha0, 0)``.
 
-Likelihood
-----------
-* Windows: in each window the logged median commands are off the model's by
-  ``e = a 1 + b delta + eps + m``: a window's common offset ``a ~ N(0,
-  window_thrust^2)``, its roll-torque offset ``b ~ N(0, window_torque^2)``
-  along ``delta`` (:func:`roll_direction`), each rotor's own ``eps ~ N(0,
-  command_noise^2)``, and ``m ~ N(0, model_error^2 I)`` shared by every window
-  of a kind (hover, contact: the statics of free flight and of a push miss
-  different things, the approach's dynamics and the tip's friction): what more
-  windows cannot average away. The Gaussian is exact and
-  evaluated per mode of an orthonormal rotor basis (each mode's ``W`` values
-  are equicorrelated).
-* Outcomes: a push saturates when a rotor's static share plus its headroom
-  ``o_i`` (:mod:`.headroom`) reaches full thrust. For the critical rotor
-  (least margin ``1 - t_i / T_max - o_i``) with command ``u`` and limit
-  ``u_lim = g_k^-1(1 - o)``, a saturation adds ``log Phi((u - u_lim) /
-  sigma_f)`` and a success ``log Phi(-(u - u_lim) / sigma_f)`` (a probit;
-  ``sigma_f`` is the noise of a logged command and the headroom's spread). A
-  failure for another reason (tip slip, contact lost) says nothing of the
-  ceiling and adds nothing; a failure with no reason is taken as a
-  saturation (the paper's failure), and the output says so. The contact
-  windows of a failed flight are not used (not the steady push the statics
-  describe); its hover windows are.
-
-Posterior
----------
-The parameters (:data:`~.prior.PARAMETERS`) are mapped to an unconstrained
-space (logistic in each bounded range; of the logarithm for the scales). The
-mode is found with ``scipy.optimize.minimize`` (BFGS from the best of a few
-prior draws) and its Laplace covariance with ``scipy.differentiate.hessian``.
-Then, in the usual case (pushes at more than one load, every quantity
-told), importance sampling from a defensive mixture (80 % a multivariate t
-with 4 degrees of freedom on the Laplace fit, refitted to the weighted draws
-while the effective sample size is short; 20 % the prior, which keeps the
-weights bounded: Hesterberg 1995; ``scipy.stats``) reaches an effective
-sample size of 1000 in well under a second. Where it does not (the early
-flights, whose posterior is a curved ridge of ceiling against curve that no
-ellipse covers), ``emcee``'s ensemble sampler (differential-evolution moves,
-64 walkers started from the importance draws) runs until the chain's
-effective sample size is 1000 and it is 20 autocorrelation times long (4000
-steps at most): a few seconds. The draws are reduced to 4000 equal-weight
-draws, the stored posterior; the output names the sampler and the
-effective sample size.
+Likelihood and posterior
+------------------------
+The likelihood of the flown windows and outcomes is described in :mod:`.likelihood`,
+the sampler (mode and Laplace fit by SciPy, importance sampling, emcee where that falls
+short) in :mod:`.sampler`; each is stated there once.
 """
 
 from __future__ import annotations
