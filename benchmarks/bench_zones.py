@@ -39,7 +39,14 @@ from scipy.optimize import brentq
 
 from pushsafe import load_platform, paper_platform
 from pushsafe.statics import Allocator, domain, forces
-from pushsafe.zones import CODE_CRITICAL, CODE_FAILURE, CODE_SAFE, classify, zone_intervals
+from pushsafe.zones import (
+    CODE_CRITICAL,
+    CODE_FAILURE,
+    CODE_SAFE,
+    ZoneSettings,
+    classify,
+    zone_intervals,
+)
 
 HEX = Path(__file__).resolve().parents[1] / "examples" / "hexarotor.toml"
 
@@ -128,7 +135,7 @@ def hexarotor(args, eta):
     p = load_platform(HEX)  # nothing before has used it: the first call pays for the table
     betas = np.radians(np.linspace(0.5, 90, args.n_beta))
     t0 = time.perf_counter()
-    zis = zone_intervals(p, betas, eta)
+    zis = zone_intervals(p, betas, ZoneSettings(eta))
     t_vec = time.perf_counter() - t0
     alloc = Allocator(p)
     sub = np.linspace(0, args.n_beta - 1, args.hex_lp_beta).astype(int)
@@ -149,7 +156,7 @@ def hexarotor(args, eta):
     )
     n = args.n_map
     bg, fg = np.meshgrid(np.radians(np.linspace(0.05, 90, n)), np.radians(np.linspace(0, 90, n)))
-    t_map, codes = best_of(lambda: classify(p, bg, fg, eta), 3)
+    t_map, codes = best_of(lambda: classify(p, bg, fg, ZoneSettings(eta)), 3)
     rng = np.random.default_rng(0)
     pick = rng.choice(bg.size, args.hex_lp_points, replace=False)
     t0 = time.perf_counter()
@@ -192,8 +199,8 @@ def main(argv=None) -> None:
     pinv = Allocator(p).pinv.tolist()
 
     betas = np.radians(np.linspace(0.5, 90, args.n_beta))
-    t_vec, zis = best_of(lambda: zone_intervals(p, betas, eta), 3)
-    t_one, _ = best_of(lambda: zone_intervals(p, math.radians(60.0), eta), 20)
+    t_vec, zis = best_of(lambda: zone_intervals(p, betas, ZoneSettings(eta)), 3)
+    t_one, _ = best_of(lambda: zone_intervals(p, math.radians(60.0), ZoneSettings(eta)), 20)
     t_py, py = best_of(lambda: [python_intervals(p, pinv, eta, float(b)) for b in betas], 1)
     # same work, same answer: compare the interval end points
     worst = 0.0
@@ -212,7 +219,7 @@ def main(argv=None) -> None:
 
     n = args.n_map
     bg, fg = np.meshgrid(np.radians(np.linspace(0.05, 90, n)), np.radians(np.linspace(0, 90, n)))
-    t_map, codes = best_of(lambda: classify(p, bg, fg, eta), 3)
+    t_map, codes = best_of(lambda: classify(p, bg, fg, ZoneSettings(eta)), 3)
     rows = n if args.loop_rows is None else min(args.loop_rows, n)
 
     def loop():

@@ -29,20 +29,19 @@ from ._util import json_ready, prepare_out_dir, staged_dir
 from .errors import PushsafeError
 from .planning import Plan, make_plan, paper_cases
 from .platform import Platform
-from .statics import check_model, equilibrium
+from .statics import equilibrium
 from .zones import (
     PAPER_TABLE,
-    ModelZones,
     TableZones,
     Zone,
     ZoneIntervals,
-    check_criterion,
-    check_eta,
+    ZoneSettings,
     format_runs,
     integer_degree_zones,
     read_zone_table,
     zone_at,
     zone_intervals,
+    zone_settings,
 )
 
 __all__ = [
@@ -58,36 +57,6 @@ __all__ = [
 
 #: The surfaces of the paper's Table 1, deg.
 ASSESS_BETAS = (10.0, 30.0, 60.0, 80.0, 90.0)
-
-
-@dataclass(frozen=True)
-class ZoneSettings:
-    """How zones are judged: safety factor ``eta``, per-rotor ``model``, checked ``rotors``.
-
-    Checks itself: ``eta`` in ``(0, 0.9]``, ``model`` in :data:`pushsafe.statics.MODELS`,
-    ``rotors`` in :data:`pushsafe.zones.CRITERIA`.
-    """
-
-    eta: float = 0.7
-    model: str = "consistent"
-    rotors: str = "all"
-
-    def __post_init__(self) -> None:
-        check_eta(self.eta)
-        check_model(self.model)
-        check_criterion(self.rotors)
-
-    def to_dict(self) -> dict[str, Any]:
-        """``{"eta", "model", "rotors"}``."""
-        return {"eta": self.eta, "model": self.model, "rotors": self.rotors}
-
-    def describe(self) -> str:
-        """One line, as every output states it."""
-        return f"model = {self.model}, rotors checked = {self.rotors}, eta = {self.eta:g}"
-
-    def zone_source(self, platform: Platform) -> ModelZones:
-        """The model's zones for planning."""
-        return ModelZones(platform, self.eta, self.model, self.rotors)
 
 
 def _text_table(rows: list[list[str]]) -> str:
@@ -202,17 +171,11 @@ def zones_for(
     table: TableZones | None = None,
 ) -> ZonesResult:
     """Exact zone intervals at each ``beta0`` (deg, in ``(0, 90]``)."""
-    settings = settings or ZoneSettings()
+    settings = zone_settings(settings)
     for b in betas_deg:
         if not (math.isfinite(b) and 0 < b <= 90):
             raise PushsafeError(f"beta = {b:g}: beta0 must be in (0, 90] deg", param="beta")
-    zis = zone_intervals(
-        platform,
-        [math.radians(b) for b in betas_deg],
-        settings.eta,
-        settings.model,
-        settings.rotors,
-    )
+    zis = zone_intervals(platform, [math.radians(b) for b in betas_deg], settings)
     return ZonesResult(platform, settings, tuple(zis), table)
 
 
@@ -289,11 +252,11 @@ def assess_point(
     platform: Platform, beta_deg: float, phi_deg: float, settings: ZoneSettings | None = None
 ) -> PointAssessment:
     """Assess one operating point (signed angles in deg; mirrored inputs mirror the rotors)."""
-    s = settings or ZoneSettings()
+    s = zone_settings(settings)
     b, f = math.radians(beta_deg), math.radians(phi_deg)
     eq = equilibrium(platform, b, f, s.model)
-    zone = zone_at(platform, b, f, s.eta, s.model, s.rotors)
-    zi = zone_intervals(platform, b, s.eta, s.model, s.rotors)
+    zone = zone_at(platform, b, f, s)
+    zi = zone_intervals(platform, b, s)
     risk = zi.risk(abs(f))
     return PointAssessment(
         platform=platform,
@@ -399,14 +362,13 @@ class Assessment:
                 say("fig_fe.png")
                 viz.fe_figure(p, tmp / "fig_fe.png")
                 say("fig_zones.png")
-                zone_kw = {"eta": s.eta, "model": s.model, "criterion": s.rotors}
-                viz.zones_figure(p, tmp / "fig_zones.png", **zone_kw)
+                viz.zones_figure(p, tmp / "fig_zones.png", settings=s)
                 say("fig_evaluation.png")
                 self.plan.plot(tmp / "fig_evaluation.png")
                 say("fig_envelope.png")
-                viz.envelope_figure(p, tmp / "fig_envelope.png", **zone_kw, table=self.zones.table)
+                viz.envelope_figure(p, tmp / "fig_envelope.png", settings=s, table=self.zones.table)
                 say("fig_force.png")
-                force_envelope(p, None, s.eta, s.model, s.rotors).plot(tmp / "fig_force.png")
+                force_envelope(p, None, s).plot(tmp / "fig_force.png")
             say("report.html")
             write_report(self, tmp / "report.html", sorted(tmp.glob("fig_*.png")))
             names = sorted(f.name for f in tmp.iterdir())
@@ -420,7 +382,7 @@ def assess(
     betas_deg: Sequence[float] = ASSESS_BETAS,
 ) -> Assessment:
     """The main job on ``platform``: zones, Table 1 beside them (the paper's platform), the plan."""
-    settings = settings or ZoneSettings()
+    settings = zone_settings(settings)
     table = read_zone_table(PAPER_TABLE) if platform.source == "x500-paper" else None
     zones = zones_for(platform, betas_deg, settings, table=table)
     return Assessment(zones, make_plan(paper_cases(), settings.zone_source(platform)))

@@ -44,8 +44,8 @@ import numpy as np
 
 from .errors import DomainError, PushsafeError
 from .platform import Platform
-from .statics import check_model, contact_force, equilibrium
-from .zones import Zone, ZoneIntervals, check_criterion, check_eta, zone_intervals
+from .statics import contact_force, equilibrium
+from .zones import Zone, ZoneIntervals, ZoneSettings, zone_intervals, zone_settings
 
 if TYPE_CHECKING:  # pragma: no cover
     from .sweep.estimate import FailureEstimate
@@ -199,11 +199,7 @@ def _limits_from_intervals(platform: Platform, zi: ZoneIntervals) -> ForceLimits
 
 
 def force_limits(
-    platform: Platform,
-    beta_deg,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    platform: Platform, beta_deg, settings: ZoneSettings | None = None
 ) -> ForceLimits | list[ForceLimits]:
     """Largest safe and critical force (ramp limits) for one or many surfaces.
 
@@ -211,6 +207,8 @@ def force_limits(
     ----------
     beta_deg : float or sequence of float
         Surface orientation magnitude(s) ``beta0``, deg, in ``(0, 90]``.
+    settings : ZoneSettings, optional
+        How zones are judged (default :class:`~pushsafe.zones.ZoneSettings`).
 
     Returns
     -------
@@ -218,7 +216,7 @@ def force_limits(
     """
     scalar = np.ndim(beta_deg) == 0
     betas = [check_beta(float(b)) for b in np.atleast_1d(beta_deg)]
-    zis = zone_intervals(platform, np.radians(betas), eta, model, criterion)
+    zis = zone_intervals(platform, np.radians(betas), zone_settings(settings))
     out = [_limits_from_intervals(platform, zi) for zi in zis]
     return out[0] if scalar else out
 
@@ -252,8 +250,8 @@ class DesignPoint:
         Upper end of the critical interval holding the point, deg.
     limits : ForceLimits
         The forces this surface allows.
-    eta, model, criterion
-        The zone settings used.
+    settings : ZoneSettings
+        How the zone was judged.
     pfail : FailureEstimate or None
         P(failure) under uncertainty, when asked for.
     """
@@ -273,18 +271,16 @@ class DesignPoint:
     risk: float | None
     phi_u_deg: float | None
     limits: ForceLimits
-    eta: float
-    model: str
-    criterion: str
+    settings: ZoneSettings
     pfail: FailureEstimate | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready values; units in the key names."""
         return {
             "platform": self.platform,
-            "model": self.model,
-            "rotors": self.criterion,
-            "eta": self.eta,
+            "model": self.settings.model,
+            "rotors": self.settings.rotors,
+            "eta": self.settings.eta,
             "beta_deg": self.beta_deg,
             "force_n": self.force_n,
             "phi_deg": self.phi_deg,
@@ -309,7 +305,7 @@ class DesignPoint:
         lim = self.limits
         lines = [
             f"{self.platform}: push with f_e = {self.force_n:g} N on beta = {self.beta_deg:g} deg",
-            f"  model = {self.model}, rotors checked = {self.criterion}, eta = {self.eta:g}",
+            f"  {self.settings.describe()}",
             f"  roll reference phi0 = {self.phi_deg:.3f} deg",
             f"  joint lock angle alpha0 = beta0 - phi0 = {self.alpha_deg:.3f} deg",
             f"  T_sum = {self.t_sum_n:.4f} N, tau_x = {self.tau_x_nm:.4f} N*m",
@@ -353,30 +349,20 @@ def _band_text(lim: ForceLimits) -> str:
     return f"safe again in {txt} (the ramp up to it passes through the critical zone)"
 
 
-def _settings(eta: float, model: str, criterion: str) -> None:
-    check_eta(eta)
-    check_model(model)
-    check_criterion(criterion)
-
-
 def _points(
     platform: Platform,
     betas_deg: np.ndarray,
     phis_rad: np.ndarray,
     forces: np.ndarray | None,
-    eta: float,
-    model: str,
-    criterion: str,
+    settings: ZoneSettings,
 ) -> list[DesignPoint]:
     """Design points at signed ``beta`` (deg) and roll magnitudes (rad), vectorised."""
     sign = np.copysign(1.0, betas_deg)
     beta = np.radians(betas_deg)
     phi = sign * phis_rad
-    eq = equilibrium(platform, beta, phi, model)
+    eq = equilibrium(platform, beta, phi, settings.model)
     uniq = sorted({float(b) for b in betas_deg})
-    zis = dict(
-        zip(uniq, zone_intervals(platform, np.radians(uniq), eta, model, criterion), strict=True)
-    )
+    zis = dict(zip(uniq, zone_intervals(platform, np.radians(uniq), settings), strict=True))
     lims = {b: _limits_from_intervals(platform, zi) for b, zi in zis.items()}
     out = []
     for k in range(betas_deg.size):
@@ -402,9 +388,7 @@ def _points(
                 risk=risk,
                 phi_u_deg=None if risk is None else math.degrees(zi.phi_upper(f0)),
                 limits=lims[b],
-                eta=eta,
-                model=model,
-                criterion=criterion,
+                settings=settings,
             )
         )
     return out
@@ -414,9 +398,7 @@ def design(
     platform: Platform,
     beta_deg: float,
     force_n: float,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
 ) -> DesignPoint:
     """Roll reference, lock angle, thrusts and zone for pushing with ``force_n`` on ``beta_deg``.
 
@@ -428,30 +410,26 @@ def design(
         Surface orientation, deg, ``0 < |beta| <= 90`` (a negative one is the mirrored push).
     force_n
         Contact force wanted along the surface normal, N, positive.
-    eta, model, criterion
-        Zone settings (see :func:`pushsafe.zones.zone_intervals`).
+    settings
+        How zones are judged (default :class:`~pushsafe.zones.ZoneSettings`).
 
     Raises
     ------
     PushsafeError
         For a non-positive or non-finite force, or a ``beta`` out of range.
     """
-    _settings(eta, model, criterion)
+    settings = zone_settings(settings)
     b = check_beta(float(beta_deg))
     f = check_force(force_n)
     phi0 = roll_for_force(platform, math.radians(abs(b)), f)
-    return _points(
-        platform, np.array([b]), np.atleast_1d(phi0), np.array([f]), eta, model, criterion
-    )[0]
+    return _points(platform, np.array([b]), np.atleast_1d(phi0), np.array([f]), settings)[0]
 
 
 def design_at_roll(
     platform: Platform,
     beta_deg: float,
     phi_deg: float,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
 ) -> DesignPoint:
     """The same set-points for a planned case given by its roll (``beta``, ``phi`` in deg).
 
@@ -460,16 +438,14 @@ def design_at_roll(
     DomainError
         Outside ``0 < |beta| <= 90``, ``0 <= phi0 < beta0``.
     """
-    _settings(eta, model, criterion)
+    settings = zone_settings(settings)
     b = check_beta(float(beta_deg))
     f0 = abs(float(phi_deg))
     if not f0 < abs(b) or (phi_deg != 0 and math.copysign(1, phi_deg) != math.copysign(1, b)):
         raise DomainError(
             f"beta = {b:g} deg, phi = {phi_deg:g} deg: need 0 <= phi0 < beta0, one sign"
         )
-    return _points(
-        platform, np.array([b]), np.array([math.radians(f0)]), None, eta, model, criterion
-    )[0]
+    return _points(platform, np.array([b]), np.array([math.radians(f0)]), None, settings)[0]
 
 
 @dataclass(frozen=True)
@@ -484,6 +460,8 @@ class DesignTable:
         Row-major: ``points[i * len(forces_n) + j]`` is surface ``i``, force ``j``.
     limits : tuple of ForceLimits
         One per surface.
+    settings : ZoneSettings
+        How the zones were judged.
     """
 
     platform: str
@@ -491,9 +469,7 @@ class DesignTable:
     forces_n: tuple[float, ...]
     points: tuple[DesignPoint, ...]
     limits: tuple[ForceLimits, ...]
-    eta: float
-    model: str
-    criterion: str
+    settings: ZoneSettings
 
     def point(self, i: int, j: int) -> DesignPoint:
         return self.points[i * len(self.forces_n) + j]
@@ -501,9 +477,9 @@ class DesignTable:
     def to_dict(self) -> dict[str, Any]:
         return {
             "platform": self.platform,
-            "model": self.model,
-            "rotors": self.criterion,
-            "eta": self.eta,
+            "model": self.settings.model,
+            "rotors": self.settings.rotors,
+            "eta": self.settings.eta,
             "beta_deg": list(self.betas_deg),
             "force_n": list(self.forces_n),
             "points": [p.to_dict() for p in self.points],
@@ -526,8 +502,9 @@ class DesignTable:
             ]
             rows.append(row)
         widths = [max(len(r[k]) for r in rows) for k in range(len(head))]
+        s = self.settings
         lines = [
-            f"{self.platform}; model = {self.model}, rotors = {self.criterion}, eta = {self.eta:g}",
+            f"{self.platform}; model = {s.model}, rotors = {s.rotors}, eta = {s.eta:g}",
             "Joint lock angle alpha0 / roll reference phi0 (deg) and zone, per surface and force:",
         ]
         body = [
@@ -547,19 +524,17 @@ def design_table(
     platform: Platform,
     betas_deg: Sequence[float],
     forces_n: Sequence[float],
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
 ) -> DesignTable:
     """:func:`design` for every surface x force pair, in one vectorised pass."""
-    _settings(eta, model, criterion)
+    settings = zone_settings(settings)
     bs = [check_beta(float(b)) for b in betas_deg]
     fs = [check_force(f) for f in forces_n]
     if not bs or not fs:
         raise PushsafeError("beta and force need at least one value each", param="beta")
     bb, ff = np.meshgrid(np.array(bs), np.array(fs), indexing="ij")
     phi0 = roll_for_force(platform, np.radians(np.abs(bb)), ff)
-    pts = _points(platform, bb.ravel(), phi0.ravel(), ff.ravel(), eta, model, criterion)
+    pts = _points(platform, bb.ravel(), phi0.ravel(), ff.ravel(), settings)
     lims = tuple(pts[i * len(fs)].limits for i in range(len(bs)))
     return DesignTable(
         platform=platform.name,
@@ -567,9 +542,7 @@ def design_table(
         forces_n=tuple(fs),
         points=tuple(pts),
         limits=lims,
-        eta=eta,
-        model=model,
-        criterion=criterion,
+        settings=settings,
     )
 
 
@@ -577,9 +550,7 @@ def design_for(
     platform: Platform,
     betas_deg: Sequence[float],
     forces_n: Sequence[float],
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
 ) -> DesignPoint | DesignTable:
     """:func:`design` for one surface and one force, else :func:`design_table`.
 
@@ -588,8 +559,8 @@ def design_for(
     the model).
     """
     if len(betas_deg) == 1 and len(forces_n) == 1:
-        return design(platform, betas_deg[0], forces_n[0], eta, model, criterion)
-    return design_table(platform, betas_deg, forces_n, eta, model, criterion)
+        return design(platform, betas_deg[0], forces_n[0], settings)
+    return design_table(platform, betas_deg, forces_n, settings)
 
 
 @dataclass(frozen=True)
@@ -604,8 +575,8 @@ class ForceEnvelope:
         Ramp limits, N (NaN where the ramp starts outside that zone).
     platform : str
         Platform name.
-    eta, model, criterion
-        The zone settings.
+    settings : ZoneSettings
+        How the zones were judged.
     """
 
     beta_deg: np.ndarray
@@ -613,9 +584,7 @@ class ForceEnvelope:
     max_force_critical_n: np.ndarray
     limits: tuple[ForceLimits, ...]
     platform: str
-    eta: float
-    model: str
-    criterion: str
+    settings: ZoneSettings
 
     def to_dict(self) -> dict[str, Any]:
         from ._util import json_ready
@@ -623,9 +592,7 @@ class ForceEnvelope:
         return json_ready(
             {
                 "platform": self.platform,
-                "eta": self.eta,
-                "model": self.model,
-                "rotors": self.criterion,
+                **self.settings.to_dict(),
                 "beta_deg": self.beta_deg.tolist(),
                 "max_force_safe_n": self.max_force_safe_n.tolist(),
                 "max_force_critical_n": self.max_force_critical_n.tolist(),
@@ -642,9 +609,7 @@ class ForceEnvelope:
 def force_envelope(
     platform: Platform,
     betas_deg=None,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
 ) -> ForceEnvelope:
     """Largest safe and critical force (ramp limits) against ``beta0``.
 
@@ -652,10 +617,12 @@ def force_envelope(
     ----------
     betas_deg : array_like, optional
         Surfaces, deg; default 0.5 to 90 deg in steps of 0.5 deg.
+    settings : ZoneSettings, optional
+        How zones are judged (default :class:`~pushsafe.zones.ZoneSettings`).
     """
-    _settings(eta, model, criterion)
+    settings = zone_settings(settings)
     b = np.arange(0.5, 90.0 + 1e-9, 0.5) if betas_deg is None else np.asarray(betas_deg, float)
-    lims = force_limits(platform, list(b), eta, model, criterion)
+    lims = force_limits(platform, list(b), settings)
 
     def arr(key):
         return np.array([np.nan if getattr(x, key) is None else getattr(x, key) for x in lims])
@@ -666,7 +633,5 @@ def force_envelope(
         arr("max_force_critical_n"),
         tuple(lims),
         platform.name,
-        eta,
-        model,
-        criterion,
+        settings,
     )

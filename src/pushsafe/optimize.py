@@ -77,7 +77,6 @@ import numpy as np
 
 from . import __version__
 from ._util import json_ready, prepare_out_dir, read_toml, staged_dir
-from .assessment import ZoneSettings
 from .design import ForceLimits, check_beta, force_limits
 from .errors import PlatformError, PushsafeError
 from .platform import PRESETS, Platform, load_platform, platform_from_dict
@@ -85,10 +84,12 @@ from .statics import Allocator, forces, roll_factor
 from .zones import (
     CODE_FAILURE,
     CODE_SAFE,
+    ZoneSettings,
     _linear_trig_coefficients,
     _trig_roots,
     checked_rotors,
     classify_thrust,
+    zone_settings,
 )
 
 __all__ = [
@@ -506,7 +507,7 @@ class _Candidates:
     def exact_forces(self, p: Platform) -> np.ndarray:
         """Per-surface ramp limits from :func:`~pushsafe.design.force_limits`, N."""
         s = self.settings
-        lims = force_limits(p, self.betas_deg, s.eta, s.model, s.rotors)
+        lims = force_limits(p, self.betas_deg, s)
         return np.array([ramp_force(lim, self.limit) for lim in lims])
 
     def aggregate(self, f: np.ndarray) -> np.ndarray:
@@ -1219,7 +1220,7 @@ def optimize(
         HIGH``, a bound outside the key's range), a bad surface, objective, limit or grid,
         or no valid candidate at all.
     """
-    settings = settings or ZoneSettings()
+    settings = zone_settings(settings)
     if objective not in OBJECTIVES:
         raise PushsafeError(
             f"objective = {objective!r} is unknown; allowed: {', '.join(OBJECTIVES)}",

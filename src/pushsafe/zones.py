@@ -7,9 +7,10 @@ For a surface orientation ``beta0`` a roll ``phi0`` in ``[0, beta0)`` is
   above ``eta T_max``,
 * **failure** otherwise (a rotor would have to exceed ``T_max`` or pull).
 
-The checked rotors are every rotor (criterion ``"all"``, the default) or the
+The checked rotors are every rotor (``rotors = "all"``, the default) or the
 rotors on the far side of the push plane (``"outer"``, the paper's ``T_out``
-criterion). A zone is a union of intervals of ``phi0``, not always
+criterion). The safety factor, the per-rotor model and the checked rotors
+travel together as one :class:`ZoneSettings`. A zone is a union of intervals of ``phi0``, not always
 ``[0, phi_s]``: the boundaries are the roots of ``t_i(phi0) = level`` for the
 levels ``T_min``, ``eta T_max`` and ``T_max``.
 
@@ -39,7 +40,7 @@ import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -57,8 +58,8 @@ from .statics import (
 )
 
 __all__ = [
-    "check_criterion",
     "check_eta",
+    "check_rotors",
     "checked_rotors",
     "classify",
     "classify_thrust",
@@ -66,7 +67,6 @@ __all__ = [
     "CODE_FAILURE",
     "CODE_OUT_OF_DOMAIN",
     "CODE_SAFE",
-    "CRITERIA",
     "format_runs",
     "integer_degree_zones",
     "integer_ranges",
@@ -74,6 +74,7 @@ __all__ = [
     "ModelZones",
     "PAPER_TABLE",
     "read_zone_table",
+    "ROTORS",
     "TABLE_COLUMNS",
     "TableRow",
     "TableZones",
@@ -81,11 +82,14 @@ __all__ = [
     "zone_at",
     "zone_intervals",
     "ZoneIntervals",
+    "ZoneSettings",
+    "zone_settings",
     "ZoneSource",
 ]
 
 
-CRITERIA = ("all", "outer")
+#: The choices of checked rotors: every rotor, or the paper's outer ones (``T_out``).
+ROTORS = ("all", "outer")
 
 #: Integer codes used by :func:`classify` maps.
 CODE_OUT_OF_DOMAIN, CODE_SAFE, CODE_CRITICAL, CODE_FAILURE = -1, 0, 1, 2
@@ -131,25 +135,79 @@ def check_eta(eta: float) -> float:
     return float(eta)
 
 
-def check_criterion(criterion: str) -> str:
-    """Return ``criterion`` if it is one of :data:`CRITERIA`, else raise."""
-    if criterion not in CRITERIA:
+def check_rotors(rotors: str) -> str:
+    """Return ``rotors`` if it is one of :data:`ROTORS`, else raise."""
+    if rotors not in ROTORS:
         raise PushsafeError(
-            f"rotors = {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}", param="rotors"
+            f"rotors = {rotors!r} is unknown; allowed: {', '.join(ROTORS)}", param="rotors"
         )
-    return criterion
+    return rotors
 
 
-def checked_rotors(platform: Platform, criterion: str, side: float = 1.0) -> np.ndarray:
-    """Indices of the rotors a criterion looks at.
+@dataclass(frozen=True)
+class ZoneSettings:
+    """How zones are judged: safety factor ``eta``, per-rotor ``model``, checked ``rotors``.
+
+    The one value in which these three travel through the library, from the
+    command line's ``--eta``, ``--model`` and ``--rotors`` to every output that
+    states them. Checks itself: ``eta`` in ``(0, 0.9]``, ``model`` in
+    :data:`pushsafe.statics.MODELS`, ``rotors`` in :data:`ROTORS`.
+
+    >>> ZoneSettings(eta=0.8, rotors="outer").describe()
+    'model = consistent, rotors checked = outer, eta = 0.8'
+    """
+
+    eta: float = 0.7
+    model: str = "consistent"
+    rotors: str = "all"
+
+    def __post_init__(self) -> None:
+        check_eta(self.eta)
+        check_model(self.model)
+        check_rotors(self.rotors)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"eta", "model", "rotors"}``."""
+        return {"eta": self.eta, "model": self.model, "rotors": self.rotors}
+
+    def describe(self) -> str:
+        """One line, as every output states it."""
+        return f"model = {self.model}, rotors checked = {self.rotors}, eta = {self.eta:g}"
+
+    def zone_source(self, platform: Platform) -> ModelZones:
+        """The model's zones for planning."""
+        return ModelZones(platform, self)
+
+
+def zone_settings(settings: ZoneSettings | None) -> ZoneSettings:
+    """``settings``, or the defaults for ``None``; a loose value is refused.
+
+    Raises
+    ------
+    TypeError
+        For anything else, such as the ``eta, model, criterion`` that earlier
+        versions took in its place.
+    """
+    if settings is None:
+        return ZoneSettings()
+    if not isinstance(settings, ZoneSettings):
+        raise TypeError(
+            f"settings: expected a ZoneSettings, got {type(settings).__name__} {settings!r} "
+            "(eta, model and rotors travel together as ZoneSettings(eta, model, rotors))"
+        )
+    return settings
+
+
+def checked_rotors(platform: Platform, rotors: str, side: float = 1.0) -> np.ndarray:
+    """Indices of the rotors checked for ``rotors`` (``"all"`` or ``"outer"``).
 
     ``side`` is the sign of the push (``-1`` for mirrored angles): the outer
     rotors are those on the far side from the surface, ``py < 0`` for a push
     towards ``+y`` and ``py > 0`` for a mirrored one (positions in the frame,
     :attr:`~pushsafe.platform.Platform.frame_py`).
     """
-    check_criterion(criterion)
-    if criterion == "all":
+    check_rotors(rotors)
+    if rotors == "all":
         return np.arange(platform.n_rotors)
     idx = platform.outer_rotors if side >= 0 else np.flatnonzero(platform.frame_py > 0)
     if idx.size == 0:
@@ -182,32 +240,25 @@ def classify_thrust(thrust: np.ndarray, platform: Platform, eta: float) -> np.nd
     return np.where(np.isnan(hi), CODE_OUT_OF_DOMAIN, code).astype(np.int8)
 
 
-def classify(
-    platform: Platform,
-    beta,
-    phi,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
-) -> np.ndarray:
+def classify(platform: Platform, beta, phi, settings: ZoneSettings | None = None) -> np.ndarray:
     """Zone codes over arrays of (signed) ``beta`` and ``phi``, rad.
 
     Out-of-domain points get :data:`CODE_OUT_OF_DOMAIN`; use
     :meth:`Zone.from_code` to turn a code into a :class:`Zone`.
     """
-    check_eta(eta)
-    check_model(model)
+    s = zone_settings(settings)
+    eta, model, rotors = s.eta, s.model, s.rotors
     alloc = Allocator(platform)
     scalar = np.ndim(beta) == 0 and np.ndim(phi) == 0
     dom = domain(np.atleast_1d(beta), np.atleast_1d(phi))
     sign = dom[2]
-    sides = (1.0, -1.0) if criterion == "outer" else (1.0,)
+    sides = (1.0, -1.0) if rotors == "outer" else (1.0,)
     if not alloc.is_linear:
         eq = equilibrium(platform, np.atleast_1d(beta), np.atleast_1d(phi), model, alloc)
-        code = classify_thrust(eq.thrust[..., checked_rotors(platform, criterion)], platform, eta)
-        if criterion == "outer":
+        code = classify_thrust(eq.thrust[..., checked_rotors(platform, rotors)], platform, eta)
+        if rotors == "outer":
             mirrored = classify_thrust(
-                eq.thrust[..., checked_rotors(platform, criterion, -1)], platform, eta
+                eq.thrust[..., checked_rotors(platform, rotors, -1)], platform, eta
             )
             code = np.where(sign < 0, mirrored, code)
         return code[0] if scalar else code
@@ -218,7 +269,7 @@ def classify(
     p = platform
     code = None
     for side in sides:
-        rows = np.unique(alloc.pinv[checked_rotors(platform, criterion, side), :2], axis=0)
+        rows = np.unique(alloc.pinv[checked_rotors(platform, rotors, side), :2], axis=0)
         hi = lo = None
         with np.errstate(invalid="ignore"):
             for p0, p1 in rows:
@@ -234,18 +285,14 @@ def classify(
 
 
 def zone_at(
-    platform: Platform,
-    beta: float,
-    phi: float,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    platform: Platform, beta: float, phi: float, settings: ZoneSettings | None = None
 ) -> Zone:
     """The zone of one operating point (signed angles, rad); raises outside the domain."""
+    settings = zone_settings(settings)
     _, _, _, valid = domain(beta, phi)
     if not bool(valid):
         raise DomainError(domain_message(beta, phi))
-    return Zone.from_code(classify(platform, beta, phi, eta, model, criterion))
+    return Zone.from_code(classify(platform, beta, phi, settings))
 
 
 # -- exact intervals ----------------------------------------------------------
@@ -266,15 +313,15 @@ class ZoneIntervals:
         Surface orientation, rad.
     safe, critical, failure : tuple of (lo, hi)
         Intervals of ``phi0``, rad.
+    settings : ZoneSettings
+        How the zones were judged.
     """
 
     beta0: float
     safe: tuple[Interval, ...]
     critical: tuple[Interval, ...]
     failure: tuple[Interval, ...]
-    eta: float = 0.7
-    model: str = "consistent"
-    criterion: str = "all"
+    settings: ZoneSettings = ZoneSettings()
 
     def pieces(self) -> list[tuple[float, float, Zone]]:
         """All intervals with their zone, sorted by ``lo``."""
@@ -498,11 +545,7 @@ def _breakpoints_scan(platform, alloc, betas, idx, eta, model, n_scan=400) -> li
 
 
 def zone_intervals(
-    platform: Platform,
-    beta0,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    platform: Platform, beta0, settings: ZoneSettings | None = None
 ) -> ZoneIntervals | list[ZoneIntervals]:
     """Exact safe / critical / failure intervals of ``phi0`` at ``beta0`` (rad).
 
@@ -515,6 +558,9 @@ def zone_intervals(
         (:meth:`~pushsafe.platform.Platform.mirrored`), in ``phi0 = |phi|``,
         and ``ZoneIntervals.beta0`` is the magnitude. The two sides differ for
         a CoM offset or a layout that is not mirror-symmetric.
+    settings
+        Safety factor, per-rotor model and checked rotors (default
+        :class:`ZoneSettings`).
 
     Returns
     -------
@@ -525,9 +571,8 @@ def zone_intervals(
     DomainError
         If a ``|beta0|`` lies outside ``(0, 90 deg]``.
     """
-    check_eta(eta)
-    check_model(model)
-    checked_rotors(platform, criterion)
+    settings = zone_settings(settings)
+    checked_rotors(platform, settings.rotors)
     scalar = np.ndim(beta0) == 0
     betas = np.atleast_1d(np.asarray(beta0, float)).ravel()
     mags = np.abs(betas)
@@ -537,12 +582,12 @@ def zone_intervals(
         raise DomainError(f"beta0 = {np.degrees(b):g} deg is out of range; allowed (0, 90] deg")
     neg = betas < 0
     if not np.any(neg) or _mirror_symmetric(platform):
-        results = _intervals(platform, mags, eta, model, criterion)
+        results = _intervals(platform, mags, settings)
     else:
         results = [None] * betas.size
         for side, keep in ((platform, ~neg), (platform.mirrored(), neg)):
             if np.any(keep):
-                got = _intervals(side, mags[keep], eta, model, criterion)
+                got = _intervals(side, mags[keep], settings)
                 for k, zi in zip(np.flatnonzero(keep), got, strict=True):
                     results[k] = zi
     return results[0] if scalar else results
@@ -560,9 +605,10 @@ def _mirror_symmetric(platform: Platform) -> bool:
     return rotors == sorted((r.px, -r.py, -r.km) for r in platform.rotors)
 
 
-def _intervals(platform: Platform, betas: np.ndarray, eta, model, criterion) -> list:
+def _intervals(platform: Platform, betas: np.ndarray, settings: ZoneSettings) -> list:
     """:func:`zone_intervals` for positive ``betas`` (checked)."""
-    idx = checked_rotors(platform, criterion)
+    eta, model = settings.eta, settings.model
+    idx = checked_rotors(platform, settings.rotors)
     alloc = Allocator(platform)
     if alloc.is_linear:
         bps = _breakpoints_linear(platform, alloc, betas, idx, eta, model)
@@ -594,9 +640,7 @@ def _intervals(platform: Platform, betas: np.ndarray, eta, model, criterion) -> 
                 safe=tuple(groups[CODE_SAFE]),
                 critical=tuple(groups[CODE_CRITICAL]),
                 failure=tuple(groups[CODE_FAILURE]),
-                eta=eta,
-                model=model,
-                criterion=criterion,
+                settings=settings,
             )
         )
     return results
@@ -654,22 +698,24 @@ class ModelZones:
     """Zones computed from the model (exact intervals), cached per ``beta0``."""
 
     platform: Platform
-    eta: float = 0.7
-    model: str = "consistent"
-    criterion: str = "all"
+    settings: ZoneSettings = ZoneSettings()
     _cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        zone_settings(self.settings)
 
     @property
     def description(self) -> str:
+        s = self.settings
         return (
-            f"model zones ({self.platform.name}; eta = {self.eta:g}, "
-            f"model = {self.model}, rotors = {self.criterion})"
+            f"model zones ({self.platform.name}; eta = {s.eta:g}, "
+            f"model = {s.model}, rotors = {s.rotors})"
         )
 
     def intervals(self, beta_deg: float) -> ZoneIntervals:
         if beta_deg not in self._cache:
             self._cache[beta_deg] = zone_intervals(
-                self.platform, math.radians(beta_deg), self.eta, self.model, self.criterion
+                self.platform, math.radians(beta_deg), self.settings
             )
         return self._cache[beta_deg]
 

@@ -28,7 +28,9 @@ def test_optimize_out_writes_a_platform_file_the_json_figures_and_report(cli, tm
     out_dir = tmp_path / "opt"
     code, out, err = cli("optimize", *B1, "--rotors", "outer", "--out", str(out_dir))
     assert code == 0, err
-    names = {p.name for p in out_dir.iterdir() if not p.name.startswith(".")}  # the written list is hidden
+    names = {
+        p.name for p in out_dir.iterdir() if not p.name.startswith(".")
+    }  # the written list is hidden
     assert {"optimized.toml", "optimize.json", "report.html", "fig_objective.png",
             "fig_objective.svg", "fig_surfaces.png", "fig_surfaces.svg"} == names  # fmt: skip
     doc = json.loads((out_dir / "optimize.json").read_text())

@@ -24,7 +24,7 @@ from pushsafe.sampling import Task, load_uncertainty
 from pushsafe.statics import contact_force, equilibrium
 from pushsafe.sweep.backends.static import StaticBackend
 from pushsafe.sweep.estimate import design_failures, estimate_failures
-from pushsafe.zones import Zone, zone_at, zone_intervals
+from pushsafe.zones import Zone, ZoneSettings, zone_at, zone_intervals
 
 
 @settings(max_examples=60, deadline=None)
@@ -56,21 +56,20 @@ def test_mirrored_surface_mirrors_the_roll(paper):
 @pytest.mark.parametrize("model", ["consistent", "paper"])
 @pytest.mark.parametrize("beta", [10.0, 30.0, 60.0, 80.0, 90.0])
 def test_force_limits_are_the_zone_edges(paper, model, beta):
-    lim = force_limits(paper, beta, model=model)
-    zi = zone_intervals(paper, math.radians(beta), model=model)
+    zs = ZoneSettings(model=model)
+    lim = force_limits(paper, beta, zs)
+    zi = zone_intervals(paper, math.radians(beta), zs)
     eps = 1e-6
     assert lim.max_force_critical_n is not None
-    assert design(paper, beta, lim.max_force_critical_n * (1 - eps), model=model).zone in (
+    assert design(paper, beta, lim.max_force_critical_n * (1 - eps), zs).zone in (
         Zone.SAFE,
         Zone.CRITICAL,
     )
-    above = design(paper, beta, lim.max_force_critical_n * (1 + eps), model=model)
+    above = design(paper, beta, lim.max_force_critical_n * (1 + eps), zs)
     assert above.zone is Zone.FAILURE
     if lim.max_force_safe_n is not None:
-        assert design(paper, beta, lim.max_force_safe_n * (1 - eps), model=model).zone is Zone.SAFE
-        assert design(paper, beta, lim.max_force_safe_n * (1 + eps), model=model).zone is not (
-            Zone.SAFE
-        )
+        assert design(paper, beta, lim.max_force_safe_n * (1 - eps), zs).zone is Zone.SAFE
+        assert design(paper, beta, lim.max_force_safe_n * (1 + eps), zs).zone is not (Zone.SAFE)
         assert lim.max_force_safe_n < lim.max_force_critical_n
     else:
         assert zi.zone_of(0.0) is not Zone.SAFE
@@ -83,10 +82,11 @@ def test_force_limits_are_the_zone_edges(paper, model, beta):
 
 def test_a_safe_band_after_a_critical_start_is_reported(paper):
     # paper model at a wall: the inner rotors make phi0 = 0 critical, a safe band follows
-    lim = force_limits(paper, 90.0, model="paper")
+    zs = ZoneSettings(model="paper")
+    lim = force_limits(paper, 90.0, zs)
     assert lim.max_force_safe_n is None
     assert lim.safe_forces_n and lim.safe_forces_n[0][0] > 0
-    d = design(paper, 90.0, sum(lim.safe_forces_n[0]) / 2, model="paper")
+    d = design(paper, 90.0, sum(lim.safe_forces_n[0]) / 2, zs)
     assert d.zone is Zone.SAFE
     assert "no force is safe from zero up" in d.to_table()
     assert "safe again in" in d.to_table()
@@ -161,7 +161,7 @@ def test_envelope_safe_below_critical_and_grows_with_eta(paper):
     ok = np.isfinite(env.max_force_safe_n)
     assert ok.all()
     assert np.all(env.max_force_safe_n < env.max_force_critical_n)
-    wider = force_envelope(paper, np.arange(5, 91, 5), eta=0.85)
+    wider = force_envelope(paper, np.arange(5, 91, 5), ZoneSettings(eta=0.85))
     assert np.all(wider.max_force_safe_n > env.max_force_safe_n)
     assert np.allclose(wider.max_force_critical_n, env.max_force_critical_n)
     doc = env.to_dict()

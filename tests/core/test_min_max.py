@@ -22,6 +22,7 @@ from pushsafe import equilibrium, load_platform
 from pushsafe.platform import Platform, Rotor
 from pushsafe.statics import Allocator, min_max_table
 from pushsafe.zones import (
+    ZoneSettings,
     _breakpoints_scan,
     checked_rotors,
     classify,
@@ -187,7 +188,8 @@ def check_ends_are_roots(p, zi, eta, criterion):
 def test_exact_zones_tile_end_at_roots_and_match_the_scan(p, beta0, eta, criterion, model):
     if criterion == "outer" and p.outer_rotors.size == 0:
         return
-    zi = zone_intervals(p, beta0, eta, model, criterion)
+    zs = ZoneSettings(eta, model, criterion)
+    zi = zone_intervals(p, beta0, zs)
     pieces = zi.pieces()
     assert pieces[0][0] == 0.0 and pieces[-1][1] == beta0
     for (_, hi, z), (lo2, _, z2) in zip(pieces, pieces[1:], strict=False):
@@ -202,7 +204,7 @@ def test_exact_zones_tile_end_at_roots_and_match_the_scan(p, beta0, eta, criteri
         assert np.min(np.abs(ends - x)) < 1e-9
     # and the vectorised map agrees point by point away from the ends
     phi = np.linspace(0, beta0, 61, endpoint=False)
-    codes = classify(p, np.full_like(phi, beta0), phi, eta, model, criterion)
+    codes = classify(p, np.full_like(phi, beta0), phi, zs)
     for f, c in zip(phi, codes, strict=True):
         if ends.size == 0 or np.min(np.abs(ends - f)) > 1e-9:
             assert zi.zone_of(f).name == {0: "SAFE", 1: "CRITICAL", 2: "FAILURE"}[int(c)]

@@ -19,7 +19,7 @@ from strategies import platforms
 
 from pushsafe import equilibrium, load_platform
 from pushsafe.design import design
-from pushsafe.zones import Zone, checked_rotors, classify, zone_intervals
+from pushsafe.zones import Zone, ZoneSettings, checked_rotors, classify, zone_intervals
 
 shares = st.floats(-0.25, 0.25)  # of the frame radius: the platform check's range
 betas = st.floats(0.05, math.pi / 2)
@@ -42,7 +42,9 @@ def check(p, zi, eta, model, criterion, beta_signed):
         t = equilibrium(p, beta_signed, sign * hi, model).thrust
         assert min(abs(t[i] - lv) for i in idx for lv in levels) < 1e-9 * p.t_max
     phi = np.linspace(0, zi.beta0, 61, endpoint=False)
-    codes = classify(p, np.full_like(phi, beta_signed), sign * phi, eta, model, criterion)
+    codes = classify(
+        p, np.full_like(phi, beta_signed), sign * phi, ZoneSettings(eta, model, criterion)
+    )
     ends = np.array([hi for _, hi, _ in pieces])
     for f, c in zip(phi, codes, strict=True):
         if np.min(np.abs(ends - f)) > 1e-9:
@@ -64,7 +66,7 @@ def test_quadrotor_zones_with_an_offset_end_at_roots(p, share, beta0, eta, model
     if crit == "outer" and (p.outer_rotors.size == 0 or not np.any(p.frame_py > 0)):
         return
     b = -beta0 if neg else beta0
-    check(p, zone_intervals(p, b, eta, model, crit), eta, model, crit, b)
+    check(p, zone_intervals(p, b, ZoneSettings(eta, model, crit)), eta, model, crit, b)
 
 
 @settings(max_examples=15, deadline=None)
@@ -74,7 +76,7 @@ def test_quadrotor_zones_with_an_offset_end_at_roots(p, share, beta0, eta, model
 def test_min_max_zones_with_an_offset_end_at_roots(p, share, beta0, neg):
     p = offset(p, share)
     b = -beta0 if neg else beta0
-    check(p, zone_intervals(p, b, 0.7), 0.7, "consistent", "all", b)
+    check(p, zone_intervals(p, b, ZoneSettings(0.7)), 0.7, "consistent", "all", b)
 
 
 def test_negative_beta_is_the_mirrored_platforms_zone(paper):

@@ -17,18 +17,18 @@ import numpy as np
 import pytest
 
 from pushsafe import load_platform
-from pushsafe.assessment import ZoneSettings
 from pushsafe.design import force_limits
 from pushsafe.errors import OutputError, PushsafeError
 from pushsafe.optimize import optimize, parse_vary, ramp_force
+from pushsafe.zones import ZoneSettings
 
 REPO = Path(__file__).resolve().parents[2]
 HEX = REPO / "examples" / "hexarotor.toml"
 BETAS = (30.0, 60.0, 90.0)
 
 
-def worst_safe(platform, betas=BETAS, **kw) -> float:
-    return min(ramp_force(lim) for lim in force_limits(platform, list(betas), **kw))
+def worst_safe(platform, betas=BETAS, settings=None) -> float:
+    return min(ramp_force(lim) for lim in force_limits(platform, list(betas), settings))
 
 
 def dense_optimum(make, lo, hi, n=201, refine=401):
@@ -105,10 +105,9 @@ def test_layout_changes_settings_and_limits_agree_with_force_limits(paper, setti
         "x500-paper", (10, 60, 90), ["vehicle.lever_arm=0.15:0.5"], limit=limit,
         settings=settings, grid_points=21,
     )  # fmt: skip
-    kw = {"eta": settings.eta, "model": settings.model, "criterion": settings.rotors}
     for i, a in enumerate(r.grid.axes[0]):
         p = load_platform_with(paper, lever_arm=float(a))
-        ref = [ramp_force(lim, limit) for lim in force_limits(p, [10, 60, 90], **kw)]
+        ref = [ramp_force(lim, limit) for lim in force_limits(p, [10, 60, 90], settings)]
         np.testing.assert_allclose(r.grid.forces[i], ref, rtol=1e-12)
 
 

@@ -15,6 +15,7 @@ from pushsafe import DomainError, equilibrium
 from pushsafe.zones import (
     CODE_CRITICAL,
     Zone,
+    ZoneSettings,
     checked_rotors,
     classify,
     integer_degree_zones,
@@ -68,12 +69,12 @@ def check_endpoints_are_roots(p, zi, eta, model, criterion):
 def test_quadrotor_zones_tile_and_end_at_roots(p, beta0, eta, model, criterion):
     if criterion == "outer" and p.outer_rotors.size == 0:
         return
-    zi = zone_intervals(p, beta0, eta, model, criterion)
+    zi = zone_intervals(p, beta0, ZoneSettings(eta, model, criterion))
     check_tiling(zi)
     check_endpoints_are_roots(p, zi, eta, model, criterion)
     # point-wise classification agrees away from the end points
     phi = np.linspace(0, beta0, 97, endpoint=False)
-    codes = classify(p, np.full_like(phi, beta0), phi, eta, model, criterion)
+    codes = classify(p, np.full_like(phi, beta0), phi, ZoneSettings(eta, model, criterion))
     ends = np.array([hi for _, hi, _ in zi.pieces()])
     for f, c in zip(phi, codes, strict=True):
         if np.min(np.abs(ends - f)) > 1e-9:
@@ -83,10 +84,10 @@ def test_quadrotor_zones_tile_and_end_at_roots(p, beta0, eta, model, criterion):
 @settings(max_examples=8, **settings_kw)
 @given(platforms(n_rotors=6), st.floats(0.2, math.pi / 2), etas)
 def test_min_max_zones_for_hexarotors(p, beta0, eta):
-    zi = zone_intervals(p, beta0, eta)
+    zi = zone_intervals(p, beta0, ZoneSettings(eta))
     check_tiling(zi)
     phi = np.linspace(0, beta0, 23, endpoint=False)
-    codes = classify(p, np.full_like(phi, beta0), phi, eta)
+    codes = classify(p, np.full_like(phi, beta0), phi, ZoneSettings(eta))
     ends = np.array([hi for _, hi, _ in zi.pieces()])
     for f, c in zip(phi, codes, strict=True):
         if np.min(np.abs(ends - f)) > 1e-6:
@@ -99,13 +100,14 @@ def test_mirrored_angles_have_the_same_zone(p, beta0, frac, eta, model, criterio
     if criterion == "outer" and (p.outer_rotors.size == 0 or not np.any(p.py > 0)):
         return
     phi0 = beta0 * frac
+    zs = ZoneSettings(eta, model, criterion)
     # a mirrored push on the platform is the push on the mirrored platform
-    a = classify(p.mirrored(), beta0, phi0, eta, model, criterion)
-    b = classify(p, -beta0, -phi0, eta, model, criterion)
+    a = classify(p.mirrored(), beta0, phi0, zs)
+    b = classify(p, -beta0, -phi0, zs)
     assert a == b
     if p.lever_arm is not None:  # a symmetric layout is its own mirror image
-        assert classify(p, beta0, phi0, eta, model, criterion) == a
-    both = classify(p, np.array([-beta0, -beta0]), np.array([-phi0, -phi0]), eta, model, criterion)
+        assert classify(p, beta0, phi0, zs) == a
+    both = classify(p, np.array([-beta0, -beta0]), np.array([-phi0, -phi0]), zs)
     assert both.tolist() == [a, a]
 
 
@@ -156,7 +158,7 @@ def test_papers_formula_with_t_out_reproduces_modelmd_boundaries(paper):
         assert getattr(paper, key) == value, key  # the preset holds the paper's numbers
     assert paper.t_max == PAPER_T_MAX
     betas = [10, 30, 60, 80, 90]
-    zis = zone_intervals(paper, np.radians(betas), 0.7, "paper", "outer")
+    zis = zone_intervals(paper, np.radians(betas), ZoneSettings(0.7, "paper", "outer"))
     got = [math.degrees(zi.safe[0][1]) for zi in zis]
     want = []
     for b in map(math.radians, betas):
@@ -173,9 +175,9 @@ def test_papers_formula_with_t_out_reproduces_modelmd_boundaries(paper):
 def test_t_in_breaks_the_t_out_only_criterion(paper):
     """With the printed formula, T_in at phi0 = 0 is above 0.7 T_max from beta0 = 60 deg."""
     for b in (60, 80, 90):
-        zi = zone_intervals(paper, math.radians(b), 0.7, "paper", "all")
+        zi = zone_intervals(paper, math.radians(b), ZoneSettings(0.7, "paper", "all"))
         assert zi.zone_of(0.0) is Zone.CRITICAL
-        zo = zone_intervals(paper, math.radians(b), 0.7, "paper", "outer")
+        zo = zone_intervals(paper, math.radians(b), ZoneSettings(0.7, "paper", "outer"))
         assert zo.zone_of(0.0) is Zone.SAFE
 
 
@@ -214,9 +216,16 @@ def test_bad_inputs(paper):
     with pytest.raises(DomainError):
         zone_intervals(paper, [1.0, 2.0])
     with pytest.raises(ValueError, match="eta"):
-        zone_intervals(paper, 1.0, eta=0.95)
+        zone_intervals(paper, 1.0, ZoneSettings(eta=0.95))
     with pytest.raises(ValueError, match="rotors"):
-        zone_intervals(paper, 1.0, criterion="inner")
+        zone_intervals(paper, 1.0, ZoneSettings(rotors="inner"))
+    with pytest.raises(ValueError, match="model"):
+        ZoneSettings(model="printed")
+    # the loose values earlier versions took are refused, not read as something else
+    with pytest.raises(TypeError, match="ZoneSettings"):
+        zone_intervals(paper, 1.0, 0.7)
+    with pytest.raises(TypeError, match="ZoneSettings"):
+        classify(paper, 1.0, 0.1, {"eta": 0.7})
     with pytest.raises(DomainError):
         zone_at(paper, math.radians(30), math.radians(30))
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -13,7 +14,7 @@ from .._util import prepare_out_dir as _prepare_out_dir
 from ..errors import PushsafeError
 from ..platform import PRESETS, Platform, load_platform
 from ..statics import MODELS
-from ..zones import CRITERIA
+from ..zones import ROTORS, ZoneSettings
 
 __all__ = [
     "cases_option",
@@ -43,15 +44,26 @@ def platform_option(f):
 
 
 def model_options(f):
-    """``--eta``, ``--model`` and ``--rotors``."""
+    """``--eta``, ``--model`` and ``--rotors``, given to the command as one ``zone_settings``.
+
+    The command receives a :class:`~pushsafe.zones.ZoneSettings` (checked when it
+    runs, so a bad ``--eta`` is one line naming the flag), the value in which the
+    three travel through the library.
+    """
+
+    body = f
+
+    @functools.wraps(body)
+    def command(*args, eta, model, rotors, **kwargs):
+        return body(*args, zone_settings=ZoneSettings(eta, model, rotors), **kwargs)
+
     f = click.option(
         "--rotors",
-        "criterion",
-        type=click.Choice(CRITERIA),
+        type=click.Choice(ROTORS),
         default="all",
         show_default=True,
         help="Rotors checked against the limits: every rotor, or the paper's T_out only.",
-    )(f)
+    )(command)
     f = click.option(
         "--model",
         type=click.Choice(MODELS),
@@ -106,15 +118,11 @@ def load_cases(spec: str):
     return paper_cases() if spec == "paper" else read_cases(spec)
 
 
-def zone_source(platform: Platform, zones_spec: str | None, eta, model, criterion):
-    """A zone table (``--zones``) or the model's zones, checked."""
-    from ..zones import ModelZones, check_criterion, check_eta, read_zone_table
+def zone_source(platform: Platform, zones_spec: str | None, settings: ZoneSettings):
+    """A zone table (``--zones``), or the model's zones of ``settings``."""
+    from ..zones import read_zone_table
 
-    if zones_spec:
-        return read_zone_table(zones_spec)
-    check_eta(eta)
-    check_criterion(criterion)
-    return ModelZones(platform, eta, model, criterion)
+    return read_zone_table(zones_spec) if zones_spec else settings.zone_source(platform)
 
 
 def get_platform(spec: str) -> Platform:

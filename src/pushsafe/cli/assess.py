@@ -10,8 +10,8 @@ import sys
 
 import click
 
-from ..assessment import ZoneSettings, assess_point, zones_for
 from ..assessment import assess as run_assessment
+from ..assessment import assess_point, zones_for
 from ..planning import Case, Plan, check_plan_path, make_plan, read_outcomes, write_plan
 from ._options import (
     cases_option,
@@ -58,12 +58,12 @@ def _emit_plan(plan: Plan, fmt: str) -> None:
     "earlier run wrote is replaced as a whole (files pushsafe did not write are left alone).",
 )
 @click.option("--no-figures", is_flag=True, help="Skip the figures (faster).")
-def assess(platform_spec, eta, model, criterion, out_dir, no_figures):
+def assess(platform_spec, zone_settings, out_dir, no_figures):
     """The main job: zones, Table 1 comparison, the paper's plan, files and figures."""
     from .._util import replacing_dir
 
     platform = get_platform(platform_spec)
-    result = run_assessment(platform, ZoneSettings(eta, model, criterion))
+    result = run_assessment(platform, zone_settings)
     show = sys.stderr.isatty()
     # refuses an unwritable --out before printing anything; never a mix of two runs' files
     with replacing_dir(out_dir) as out:
@@ -83,11 +83,9 @@ def assess(platform_spec, eta, model, criterion, out_dir, no_figures):
 @platform_option
 @model_options
 @format_option(("table", "json"))
-def point(beta, phi, platform_spec, eta, model, criterion, fmt):
+def point(beta, phi, platform_spec, zone_settings, fmt):
     """f_e, T_sum, each rotor's thrust and share of T_max, the zone and lambda."""
-    result = assess_point(
-        get_platform(platform_spec), beta, phi, ZoneSettings(eta, model, criterion)
-    )
+    result = assess_point(get_platform(platform_spec), beta, phi, zone_settings)
     if fmt == "json":
         echo_json(result.to_dict())
     else:
@@ -99,17 +97,16 @@ def point(beta, phi, platform_spec, eta, model, criterion, fmt):
 @platform_option
 @model_options
 @format_option()
-def zones(betas, platform_spec, eta, model, criterion, fmt):
+def zones(betas, platform_spec, zone_settings, fmt):
     """Exact safe / critical / failure intervals of phi0 for each beta0."""
     platform = get_platform(platform_spec)
-    settings = ZoneSettings(eta, model, criterion)
-    result = zones_for(platform, parse_float_list(betas, "--beta"), settings)
+    result = zones_for(platform, parse_float_list(betas, "--beta"), zone_settings)
     if fmt == "json":
         echo_json(result.to_dict())
     elif fmt == "csv":
         click.echo(result.to_csv(), nl=False)
     else:
-        click.echo(f"{platform.name}; {settings.describe()}")
+        click.echo(f"{platform.name}; {zone_settings.describe()}")
         click.echo(result.to_table())
 
 
@@ -169,9 +166,7 @@ def plan(
     zones_spec,
     outcomes_file,
     platform_spec,
-    eta,
-    model,
-    criterion,
+    zone_settings,
     fmt,
     out_file,
     unc_spec,
@@ -187,7 +182,7 @@ def plan(
     if out_file:
         check_plan_path(out_file)  # before any work
     platform = get_platform(platform_spec)
-    source = zone_source(platform, zones_spec, eta, model, criterion)
+    source = zone_source(platform, zones_spec, zone_settings)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
     p = make_plan(load_cases(cases_spec), source, outcomes)
     p, learned = _hold_back(p, learned_dir, max_risk)

@@ -41,9 +41,7 @@ __all__ = ["COMMANDS", "design"]
     help="Also draw the largest safe and critical force against beta0 (PNG and SVG).",
 )
 @format_option(("table", "json"))
-def design(
-    betas, forces, platform_spec, eta, model, criterion, uncertainty, samples, seed, figure, fmt
-):
+def design(betas, forces, platform_spec, zone_settings, uncertainty, samples, seed, figure, fmt):
     """Roll reference and joint lock angle for a contact force; zone, lambda, force limits.
 
     One --beta and one --force: the set-points of that push. Lists
@@ -54,13 +52,13 @@ def design(
 
     platform = get_platform(platform_spec)
     bs, fs = parse_float_list(betas, "--beta"), parse_float_list(forces, "--force")
-    result = design_for(platform, bs, fs, eta, model, criterion)
+    result = design_for(platform, bs, fs, zone_settings)
     if uncertainty is not None:
         with interrupted_exits():
             result = design_failures(result, platform, uncertainty, samples=samples, seed=seed)
     written = []
     if figure:
-        env = force_envelope(platform, None, eta, model, criterion)
+        env = force_envelope(platform, None, zone_settings)
         written = env.plot(figure, marks=[(abs(b), f) for b in bs for f in fs])
     if fmt == "json":
         echo_json(result.to_dict())

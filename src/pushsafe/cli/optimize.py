@@ -64,22 +64,20 @@ __all__ = ["COMMANDS", "optimize"]
     "(a used DIR: what an earlier run wrote there is replaced as a whole).",
 )
 def optimize(
-    betas, vary, objective, limit, platform_spec, eta, model, criterion, grid_points, fmt, out_dir
+    betas, vary, objective, limit, platform_spec, zone_settings, grid_points, fmt, out_dir
 ):
     """Which values of platform keys give the largest safe push on these surfaces (statics).
 
     The objective is exact (the zone intervals); a global SciPy method, polished locally,
     with a dense-grid cross-check beside it. Rehearse the result with `pushsafe campaign`.
     """
-    from ..assessment import ZoneSettings
     from ..optimize import optimize as run_optimize
 
-    settings = ZoneSettings(eta, model, criterion)
     bs = parse_float_list(betas, "--beta")
     if out_dir:
         prepare_out_dir(out_dir)  # refuse an unwritable --out before the work
     result = run_optimize(
-        platform_spec, bs, list(vary), objective=objective, limit=limit, settings=settings,
+        platform_spec, bs, list(vary), objective=objective, limit=limit, settings=zone_settings,
         grid_points=grid_points,
     )  # fmt: skip
     written = []

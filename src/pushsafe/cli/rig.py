@@ -62,7 +62,7 @@ __all__ = ["COMMANDS", "rig"]
 @model_options
 def rig(
     cases_spec, zones_spec, db, uncertainty, samples, host, port, token, headroom_text,
-    max_risk, platform_spec, eta, model, criterion,
+    max_risk, platform_spec, zone_settings,
 ):  # fmt: skip
     """A campaign console in the browser: plan, next case, set-points, record, undo.
 
@@ -84,11 +84,9 @@ def rig(
         console = open_console(
             platform,
             cases,
-            zone_source(platform, zones_spec, eta, model, criterion),
+            zone_source(platform, zones_spec, zone_settings),
             db,
-            eta=eta,
-            model=model,
-            criterion=criterion,
+            settings=zone_settings,
             uncertainty=uncertainty,
             samples=samples,
             host=host,

@@ -237,9 +237,7 @@ def campaign(
     cases_spec,
     zones_spec,
     platform_spec,
-    eta,
-    model,
-    criterion,
+    zone_settings,
     duration,
     seed,
     out_dir,
@@ -277,9 +275,7 @@ def campaign(
     _check_seed(seed)
     platform = get_platform(platform_spec)
     truth = _truth(truth_spec, learn_each)
-    plan = make_plan(
-        load_cases(cases_spec), zone_source(platform, zones_spec, eta, model, criterion)
-    )
+    plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
     if learn_each:
         hold_back(plan, {}, max_risk)  # --max-risk checked before any work
     for pc in plan.to_run():  # every case's timing and the folder, before any work

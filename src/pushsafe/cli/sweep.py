@@ -132,9 +132,7 @@ def sweep(
     out_dir,
     progress,
     platform_spec,
-    eta,
-    model,
-    criterion,
+    zone_settings,
 ):
     """Fly many simulated pushes per grid point and map P(failure) beside the zones.
 
@@ -149,6 +147,7 @@ def sweep(
     from ..sweep.spec import SweepSpec
 
     platform, unc = load_platform(platform_spec), load_uncertainty(unc_spec)
+    model = zone_settings.model
     be = make_backend(backend, model=model, duration=duration, batched=batched)
     spec = SweepSpec.build(
         betas=beta_spec, phis=phi_spec, samples=samples, seed=seed, platform=platform,
@@ -157,9 +156,9 @@ def sweep(
     bar = _Bar(sys.stderr.isatty() if progress is None else progress)
     try:
         report = run_and_report(
-            spec, platform, unc, be, out_dir, eta=eta, target=target, model=model,
-            criterion=criterion, scheduler=scheduler, workers=workers, resume=resume,
-            chunk_size=chunk_size, progress=bar,
+            spec, platform, unc, be, out_dir, settings=zone_settings, target=target,
+            scheduler=scheduler, workers=workers, resume=resume, chunk_size=chunk_size,
+            progress=bar,
         )  # fmt: skip
     except SweepInterrupted as stop:
         bar.close()

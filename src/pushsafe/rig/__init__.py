@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import PushsafeError
 from ..planning import Case
 from ..platform import Platform
-from ..zones import ZoneSource
+from ..zones import ZoneSettings, ZoneSource, zone_settings
 from .app import check_bind, create_app, is_loopback, listen, outward_host, serve
 from .campaign import Campaign
 from .learning import RigLearner
@@ -96,9 +96,7 @@ def open_console(
     zones: ZoneSource,
     db: str | Path,
     *,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
     uncertainty: str | Path | None = None,
     samples: int | None = None,
     host: str = "127.0.0.1",
@@ -117,8 +115,8 @@ def open_console(
     db
         SQLite file of the records; resumed when it exists (and refused if it
         was made for another platform, other cases or other zones).
-    eta, model, criterion
-        Settings of the set-point model.
+    settings
+        Settings of the set-point model (default :class:`~pushsafe.zones.ZoneSettings`).
     uncertainty
         Uncertainty TOML: P(failure) of each case (static backend, ``samples``
         per case) is shown beside the plan. ``None``: not shown.
@@ -149,8 +147,9 @@ def open_console(
         from ..learn import Headroom
 
         headroom = Headroom.given(float(headroom))
-    campaign = Campaign(platform, list(cases), zones, eta, model, criterion)
-    campaign.learner = RigLearner(platform, headroom, model, seed)
+    settings = zone_settings(settings)
+    campaign = Campaign(platform, list(cases), zones, settings)
+    campaign.learner = RigLearner(platform, headroom, settings.model, seed)
     campaign.max_risk = max_risk
     campaign.plan([])  # the cases and zones work before a file is made
     if uncertainty is not None:

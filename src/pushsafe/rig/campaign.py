@@ -34,7 +34,7 @@ from ..planning import (
     record,
 )
 from ..platform import Platform
-from ..zones import ZoneSource
+from ..zones import ZoneSettings, ZoneSource
 from .store import Record
 
 __all__ = [
@@ -127,7 +127,7 @@ class Campaign:
         The planned cases.
     zones : ZoneSource
         Model zones or a zone table.
-    eta, model, criterion
+    settings : ZoneSettings
         Settings of the set-point model (forces and rotor shares).
     pfail : dict
         ``(beta_deg, phi_deg) -> FailureEstimate`` where an uncertainty
@@ -137,9 +137,7 @@ class Campaign:
     platform: Platform
     cases: Sequence[Case]
     zones: ZoneSource
-    eta: float = 0.7
-    model: str = "consistent"
-    criterion: str = "all"
+    settings: ZoneSettings = ZoneSettings()
     pfail: dict = field(default_factory=dict)
     pfail_model: str = ""
     learner: Any = None
@@ -178,7 +176,7 @@ class Campaign:
         if cases:
             found = estimate_failures(
                 self.platform, cases, unc, backend="static", samples=n, seed=seed,
-                model=self.model,
+                model=self.settings.model,
             )  # fmt: skip
             est = dict(zip(cases, found, strict=True))
         self.pfail = est
@@ -240,9 +238,7 @@ class Campaign:
             "p_failure": self._pfail(c),
         }
         try:
-            d = design_at_roll(
-                self.platform, c.beta_deg, c.phi_deg, self.eta, self.model, self.criterion
-            )
+            d = design_at_roll(self.platform, c.beta_deg, c.phi_deg, self.settings)
         except PushsafeError as exc:
             doc.update(f_e_n=None, t_sum_n=None, rotor_thrust_n=None, setpoint_note=str(exc))
             return doc
@@ -255,8 +251,8 @@ class Campaign:
             t_max_n=d.t_max_n,
             model_zone=d.zone.value,
             setpoint_note=(
-                f"forces from the {self.model} model of {self.platform.name}; phi_ref is the "
-                "roll reference, alpha the joint lock angle (alpha = beta - phi)"
+                f"forces from the {self.settings.model} model of {self.platform.name}; "
+                "phi_ref is the roll reference, alpha the joint lock angle (alpha = beta - phi)"
             ),
         )
         return doc
@@ -293,7 +289,7 @@ class Campaign:
             {
                 "platform": self.platform.name,
                 "zones": plan.zones_description,
-                "settings": {"eta": self.eta, "model": self.model, "rotors": self.criterion},
+                "settings": self.settings.to_dict(),
                 "p_failure_model": self.pfail_model or None,
                 "cases": cases,
                 "next": self.setpoints(todo[0]) if todo else None,

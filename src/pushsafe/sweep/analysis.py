@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -27,7 +27,7 @@ from .._util import atomic_write, json_ready
 from ..errors import PushsafeError
 from ..platform import Platform
 from ..sampling import Uncertainty
-from ..zones import Zone, check_criterion, check_eta, zone_intervals
+from ..zones import Zone, ZoneSettings, zone_intervals, zone_settings
 from .estimate import INTERVAL, interval95
 from .runner import SweepRun, run_sweep
 from .spec import SweepSpec
@@ -99,11 +99,12 @@ class SweepAnalysis:
     """The numbers a sweep measured (see the module docstring and :func:`analyse`).
 
     Pooled counts are ``(failures, episodes)``. ``eta_max`` and
-    ``eta_max_confident`` are ``None`` where no scanned eta qualifies.
+    ``eta_max_confident`` are ``None`` where no scanned eta qualifies;
+    ``settings`` are the zones the points were classified by.
     """
 
     points: tuple[GridPoint, ...]
-    eta: float
+    settings: ZoneSettings
     target: float
     safe_pooled: tuple[int, int]
     critical_pooled: tuple[int, int]
@@ -116,8 +117,6 @@ class SweepAnalysis:
     lambda_50: float | None
     outcomes: tuple[tuple[str, str, int], ...] = ()
     notes: tuple[str, ...] = field(default=())
-    model: str = "consistent"
-    criterion: str = "all"
 
     def plot(self, platform: Platform, out: str | Path) -> list[Path]:
         """Draw ``pfailure_map.png`` and ``pfailure_lambda.png`` into the folder ``out``.
@@ -178,11 +177,11 @@ class SweepAnalysis:
             }
 
         return {
-            "eta": self.eta,
+            "eta": self.settings.eta,
             "target": self.target,
             "interval": f"95 % {INTERVAL}",
-            "model": self.model,
-            "rotors": self.criterion,
+            "model": self.settings.model,
+            "rotors": self.settings.rotors,
             "safe_zone": pooled(self.safe_pooled),
             "critical_zone": pooled(self.critical_pooled),
             "phi0_zero_no_push": pooled(self.no_push_pooled),
@@ -227,10 +226,8 @@ def analyse(
     table,
     platform: Platform,
     *,
-    eta: float = 0.7,
+    settings: ZoneSettings | None = None,
     target: float = 0.01,
-    model: str = "consistent",
-    criterion: str = "all",
 ) -> SweepAnalysis:
     """Analyse the episodes of a sweep.
 
@@ -254,17 +251,18 @@ def analyse(
         :func:`~pushsafe.sweep.store.read_episodes`).
     platform
         The nominal platform the zones are computed for.
-    eta, target, model, criterion
-        The zones' safety factor, the P(failure) target, the per-rotor model and
-        the rotors checked.
+    settings
+        The zones (safety factor, per-rotor model, rotors checked); default
+        :class:`~pushsafe.zones.ZoneSettings`. The eta scan keeps its model and rotors.
+    target
+        The P(failure) target.
 
     Returns
     -------
     SweepAnalysis
     """
-    check_eta(eta)
+    settings = zone_settings(settings)
     check_target(target)
-    check_criterion(criterion)
     cols = table.select(["beta_deg", "phi_deg", "outcome"]).to_pydict()
     b = np.asarray(cols["beta_deg"], float)
     f = np.asarray(cols["phi_deg"], float)
@@ -273,9 +271,7 @@ def analyse(
     betas = sorted({k[0] for k in keys})
     zis = {
         bb: zi
-        for bb, zi in zip(
-            betas, zone_intervals(platform, np.radians(betas), eta, model, criterion), strict=True
-        )
+        for bb, zi in zip(betas, zone_intervals(platform, np.radians(betas), settings), strict=True)
     }
     points = []
     for bb, ff in keys:
@@ -304,7 +300,7 @@ def analyse(
     scan = []
     eta_max = None
     for e in ETA_SCAN:
-        zs = zone_intervals(platform, np.radians(betas), e, model, criterion)
+        zs = zone_intervals(platform, np.radians(betas), replace(settings, eta=e))
         zmap = dict(zip(betas, zs, strict=True))
         sel = [
             p
@@ -363,7 +359,7 @@ def analyse(
         notes.append("no grid point lies in the critical zone")
     return SweepAnalysis(
         points=tuple(points),
-        eta=eta,
+        settings=settings,
         target=target,
         safe_pooled=pooled(Zone.SAFE),
         critical_pooled=pooled(Zone.CRITICAL),
@@ -376,8 +372,6 @@ def analyse(
         lambda_50=lam50,
         outcomes=outcomes,
         notes=tuple(notes),
-        model=model,
-        criterion=criterion,
     )
 
 
@@ -430,7 +424,8 @@ def write_report(
         f"- backend: {header['backend']}; episodes: {header['episodes']}; "
         f"samples per point: {header['samples']}; seed: {header['seed']}",
         f"- uncertainty: {header['uncertainty']}",
-        f"- zones: eta = {an.eta:g}, model = {an.model}, rotors = {an.criterion}",
+        f"- zones: eta = {an.settings.eta:g}, model = {an.settings.model}, "
+        f"rotors = {an.settings.rotors}",
         "",
         "## What the sweep measured",
         "",
@@ -479,10 +474,8 @@ def run_and_report(
     backend: Backend,
     out: str | Path,
     *,
-    eta: float = 0.7,
+    settings: ZoneSettings | None = None,
     target: float = 0.01,
-    model: str = "consistent",
-    criterion: str = "all",
     scheduler: str = "local",
     workers: int | None = None,
     resume: bool = False,
@@ -498,9 +491,8 @@ def run_and_report(
     -------
     SweepReport
     """
-    check_eta(eta)
+    settings = zone_settings(settings)
     check_target(target)
-    check_criterion(criterion)
     run = run_sweep(
         spec,
         platform,
@@ -514,7 +506,7 @@ def run_and_report(
         progress=progress,
     )
     table = read_episodes(run.out)
-    an = analyse(table, platform, eta=eta, target=target, model=model, criterion=criterion)
+    an = analyse(table, platform, settings=settings, target=target)
     header = {
         "backend": spec.backend,
         "episodes": table.num_rows,

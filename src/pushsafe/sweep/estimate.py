@@ -313,7 +313,7 @@ def design_failures(
     points = [result] if isinstance(result, DesignPoint) else list(result.points)
     est = estimate_failures(
         platform, [(p.beta_deg, p.phi_deg) for p in points], uncertainty, backend="static",
-        samples=samples, seed=seed, model=result.model, workers=workers,
+        samples=samples, seed=seed, model=result.settings.model, workers=workers,
     )  # fmt: skip
     points = [replace(p, pfail=e) for p, e in zip(points, est, strict=True)]
     return points[0] if isinstance(result, DesignPoint) else replace(result, points=tuple(points))

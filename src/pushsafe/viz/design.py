@@ -74,7 +74,8 @@ def force_envelope_figure(
     ax.set_xlabel("surface orientation beta0 (deg)")
     ax.set_ylabel("contact force f_e (N)")
     ax.set_title(
-        f"{env.platform}\nmodel = {env.model}, eta = {env.eta:g}, rotors = {env.criterion}",
+        f"{env.platform}\nmodel = {env.settings.model}, eta = {env.settings.eta:g}, "
+        f"rotors = {env.settings.rotors}",
         fontsize=9,
     )
     ax.grid(alpha=0.3)

@@ -22,9 +22,11 @@ from ..zones import (
     CODE_SAFE,
     TableZones,
     Zone,
+    ZoneSettings,
     checked_rotors,
     classify,
     zone_intervals,
+    zone_settings,
 )
 from ._mpl import PRINT_WIDTH_IN, pyplot, save
 
@@ -55,13 +57,8 @@ STATE_STYLES = {
 }
 
 
-def _title(platform: Platform, model: str, eta: float | None = None, criterion: str | None = None):
-    bits = [platform.name, f"model = {model}"]
-    if eta is not None:
-        bits.append(f"eta = {eta:g}")
-    if criterion is not None:
-        bits.append(f"rotors = {criterion}")
-    return ", ".join(bits)
+def _title(platform: Platform, s: ZoneSettings) -> str:
+    return f"{platform.name}, model = {s.model}, eta = {s.eta:g}, rotors = {s.rotors}"
 
 
 def fe_figure(
@@ -101,13 +98,13 @@ def zones_figure(
     platform: Platform,
     path: str | Path,
     *,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
     betas_deg: Sequence[float] = DEFAULT_BETAS_DEG,
     svg: bool = True,
 ) -> list[Path]:
     """Fig. "zones": every rotor's thrust against ``phi0`` with the zones shaded."""
+    settings = zone_settings(settings)
+    eta = settings.eta
     plt = pyplot()
     n = len(betas_deg)
     # at most three panels a row, so that the figure prints readably on one page's width
@@ -117,14 +114,14 @@ def zones_figure(
         rows, cols, figsize=(PRINT_WIDTH_IN, 2.3 * rows + 0.7), sharey=True, squeeze=False
     )
     flat = [ax for row in axes for ax in row]
-    idx = set(checked_rotors(platform, criterion).tolist())
+    idx = set(checked_rotors(platform, settings.rotors).tolist())
     labels = platform.rotor_labels()
     for ax, b in zip(flat, betas_deg, strict=False):
-        zi = zone_intervals(platform, math.radians(b), eta, model, criterion)
+        zi = zone_intervals(platform, math.radians(b), settings)
         for lo, hi, z in zi.pieces():
             ax.axvspan(math.degrees(lo), math.degrees(hi), color=ZONE_COLORS[z], alpha=0.18, lw=0)
         phi = np.linspace(0, math.radians(b), 500, endpoint=False)
-        eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi, model)
+        eq = equilibrium(platform, np.full_like(phi, math.radians(b)), phi, settings.model)
         curves: list[tuple[np.ndarray, list[int]]] = []  # coincident rotors share one curve
         for i in range(platform.n_rotors):
             t = eq.thrust[:, i]
@@ -168,8 +165,7 @@ def zones_figure(
         fig.legend(handles, lbls, loc="lower center", ncol=3, fontsize=8, frameon=False)
     dotted = len(idx) < platform.n_rotors
     fig.suptitle(
-        _title(platform, model, eta, criterion)
-        + ("\n(dotted: rotors not checked)" if dotted else ""),
+        _title(platform, settings) + ("\n(dotted: rotors not checked)" if dotted else ""),
         fontsize=8,
     )
     fig.tight_layout(rect=(0, 0 if spare else 0.1, 1, 0.97 if not dotted else 0.94))
@@ -291,9 +287,7 @@ def envelope_figure(
     platform: Platform,
     path: str | Path,
     *,
-    eta: float = 0.7,
-    model: str = "consistent",
-    criterion: str = "all",
+    settings: ZoneSettings | None = None,
     table: TableZones | None = None,
     n: int = 400,
     svg: bool = True,
@@ -302,13 +296,14 @@ def envelope_figure(
 
     Table 1's points are overlaid when ``table`` is given.
     """
+    settings = zone_settings(settings)
     plt = pyplot()
     from matplotlib.colors import ListedColormap
 
     betas = np.linspace(0.5, 90, n)
     phis = np.linspace(0, 90, n)
     bb, ff = np.meshgrid(np.radians(betas), np.radians(phis))
-    codes = classify(platform, bb, ff, eta, model, criterion).astype(float)
+    codes = classify(platform, bb, ff, settings).astype(float)
     codes[codes < 0] = np.nan
     cmap = ListedColormap(
         [ZONE_COLORS[Zone.SAFE], ZONE_COLORS[Zone.CRITICAL], ZONE_COLORS[Zone.FAILURE]]
@@ -325,7 +320,7 @@ def envelope_figure(
         alpha=0.35,
         interpolation="nearest",
     )
-    zis = zone_intervals(platform, np.radians(betas), eta, model, criterion)
+    zis = zone_intervals(platform, np.radians(betas), settings)
     pts = {CODE_SAFE: [], CODE_CRITICAL: [], CODE_FAILURE: []}
     for b, zi in zip(betas, zis, strict=True):
         for _lo, hi, z in zi.pieces()[:-1]:
@@ -367,8 +362,7 @@ def envelope_figure(
         )
     ax.set(xlim=(0, 90), ylim=(0, 90), xlabel="beta0 (deg)", ylabel="phi0 (deg)")
     ax.set_title(
-        "Envelope (green safe, orange critical, red failure)\n"
-        + _title(platform, model, eta, criterion),
+        "Envelope (green safe, orange critical, red failure)\n" + _title(platform, settings),
         fontsize=9,
     )
     ax.legend(fontsize=7.5, loc="upper left")

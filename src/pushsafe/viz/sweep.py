@@ -19,7 +19,7 @@ __all__ = ["lambda_figure", "pfail_map_figure"]
 
 
 def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) -> list[Path]:
-    """P(failure) over (beta0, phi0) with the zone boundaries at ``an.eta`` over it.
+    """P(failure) over (beta0, phi0) with the zone boundaries of ``an.settings`` over it.
 
     White cells were not flown (``phi0 >= beta0``, outside the model's domain);
     the legend says so and sits below the axes, off the data.
@@ -27,7 +27,7 @@ def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) ->
     Parameters
     ----------
     an
-        The analysis (its ``eta``, ``model`` and ``criterion`` give the boundaries).
+        The analysis (its ``settings`` give the boundaries).
     platform
         The nominal platform.
     path
@@ -41,7 +41,6 @@ def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) ->
     from matplotlib.patches import Patch
 
     plt = pyplot()
-    model, criterion = an.model, an.criterion
     betas = sorted({p.beta_deg for p in an.points})
     phis = sorted({p.phi_deg for p in an.points})
     grid = np.full((len(phis), len(betas)), np.nan)
@@ -59,7 +58,7 @@ def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) ->
     mesh = ax.pcolormesh(edges(betas), edges(phis), grid, cmap="magma_r", vmin=0, vmax=1)
     fig.colorbar(mesh, ax=ax, label="P(failure)")
     bf = np.linspace(max(min(betas), 0.5), max(betas), 200)
-    zis = zone_intervals(platform, np.radians(bf), an.eta, model, criterion)
+    zis = zone_intervals(platform, np.radians(bf), an.settings)
     for zone, c, lab in (
         (Zone.SAFE, "#1b5e20", "end of safe zone"),
         (Zone.CRITICAL, "#0d47a1", "end of critical zone"),
@@ -73,7 +72,7 @@ def pfail_map_figure(an: SweepAnalysis, platform: Platform, path: str | Path) ->
         if pts:
             arr = np.array(pts)
             ax.plot(arr[:, 0], arr[:, 1], ".", ms=2, c=c)
-            ax.plot([], [], "o", c=c, label=f"{lab} (eta = {an.eta:g})")
+            ax.plot([], [], "o", c=c, label=f"{lab} (eta = {an.settings.eta:g})")
     ax.plot([0, 90], [0, 90], "k-", lw=1, label="phi0 = beta0")
     ax.set(
         xlim=(edges(betas)[0], edges(betas)[-1]),
@@ -139,7 +138,7 @@ def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
         ylim=(-0.02, 1.02),
         xlabel="risk lambda",
         ylabel="P(failure)",
-        title=f"Critical zone (eta = {an.eta:g})",
+        title=f"Critical zone (eta = {an.settings.eta:g})",
     )
     ax.legend(fontsize=8, loc="center left")
     return save(fig, path)
