@@ -21,7 +21,7 @@ from pushsafe.errors import PushsafeError  # noqa: E402
 from pushsafe.planning import make_plan, paper_cases, read_outcomes  # noqa: E402
 from pushsafe.platform import load_platform  # noqa: E402
 from pushsafe.rig import open_console  # noqa: E402
-from pushsafe.zones import ModelZones, Zone, read_zone_table  # noqa: E402
+from pushsafe.zones import ModelZones, Zone, ZoneSettings, read_zone_table  # noqa: E402
 
 TOKEN = "a-token-of-twenty-chars"
 
@@ -65,6 +65,24 @@ def test_state_is_the_plan_with_setpoints(base, paper):
     again = design(paper, n["beta_deg"], n["f_e_n"])
     assert again.phi_deg == pytest.approx(n["phi_deg"])
     assert s["stopped"] is False and s["records"] == 0
+
+
+def test_setpoints_follow_the_consoles_zone_settings(paper, tmp_path):
+    """The console's settings reach its set-points and its page: the printed model's rotors."""
+    from pushsafe.design import design_at_roll
+
+    zs = ZoneSettings(eta=0.8, model="paper", rotors="outer")
+    c = open_console(paper, paper_cases(), zs.zone_source(paper), tmp_path / "z.sqlite",
+                     settings=zs, port=0)  # fmt: skip
+    with thread_server(c) as url:
+        s = call(url, "GET", "/api/state")[1]
+    assert s["settings"] == zs.to_dict()
+    n = s["next"]
+    want = design_at_roll(paper, n["beta_deg"], n["phi_deg"], zs)
+    assert n["rotor_thrust_n"] == list(want.rotor_thrust_n)
+    assert n["model_zone"] == want.zone.value
+    other = design_at_roll(paper, n["beta_deg"], n["phi_deg"])  # the default (consistent) model
+    assert n["rotor_thrust_n"] != pytest.approx(list(other.rotor_thrust_n), rel=1e-6)
 
 
 def test_records_follow_the_plan_and_the_stop_rule(base):

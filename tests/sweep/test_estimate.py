@@ -44,6 +44,17 @@ def test_the_estimate_counts_the_sweep_s_episodes(paper, unc, tmp_path):
         assert (e.failures, e.samples) == (k, 12) and (e.low, e.high) == interval95(k, 12)
 
 
+def test_the_estimate_names_the_model_behind_it(paper, unc):
+    """Each backend says what it is; one this module does not know is not called MuJoCo."""
+    from dataclasses import replace
+
+    est = estimate_failures(paper, [(60.0, 20.0)], unc, samples=4, seed=0)[0]
+    assert "perturbed statics, model = consistent" in est.model_text()
+    assert "MuJoCo episodes" in replace(est, backend="sim").model_text()
+    other = replace(est, backend="rotorpy").model_text()
+    assert "'rotorpy' backend" in other and "MuJoCo" not in other
+
+
 def test_a_store_makes_the_estimate_resumable(paper, unc, tmp_path):
     cases = [(60.0, 20.0), (30.0, 5.0), (90.0, 10.0)]
     ref = estimate_failures(paper, cases, unc, samples=100, seed=1)

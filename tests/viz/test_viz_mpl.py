@@ -59,3 +59,23 @@ def test_printed_text_size_scales_with_a_figure_wider_than_the_page():
     assert saved_in > _mpl.PRINT_WIDTH_IN
     assert wide == pytest.approx(10 * _mpl.PRINT_WIDTH_IN / saved_in, rel=0.02)
     assert narrow == pytest.approx(10)  # fits the page: printed as drawn
+
+
+def test_evaluation_figure_says_held_back_not_stopped(paper, tmp_path):
+    """A case held back by its predicted P(failure) is not drawn as a stopped campaign."""
+    from pushsafe.planning import Status, hold_back, make_plan, paper_cases
+    from pushsafe.viz.model import STATE_STYLES, case_state, evaluation_figure
+    from pushsafe.zones import ModelZones
+
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    crit = [pc for pc in plan.cases if pc.risk is not None]
+    held = hold_back(plan, {pc.case: 0.5 for pc in crit[:2]}, max_risk=0.05)
+    # panel (b) draws the critical cases (risk given); none of them is stopped here
+    states = {pc.case: case_state(pc) for pc in held.cases if pc.risk is not None}
+    for pc in held.cases:
+        assert case_state(pc) in STATE_STYLES
+        if pc.status is Status.NOT_RUN_PREDICTED:
+            assert case_state(pc) == "held back (predicted P(failure))"
+    assert sum(s == "held back (predicted P(failure))" for s in states.values()) == 2
+    assert "not run (stopped)" not in states.values()
+    assert evaluation_figure(held, tmp_path / "eval", svg=False)[0].stat().st_size > 5_000

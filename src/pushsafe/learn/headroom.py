@@ -43,6 +43,7 @@ import numpy as np
 from .._util import atomic_write, json_ready
 from ..errors import PushsafeError
 from ..platform import Platform
+from ..statics import domain, equilibrium
 
 __all__ = [
     "HEADROOM_STD",
@@ -236,7 +237,6 @@ def transient_room(
 def _measure(platform: Platform, beta: float, phi: float) -> dict[str, Any]:
     from ..sim.episode import EpisodeConfig, run_episode
     from ..sim.judge import LIMITS
-    from ..statics import domain, equilibrium
 
     b, f = math.radians(beta), math.radians(phi)
     if not bool(domain(b, f)[3]):

@@ -33,6 +33,7 @@ from .._util import atomic_write, json_ready, prepare_out_dir, staged_dir
 from ..errors import InputFileError, PushsafeError
 from ..outcomes import Outcome
 from ..platform import Platform, load_platform
+from ..sampling import to_toml
 from .flights import Flight, FlightLogs, Window
 from .headroom import Headroom
 from .prior import PARAMETERS, Prior, PriorTerm
@@ -206,8 +207,6 @@ def _posterior_csv(lv) -> str:
 
 def write_learned(lv, out, predictions: Sequence = (), *, base=None, figure: bool = True):
     """Write the files of :data:`FILES` into ``out`` (all or nothing); returns their paths."""
-    from ..sampling import to_toml
-
     out = prepare_out_dir(out)
     learned = lv.to_platform()
     q = lv.quantities()

@@ -13,13 +13,15 @@ from scipy import special
 
 from .._util import json_ready
 from ..planning import Case
-from ..platform import Platform
+from ..platform import Platform, ThrustCurve
+from ..sampling import Distribution, Uncertainty, load_uncertainty
 from ..statics import domain
 from .flights import Flight
 from .forward import COM_GRID, _design, _window_point, _window_used, curve_command, roll_direction
 from .headroom import Headroom
 from .likelihood import _limit_terms
 from .prior import PARAMETERS, Prior
+from .report import learn_table, read_learned, write_learned
 
 __all__ = ["CasePrediction", "LearnedVehicle", "Quantity", "WindowFit", "shortest_interval"]
 
@@ -386,8 +388,6 @@ class LearnedVehicle:
         m = self.mean()
         kw: dict[str, Any] = {"t_max": m["thrust_scale"] * self.platform.t_max}
         if hasattr(self.platform, "thrust_curve"):
-            from ..platform import ThrustCurve
-
             kw["thrust_curve"] = ThrustCurve(min(max(m["thrust_curve"], 0.0), 1.0))
         if hasattr(self.platform, "com_offset"):
             kw["com_offset"] = m["com_offset_y"]
@@ -405,8 +405,6 @@ class LearnedVehicle:
         correlations are not kept. The curve does not enter the simulator's
         physics (its rotors make the thrust asked, clipped at the ceiling).
         """
-        from ..sampling import Distribution, Uncertainty, load_uncertainty
-
         base = load_uncertainty(None) if base is None else base
         keep = [d for d in base.distributions if d.name not in ("thrust_scale", "com_offset_y")]
         m = self.mean()
@@ -449,8 +447,6 @@ class LearnedVehicle:
 
     def to_table(self, predictions: Sequence[CasePrediction] = ()) -> str:
         """The text the CLI prints (see :func:`pushsafe.learn.report.learn_table`)."""
-        from .report import learn_table
-
         return learn_table(self, predictions)
 
     def plot(self, path: str | Path, predictions: Sequence[CasePrediction] = ()) -> list[Path]:
@@ -469,15 +465,11 @@ class LearnedVehicle:
     ) -> dict[str, Path]:
         """Write ``learned.toml``, ``learned-uncertainty.toml``, ``learn.json``,
         ``posterior.csv`` and ``learn.png`` into ``out``, all or nothing."""
-        from .report import write_learned
-
         return write_learned(self, out, predictions, base=base, figure=figure)
 
     @classmethod
     def load(cls, folder: str | Path) -> LearnedVehicle:
         """Read a ``learn --out`` folder back (predictions then match the ones it wrote)."""
-        from .report import read_learned
-
         return cls(**read_learned(folder))
 
 

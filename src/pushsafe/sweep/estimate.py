@@ -155,11 +155,10 @@ class FailureEstimate:
 
     def model_text(self) -> str:
         """The model behind the number, in words."""
-        what = (
-            f"perturbed statics, model = {self.model}"
-            if self.backend == "static"
-            else "MuJoCo episodes"
-        )
+        what = {
+            "static": f"perturbed statics, model = {self.model}",
+            "sim": "MuJoCo episodes",
+        }.get(self.backend, f"episodes of the {self.backend!r} backend")
         return (
             f"{self.backend} backend ({what}), uncertainty {self.uncertainty}, "
             f"{self.samples} samples per case, seed {self.seed}"

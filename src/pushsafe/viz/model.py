@@ -31,6 +31,7 @@ from ..zones import (
 from ._mpl import PRINT_WIDTH_IN, pyplot, save
 
 __all__ = [
+    "case_state",
     "DEFAULT_BETAS_DEG",
     "envelope_figure",
     "evaluation_figure",
@@ -54,11 +55,22 @@ STATE_STYLES = {
     "failed": {"color": "#212121"},
     "to run": {"color": "#ffffff"},
     "not run (stopped)": {"color": "#d9d9d9", "hatch": "//"},
+    "held back (predicted P(failure))": {"color": "#ffe0b2", "hatch": ".."},
 }
 
 
 def _title(platform: Platform, s: ZoneSettings) -> str:
     return f"{platform.name}, model = {s.model}, eta = {s.eta:g}, rotors = {s.rotors}"
+
+
+def case_state(pc) -> str:
+    """Where a planned case stands, as panel (b) of Fig. "evaluation" says it (a
+    :data:`STATE_STYLES` key)."""
+    if pc.status is Status.DONE:
+        return "failed" if pc.outcome is Outcome.FAILED else "flown: success"
+    if pc.status is Status.NOT_RUN_PREDICTED:
+        return "held back (predicted P(failure))"
+    return "to run" if pc.status is Status.TO_RUN else "not run (stopped)"
 
 
 def fe_figure(
@@ -234,11 +246,7 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
     from matplotlib.patches import Patch
 
     # panel (b) shows where each critical case stands, in colours of its own (not the zones')
-    def state(pc) -> str:
-        if pc.status is Status.DONE:
-            return "failed" if pc.outcome is Outcome.FAILED else "flown: success"
-        return "to run" if pc.status is Status.TO_RUN else "not run (stopped)"
-
+    state = case_state
     if crit:
         for y, pc in zip(ys, crit, strict=True):
             st = STATE_STYLES[state(pc)]
