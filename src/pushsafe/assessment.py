@@ -48,7 +48,6 @@ __all__ = [
     "ASSESS_BETAS",
     "Assessment",
     "PointAssessment",
-    "ZoneSettings",
     "ZonesResult",
     "assess",
     "assess_point",

@@ -179,3 +179,28 @@ def test_the_rigs_export_is_a_manifest_without_logs(tmp_path, cli):
     f.write_text("beta_deg,phi_deg,outcome\n60,15,maybe\n")
     rc, _, err = cli(*["learn", f, "--headroom", "0.05"])
     assert rc == 2 and "outcome = 'maybe'" in err
+
+
+def test_a_campaign_folder_predicts_its_own_cases_unless_told(tmp_path, cli):
+    """The remaining cases of a campaign folder are its campaign.csv's, not the paper's 15."""
+    root = tmp_path / "camp"
+    root.mkdir()
+    (root / "campaign.csv").write_text(
+        "beta_deg,phi_deg,zone,risk,order,status,outcome,note\n"
+        "80,15,safe,,1,done: success,success,\n"
+        "70,12,safe,,2,to run,to_run,\n"
+        "45,9,critical,0.6,3,to run,to_run,\n"
+    )
+    ls.write_flight(root / "case-01_beta80_phi15", TRUTH, 80, 15)
+    common = ["learn", root, "--headroom", "0.05", "--format", "json"]
+    rc, out, err = cli(*common)
+    assert rc == 0, err
+    assert [(p["beta_deg"], p["phi_deg"]) for p in json.loads(out)["predictions"]] == [
+        (70.0, 12.0),
+        (45.0, 9.0),
+    ]
+    cases = tmp_path / "cases.csv"
+    cases.write_text("beta_deg,phi_deg\n60,10\n80,15\n")
+    rc, out, err = cli(*common, "--cases", cases)
+    assert rc == 0, err
+    assert [(p["beta_deg"], p["phi_deg"]) for p in json.loads(out)["predictions"]] == [(60.0, 10.0)]

@@ -180,3 +180,26 @@ def test_bad_uploads_are_refused_naming_the_file_and_keep_nothing(base, console,
     status, s, _ = upload(base, b, f, good[:2])
     assert status == 201 and row(s, b, f)["logs"] == ["wrench.csv", "attitude.csv"]
     assert len(console.store.log_files(1)) == 3 and len(console.store.log_files(2)) == 2
+
+
+def test_private_copies_of_the_logs_exist_only_while_needed(paper, tmp_path, monkeypatch):
+    """No temporary folder for a console that takes no upload; the one an upload made is
+    removed when the console closes (the campaign file keeps the logs)."""
+    import tempfile
+
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    left = lambda: sorted(p.name for p in scratch.glob("pushsafe-rig-logs-*"))  # noqa: E731
+    idle = open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "a.sqlite", port=0)
+    with thread_server(idle) as url:
+        assert call(url, "GET", "/api/state")[0] == 200
+        assert left() == []
+    c = open_console(paper, paper_cases(), ModelZones(paper), tmp_path / "b.sqlite", port=0)
+    with thread_server(c) as url:
+        first = call(url, "GET", "/api/state")[1]["next"]
+        b, f = first["beta_deg"], first["phi_deg"]
+        assert record(url, first)[0] == 201
+        assert upload(url, b, f, files_of(tmp_path / "g", TRUTH, b, f))[0] == 201
+        assert len(left()) == 1
+    assert left() == []  # closed with the server

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 
 import click
 
@@ -52,6 +53,18 @@ def _headroom(text: str, platform, cases, show: bool):
             click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
 
     return measure_headroom(platform, cases, on_case=progress)
+
+
+def _cases(flights: str, cases_spec: str):
+    """The cases of ``--cases``; unless it was given, a campaign folder's own (its
+    ``campaign.csv``: every case it planned)."""
+    from ..planning import read_cases
+
+    given = click.get_current_context().get_parameter_source("cases_spec")
+    folder = Path(flights)
+    if given is click.core.ParameterSource.DEFAULT and (folder / "campaign.csv").is_file():
+        return read_cases(folder / "campaign.csv")
+    return load_cases(cases_spec)
 
 
 @click.command()
@@ -137,7 +150,8 @@ def learn(
     reason, wrench, attitude, motors and logs columns. The rotor commands of
     the quasi-static and hover windows and the outcomes give a posterior over
     the ceiling, the curve, the CoM offset and the noise; every remaining case
-    of --cases gets its largest rotor command [95 %] and P(failure).
+    of --cases (default: a campaign folder's own cases, else the paper's) gets its
+    largest rotor command [95 %] and P(failure).
     """
     from ..learn import LearnedVehicle, WindowSettings, load_prior, read_flights
     from ..learn import learn as run_learn
@@ -149,7 +163,9 @@ def learn(
     base = None if unc_spec is None else load_uncertainty(unc_spec)
     flown = read_flights(flights)
     flown_cases = {(f.case.beta_deg, f.case.phi_deg) for f in flown}
-    remaining = [c for c in load_cases(cases_spec) if (c.beta_deg, c.phi_deg) not in flown_cases]
+    remaining = [
+        c for c in _cases(flights, cases_spec) if (c.beta_deg, c.phi_deg) not in flown_cases
+    ]
     if samples < 1:
         raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
     if out_dir is not None:

@@ -92,7 +92,8 @@ class RigLearner:
         self._lock = threading.Lock()
         self._cache: dict[tuple, LearnedState] = {}
         self._flights: dict[int, Any] = {}  # upload -> Flight with its windows read
-        self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
+        self._dir: Path | None = None  # private copies of the uploads, made at the first one
+        self._dir_lock = threading.Lock()
 
     @property
     def on(self) -> bool:
@@ -100,7 +101,11 @@ class RigLearner:
         return self.headroom is not None
 
     def close(self) -> None:
-        shutil.rmtree(self._dir, ignore_errors=True)
+        """Remove the private copies of the uploaded logs (the campaign file keeps them)."""
+        with self._dir_lock:
+            if self._dir is not None:
+                shutil.rmtree(self._dir, ignore_errors=True)
+                self._dir = None
 
     # -- reading one upload ---------------------------------------------------
     def read_upload(self, record: Record, files: Sequence[tuple[str, bytes]], tag: str):
@@ -112,7 +117,10 @@ class RigLearner:
         from ..errors import InputFileError
         from ..learn import Flight, FlightLogs, read_windows
 
-        folder = self._dir / tag
+        with self._dir_lock:
+            if self._dir is None:
+                self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
+            folder = self._dir / tag
         shutil.rmtree(folder, ignore_errors=True)
         folder.mkdir(parents=True)
         paths = []
