@@ -5,8 +5,10 @@ from __future__ import annotations
 import errno
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import urllib.error
@@ -73,7 +75,9 @@ class RigProcess:
     """
 
     def __init__(self, *args: str) -> None:
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        # its temporary files go to a folder of its own, removed when it ends (kill -9 included)
+        self.tmp = tempfile.mkdtemp(prefix="pushsafe-test-rig-")
+        env = dict(os.environ, PYTHONUNBUFFERED="1", TMPDIR=self.tmp)
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "pushsafe", "rig", "--port", "0", *args],
             stdout=subprocess.PIPE,
@@ -111,6 +115,7 @@ class RigProcess:
         self.proc.wait(timeout=10)
         self.proc.stdout.close()
         self.proc.stderr.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
 
     def stop(self) -> None:
         self.proc.terminate()
@@ -121,6 +126,7 @@ class RigProcess:
             self.proc.wait()
         self.proc.stdout.close()
         self.proc.stderr.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
 
 
 def fill(folder) -> None:
