@@ -76,6 +76,11 @@ MODEL = (
     "pushsafe.planning",
     "pushsafe.assessment",
     "pushsafe.design",
+    "pushsafe.optimize",
+    "pushsafe.optimize.keys",
+    "pushsafe.optimize.objective",
+    "pushsafe.optimize.result",
+    "pushsafe.optimize.search",
 )
 ABOVE_MODEL = ("sim", "sweep", "cli", "viz", "calibrate", "rig", "logs", "report_html")
 #: What the simulator and the log tools must not import (not even inside a function).
