@@ -431,7 +431,8 @@ def design_at_roll(
     phi_deg: float,
     settings: ZoneSettings | None = None,
 ) -> DesignPoint:
-    """The same set-points for a planned case given by its roll (``beta``, ``phi`` in deg).
+    """The same set-points for a planned case given by its roll (``beta``, ``phi`` in deg),
+    judged by ``settings`` (default :class:`~pushsafe.zones.ZoneSettings`).
 
     Raises
     ------
@@ -526,7 +527,8 @@ def design_table(
     forces_n: Sequence[float],
     settings: ZoneSettings | None = None,
 ) -> DesignTable:
-    """:func:`design` for every surface x force pair, in one vectorised pass."""
+    """:func:`design` for every surface x force pair, in one vectorised pass (``settings`` as
+    :func:`design`)."""
     settings = zone_settings(settings)
     bs = [check_beta(float(b)) for b in betas_deg]
     fs = [check_force(f) for f in forces_n]
@@ -552,7 +554,8 @@ def design_for(
     forces_n: Sequence[float],
     settings: ZoneSettings | None = None,
 ) -> DesignPoint | DesignTable:
-    """:func:`design` for one surface and one force, else :func:`design_table`.
+    """:func:`design` for one surface and one force, else :func:`design_table` (``settings``
+    as :func:`design`).
 
     P(failure) under uncertainty at each point is added by
     :func:`pushsafe.sweep.estimate.design_failures` (the simulation lives above

@@ -241,7 +241,8 @@ def classify_thrust(thrust: np.ndarray, platform: Platform, eta: float) -> np.nd
 
 
 def classify(platform: Platform, beta, phi, settings: ZoneSettings | None = None) -> np.ndarray:
-    """Zone codes over arrays of (signed) ``beta`` and ``phi``, rad.
+    """Zone codes over arrays of (signed) ``beta`` and ``phi``, rad, judged by ``settings``
+    (default :class:`ZoneSettings`).
 
     Out-of-domain points get :data:`CODE_OUT_OF_DOMAIN`; use
     :meth:`Zone.from_code` to turn a code into a :class:`Zone`.
@@ -287,7 +288,8 @@ def classify(platform: Platform, beta, phi, settings: ZoneSettings | None = None
 def zone_at(
     platform: Platform, beta: float, phi: float, settings: ZoneSettings | None = None
 ) -> Zone:
-    """The zone of one operating point (signed angles, rad); raises outside the domain."""
+    """The zone of one operating point (signed angles, rad) by ``settings`` (default
+    :class:`ZoneSettings`); raises outside the domain."""
     settings = zone_settings(settings)
     _, _, _, valid = domain(beta, phi)
     if not bool(valid):
@@ -695,14 +697,15 @@ class ZoneSource(Protocol):
 
 @dataclass
 class ModelZones:
-    """Zones computed from the model (exact intervals), cached per ``beta0``."""
+    """Zones computed from the model (exact intervals) by ``settings`` (``None``: the
+    defaults), cached per ``beta0``."""
 
     platform: Platform
     settings: ZoneSettings = ZoneSettings()
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        zone_settings(self.settings)
+        self.settings = zone_settings(self.settings)
 
     @property
     def description(self) -> str:

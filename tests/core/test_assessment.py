@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from pushsafe import OutputError, PushsafeError
-from pushsafe.assessment import ZoneSettings, assess, assess_point, zones_for
+from pushsafe.assessment import assess, assess_point, zones_for
 from pushsafe.statics import equilibrium
-from pushsafe.zones import TableRow, TableZones, Zone, classify, integer_degree_zones
+from pushsafe.zones import TableRow, TableZones, Zone, ZoneSettings, classify, integer_degree_zones
 
 
 def test_zone_settings_check_themselves_and_name_the_parameter():

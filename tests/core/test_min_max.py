@@ -167,9 +167,9 @@ def test_vectorised_equals_one_point_at_a_time():
     np.testing.assert_array_equal(many_, ones)
 
 
-def check_ends_are_roots(p, zi, eta, criterion):
+def check_ends_are_roots(p, zi, eta, rotors):
     """Every interior end: the largest checked thrust is at a level, or a rotor at T_min."""
-    idx = checked_rotors(p, criterion)
+    idx = checked_rotors(p, rotors)
     levels = np.array([p.t_min, eta * p.t_max, p.t_max])
     for _, hi, _ in zi.pieces()[:-1]:
         t = equilibrium(p, zi.beta0, hi).thrust
@@ -185,20 +185,20 @@ def check_ends_are_roots(p, zi, eta, criterion):
     st.sampled_from(["all", "outer"]),
     st.sampled_from(["consistent", "paper"]),
 )
-def test_exact_zones_tile_end_at_roots_and_match_the_scan(p, beta0, eta, criterion, model):
-    if criterion == "outer" and p.outer_rotors.size == 0:
+def test_exact_zones_tile_end_at_roots_and_match_the_scan(p, beta0, eta, rotors, model):
+    if rotors == "outer" and p.outer_rotors.size == 0:
         return
-    zs = ZoneSettings(eta, model, criterion)
+    zs = ZoneSettings(eta, model, rotors)
     zi = zone_intervals(p, beta0, zs)
     pieces = zi.pieces()
     assert pieces[0][0] == 0.0 and pieces[-1][1] == beta0
     for (_, hi, z), (lo2, _, z2) in zip(pieces, pieces[1:], strict=False):
         assert hi == lo2 and z != z2
     if model == "consistent":
-        check_ends_are_roots(p, zi, eta, criterion)
+        check_ends_are_roots(p, zi, eta, rotors)
     # the old scan + bisection on the same thrusts finds the same ends (when it sees them)
     alloc = Allocator(p)
-    scan = _breakpoints_scan(p, alloc, np.array([beta0]), checked_rotors(p, criterion), eta, model)
+    scan = _breakpoints_scan(p, alloc, np.array([beta0]), checked_rotors(p, rotors), eta, model)
     ends = np.array([hi for _, hi, _ in pieces[:-1]])
     for x in scan[0]:
         assert np.min(np.abs(ends - x)) < 1e-9

@@ -30,10 +30,10 @@ def offset(p, share):
     return replace(p, com_offset=share * p.frame_radius)
 
 
-def check(p, zi, eta, model, criterion, beta_signed):
+def check(p, zi, eta, model, rotors, beta_signed):
     pieces = zi.pieces()
     assert pieces[0][0] == 0.0 and pieces[-1][1] == zi.beta0
-    idx = checked_rotors(p, criterion, math.copysign(1.0, beta_signed))
+    idx = checked_rotors(p, rotors, math.copysign(1.0, beta_signed))
     levels = (p.t_min, eta * p.t_max, p.t_max)
     sign = math.copysign(1.0, beta_signed)
     for (_, hi, z), (lo2, _, z2) in zip(pieces, pieces[1:], strict=False):
@@ -43,7 +43,7 @@ def check(p, zi, eta, model, criterion, beta_signed):
         assert min(abs(t[i] - lv) for i in idx for lv in levels) < 1e-9 * p.t_max
     phi = np.linspace(0, zi.beta0, 61, endpoint=False)
     codes = classify(
-        p, np.full_like(phi, beta_signed), sign * phi, ZoneSettings(eta, model, criterion)
+        p, np.full_like(phi, beta_signed), sign * phi, ZoneSettings(eta, model, rotors)
     )
     ends = np.array([hi for _, hi, _ in pieces])
     for f, c in zip(phi, codes, strict=True):
@@ -61,12 +61,12 @@ def check(p, zi, eta, model, criterion, beta_signed):
     st.sampled_from(["all", "outer"]),
     st.booleans(),
 )
-def test_quadrotor_zones_with_an_offset_end_at_roots(p, share, beta0, eta, model, crit, neg):
+def test_quadrotor_zones_with_an_offset_end_at_roots(p, share, beta0, eta, model, rotors, neg):
     p = offset(p, share)
-    if crit == "outer" and (p.outer_rotors.size == 0 or not np.any(p.frame_py > 0)):
+    if rotors == "outer" and (p.outer_rotors.size == 0 or not np.any(p.frame_py > 0)):
         return
     b = -beta0 if neg else beta0
-    check(p, zone_intervals(p, b, ZoneSettings(eta, model, crit)), eta, model, crit, b)
+    check(p, zone_intervals(p, b, ZoneSettings(eta, model, rotors)), eta, model, rotors, b)
 
 
 @settings(max_examples=15, deadline=None)

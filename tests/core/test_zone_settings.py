@@ -117,3 +117,18 @@ def test_a_bad_eta_is_refused_also_beside_a_zone_table(one_line_error):
     """``--zones paper`` does not use eta, but a bad --eta is still a bad input (0.2 let it by)."""
     one_line_error(["plan", "--zones", "paper", "--eta", "5"], "--eta", "(0, 0.9]")
     one_line_error(["point", "--beta", "60", "--phi", "10", "--eta", "0"], "--eta 0.0")
+
+
+def test_what_users_construct_takes_none_for_the_defaults_and_refuses_loose_values(paper):
+    """``ModelZones`` and the rig's ``Campaign`` read None as the defaults, as the functions do."""
+    from pushsafe.planning import paper_cases
+    from pushsafe.rig.campaign import Campaign
+
+    assert ModelZones(paper, None).settings == ZoneSettings()
+    assert ModelZones(paper, None).description == ModelZones(paper).description
+    zones = ModelZones(paper)
+    assert Campaign(paper, paper_cases(), zones, None).settings == ZoneSettings()
+    with pytest.raises(TypeError, match="ZoneSettings"):
+        ModelZones(paper, 0.7)
+    with pytest.raises(TypeError, match="ZoneSettings"):  # the 0.2 call: eta, model, criterion
+        Campaign(paper, paper_cases(), zones, 0.7, "consistent", "all")

@@ -27,7 +27,7 @@ from pushsafe.zones import (
 settings_kw = dict(deadline=None)
 etas = st.floats(0.3, 0.9)
 models = st.sampled_from(["consistent", "paper"])
-criteria = st.sampled_from(["all", "outer"])
+rotor_choices = st.sampled_from(["all", "outer"])
 betas = st.floats(0.02, math.pi / 2)
 
 
@@ -46,8 +46,8 @@ def rotor_fn(p, beta0, model, i, level):
     return lambda phi: float(equilibrium(p, beta0, phi, model).thrust[i]) - level
 
 
-def check_endpoints_are_roots(p, zi, eta, model, criterion):
-    idx = checked_rotors(p, criterion)
+def check_endpoints_are_roots(p, zi, eta, model, rotors):
+    idx = checked_rotors(p, rotors)
     levels = (p.t_min, eta * p.t_max, p.t_max)
     for _, hi, _ in zi.pieces()[:-1]:
         # some checked rotor crosses some level there, and a bracketing root
@@ -65,16 +65,16 @@ def check_endpoints_are_roots(p, zi, eta, model, criterion):
 
 
 @settings(max_examples=60, **settings_kw)
-@given(platforms(n_rotors=4), betas, etas, models, criteria)
-def test_quadrotor_zones_tile_and_end_at_roots(p, beta0, eta, model, criterion):
-    if criterion == "outer" and p.outer_rotors.size == 0:
+@given(platforms(n_rotors=4), betas, etas, models, rotor_choices)
+def test_quadrotor_zones_tile_and_end_at_roots(p, beta0, eta, model, rotors):
+    if rotors == "outer" and p.outer_rotors.size == 0:
         return
-    zi = zone_intervals(p, beta0, ZoneSettings(eta, model, criterion))
+    zi = zone_intervals(p, beta0, ZoneSettings(eta, model, rotors))
     check_tiling(zi)
-    check_endpoints_are_roots(p, zi, eta, model, criterion)
+    check_endpoints_are_roots(p, zi, eta, model, rotors)
     # point-wise classification agrees away from the end points
     phi = np.linspace(0, beta0, 97, endpoint=False)
-    codes = classify(p, np.full_like(phi, beta0), phi, ZoneSettings(eta, model, criterion))
+    codes = classify(p, np.full_like(phi, beta0), phi, ZoneSettings(eta, model, rotors))
     ends = np.array([hi for _, hi, _ in zi.pieces()])
     for f, c in zip(phi, codes, strict=True):
         if np.min(np.abs(ends - f)) > 1e-9:
@@ -95,12 +95,12 @@ def test_min_max_zones_for_hexarotors(p, beta0, eta):
 
 
 @settings(max_examples=60, **settings_kw)
-@given(platforms(n_rotors=4), betas, st.floats(0.0, 0.98), etas, models, criteria)
-def test_mirrored_angles_have_the_same_zone(p, beta0, frac, eta, model, criterion):
-    if criterion == "outer" and (p.outer_rotors.size == 0 or not np.any(p.py > 0)):
+@given(platforms(n_rotors=4), betas, st.floats(0.0, 0.98), etas, models, rotor_choices)
+def test_mirrored_angles_have_the_same_zone(p, beta0, frac, eta, model, rotors):
+    if rotors == "outer" and (p.outer_rotors.size == 0 or not np.any(p.py > 0)):
         return
     phi0 = beta0 * frac
-    zs = ZoneSettings(eta, model, criterion)
+    zs = ZoneSettings(eta, model, rotors)
     # a mirrored push on the platform is the push on the mirrored platform
     a = classify(p.mirrored(), beta0, phi0, zs)
     b = classify(p, -beta0, -phi0, zs)

@@ -309,7 +309,8 @@ def optimize(
     limit
         ``"safe"`` (``max_force_safe_n``) or ``"critical"`` (``max_force_critical_n``).
     settings
-        Zone settings (``eta``, ``model``, ``rotors``); default :class:`ZoneSettings()`.
+        Zone settings (``eta``, ``model``, ``rotors``); default
+        :class:`~pushsafe.zones.ZoneSettings`.
     grid_points
         Points per key of the cross-check grid (default 401 for one key, 41 for two; 101
         and 15 where the candidates are evaluated one by one).

@@ -34,7 +34,7 @@ from ..planning import (
     record,
 )
 from ..platform import Platform
-from ..zones import ZoneSettings, ZoneSource
+from ..zones import ZoneSettings, ZoneSource, zone_settings
 from .store import Record
 
 __all__ = [
@@ -142,6 +142,9 @@ class Campaign:
     pfail_model: str = ""
     learner: Any = None
     max_risk: float = 0.05
+
+    def __post_init__(self) -> None:
+        self.settings = zone_settings(self.settings)
 
     @property
     def learning_on(self) -> bool:

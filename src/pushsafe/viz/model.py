@@ -114,7 +114,8 @@ def zones_figure(
     betas_deg: Sequence[float] = DEFAULT_BETAS_DEG,
     svg: bool = True,
 ) -> list[Path]:
-    """Fig. "zones": every rotor's thrust against ``phi0`` with the zones shaded."""
+    """Fig. "zones": every rotor's thrust against ``phi0`` with the zones of ``settings``
+    (default :class:`~pushsafe.zones.ZoneSettings`) shaded; rotors not checked dotted."""
     settings = zone_settings(settings)
     eta = settings.eta
     plt = pyplot()
@@ -302,6 +303,7 @@ def envelope_figure(
 ) -> list[Path]:
     """The whole ``(beta0, phi0)`` envelope: zone map and exact boundary curves.
 
+    The zones are those of ``settings`` (default :class:`~pushsafe.zones.ZoneSettings`);
     Table 1's points are overlaid when ``table`` is given.
     """
     settings = zone_settings(settings)
