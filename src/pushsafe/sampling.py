@@ -44,6 +44,7 @@ import math
 from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,6 +59,7 @@ __all__ = [
     "Uncertainty",
     "UncertaintyError",
     "draw",
+    "dist_params",
     "episode_rng",
     "load_uncertainty",
     "to_toml",
@@ -245,13 +247,37 @@ class Uncertainty:
         return {"source": self.source, "quantities": [d.describe() for d in self.distributions]}
 
 
-def _number(table: dict, key: str, where: str) -> float:
-    if key not in table:
-        raise UncertaintyError(f"{where}: missing key {key}")
-    v = table[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise UncertaintyError(f"{where}.{key} = {v!r} is not a finite number")
-    return float(v)
+def dist_params(
+    name: str,
+    table: Any,
+    allowed: dict[str, tuple[str, ...]],
+    error: type[PushsafeError] = UncertaintyError,
+) -> tuple[str, dict[str, float]]:
+    """``(dist, params)`` of one ``[name]`` table of a distribution file (uncertainty or prior).
+
+    ``dist`` must be a key of ``allowed`` and the table must hold exactly that
+    distribution's keys, each a finite number; otherwise ``error`` says which.
+    """
+    if not isinstance(table, dict):
+        raise error(f"{name} must be a table [{name}] with a dist key")
+    kind = table.get("dist")
+    if kind not in allowed:
+        raise error(f"{name}.dist = {kind!r}; allowed: {', '.join(allowed)}")
+    keys = allowed[kind]
+    extra = sorted(set(table) - set(keys) - {"dist"})
+    if extra:
+        raise error(
+            f"unknown key {name}.{extra[0]} for dist = {kind!r}; allowed: {', '.join(keys)}"
+        )
+    params = {}
+    for key in keys:
+        if key not in table:
+            raise error(f"{name}: missing key {key}")
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise error(f"{name}.{key} = {v!r} is not a finite number")
+        params[key] = float(v)
+    return kind, params
 
 
 def uncertainty_from_dict(data: dict, source: str = "<dict>") -> Uncertainty:
@@ -262,18 +288,7 @@ def uncertainty_from_dict(data: dict, source: str = "<dict>") -> Uncertainty:
             raise UncertaintyError(
                 f"unknown quantity [{name}]; allowed: {', '.join(sorted(QUANTITIES))}"
             )
-        if not isinstance(table, dict):
-            raise UncertaintyError(f"{name} must be a table [{name}] with a dist key")
-        kind = table.get("dist")
-        if kind not in _DIST_KEYS:
-            raise UncertaintyError(f"{name}.dist = {kind!r}; allowed: {', '.join(_DIST_KEYS)}")
-        keys = _DIST_KEYS[kind]
-        extra = sorted(set(table) - set(keys) - {"dist"})
-        if extra:
-            raise UncertaintyError(
-                f"unknown key {name}.{extra[0]} for dist = {kind!r}; allowed: {', '.join(keys)}"
-            )
-        params = {k: _number(table, k, name) for k in keys}
+        kind, params = dist_params(name, table, _DIST_KEYS)
         unit, _, (lo, hi), _ = QUANTITIES[name]
         if "std" in params and params["std"] < 0:
             raise UncertaintyError(f"{name}.std = {params['std']:g} {unit} must be >= 0")

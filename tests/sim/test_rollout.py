@@ -14,6 +14,8 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+from sweepdata import WIDE  # noqa: E402
+
 from pushsafe.outcomes import EpisodeOutcome  # noqa: E402
 from pushsafe.sampling import Task, draw, uncertainty_from_dict  # noqa: E402
 from pushsafe.sim.control import BatchInteractionController, InteractionController  # noqa: E402
@@ -82,23 +84,7 @@ def fly_both(platform, uncertainty, tasks, seed, *, batch_size=4, gust_axes="y")
 @pytest.fixture(scope="module")
 def wide():
     """Every quantity uncertain, wider than the default (exercises every perturbation)."""
-    return uncertainty_from_dict(
-        {
-            "mass_scale": {"dist": "truncnorm", "mean": 1.0, "std": 0.03, "low": 0.9, "high": 1.1},
-            "com_offset_y": {"dist": "uniform", "low": -0.02, "high": 0.02},
-            "com_offset_z": {"dist": "uniform", "low": -0.02, "high": 0.02},
-            "thrust_scale": {"dist": "uniform", "low": 0.85, "high": 1.0},
-            "motor_time_constant": {"dist": "uniform", "low": 0.02, "high": 0.06},
-            "attitude_bias_deg": {"dist": "uniform", "low": -2.0, "high": 2.0},
-            "attitude_noise_deg": {"dist": "fixed", "value": 0.5},
-            "surface_angle_error_deg": {"dist": "uniform", "low": -4.0, "high": 4.0},
-            "friction": {"dist": "uniform", "low": 0.6, "high": 1.5},
-            "standoff": {"dist": "uniform", "low": 0.02, "high": 0.2},
-            "drag": {"dist": "uniform", "low": 0.0, "high": 1.5},
-            "spring_damping": {"dist": "uniform", "low": 5.0, "high": 100.0},
-            "gust_std": {"dist": "fixed", "value": 0.5},
-        }
-    )
+    return uncertainty_from_dict(WIDE)
 
 
 def test_batched_and_one_by_one_paths_agree(paper, wide):

@@ -72,6 +72,7 @@ from scipy import stats
 from .._util import read_toml
 from ..errors import PushsafeError
 from ..platform import Platform
+from ..sampling import dist_params
 
 __all__ = [
     "PARAMETERS",
@@ -318,29 +319,9 @@ def default_prior(platform: Platform) -> Prior:
     return Prior(terms, "default")
 
 
-def _number(table: dict, key: str, where: str) -> float:
-    if key not in table:
-        raise PriorError(f"{where}: missing key {key}")
-    v = table[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise PriorError(f"{where}.{key} = {v!r} is not a finite number")
-    return float(v)
-
-
 def _term(name: str, table, platform: Platform, source: str) -> PriorTerm:
     unit, (lo_ok, hi_ok), _ = _LIMITS[name]
-    if not isinstance(table, dict):
-        raise PriorError(f"{name} must be a table [{name}] with a dist key")
-    kind = table.get("dist")
-    if kind not in _DIST_KEYS:
-        raise PriorError(f"{name}.dist = {kind!r}; allowed: {', '.join(_DIST_KEYS)}")
-    keys = _DIST_KEYS[kind]
-    extra = sorted(set(table) - set(keys) - {"dist"})
-    if extra:
-        raise PriorError(
-            f"unknown key {name}.{extra[0]} for dist = {kind!r}; allowed: {', '.join(keys)}"
-        )
-    params = {k: _number(table, k, name) for k in keys}
+    kind, params = dist_params(name, table, _DIST_KEYS, PriorError)
     if name == "thrust_scale":
         lo_ok = hover_bound(platform)
     if "std" in params and params["std"] <= 0:

@@ -41,6 +41,7 @@ from .options import SensorMapping, WindowOptions, parse_motor_order, parse_rpy
 from .report import validation_markdown, validation_table
 from .series import Attitude, Motors, WrenchSeries
 from .sources import LogSource, describe_health, open_source
+from .windows import TimedWindow
 from .wrench import parse_columns, read_wrench
 
 __all__ = [
@@ -53,7 +54,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class ContactWindow:
+class ContactWindow(TimedWindow):
     """One quasi-static contact window and the model's prediction for it.
 
     Attributes
@@ -97,17 +98,6 @@ class ContactWindow:
     u_pred: list[float] | None
     u_logged: list[float] | None
     note: str = ""
-
-    @property
-    def duration(self) -> float:
-        """Window length, s."""
-        return self.t_end - self.t_start
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (None for missing values)."""
-        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        d["duration_s"] = self.duration
-        return json_ready(d)
 
 
 @dataclass(frozen=True, eq=False)

@@ -40,6 +40,7 @@ __all__ = [
     "FlightWindows",
     "HoverWindow",
     "QuasiStaticWindow",
+    "TimedWindow",
     "find_flight_windows",
     "steady_runs",
 ]
@@ -84,8 +85,27 @@ def steady_runs(
     return out
 
 
+class TimedWindow:
+    """What every window of a log has: ``t_start`` and ``t_end`` (s), its length and its
+    JSON form (every field, plus ``duration_s``). Mixed into the window dataclasses."""
+
+    t_start: float
+    t_end: float
+
+    @property
+    def duration(self) -> float:
+        """Window length, s."""
+        return self.t_end - self.t_start
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (None for missing values)."""
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["duration_s"] = self.duration
+        return json_ready(d)
+
+
 @dataclass(frozen=True)
-class QuasiStaticWindow:
+class QuasiStaticWindow(TimedWindow):
     """One quasi-static contact window of a flight, measured (no model in it).
 
     Attributes
@@ -114,20 +134,9 @@ class QuasiStaticWindow:
     u_median: tuple[float, ...]
     n_motor_samples: int
 
-    @property
-    def duration(self) -> float:
-        """Window length, s."""
-        return self.t_end - self.t_start
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        d["duration_s"] = self.duration
-        return json_ready(d)
-
 
 @dataclass(frozen=True)
-class HoverWindow:
+class HoverWindow(TimedWindow):
     """One hover window of a flight (no contact, level, steady commands).
 
     Attributes
@@ -150,17 +159,6 @@ class HoverWindow:
     roll_deg: float
     u_median: tuple[float, ...]
     n_motor_samples: int
-
-    @property
-    def duration(self) -> float:
-        """Window length, s."""
-        return self.t_end - self.t_start
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        d["duration_s"] = self.duration
-        return json_ready(d)
 
 
 @dataclass(frozen=True)

@@ -285,22 +285,35 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         except RigStoreUnavailable as exc:
             return error(503, str(exc))
 
-    async def post_outcome(request: Request) -> Response:
+    def not_json(request: Request) -> Response | None:
+        """400 unless the request says its body is JSON."""
         kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
         if kind != "application/json":
             return error(400, "the body must be JSON (Content-Type: application/json)")
-        raw = await request.body()
-        if len(raw) > BODY_MAX:
-            return error(400, f"the body has {len(raw)} bytes; at most {BODY_MAX}")
+        return None
+
+    def json_doc(raw: bytes) -> tuple[Any, Response | None]:
+        """The body's JSON document, or the 400 that refuses it (not JSON, or not text)."""
         try:
             doc = json.loads(raw)
         except (ValueError, UnicodeDecodeError):
-            return error(400, "the body is not valid JSON")
+            return None, error(400, "the body is not valid JSON")
         where = _text_problem(doc)
         if where is not None:
-            return error(
+            return None, error(
                 400, f"{where} holds a lone surrogate (such as \\ud800), which is not text"
             )
+        return doc, None
+
+    async def post_outcome(request: Request) -> Response:
+        if (refused := not_json(request)) is not None:
+            return refused
+        raw = await request.body()
+        if len(raw) > BODY_MAX:
+            return error(400, f"the body has {len(raw)} bytes; at most {BODY_MAX}")
+        doc, refused = json_doc(raw)
+        if refused is not None:
+            return refused
         try:
             rec = parse_record(doc)
             # the state before it flew: its prediction is kept with the record
@@ -341,24 +354,17 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         )
 
     async def post_logs(request: Request) -> Response:
-        kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
-        if kind != "application/json":
-            return error(400, "the body must be JSON (Content-Type: application/json)")
+        if (refused := not_json(request)) is not None:
+            return refused
         length = request.headers.get("content-length", "")
         if length.isdigit() and int(length) > UPLOAD_MAX:
             return too_large()
         raw = await read_capped(request, UPLOAD_MAX)
         if raw is None:
             return too_large()
-        try:
-            doc = json.loads(raw)
-        except (ValueError, UnicodeDecodeError):
-            return error(400, "the body is not valid JSON")
-        where = _text_problem(doc)
-        if where is not None:
-            return error(
-                400, f"{where} holds a lone surrogate (such as \\ud800), which is not text"
-            )
+        doc, refused = json_doc(raw)
+        if refused is not None:
+            return refused
         try:
             beta, phi, files = _parse_logs(doc)
         except (RigInputError, LogRefused) as exc:

@@ -103,6 +103,18 @@ def parse_range(text: str, param: str) -> list[float]:
     return values
 
 
+def _stored(samples, seed, platform, uncertainty, backend, model) -> dict[str, Any]:
+    """The fields a spec stores of its run (dicts, so a resume can refuse a change)."""
+    return {
+        "samples": samples,
+        "seed": seed,
+        "backend": backend.name,
+        "platform": platform.to_dict(),
+        "uncertainty": uncertainty.to_dict(),
+        "options": {"model": model} | backend.options(),
+    }
+
+
 def _check_episodes(points: int, samples: int) -> None:
     if points * samples > MAX_EPISODES:
         raise SweepError(
@@ -194,12 +206,7 @@ class SweepSpec:
         return cls(
             betas_deg=tuple(parse_range(betas, "beta") if isinstance(betas, str) else betas),
             phis_deg=tuple(parse_range(phis, "phi") if isinstance(phis, str) else phis),
-            samples=samples,
-            seed=seed,
-            backend=backend.name,
-            platform=platform.to_dict(),
-            uncertainty=uncertainty.to_dict(),
-            options={"model": model} | backend.options(),
+            **_stored(samples, seed, platform, uncertainty, backend, model),
         )
 
     @property
@@ -290,12 +297,7 @@ class CaseSpec:
         """``samples`` episodes of ``backend`` at each case (as :meth:`SweepSpec.build`)."""
         return cls(
             cases=tuple(cases),
-            samples=samples,
-            seed=seed,
-            backend=backend.name,
-            platform=platform.to_dict(),
-            uncertainty=uncertainty.to_dict(),
-            options={"model": model} | backend.options(),
+            **_stored(samples, seed, platform, uncertainty, backend, model),
         )
 
     @property
