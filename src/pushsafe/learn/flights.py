@@ -41,6 +41,7 @@ from ..logs.wrench import read_wrench
 from ..outcomes import EpisodeOutcome, Outcome
 from ..planning import Case
 from ..platform import Platform
+from .prior import CEILING_MAX
 
 __all__ = [
     "Flight",
@@ -353,6 +354,39 @@ def _manifest_logs(rec: dict, base: Path, where: str) -> FlightLogs | None:
 
 
 # -- windows ----------------------------------------------------------------
+#: A window whose mean rotor command is below this share of the least command that can carry
+#: the vehicle (every rotor at the largest ceiling any prior allows, ``CEILING_MAX`` of the
+#: file's ``T_max``, on the most convex thrust curve) cannot have flown it.
+CARRY_MARGIN = 0.8
+
+
+def least_carrying_command(platform: Platform) -> float:
+    """The least mean rotor command with which the rotors can carry the vehicle's weight.
+
+    In every window the statics describe (a hover, or a push on a surface with
+    ``beta0 <= 90 deg``) the rotors' total thrust is at least the weight ``G_t``
+    (``T_sum cos(phi0) = G_t + f_e cos(beta0)``). A rotor's thrust share is at most
+    its command on any curve ``(1 - k) u + k u^2`` with ``0 <= k <= 1``, and its
+    ceiling at most :data:`~.prior.CEILING_MAX` of the file's ``T_max``: so the
+    mean command is at least ``G_t / (n CEILING_MAX T_max)``.
+    """
+    return platform.total_weight / (platform.n_rotors * CEILING_MAX * platform.t_max)
+
+
+def _check_commands_carry(windows, platform: Platform, source: str) -> None:
+    """Refuse logs whose commands cannot have flown the vehicle (module docstring)."""
+    least = least_carrying_command(platform)
+    for w in windows:
+        mean = sum(w.u) / len(w.u)
+        if mean < CARRY_MARGIN * least:
+            raise InputFileError(
+                f"{source}: the {w.kind} window at {w.t_start:.2f} .. {w.t_end:.2f} s "
+                f"(wrench clock) has a mean rotor command of {mean:.3f}, but carrying this "
+                "vehicle needs at least "
+                f"{least:.3f} (weight {platform.total_weight:.3g} N on {platform.n_rotors} "
+                f"rotors at {CEILING_MAX:g} x {platform.t_max:.3g} N): these are not the "
+                "commands that flew it (wrong topic, channels or platform?); not fitted"
+            )
 @dataclass(frozen=True)
 class WindowSettings:
     """How windows are read from a flight's logs (see :func:`.read_windows`).
@@ -391,7 +425,10 @@ def read_windows(
     Raises
     ------
     InputFileError
-        A log that cannot be read at all (naming the file).
+        A log that cannot be read at all (naming the file), or one whose commands
+        cannot have flown the vehicle: a window's mean command below
+        :data:`CARRY_MARGIN` of :func:`least_carrying_command` (naming the file and
+        the topic): such a log is refused, never fitted.
     """
     if flight.windows is not None:
         return flight
@@ -441,5 +478,7 @@ def read_windows(
         for w in fw.hover
     ]
     windows.sort(key=lambda w: w.t_start)
+    where = fw.sources.get("motors", str(logs.attitude)).split(" (")[0]  # file:topic.field
+    _check_commands_carry(windows, platform, where)
     notes = () if fw.quasi_static else ("no quasi-static contact window: hover windows only",)
     return replace(flight, windows=tuple(windows), notes=flight.notes + notes)

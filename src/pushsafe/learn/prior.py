@@ -75,6 +75,7 @@ from ..platform import Platform
 from ..sampling import dist_params
 
 __all__ = [
+    "CEILING_MAX",
     "PARAMETERS",
     "SCALES",
     "Prior",
@@ -98,9 +99,13 @@ PARAMETERS = (
 #: The scale parameters (of the noise model), fitted in log space.
 SCALES = ("command_noise", "window_thrust", "window_torque", "model_error")
 
+#: The largest ceiling, as a share of the platform file's ``T_max``, that any prior may allow
+#: (the largest factor the sampling layer accepts).
+CEILING_MAX = 1.5
+
 #: quantity -> (unit, the allowed support, description)
 _LIMITS: dict[str, tuple[str, tuple[float, float], str]] = {
-    "thrust_scale": ("ratio", (0.0, 1.5), "rotor thrust ceiling over the platform's T_max"),
+    "thrust_scale": ("ratio", (0.0, CEILING_MAX), "rotor thrust ceiling over the platform's T_max"),
     "thrust_curve": ("1", (0.0, 1.0), "k of T/T_max = (1 - k) u + k u^2"),
     "com_offset_y": ("m", (-0.1, 0.1), "CoM offset along body y, towards the surface"),
     "command_noise": ("1", (1e-6, 1.0), "std of one rotor's median command about the model"),
@@ -277,7 +282,7 @@ def default_prior(platform: Platform) -> Prior:
             PriorTerm(
                 "thrust_scale",
                 "truncnorm",
-                (("mean", 1.0), ("std", 0.15), ("low", lo), ("high", 1.5)),
+                (("mean", 1.0), ("std", 0.15), ("low", lo), ("high", CEILING_MAX)),
                 "T_max from the hover throttle read as proportional; ESC/prop curves and battery "
                 "sag move the top end by tens of percent (as the uncertainty file); at least "
                 "2 % above the ceiling that just hovers",

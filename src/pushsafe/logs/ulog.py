@@ -323,33 +323,123 @@ class FlightLog:
             raise self._fail(f"{n.attitude}.{n.attitude_q} holds no valid quaternion")
         return Attitude(t[ok], q[ok], f"{self.path}:{n.attitude}")
 
-    def motors(self, n_rotors: int) -> Motors:
-        """Normalised motor commands, 0..1, of the first ``n_rotors`` channels.
+    def thrust_model_factor(self) -> tuple[float, str]:
+        """PX4's thrust model ``THR_MDL_FAC`` of this log, and where it came from.
 
-        ``actuator_motors.control[i]`` (PX4 >= 1.14) is used as is; older logs
-        fall back to ``actuator_outputs.output[i]`` (PWM, us) normalised with
-        ``PWM_MAIN_MIN``/``PWM_MAIN_MAX`` (1000/2000 us when absent).
+        ``rel_thrust = f u^2 + (1 - f) u`` with ``u`` the motor signal, 0..1 (PX4's
+        parameter reference); pushsafe calls ``f`` the thrust curve ``k``. A log without
+        the parameter gets PX4's default, 0 (linear), and says so.
+        """
+        p = self.parameters
+        if "THR_MDL_FAC" in p:
+            f = float(p["THR_MDL_FAC"])
+            if not 0.0 <= f <= 1.0:
+                raise self._fail(f"THR_MDL_FAC = {f:g} is outside PX4's range [0, 1]")
+            return f, f"THR_MDL_FAC = {f:g} (from the log)"
+        return 0.0, "THR_MDL_FAC not in the log: PX4's default 0 (linear)"
+
+    def motor_channels(self, n_rotors: int) -> tuple[list[int], str]:
+        """``actuator_outputs`` channel of motor 1..n and how it was found.
+
+        PX4 >= 1.13 names each output's function: ``PWM_MAIN_FUNCn = 101`` is motor 1,
+        102 motor 2, ... (also ``PWM_AUX_FUNCn``, ``UAVCAN_EC_FUNCn``). Without those
+        parameters the first ``n_rotors`` channels are the motors, in order.
+        """
+        p = self.parameters
+        found: dict[int, int] = {}
+        for group in ("PWM_MAIN_FUNC", "PWM_AUX_FUNC", "UAVCAN_EC_FUNC"):
+            for key, v in p.items():
+                if key.startswith(group) and key[len(group) :].isdigit():
+                    motor = int(v) - 100
+                    if 1 <= motor <= n_rotors and motor not in found:
+                        found[motor] = int(key[len(group) :]) - 1
+            if found:
+                break
+        if found:
+            if len(found) < n_rotors:
+                missing = [m for m in range(1, n_rotors + 1) if m not in found]
+                raise self._fail(
+                    f"the output functions (PWM_MAIN_FUNCn = 101..) name no output for "
+                    f"motor(s) {', '.join(map(str, missing))} of {n_rotors}"
+                )
+            return [found[m] for m in range(1, n_rotors + 1)], "by PX4's output functions"
+        return list(range(n_rotors)), "the first channels, in order (no output functions logged)"
+
+    def _pwm_limits(self, channel: int) -> tuple[float, float, str]:
+        """The PWM range (us) of an ``actuator_outputs`` channel, from the log's parameters."""
+        p = self.parameters
+        n = channel + 1
+        for lo_key, hi_key in (
+            (f"PWM_MAIN_MIN{n}", f"PWM_MAIN_MAX{n}"),
+            ("PWM_MAIN_MIN", "PWM_MAIN_MAX"),
+        ):
+            lo, hi = p.get(lo_key), p.get(hi_key)
+            if lo is not None and hi is not None and 0 < float(lo) < float(hi):
+                return float(lo), float(hi), f"{lo_key}/{hi_key.rsplit('_', 1)[-1]}"
+        return 1000.0, 2000.0, "PX4's default 1000/2000 us (no PWM limits in the log)"
+
+    def motors(self, n_rotors: int) -> Motors:
+        """Motor commands ``u``, 0..1, of motors 1..n: the signal after PX4's thrust model.
+
+        pushsafe's command is the ``u`` of ``T/T_max = (1 - k) u + k u^2``: the signal a
+        motor gets. PX4 logs two things (its output functions, docs/logs.md):
+
+        * ``actuator_motors.control`` (PX4 >= 1.14) is the *thrust* set-point of each
+          motor, 0..1, before the thrust model. The output functions turn it into the
+          signal by inverting ``rel_thrust = f u^2 + (1 - f) u`` with ``f = THR_MDL_FAC``
+          (:meth:`thrust_model_factor`); so does this reader. With ``f = 0`` the two are
+          the same number.
+        * ``actuator_outputs.output`` is the signal sent, in PWM us: ``u = (pwm - MIN) /
+          (MAX - MIN)`` with the log's own limits (``PWM_MAIN_MINn``/``MAXn``, else
+          ``PWM_MAIN_MIN``/``MAX``, else PX4's 1000/2000 us), each motor's channel found
+          by the output functions (:meth:`motor_channels`). A disarmed output (below MIN)
+          reads 0.
+
+        ``actuator_motors`` is used where it is logged (it does not depend on the ESC
+        protocol or the PWM limits), ``actuator_outputs`` otherwise; the returned
+        :attr:`~.series.Motors.source` says which and how.
         """
         nm = self.names
         if self.has(nm.motors):
             t, d = self.dataset(nm.motors, [f"{nm.motors_field}[]"])
-            u = d[f"{nm.motors_field}[]"]
-            src = f"{self.path}:{nm.motors}.{nm.motors_field} (normalised by PX4)"
+            share = d[f"{nm.motors_field}[]"]
+            if share.shape[1] < n_rotors:
+                raise self._fail(
+                    f"{nm.motors}.{nm.motors_field}: {share.shape[1]} channels, "
+                    f"{n_rotors} rotors expected"
+                )
+            f, where = self.thrust_model_factor()
+            u = _thrust_model_signal(share[:, :n_rotors], f)
+            src = (
+                f"{self.path}:{nm.motors}.{nm.motors_field} (PX4's thrust set-points) through "
+                f"its thrust model, {where}"
+            )
         elif self.has(nm.outputs):
             t, d = self.dataset(nm.outputs, [f"{nm.outputs_field}[]"])
-            p = self.parameters
-            lo = float(p.get("PWM_MAIN_MIN", p.get("PWM_MAIN_MIN1", 1000.0)))
-            hi = float(p.get("PWM_MAIN_MAX", p.get("PWM_MAIN_MAX1", 2000.0)))
-            u = (d[f"{nm.outputs_field}[]"] - lo) / (hi - lo)
-            src = f"{self.path}:{nm.outputs}.{nm.outputs_field} (PWM {lo:g}..{hi:g} us -> 0..1)"
+            pwm = d[f"{nm.outputs_field}[]"]
+            chans, how = self.motor_channels(n_rotors)
+            if max(chans) >= pwm.shape[1]:
+                raise self._fail(
+                    f"{nm.outputs}.{nm.outputs_field}: {pwm.shape[1]} channels, but motor "
+                    f"{chans.index(max(chans)) + 1} is on output {max(chans) + 1}"
+                )
+            cols, limits = [], []
+            for c in chans:
+                lo, hi, lim = self._pwm_limits(c)
+                cols.append(np.clip((pwm[:, c] - lo) / (hi - lo), 0.0, None))
+                limits.append(lim)
+            u = np.column_stack(cols)
+            same = limits[0] if len(set(limits)) == 1 else "per-channel limits"
+            src = (
+                f"{self.path}:{nm.outputs}.{nm.outputs_field} (PWM signal; channels {how}; "
+                f"limits {same})"
+            )
         else:
             raise self._fail(
                 f"neither {nm.motors!r} nor {nm.outputs!r} is in the log; "
                 f"topics present: {', '.join(self.topics)}"
             )
-        if u.shape[1] < n_rotors:
-            raise self._fail(f"{src}: {u.shape[1]} channels, {n_rotors} rotors expected")
-        return Motors(t, u[:, :n_rotors], src)
+        return Motors(t, u, src)
 
     def thrust_setpoint(self) -> tuple[np.ndarray, np.ndarray, str]:
         """Collective thrust set-point magnitude, normalised 0..1.
@@ -469,6 +559,22 @@ def _end_inside_message(path: Path) -> int | None:
         last = pos
         pos += 3 + (b[pos] | (b[pos + 1] << 8))
     return None if pos == n else last
+
+
+def _thrust_model_signal(share: np.ndarray, f: float) -> np.ndarray:
+    """The signal ``u >= 0`` with ``f u^2 + (1 - f) u = share`` (PX4's thrust model inverted).
+
+    Written as ``2 s / ((1 - f) + sqrt((1 - f)^2 + 4 f s))``: exact at ``f = 0``. A
+    negative set-point (a reversible motor) keeps its sign; NaN (unused) stays NaN.
+
+    >>> float(_thrust_model_signal(np.array(0.375), 0.5))
+    0.5
+    """
+    s = np.asarray(share, dtype=float)
+    a = np.abs(s)
+    with np.errstate(invalid="ignore"):
+        u = 2.0 * a / ((1.0 - f) + np.sqrt((1.0 - f) ** 2 + 4.0 * f * a))
+    return np.sign(s) * u
 
 
 def _field_names(data: dict) -> list[str]:
