@@ -458,7 +458,11 @@ def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
 
 
 def hold_back(
-    plan: Plan, p_failure: dict[Case, float], max_risk: float, source: str = "predicted"
+    plan: Plan,
+    p_failure: dict[Case, float],
+    max_risk: float,
+    source: str = "predicted",
+    held: dict[Case, str] | None = None,
 ) -> Plan:
     """A new plan in which no case still to run has a predicted P(failure) above ``max_risk``.
 
@@ -475,6 +479,9 @@ def hold_back(
         The largest P(failure) a case may have to be run, in ``[0, 1]``.
     source
         Where the predictions come from, for the note.
+    held
+        Cases held back whatever their P(failure), each with its reason (a learned
+        model whose logs do not fit holds back what lies beyond the measured commands).
 
     Raises
     ------
@@ -488,9 +495,12 @@ def hold_back(
     new = []
     for c in plan.cases:
         p = next((v for k, v in p_failure.items() if _same(k, c.case)), None)
+        why = next((v for k, v in (held or {}).items() if _same(k, c.case)), None)
         if c.status is Status.TO_RUN and p is not None and p > max_risk:
             note = f"P(failure) {p:.3f} > {max_risk:g} ({source})"
             c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=note)
+        elif c.status is Status.TO_RUN and why is not None:
+            c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=f"{why} ({source})")
         new.append(c)
     return replace(plan, cases=tuple(new))
 

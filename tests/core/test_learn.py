@@ -250,7 +250,8 @@ def test_prior_file(tmp_path):
     f = tmp_path / "prior.toml"
     f.write_text('[thrust_curve]\ndist = "fixed"\nvalue = 0.3\n')
     prior = load_prior(f, ls.BELIEF)
-    assert "thrust_curve" not in prior.free and len(prior.free) == len(PARAMETERS) - 2
+    default = default_prior(ls.BELIEF)
+    assert "thrust_curve" not in prior.free and len(prior.free) == len(default.free) - 1
     tr = ls.truth(0.85, 0.3, 0.0)
     lv = learn(ls.flights(tr, CASES[:2]), ls.BELIEF, prior, headroom=0.05)
     assert np.all(lv.draws[1] == 0.3)

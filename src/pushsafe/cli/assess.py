@@ -208,14 +208,14 @@ def _hold_back(p: Plan, learned_dir: str | None, max_risk: float):
     as JSON and as text (None without ``--learned``)."""
     if learned_dir is None:
         return p, None
-    from ..learn import LearnedVehicle
+    from ..learn import LearnedVehicle, beyond_measured
     from ..learn.report import predictions_table
     from ..planning import hold_back
 
     lv = LearnedVehicle.load(learned_dir)
     preds = lv.predict([pc.case for pc in p.to_run()])
     risks = {Case(x.beta_deg, x.phi_deg): x.p_failure for x in preds if x.p_failure is not None}
-    p = hold_back(p, risks, max_risk, f"learned: {learned_dir}")
+    p = hold_back(p, risks, max_risk, f"learned: {learned_dir}", held=beyond_measured(lv, preds))
     doc = {
         "predicted": [x.to_dict() for x in preds],
         "max_risk": max_risk,

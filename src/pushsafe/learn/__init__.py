@@ -2,9 +2,10 @@
 
 ``pushsafe learn`` reads flown cases (:mod:`.flights`), fits the statics'
 per-rotor thrusts to the logged rotor commands and the outcomes to get a
-posterior over the thrust ceiling, the thrust curve, the CoM offset and the
-noise (:mod:`.model`, from the prior of :mod:`.prior`), and predicts every
-remaining case's largest command and P(failure) against the control
+posterior over the thrust ceiling and each rotor's, the thrust curve, the CoM
+offset and the noise (:mod:`.model`, from the prior of :mod:`.prior`), checks
+that the logs fit it (:class:`FitCheck`), and predicts every remaining case's
+critical rotor's command and P(failure) against the control
 headroom the simulator measures (:mod:`.headroom`). The method is written
 out in :mod:`.model` and ``docs/learning.md``. :mod:`.rehearse` flies a
 campaign against a vehicle other than the belief, learning after each
@@ -21,10 +22,12 @@ from .flights import Flight, FlightLogs, Window, WindowSettings, read_flights, r
 from .headroom import Headroom, measure_headroom
 from .model import CasePrediction, LearnedVehicle, Quantity, WindowFit, learn
 from .prior import PARAMETERS, Prior, PriorTerm, default_prior, load_prior
+from .result import FitCheck, beyond_measured, prequential_fit
 
 __all__ = [
     "PARAMETERS",
     "CasePrediction",
+    "FitCheck",
     "Flight",
     "FlightLogs",
     "Headroom",
@@ -35,10 +38,12 @@ __all__ = [
     "Window",
     "WindowFit",
     "WindowSettings",
+    "beyond_measured",
     "default_prior",
     "learn",
     "load_prior",
     "measure_headroom",
+    "prequential_fit",
     "read_flights",
     "read_windows",
 ]

@@ -44,10 +44,12 @@ from ..platform import Platform
 from .prior import CEILING_MAX
 
 __all__ = [
+    "CARRY_MARGIN",
     "Flight",
     "FlightLogs",
     "Window",
     "WindowSettings",
+    "least_carrying_command",
     "read_flights",
     "read_windows",
 ]
@@ -387,6 +389,8 @@ def _check_commands_carry(windows, platform: Platform, source: str) -> None:
                 f"rotors at {CEILING_MAX:g} x {platform.t_max:.3g} N): these are not the "
                 "commands that flew it (wrong topic, channels or platform?); not fitted"
             )
+
+
 @dataclass(frozen=True)
 class WindowSettings:
     """How windows are read from a flight's logs (see :func:`.read_windows`).

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -71,17 +72,21 @@ class _Design:
     c_grid: np.ndarray  # (G,)
     thrust: np.ndarray  # (P, G, n)
 
+    @cached_property
+    def _by_offset(self) -> tuple[np.ndarray, np.ndarray]:
+        """The table as ``(G, P, n)`` and its steps between grid points ``(G - 1, P, n)``."""
+        t = np.ascontiguousarray(np.moveaxis(self.thrust, 1, 0))
+        return t, np.diff(t, axis=0)
+
     def at(self, c: np.ndarray) -> np.ndarray:
-        """Thrusts at offsets ``c`` (N,), shape ``(N, P, n)``."""
+        """Thrusts at offsets ``c`` (N,), shape ``(N, P, n)`` (linear between grid points)."""
         g = self.c_grid
         if g.size == 1:
             return np.broadcast_to(self.thrust[None, :, 0, :], (c.size,) + self.thrust[:, 0].shape)
+        t, step = self._by_offset
         x = np.clip((c - g[0]) / (g[-1] - g[0]) * (g.size - 1), 0.0, g.size - 1 - 1e-12)
         j = np.floor(x).astype(int)
-        f = (x - j)[:, None, None]
-        t0 = np.moveaxis(self.thrust[:, j, :], 1, 0)
-        t1 = np.moveaxis(self.thrust[:, j + 1, :], 1, 0)
-        return t0 + f * (t1 - t0)
+        return t[j] + (x - j)[:, None, None] * step[j]
 
 
 def _design(platform: Platform, points: list[tuple[float, float]], c_grid, model) -> _Design:

@@ -10,6 +10,8 @@
   windows cannot average away. The Gaussian is exact and
   evaluated per mode of an orthonormal rotor basis (each mode's ``W`` values
   are equicorrelated).
+* Ceilings: rotor ``i``'s is ``T_max0`` times :func:`ceilings` (the common
+  ``thrust_scale`` and the rotor's factor), and every share is of its own rotor's.
 * Outcomes: a push saturates when a rotor's static share plus its headroom
   ``o_i`` (:mod:`.headroom`) reaches full thrust. For the critical rotor
   (least margin ``1 - t_i / T_max - o_i``) with command ``u`` and limit
@@ -38,7 +40,23 @@ from scipy import special
 from .forward import _curve_slope, _Design, curve_command
 from .prior import PARAMETERS, SCALES, Prior
 
-__all__: list[str] = []  # the likelihood and the parameter space are internal to .model
+__all__ = ["ceilings"]  # the likelihood and the parameter space are internal to .model
+
+
+def ceilings(x: np.ndarray, n: int) -> np.ndarray:
+    """Each rotor's ceiling as a share of the platform file's ``T_max``, ``(N, n)``.
+
+    ``thrust_scale exp(rotor_spread (rotor_i - mean_j rotor_j))`` (:mod:`.prior`): the
+    common ceiling, each rotor's factor about it (their geometric mean is 1).
+    """
+    x = np.asarray(x, float)
+    i0 = PARAMETERS.index("rotor_1")
+    if x.shape[0] < i0 + n:  # a vector without rotor factors: one ceiling for all
+        return np.repeat(np.atleast_1d(x[0])[:, None], n, axis=1)
+    s, tau = x[0], x[PARAMETERS.index("rotor_spread")]
+    eta = x[i0 : i0 + n]
+    eta = eta - eta.mean(axis=0)
+    return (s * np.exp(tau * eta)).T
 
 
 # -- parameter transforms -------------------------------------------------------
@@ -71,7 +89,7 @@ class _Space:
         return out
 
     def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Natural parameters ``(7, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
+        """Natural parameters ``(P, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
         z = np.atleast_2d(z)
         x = np.empty((len(PARAMETERS), z.shape[1]))
         logj = np.zeros(z.shape[1])
@@ -92,7 +110,7 @@ class _Space:
         return x, logj
 
     def to_z(self, x: np.ndarray) -> np.ndarray:
-        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(7, N)``."""
+        """The inverse of :meth:`to_x` (free rows only), ``x`` of shape ``(P, N)``."""
         rows = []
         for i, name in enumerate(PARAMETERS):
             if self.prior.term(name).fixed:
@@ -130,11 +148,12 @@ class _Likelihood:
         return q[:, :n] * np.sign(q[0, 0])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        s, k, c, sig, ta, td, te = x
+        s, k, c, sig, ta, td, te = x[:7]
         out = np.zeros(s.shape)
         if self.u_meas.size:
+            cap = ceilings(x, self.delta.size)
             u = curve_command(
-                self.windows.at(c) / (s * self.t_max0)[:, None, None], k[:, None, None]
+                self.windows.at(c) / (cap * self.t_max0)[:, None, :], k[:, None, None]
             )
             y = (self.u_meas[None] - u) @ self.basis  # (N, W, n): residual per mode
             n = y.shape[2]
@@ -173,20 +192,22 @@ def _limit_terms(
     its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the probit's ``sigma_f``,
     the predictive sd of its logged command and the rotor's index, each ``(N, C)``.
 
-    ``room`` is ``(C, n)``, shares of ``t_max0``; shares of the sample's ceiling are
-    ``room / s``.
+    ``room`` is ``(C, n)``, shares of ``t_max0``; shares of each rotor's ceiling are
+    ``room / ceiling_i`` (:func:`ceilings`).
     """
-    s, k, c, sig, ta, td, te = x
-    r = design.at(c) / (s * t_max0)[:, None, None]  # (N, C, n) static shares
-    o = room[None] / s[:, None, None]
+    s, k, c, sig, ta, td, te = x[:7]
+    cap = ceilings(x, delta.size)[:, None, :]  # (N, 1, n) each rotor's ceiling
+    r = design.at(c) / (cap * t_max0)  # (N, C, n) static shares of each rotor's ceiling
+    o = room[None] / cap
     j = np.argmin(1.0 - r - o, axis=2)
     rj = np.take_along_axis(r, j[..., None], axis=2)[..., 0]
     oj = np.take_along_axis(o, j[..., None], axis=2)[..., 0]
+    capj = np.take_along_axis(np.broadcast_to(cap, r.shape), j[..., None], axis=2)[..., 0]
     kk = k[:, None]
     u = curve_command(rj, kk)
     ulim = curve_command(np.maximum(1.0 - oj, 0.0), kk)
     sd = np.sqrt(
         sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[j]) ** 2 + te[:, None] ** 2
     )
-    sf = np.sqrt(sd**2 + (room_std / s[:, None] / _curve_slope(ulim, kk)) ** 2)
+    sf = np.sqrt(sd**2 + (room_std / capj / _curve_slope(ulim, kk)) ** 2)
     return u, ulim, sf, sd, j, oj

@@ -23,8 +23,8 @@ point ``(alpha0, 0)``.
 Likelihood and posterior
 ------------------------
 The likelihood of the flown windows and outcomes is described in :mod:`.likelihood`,
-the sampler (mode and Laplace fit by SciPy, importance sampling, emcee where that falls
-short) in :mod:`.sampler`; each is stated there once.
+the sampler (sequential Monte Carlo, tempered from the prior) in :mod:`.sampler`;
+each is stated there once.
 """
 
 from __future__ import annotations
@@ -158,10 +158,11 @@ def learn(
         notes.append("no window with motor commands: the outcomes alone speak (a wide posterior)")
     seconds = time.perf_counter() - t0
     method = (
-        "statics forward model (u = g_k^-1(t_i / T_max)) against the median logged command of "
+        "statics forward model (u_i = g_k^-1(t_i / T_max,i), each rotor's own ceiling) against "
+        "the median logged command of "
         f"each rotor in {len(wpts)} window(s) (Gaussian, noise learned) and {len(cpts)} outcome(s) "
-        "(probit on the critical rotor's command against g_k^-1(1 - o)); posterior mode by "
-        f"scipy.optimize, then {sampler}; effective sample size {ess:.0f}"
+        "(probit on the critical rotor's command against g_k^-1(1 - o)); "
+        f"{sampler}; effective sample size {ess:.0f}"
     )
     lv = LearnedVehicle(platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed)
     return replace(lv, notes=tuple(notes + _what_not_told(lv)))

@@ -1,6 +1,6 @@
 """What ``pushsafe learn`` believes before it reads a log: the prior, with a reason per number.
 
-Four quantities are learned (names as in the uncertainty file where it has them):
+Quantities learned (names as in the uncertainty file where it has them):
 
 ``thrust_scale``
     The rotor thrust ceiling as a share of the platform file's ``T_max``
@@ -37,14 +37,26 @@ beyond that the statics are not what the logs measure).
     What more windows cannot average away: each rotor's command is off the
     statics' by one offset shared by every window of a kind (one for the hover
     windows, one for the contact windows: a link or a mass not quite what the
-    file says, the approach's dynamics inside a hover window, the tip's
-    friction in a push). Default
-    ``fixed(0.002)``: where every input is known, the simulator's commands sit
-    within 0.1-0.3 % of full command of the statics' (measured on the paper's
-    platform with the ceiling at 0.8-0.9 of its file's); a real vehicle is no
-    closer. It cannot be learned (it is confounded with the ceiling, the curve
-    and the CoM offset); it bounds how precise they can become. 0 is allowed
-    (independent windows).
+    file says, the approach's dynamics inside a hover window, a propeller's
+    inflow near the surface, the tip's friction in a push). Learned, default
+    ``loguniform(5e-4, 0.05)``: a real vehicle's statics miss by a few tenths
+    of a percent to a few percent (a 1 cm error in a lever moves a share by
+    about 1 %; ground effect adds about 1.6 % thrust at two propeller radii
+    from a surface, Cheeseman and Bennett 1955). It is partly confounded with
+    the ceiling, the curve and the CoM offset: its posterior widens the others'
+    intervals by what the logs cannot separate. A number measured on this
+    project's simulator is not a reason for a real vehicle's prior; a prior
+    file may fix it (0 is allowed: independent windows).
+``rotor_spread`` and ``rotor_1`` .. ``rotor_n``
+    Each rotor's ceiling: the common one (``thrust_scale``) times
+    ``exp(rotor_spread (rotor_i - mean_j rotor_j))``, the ``rotor_i``
+    standard normal (cut at 4) and ``rotor_spread`` the rotors' spread of
+    log-ceilings, learned (default ``loguniform(0.003, 0.3)``: rotors of one
+    batch differ by a few percent on a thrust stand, a chipped propeller or a
+    tired motor loses 10-20 %). Hover windows, where the rotors share the load
+    the statics say, measure their ratios; pushes load them unevenly and tell
+    them apart from the CoM offset. ``rotor_i`` past the platform's rotor
+    count are fixed at 0.
 
 A prior file (``--prior FILE.toml``) replaces any of them; each table names
 one quantity and its distribution (``uniform``: low, high; ``truncnorm``:
@@ -76,7 +88,9 @@ from ..sampling import dist_params
 
 __all__ = [
     "CEILING_MAX",
+    "MAX_ROTORS",
     "PARAMETERS",
+    "ROTOR_FACTORS",
     "SCALES",
     "Prior",
     "PriorError",
@@ -86,7 +100,12 @@ __all__ = [
     "load_prior",
 ]
 
-#: The learned quantities, in the order of every parameter vector.
+#: Most rotors a vehicle may have (PX4's ``actuator_motors`` carries 12).
+MAX_ROTORS = 12
+#: Each rotor's standardised log-ceiling (see ``rotor_spread`` in the module docstring).
+ROTOR_FACTORS = tuple(f"rotor_{i}" for i in range(1, MAX_ROTORS + 1))
+#: The learned quantities, in the order of every parameter vector (rotors past the
+#: platform's count are fixed at 0 and take no part).
 PARAMETERS = (
     "thrust_scale",
     "thrust_curve",
@@ -95,9 +114,11 @@ PARAMETERS = (
     "window_thrust",
     "window_torque",
     "model_error",
+    "rotor_spread",
+    *ROTOR_FACTORS,
 )
-#: The scale parameters (of the noise model), fitted in log space.
-SCALES = ("command_noise", "window_thrust", "window_torque", "model_error")
+#: The scale parameters (of the noise model and the rotors' spread), fitted in log space.
+SCALES = ("command_noise", "window_thrust", "window_torque", "model_error", "rotor_spread")
 
 #: The largest ceiling, as a share of the platform file's ``T_max``, that any prior may allow
 #: (the largest factor the sampling layer accepts).
@@ -112,6 +133,11 @@ _LIMITS: dict[str, tuple[str, tuple[float, float], str]] = {
     "window_thrust": ("1", (1e-6, 1.0), "std of a window's common offset of every command"),
     "window_torque": ("1", (1e-6, 1.0), "std of a window's roll-torque offset of the commands"),
     "model_error": ("1", (0.0, 1.0), "std of each rotor's offset shared by every window"),
+    "rotor_spread": ("1", (0.0, 1.0), "std of the rotors' log-ceilings about the common one"),
+    **{
+        name: ("1", (-10.0, 10.0), f"rotor {name[6:]}'s log-ceiling in units of rotor_spread")
+        for name in ROTOR_FACTORS
+    },
 }
 
 _DIST_KEYS = {
@@ -309,16 +335,39 @@ def default_prior(platform: Platform) -> Prior:
                 "a scale prior from a simulator's residuals to 5 % of full command",
             )
             for name in SCALES
-            if name != "model_error"
+            if name not in ("model_error", "rotor_spread")
         )
         + (
             PriorTerm(
                 "model_error",
-                "fixed",
-                (("value", 0.002),),
-                "the simulator's commands sit within 0.1-0.3 % of full command of the statics' "
-                "where every input is known; cannot be learned, bounds the precision",
+                "loguniform",
+                (("low", 5e-4), ("high", 0.05)),
+                "what the statics miss on a real vehicle, the same in every window of a kind: "
+                "a mass, a link or an arm not quite the file's (a 1 cm error in the link's "
+                "lever moves a rotor's share by about 1 %), the inflow a propeller gains near "
+                "a surface (ground effect: about +1.6 % thrust at two radii, Cheeseman and "
+                "Bennett 1955); a scale prior from a careful bench's 0.05 % to 5 %",
             ),
+            PriorTerm(
+                "rotor_spread",
+                "loguniform",
+                (("low", 0.003), ("high", 0.3)),
+                "rotors of one batch differ by a few percent in static thrust on a thrust stand; "
+                "a chipped propeller or a tired motor loses 10-20 %; 0.3 (a rotor at 74 % or "
+                "135 % of the others) bounds a vehicle that still flies a campaign",
+            ),
+        )
+        + tuple(
+            PriorTerm(
+                name,
+                "truncnorm",
+                (("mean", 0.0), ("std", 1.0), ("low", -4.0), ("high", 4.0)),
+                "standardised: rotor i's ceiling is the common one times "
+                "exp(rotor_spread (rotor_i - mean over the rotors))",
+            )
+            if i <= platform.n_rotors
+            else PriorTerm(name, "fixed", (("value", 0.0),), "the platform has no such rotor")
+            for i, name in enumerate(ROTOR_FACTORS, start=1)
         )
     )
     return Prior(terms, "default")
@@ -341,7 +390,9 @@ def _term(name: str, table, platform: Platform, source: str) -> PriorTerm:
         if k not in params:
             continue
         v = params[k]
-        open_low = name == "thrust_scale" or (name in SCALES and name != "model_error")
+        open_low = name == "thrust_scale" or (
+            name in SCALES and name not in ("model_error", "rotor_spread")
+        )
         too_low = v <= lo_ok if open_low else v < lo_ok
         if too_low or v > hi_ok:
             why = (
@@ -349,9 +400,10 @@ def _term(name: str, table, platform: Platform, source: str) -> PriorTerm:
                 if name == "thrust_scale"
                 else ""
             )
+            bracket = "(" if open_low else "["
             raise PriorError(
                 f"{name}.{k} = {v:g} {unit} is out of range; allowed "
-                f"({lo_ok:.4g}, {hi_ok:g}] {unit}{why}"
+                f"{bracket}{lo_ok:.4g}, {hi_ok:g}] {unit}{why}"
             )
     return PriorTerm(name, kind, tuple(params.items()), f"from {source}")
 

@@ -9,8 +9,9 @@ Files of ``pushsafe learn --out DIR`` (all or nothing):
     An uncertainty file for ``--uncertainty`` with ``--platform learned.toml``
     (see :meth:`.model.LearnedVehicle.to_uncertainty`).
 ``posterior.csv``
-    The equal-weight posterior draws (``thrust_scale, thrust_curve, com_offset_y,
-    command_noise``; the scale is over the belief's ``T_max``).
+    The equal-weight posterior draws, one column per quantity of
+    :data:`~.prior.PARAMETERS` (the scale is over the belief's ``T_max``; ``rotor_i``
+    are the standardised rotor factors, see :mod:`.prior`).
 ``learn.json``
     Everything the table says, and what :func:`read_learned` needs.
 ``learn.png``
@@ -112,7 +113,7 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
     rows = [("quantity", "unit", "prior mean [95 %]", "posterior mean [95 %]", "")]
     nd = {"max_per_rotor": 3, "thrust_scale": 3, "thrust_curve": 3, "com_offset_y": 4}
     for name, v in q.items():
-        d = nd.get(name, 4)
+        d = 3 if name.startswith("max_rotor_") else nd.get(name, 4)
         rows.append(
             (
                 name,
@@ -145,6 +146,7 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
             + (f" ({f.reason})" if f.reason else "")
             + f": outcome only ({'; '.join(f.notes) or 'no windows'})"
         )
+    lines += ["", lv.fit().describe()]
     if predictions:
         lines += ["", predictions_table(lv, predictions)]
     lines.append("")
@@ -155,8 +157,11 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
 
 
 def predictions_table(lv, predictions: Sequence) -> str:
-    """Each case's largest rotor command [95 %], its limit, ``h`` and P(failure), as text."""
-    lines = ["Predictions (largest rotor's command; P(failure) = P(command > limit)):"]
+    """Each case's critical rotor's command [95 %], its limit, ``h`` and P(failure), as text."""
+    lines = [
+        "Predictions (the critical rotor: least margin to its ceiling; its command [95 %]; "
+        "P(failure) = P(command > limit)):"
+    ]
     labels = lv.platform.rotor_labels()
     rows = [("beta", "phi", "rotor", "command [95 %]", "limit", "h", "P(failure)", "note")]
     for p in predictions:
@@ -173,7 +178,16 @@ def predictions_table(lv, predictions: Sequence) -> str:
                 f"{p.command_limit:.3f}",
                 f"{p.headroom:.3f}{star}",
                 f"{p.p_failure:.3f}",
-                p.note,
+                "; ".join(
+                    x
+                    for x in (
+                        p.note,
+                        "beyond the largest measured command + step while the fit does not hold"
+                        if p.beyond_measured
+                        else "",
+                    )
+                    if x
+                ),
             )
         )
     lines += ["  " + r for r in _columns(rows)]
@@ -277,12 +291,18 @@ def read_learned(folder) -> dict:
             for r in paths["posterior"].read_text(encoding="utf-8").splitlines()
             if r.strip() and not r.startswith("#")
         ]
-        if rows[0].split(",") != list(PARAMETERS):
+        cols = rows[0].split(",")
+        if cols != list(PARAMETERS[: len(cols)]):
             raise ValueError(f"{FILES['posterior']} has the columns {rows[0]}")
-        draws = np.array([[float(v) for v in r.split(",")] for r in rows[1:]]).T
+        prior = _prior_from_dict(doc["prior"], belief)
+        given = np.array([[float(v) for v in r.split(",")] for r in rows[1:]]).T
+        # a folder of an earlier pushsafe has fewer quantities: the rest at their fixed values
+        rest = [prior.term(n).p("value") if prior.term(n).fixed else 0.0 for n in PARAMETERS]
+        draws = np.array(rest, float)[:, None].repeat(given.shape[1], axis=1)
+        draws[: len(cols)] = given
         return {
             "platform": belief,
-            "prior": _prior_from_dict(doc["prior"]),
+            "prior": prior,
             "headroom": Headroom.from_dict(doc["headroom"]),
             "model": doc["model"],
             "flights": tuple(_flight_from_dict(f) for f in doc["flights"]),
@@ -299,9 +319,12 @@ def read_learned(folder) -> dict:
         ) from None
 
 
-def _prior_from_dict(d: dict) -> Prior:
+def _prior_from_dict(d: dict, platform: Platform | None = None) -> Prior:
     terms = []
     for name in PARAMETERS:
+        if name not in d["quantities"]:  # an earlier pushsafe's folder: not learned then
+            terms.append(PriorTerm(name, "fixed", (("value", 0.0),), "not learned by that run"))
+            continue
         t = dict(d["quantities"][name])
         dist, reason = t.pop("dist"), t.pop("reason", "")
         terms.append(PriorTerm(name, dist, tuple((k, float(v)) for k, v in t.items()), reason))

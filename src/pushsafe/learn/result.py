@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import special
+from scipy import special, stats
 
 from .._util import json_ready
 from ..planning import Case
@@ -19,11 +19,22 @@ from ..statics import domain
 from .flights import Flight
 from .forward import COM_GRID, _design, _window_point, _window_used, curve_command, roll_direction
 from .headroom import Headroom
-from .likelihood import _limit_terms
+from .likelihood import _limit_terms, _Space, ceilings
 from .prior import PARAMETERS, Prior
 from .report import learn_table, read_learned, write_learned
 
-__all__ = ["CasePrediction", "LearnedVehicle", "Quantity", "WindowFit", "shortest_interval"]
+__all__ = [
+    "FIT_ALPHA",
+    "FIT_STEP",
+    "CasePrediction",
+    "FitCheck",
+    "LearnedVehicle",
+    "Quantity",
+    "WindowFit",
+    "beyond_measured",
+    "prequential_fit",
+    "shortest_interval",
+]
 
 
 # -- results ------------------------------------------------------------------------
@@ -104,6 +115,158 @@ class WindowFit:
         return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
 
 
+#: The posterior predictive check's false-alarm rate: the logs "do not fit" when the
+#: statistic exceeds its ``1 - FIT_ALPHA`` quantile under the model.
+FIT_ALPHA = 0.01
+#: While the logs do not fit, no case is flown whose predicted command (critical rotor) lies
+#: more than this above the largest command measured in a flown contact window.
+FIT_STEP = 0.05
+
+
+@dataclass(frozen=True)
+class FitCheck:
+    """Do the flights fit the learned model? A posterior predictive check, one of two kinds.
+
+    * ``prequential`` (a campaign that learns as it flies: ``campaign --learn``, the rig):
+      each flown case's measured command (its critical rotor, the one predicted) against
+      the 95 % interval predicted *before it flew*. Where the model holds, the number
+      outside is binomial with ``p = 0.05``; the logs do not fit when it exceeds the
+      ``1 - FIT_ALPHA`` quantile (with 10 flights: 4 or more outside).
+    * ``in-sample`` (``pushsafe learn`` on a set of flights, no prediction made before
+      them): every used window's rotor commands ``y_w`` against the posterior predictive
+      (mean ``m``, covariance ``S``: the model's spread over the draws plus the noise
+      model's covariance of one window), ``d_w = (y_w - m)' S^-1 (y_w - m)``, statistic
+      ``sum_w d_w`` against the ``1 - FIT_ALPHA`` quantile of chi-square with ``n W``
+      degrees of freedom. The data are used twice, so this is the weaker check: it flags
+      what the model cannot bend to, not what the learned noise absorbed.
+
+    Attributes
+    ----------
+    kind : str
+        ``"prequential"`` or ``"in-sample"``.
+    ok : bool
+        ``statistic <= threshold`` (True with nothing to check).
+    statistic, threshold : float
+    windows : int
+        Windows (in-sample) or flown cases (prequential) checked.
+    worst : tuple of dict
+        Up to three windows or cases farthest from their prediction.
+    widen : float
+        Factor on the predictive spread while the fit does not hold (the root mean square
+        of the standardised misses; 1 when it holds).
+    largest_measured : float or None
+        The largest rotor command measured in a used window.
+    step : float
+        :data:`FIT_STEP`.
+    """
+
+    kind: str
+    ok: bool
+    statistic: float
+    threshold: float
+    windows: int
+    worst: tuple = ()
+    widen: float = 1.0
+    largest_measured: float | None = None
+    step: float = FIT_STEP
+
+    def describe(self) -> str:
+        """One line for the output."""
+        what = "window(s)" if self.kind == "in-sample" else "flown case(s)"
+        if not self.windows:
+            return f"fit ({self.kind}): nothing to check yet"
+        stat = (
+            f"{self.statistic:.1f} vs threshold {self.threshold:.1f}"
+            if self.kind == "in-sample"
+            else f"{self.statistic:.0f} outside their 95 % interval, at most "
+            f"{self.threshold:.0f} expected"
+        )
+        head = (
+            f"fit ({self.kind}): {'holds' if self.ok else 'DOES NOT HOLD'} ({stat}, "
+            f"{self.windows} {what})"
+        )
+        if self.ok:
+            return head
+        w = self.worst[0]
+        worst = ", ".join(
+            f"rotor {r['rotor']} {r['measured']:.3f} vs {r['predicted']:.3f} "
+            f"[{r['low']:.3f}, {r['high']:.3f}]"
+            for r in w["rotors"]
+        )
+        lim = (
+            ""
+            if self.largest_measured is None
+            else f"; until it holds no case is flown whose predicted command exceeds "
+            f"{self.largest_measured:.3f} + {self.step:g}"
+        )
+        return (
+            f"{head}; worst ({w['beta_deg']:g}, {w['phi_deg']:g}) {w['kind']}: {worst}; "
+            f"predictive spread widened x{self.widen:.2f}{lim}"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``ok``, ``statistic``, ``threshold``, ``worst`` and the rest."""
+        return json_ready({k: getattr(self, k) for k in self.__dataclass_fields__})
+
+
+def beyond_measured(lv, predictions: Sequence[CasePrediction]) -> dict[Case, str]:
+    """The cases not to fly while ``lv``'s logs do not fit: predicted beyond the largest
+    measured command by more than the step (:class:`FitCheck`), each with its reason."""
+    fit = lv.fit()
+    return {
+        Case(p.beta_deg, p.phi_deg): (
+            f"the logs do not fit the model ({fit.kind}) and its predicted command "
+            f"{p.command:.3f} exceeds the largest measured {fit.largest_measured:.3f} + "
+            f"{fit.step:g}"
+        )
+        for p in predictions
+        if p.beyond_measured
+    }
+
+
+def prequential_fit(checked: Sequence[tuple[Any, float]], largest_measured=None) -> FitCheck:
+    """The prequential :class:`FitCheck` of flown cases: ``(prediction before the flight,
+    measured command)`` pairs (the prediction a :class:`CasePrediction` with an interval)."""
+    pairs = [
+        (p, float(m))
+        for p, m in checked
+        if p is not None and p.command is not None and m is not None and math.isfinite(m)
+    ]
+    k = len(pairs)
+    if not k:
+        return FitCheck("prequential", True, 0.0, 0.0, 0, (), 1.0, largest_measured)
+    out, zs, rows = 0, [], []
+    for p, m in pairs:
+        half = max((p.command_high - p.command_low) / 2.0, 1e-9)
+        z = (m - p.command) / (half / 1.96)
+        zs.append(z)
+        outside = not p.command_low <= m <= p.command_high
+        out += outside
+        rows.append(
+            {
+                "beta_deg": p.beta_deg,
+                "phi_deg": p.phi_deg,
+                "kind": "case",
+                "distance": abs(z),
+                "rotors": [
+                    {
+                        "rotor": p.rotor,
+                        "measured": m,
+                        "predicted": p.command,
+                        "low": p.command_low,
+                        "high": p.command_high,
+                    }
+                ],
+            }
+        )
+    threshold = float(stats.binom.ppf(1.0 - FIT_ALPHA, k, 0.05))
+    ok = out <= threshold
+    worst = tuple(sorted(rows, key=lambda r: -r["distance"])[:3])
+    widen = 1.0 if ok else max(1.0, math.sqrt(float(np.mean(np.square(zs)))))
+    largest = largest_measured if largest_measured is not None else max(m for _, m in pairs)
+    return FitCheck("prequential", ok, float(out), threshold, k, worst, widen, largest)
+
+
 @dataclass(frozen=True)
 class CasePrediction:
     """What the posterior says about one case before it is flown.
@@ -128,6 +291,9 @@ class CasePrediction:
         ``P(command > limit)`` under the posterior (probit with ``sigma_f``).
     note : str
         Why a value is missing.
+    beyond_measured : bool
+        The logs do not fit (:class:`FitCheck`) and ``command`` lies more than
+        :data:`FIT_STEP` above the largest command measured: not to be flown.
     """
 
     beta_deg: float
@@ -142,6 +308,7 @@ class CasePrediction:
     headroom_measured: bool
     p_failure: float | None
     note: str = ""
+    beyond_measured: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -150,7 +317,7 @@ class CasePrediction:
 
 _UNITS = {"max_per_rotor": "N", "thrust_scale": "ratio", "thrust_curve": "1"}
 _UNITS |= {"com_offset_y": "m", "command_noise": "1", "window_thrust": "1", "window_torque": "1"}
-_UNITS |= {"model_error": "1"}
+_UNITS |= {"model_error": "1", "rotor_spread": "1"}
 
 
 def shortest_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -212,34 +379,62 @@ class LearnedVehicle:
     seed: int = 0
 
     # -- summaries ----------------------------------------------------------
-    def _column(self, name: str) -> np.ndarray:
+    def _column(self, name: str, draws: np.ndarray | None = None) -> np.ndarray:
+        x = self.draws if draws is None else draws
         if name == "max_per_rotor":
-            return self.draws[0] * self.platform.t_max
-        return self.draws[PARAMETERS.index(name)]
+            return x[0] * self.platform.t_max
+        if name.startswith("max_rotor_"):
+            i = int(name.rsplit("_", 1)[1]) - 1
+            return ceilings(x, self.platform.n_rotors)[:, i] * self.platform.t_max
+        return x[PARAMETERS.index(name)]
+
+    def shown(self) -> tuple[str, ...]:
+        """The quantities a person reads: the common ceiling in N, the parameters (not the
+        rotors' standardised factors) and each rotor's own ceiling in N."""
+        n = self.platform.n_rotors
+        base = PARAMETERS[: PARAMETERS.index("rotor_1")]
+        return ("max_per_rotor", *base, *(f"max_rotor_{i}" for i in range(1, n + 1)))
+
+    @property
+    def _prior_draws(self) -> np.ndarray:
+        got = self.__dict__.get("_prior_cache")
+        if got is None:
+            got = _Space(self.prior).prior_draws(4000, np.random.default_rng(0))
+            object.__setattr__(self, "_prior_cache", got)
+        return got
 
     def quantities(self) -> dict[str, Quantity]:
-        """Each learned quantity (``max_per_rotor`` in N besides ``thrust_scale``)."""
+        """Each learned quantity (``max_per_rotor`` and each rotor's ``max_rotor_i`` in N)."""
         out = {}
-        for name in ("max_per_rotor", *PARAMETERS):
+        for name in self.shown():
             x = self._column(name)
-            pname = "thrust_scale" if name == "max_per_rotor" else name
-            term = self.prior.term(pname)
-            scale = self.platform.t_max if name == "max_per_rotor" else 1.0
-            plo, phi_ = term.interval(0.95)
+            if name.startswith("max_rotor_"):
+                px = self._column(name, self._prior_draws)
+                fixed = self.prior.term("rotor_spread").fixed and np.ptp(px) == 0
+                pmean, (plo, phi_) = float(np.mean(px)), shortest_interval(px)
+                scale = 1.0
+            else:
+                pname = "thrust_scale" if name == "max_per_rotor" else name
+                term = self.prior.term(pname)
+                scale = self.platform.t_max if name == "max_per_rotor" else 1.0
+                fixed = term.fixed
+                pmean = term.mean()
+                plo, phi_ = term.interval(0.95)
             lo, hi = shortest_interval(x)
-            if term.fixed:
+            if fixed:
                 told = "fixed"
             else:
                 ratio = (hi - lo) / max((phi_ - plo) * scale, 1e-300)
                 told = "learned" if ratio < 0.3 else "partly" if ratio < 0.7 else "not told"
+            unit = "N" if name.startswith("max_rotor_") else _UNITS[name]
             out[name] = Quantity(
                 name,
-                _UNITS[name],
+                unit,
                 float(np.mean(x)),
                 float(np.std(x)),
                 float(lo),
                 float(hi),
-                term.mean() * scale,
+                pmean * scale,
                 plo * scale,
                 phi_ * scale,
                 told,
@@ -294,12 +489,14 @@ class LearnedVehicle:
                 room,
                 self.headroom.std,
             )
+            fit = self.fit()
+            if not fit.ok:  # the logs do not fit: the predictive spread widens
+                sd, sf = sd * fit.widen, sf * fit.widen
             pf = np.mean(special.ndtr((u - ulim) / sf), axis=0)
             noisy = u + rng.standard_normal(u.shape) * sd
             lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
-            share = np.mean(
-                np.max(design.at(x[2]), axis=2) / (x[0] * self.platform.t_max)[:, None], axis=0
-            )
+            cap = ceilings(x, n) * self.platform.t_max
+            share = np.mean(np.max(design.at(x[2]) / cap[:, None, :], axis=2), axis=0)
             rotor = [int(np.bincount(j[:, i]).argmax()) + 1 for i in range(len(keep))]
         i = 0
         for (b, f), v in zip(rows, ok, strict=True):
@@ -322,6 +519,11 @@ class LearnedVehicle:
                 )
                 continue
             measured = rooms[i][1]
+            beyond = (
+                not fit.ok
+                and fit.largest_measured is not None
+                and float(np.mean(u[:, i])) > fit.largest_measured + fit.step
+            )
             out.append(
                 CasePrediction(
                     b,
@@ -338,10 +540,93 @@ class LearnedVehicle:
                     ""
                     if measured or not self.headroom.cases
                     else "headroom not measured at this case: the largest measured",
+                    beyond,
                 )
             )
             i += 1
         return tuple(out)
+
+    def fit(self) -> FitCheck:
+        """The fit check (:class:`FitCheck`): the one given by :meth:`with_fit` (a campaign's
+        prequential check), else the in-sample check of the flown windows; cached."""
+        got = self.__dict__.get("_fit_cache")
+        if got is None:
+            got = self._fit()
+            object.__setattr__(self, "_fit_cache", got)
+        return got
+
+    def with_fit(self, check: FitCheck) -> LearnedVehicle:
+        """The same posterior judged by ``check`` (e.g. :func:`prequential_fit` of the
+        predictions a campaign made before each flight)."""
+        new = replace(self)
+        if check.largest_measured is None:
+            check = replace(check, largest_measured=self.fit().largest_measured)
+        object.__setattr__(new, "_fit_cache", check)
+        return new
+
+    def _fit(self) -> FitCheck:
+        items = [
+            (fi, fl, w)
+            for fi, fl in enumerate(self.flights)
+            for w in fl.windows or ()
+            if _window_used(fl, w)
+        ]
+        n = self.platform.n_rotors
+        if not items:
+            return FitCheck("in-sample", True, 0.0, 0.0, 0)
+        x = self.draws
+        pts = [_window_point(fl, w) for _, fl, w in items]
+        design = _design(self.platform, pts, self._c_grid(), self.model)
+        cap = ceilings(x, n) * self.platform.t_max
+        mu = curve_command(design.at(x[2]) / cap[:, None, :], x[1][:, None, None])  # (S, W, n)
+        y = np.array([w.u for _, _, w in items], float)  # (W, n)
+        delta = roll_direction(self.platform)
+        q, _ = np.linalg.qr(np.column_stack([np.ones(n), delta, np.eye(n)]))
+        basis = q[:, :n] * np.sign(q[0, 0])
+        sig, ta, td, te = x[3], x[4], x[5], x[6]
+        v = np.repeat((sig**2 + te**2)[:, None], n, axis=1)  # (S, n) noise per mode
+        v[:, 0] += n * ta**2
+        if n > 1:
+            v[:, 1] += float(delta @ delta) * td**2
+        cov_noise = basis @ np.diag(v.mean(axis=0)) @ basis.T
+        m_all = mu.mean(axis=0)  # (W, n) posterior mean of the model's commands
+        stats_, rows = [], []
+        for j, (_fi, fl, w) in enumerate(items):
+            m = m_all[j]
+            dm = mu[:, j, :] - m
+            cov = dm.T @ dm / dm.shape[0] + cov_noise
+            res = y[j] - m
+            d = float(res @ np.linalg.solve(cov, res))
+            stats_.append(d)
+            sd = np.sqrt(np.diag(cov))
+            rows.append(
+                {
+                    "beta_deg": fl.beta_deg,
+                    "phi_deg": fl.phi_deg,
+                    "kind": w.kind,
+                    "t_start": w.t_start,
+                    "t_end": w.t_end,
+                    "distance": d,
+                    "rotors": [
+                        {
+                            "rotor": i + 1,
+                            "measured": float(y[j, i]),
+                            "predicted": float(m[i]),
+                            "low": float(m[i] - 1.96 * sd[i]),
+                            "high": float(m[i] + 1.96 * sd[i]),
+                        }
+                        for i in range(n)
+                    ],
+                }
+            )
+        total = float(np.sum(stats_))
+        dof = n * len(items)
+        threshold = float(stats.chi2.ppf(1.0 - FIT_ALPHA, dof))
+        ok = total <= threshold
+        worst = tuple(rows[i] for i in np.argsort(stats_)[::-1][:3])
+        largest = max(max(w.u) for _, _, w in items)
+        widen = 1.0 if ok else max(1.0, math.sqrt(total / dof))
+        return FitCheck("in-sample", ok, total, threshold, len(items), worst, widen, float(largest))
 
     def window_fits(self) -> tuple[WindowFit, ...]:
         """Measured against predicted command, every flown window and rotor."""
@@ -354,9 +639,8 @@ class LearnedVehicle:
         pts = [_window_point(fl, w) for _, fl, w in items]
         design = _design(self.platform, pts, self._c_grid(), self.model)
         x = self.draws
-        u = curve_command(
-            design.at(x[2]) / (x[0] * self.platform.t_max)[:, None, None], x[1][:, None, None]
-        )
+        cap = ceilings(x, self.platform.n_rotors) * self.platform.t_max
+        u = curve_command(design.at(x[2]) / cap[:, None, :], x[1][:, None, None])
         mean = u.mean(axis=0)
         lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
         out = []
@@ -439,6 +723,7 @@ class LearnedVehicle:
                 "seconds": self.seconds,
                 "seed": self.seed,
                 "flights": [f.to_dict() for f in self.flights],
+                "fit": self.fit().to_dict(),
                 "fits": [w.to_dict() for w in self.window_fits()],
                 "predictions": [p.to_dict() for p in predictions],
                 "notes": list(self.notes),

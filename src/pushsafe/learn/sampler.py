@@ -1,22 +1,20 @@
 """The sampler of :mod:`.model`: the posterior's equal-weight draws.
 
 The parameters (:data:`~.prior.PARAMETERS`) are mapped to an unconstrained
-space (logistic in each bounded range; of the logarithm for the scales). The
-mode is found with ``scipy.optimize.minimize`` (BFGS from the best of a few
-prior draws) and its Laplace covariance with ``scipy.differentiate.hessian``.
-Then, in the usual case (pushes at more than one load, every quantity
-told), importance sampling from a defensive mixture (80 % a multivariate t
-with 4 degrees of freedom on the Laplace fit, refitted to the weighted draws
-while the effective sample size is short; 20 % the prior, which keeps the
-weights bounded: Hesterberg 1995; ``scipy.stats``) reaches an effective
-sample size of 1000 in well under a second. Where it does not (the early
-flights, whose posterior is a curved ridge of ceiling against curve that no
-ellipse covers), ``emcee``'s ensemble sampler (differential-evolution moves,
-64 walkers started from the importance draws) runs until the chain's
-effective sample size is 1000 and it is 20 autocorrelation times long (4000
-steps at most): a few seconds. The draws are reduced to 4000 equal-weight
-draws, the stored posterior; the output names the sampler and the
-effective sample size.
+space (logistic in each bounded range; of the logarithm for the scales), where
+:func:`_smc` runs: sequential Monte Carlo with likelihood tempering (Del Moral,
+Doucet and Jasra 2006; adaptive steps as Jasra et al. 2011). Its
+:data:`POSTERIOR_DRAWS` particles start as draws of the prior and are carried
+to the posterior through ``prior L^b``, ``b`` from 0 to 1, each step as large
+as keeps half the particles' weight, then resampled and moved by random-walk
+Metropolis with the particles' own covariance. A ceiling-against-curve ridge,
+a hierarchy of rotor factors or two modes are followed from the prior down,
+which one Laplace fit cannot (an importance sampler on one fit, the earlier
+sampler, could report a large effective sample size on a posterior it had not
+covered). Every likelihood evaluation is one vectorised call over the
+particles: about a second on two cores for a campaign's flights. The output
+names the sampler, its steps and the effective sample size (the particles that
+moved in the last step: each is then a fresh draw after an accepted move).
 """
 
 from __future__ import annotations
@@ -24,179 +22,114 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import optimize, stats
 
 from .likelihood import _Likelihood, _Space
-from .prior import PARAMETERS
 
-__all__ = ["POSTERIOR_DRAWS", "TARGET_ESS"]
+__all__ = ["POSTERIOR_DRAWS"]
 
-#: Draws of the stored (equal-weight) posterior.
-POSTERIOR_DRAWS = 4000
-#: Effective sample size the sampler aims at.
-TARGET_ESS = 1000
-#: Importance sampling: first round's draws and the defensive (prior) share of the mixture.
-IS_DRAWS = 8000
-DEFENSIVE = 0.2
-T_DOF = 4.0
-#: The ensemble sampler (where importance sampling falls short): walkers, burn-in, steps
-#: per round and the longest chain.
-WALKERS = 64
-BURN_STEPS = 300
-CHAIN_STEPS = 500
-MAX_STEPS = 4000
+#: Particles of the sequential Monte Carlo, and so draws of the stored (equal-weight)
+#: posterior.
+POSTERIOR_DRAWS = 2000
+#: The share of the particles the tempering keeps as its effective sample size, the most
+#: moves per step, and the share of particles allowed never to have moved in a step's moves.
+SMC_ESS = 0.5
+SMC_MOVES = 12
+SMC_STUCK = 0.1
 
 
 def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
-    """Equal-weight posterior draws ``(7, POSTERIOR_DRAWS)``, the effective sample size and
-    the sampler used, in words."""
+    """Equal-weight posterior draws ``(P, POSTERIOR_DRAWS)``, the effective sample size and
+    the sampler used, in words (module docstring)."""
     d = len(space.free)
 
-    def logpost_z(z: np.ndarray) -> np.ndarray:
-        z = np.asarray(z, float)
-        shape = z.shape[1:]
-        zz = z.reshape(d, -1)
-        x, logj = space.to_x(zz)
-        lp = space.log_prior(x) + logj
-        ok = np.isfinite(lp)
-        out = np.full(lp.shape, -np.inf)
-        if np.any(ok):
-            out[ok] = lp[ok] + lik(x[:, ok])
-        return out.reshape(shape)
+    def logprior_z(z: np.ndarray) -> np.ndarray:
+        x, logj = space.to_x(np.asarray(z, float).reshape(d, -1))
+        return space.log_prior(x) + logj
+
+    def loglik_z(z: np.ndarray) -> np.ndarray:
+        x, _ = space.to_x(np.asarray(z, float).reshape(d, -1))
+        return lik(x)
 
     if d == 0:
         x, _ = space.to_x(np.zeros((0, POSTERIOR_DRAWS)))
         return x, float(POSTERIOR_DRAWS), "nothing to sample (every quantity fixed)"
-    # the mode: BFGS from the prior mean and the best of a few prior draws
-    starts = space.to_z(space.prior_draws(64, rng))
-    mean_x = np.array([[space.prior.term(n).mean()] for n in PARAMETERS])
-    starts = np.hstack([space.to_z(mean_x), starts])
-    vals = logpost_z(starts)
-
-    def grad(z):
-        # central differences, every point in one vectorised evaluation
-        h = 1e-5 * np.maximum(1.0, np.abs(z))
-        pts = np.hstack([z[:, None] + np.diag(h), z[:, None] - np.diag(h)])
-        v = logpost_z(pts)
-        g = (v[:d] - v[d:]) / (2 * h)
-        return -np.where(np.isfinite(g), g, 0.0)
-
-    best = None
-    for j in np.argsort(-vals)[:2]:
-        res = optimize.minimize(
-            lambda z: -float(logpost_z(z[:, None])[0]), starts[:, j], jac=grad, method="BFGS"
-        )
-        if best is None or res.fun < best.fun:
-            best = res
-    z0 = best.x
-    cov = _laplace_cov(logpost_z, z0)
-    zs, w, ess = _importance(logpost_z, space, z0, cov, rng)
-    method = "importance sampling from the Laplace fit"
-    if ess < TARGET_ESS:
-        zs, ess = _mcmc(logpost_z, zs[:, rng.choice(zs.shape[1], size=4 * WALKERS, p=w)], rng)
-        w = np.full(zs.shape[1], 1.0 / zs.shape[1])
-        method = "MCMC (emcee's ensemble sampler; the Laplace fit did not cover the posterior)"
-    if np.all(w == w[0]):
-        pick = np.linspace(0, zs.shape[1] - 1, POSTERIOR_DRAWS).round().astype(int)
-    else:
-        pick = rng.choice(zs.shape[1], size=POSTERIOR_DRAWS, p=w)
-    x, _ = space.to_x(zs[:, pick])
+    z0 = space.to_z(space.prior_draws(POSTERIOR_DRAWS, rng))
+    zs, ess, steps = _smc(logprior_z, loglik_z, z0, rng)
+    method = (
+        f"sequential Monte Carlo: {POSTERIOR_DRAWS} particles tempered from the prior to the "
+        f"posterior in {steps} steps"
+    )
+    x, _ = space.to_x(zs)
     return x, ess, method
 
 
-def _importance(logpost_z, space: _Space, z0, cov, rng):
-    """Adaptive defensive importance sampling: draws ``(d, N)``, weights and the ESS."""
-    d = z0.size
-    loc = z0
-    zs, lw, ess = np.zeros((d, 0)), np.zeros(0), 0.0
-    # a t on the Laplace fit, refitted to the weighted draws (moment matching) while the
-    # effective sample size is short; 20 % prior draws keep the weights bounded
-    for rnd in range(3):
-        prop = stats.multivariate_t(loc=loc, shape=cov, df=T_DOF)
-        n = IS_DRAWS * 2**rnd
-        k_prior = int(round(DEFENSIVE * n))
-        zp = space.to_z(space.prior_draws(k_prior, rng))
-        zt = np.atleast_2d(prop.rvs(size=n - k_prior, random_state=rng)).reshape(n - k_prior, d).T
-        z = np.hstack([zp, zt])
-        xz, logj = space.to_x(z)
-        lprior_z = space.log_prior(xz) + logj
-        lq = np.logaddexp(
-            math.log(DEFENSIVE) + lprior_z, math.log(1 - DEFENSIVE) + prop.logpdf(z.T)
-        )
-        lw_new = logpost_z(z) - lq
-        w_new = _weights(lw_new)
-        ess_new = 1.0 / float(np.sum(w_new**2))
-        if rnd and ess_new <= ess:
-            break
-        zs, lw, ess = z, lw_new, ess_new
-        if ess >= TARGET_ESS:
-            break
-        w = _weights(lw)
-        loc = np.sum(w * zs, axis=1)
-        dz = zs - loc[:, None]
-        cov = (w * dz) @ dz.T + 1e-9 * np.eye(d)
-    return zs, _weights(lw), ess
+def _smc(logprior_z, loglik_z, z: np.ndarray, rng):
+    """Sequential Monte Carlo from the prior to the posterior by likelihood tempering.
 
-
-def _mcmc(logpost_z, start: np.ndarray, rng):
-    """emcee's ensemble sampler (differential-evolution moves) from ``start`` ``(d, >= W)``.
-
-    Runs until the effective sample size reaches :data:`TARGET_ESS` and the chain
-    is 20 autocorrelation times long, or :data:`MAX_STEPS`; returns the chain ``(d, N)``
-    and its effective sample size.
+    Particles ``z`` ``(d, N)`` drawn from the prior (in the unconstrained space) are
+    moved through ``pi_b(z) ~ prior(z) L(z)^b``, ``b`` from 0 to 1: each step takes the
+    largest ``b`` that keeps the weights' effective sample size at half the particles
+    (bisection; Jasra et al. 2011), resamples (systematic) and moves every particle by
+    random-walk Metropolis on ``pi_b`` with the particles' covariance scaled by
+    ``2.38 / sqrt(d)`` (adapted to the acceptance), as many times as it takes for the
+    chance that a particle has not moved to fall below :data:`SMC_STUCK` (at most
+    :data:`SMC_MOVES`; Del Moral, Doucet and Jasra 2006). A curved ridge or two modes
+    are followed from the prior down, which one Laplace fit cannot. Returns the
+    particles (equal weights), the effective sample size (particles that moved
+    during the last step's moves, at most N) and the number of steps.
     """
-    import emcee
+    d, n = z.shape
+    ll, lp = loglik_z(z), logprior_z(z)
+    beta, steps, scale = 0.0, 0, 2.38 / math.sqrt(d)
+    moved_share = 1.0
+    while beta < 1.0:
+        llf = np.where(np.isfinite(ll), ll, -1e300)
 
-    d = start.shape[0]
-    nw = max(WALKERS, 4 * d)
-    p0 = start.T[:nw]
-    if p0.shape[0] < nw:  # pragma: no cover - start has 4 W rows
-        p0 = np.vstack([p0, p0[: nw - p0.shape[0]] + 1e-6])
-    # resampled starts repeat: jitter them apart (the ensemble needs distinct walkers)
-    p0 = p0 + 1e-4 * rng.standard_normal(p0.shape)
-    sampler = emcee.EnsembleSampler(
-        nw,
-        d,
-        lambda z: logpost_z(z.T),
-        vectorize=True,
-        moves=[(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)],
-    )
-    seed = int(rng.integers(2**31))
-    state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
-    state = sampler.run_mcmc(state, BURN_STEPS)
-    sampler.reset()
-    steps = 0
-    while True:
-        state = sampler.run_mcmc(state, CHAIN_STEPS)
-        steps += CHAIN_STEPS
-        tau = float(np.max(sampler.get_autocorr_time(tol=0)))
-        ess = steps * nw / max(tau, 1.0)
-        if (ess >= TARGET_ESS and steps >= 20 * tau) or steps >= MAX_STEPS:
-            break
-    return sampler.get_chain(flat=True).T, ess
+        def ess(db: float, llf=llf) -> float:
+            w = _weights(db * llf)
+            return 1.0 / float(np.sum(w**2))
+
+        if ess(1.0 - beta) >= SMC_ESS * n:
+            db = 1.0 - beta
+        else:
+            lo, hi = 0.0, 1.0 - beta
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if ess(mid) >= SMC_ESS * n else (lo, mid)
+            db = max(lo, 1e-12)
+        w = _weights(db * llf)
+        beta = min(1.0, beta + db)
+        idx = _systematic(w, rng)
+        z, ll, lp = z[:, idx], ll[idx], lp[idx]
+        cov = np.cov(z) + 1e-12 * np.eye(d)
+        chol = np.linalg.cholesky(np.atleast_2d(cov))
+        never = np.ones(n, bool)
+        for _ in range(SMC_MOVES):
+            prop = z + scale * (chol @ rng.standard_normal((d, n)))
+            llp, lpp = loglik_z(prop), logprior_z(prop)
+            with np.errstate(invalid="ignore"):
+                a = np.log(rng.uniform(size=n)) < (lpp + beta * llp) - (lp + beta * ll)
+            a &= np.isfinite(lpp) & np.isfinite(llp)
+            z[:, a], ll[a], lp[a] = prop[:, a], llp[a], lpp[a]
+            never &= ~a
+            rate = float(np.mean(a))
+            scale *= math.exp(rate - 0.25)  # aim at a quarter accepted
+            if np.mean(never) < SMC_STUCK:
+                break
+        moved_share = 1.0 - float(np.mean(never))
+        steps += 1
+    return z, moved_share * n, steps
+
+
+def _systematic(w: np.ndarray, rng) -> np.ndarray:
+    """Systematic resampling: indices with counts within one of ``N w``."""
+    n = w.size
+    c = np.cumsum(w)
+    c[-1] = 1.0
+    return np.searchsorted(c, (rng.uniform() + np.arange(n)) / n)
 
 
 def _weights(lw: np.ndarray) -> np.ndarray:
     lw = np.where(np.isfinite(lw), lw, -np.inf)
     w = np.exp(lw - np.max(lw))
     return w / w.sum()
-
-
-def _laplace_cov(logpost_z, z0: np.ndarray) -> np.ndarray:
-    """``-H^-1`` at the mode, regularised to a positive-definite matrix of sane size."""
-    from scipy.differentiate import hessian
-
-    d = z0.size
-    try:
-        res = hessian(logpost_z, z0, initial_step=0.05, order=4, maxiter=4)
-        h = np.asarray(res.ddf, float)
-        good = np.all(np.isfinite(h))
-    except (ValueError, FloatingPointError):  # pragma: no cover - defensive
-        good = False
-    if not good:
-        h = -np.eye(d)
-    h = 0.5 * (h + h.T)
-    evals, evecs = np.linalg.eigh(-h)
-    # curvature at least that of a z-space sd of 3 (wider than any logistic prior), at most 1e12
-    evals = np.clip(evals, 1.0 / 9.0, 1e12)
-    return (evecs / evals) @ evecs.T

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import PushsafeError
 
-__all__ = ["PWM_RANGE", "ULogTopic", "write_px4_flight", "write_ulog"]
+__all__ = ["PWM_RANGE", "ULogTopic", "frd_ned_quaternion", "write_px4_flight", "write_ulog"]
 
 #: ULog's basic types and their little-endian NumPy codes.
 _TYPES = {
