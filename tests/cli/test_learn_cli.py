@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import learnsynth as ls
 import pytest
@@ -10,6 +11,8 @@ import pytest
 from pushsafe.learn import read_flights
 from pushsafe.platform import load_platform
 from pushsafe.sampling import load_uncertainty
+
+REPO = Path(__file__).resolve().parents[2]
 
 TRUTH = ls.truth(0.85, 0.3, 0.006)
 
@@ -204,3 +207,17 @@ def test_a_campaign_folder_predicts_its_own_cases_unless_told(tmp_path, cli):
     rc, out, err = cli(*common, "--cases", cases)
     assert rc == 0, err
     assert [(p["beta_deg"], p["phi_deg"]) for p in json.loads(out)["predictions"]] == [(60.0, 10.0)]
+
+
+def test_plan_refuses_a_folder_learned_for_another_vehicle(learned, one_line_error):
+    """F11: a folder learned on the paper's quadrotor does not judge a hexarotor's plan."""
+    _, out, _ = learned
+    hexa = REPO / "examples" / "hexarotor.toml"
+    line = one_line_error(
+        ["plan", "--learned", out, "--platform", hexa], "--learned", "6 rotors", "4 rotors"
+    )
+    assert "learn again with this --platform" in line
+
+
+def test_max_risk_without_learned_says_it_does_not_act(one_line_error):
+    one_line_error(["plan", "--max-risk", "0.1"], "--max-risk", "acts only with --learned")

@@ -6,12 +6,15 @@ Thin commands: parse, one call into :mod:`pushsafe.assessment` or
 
 from __future__ import annotations
 
+import math
 import sys
 
 import click
+import numpy as np
 
 from ..assessment import assess as run_assessment
 from ..assessment import assess_point, zones_for
+from ..errors import PushsafeError
 from ..planning import Case, Plan, check_plan_path, make_plan, read_outcomes, write_plan
 from ._options import (
     cases_option,
@@ -184,8 +187,15 @@ def plan(
     platform = get_platform(platform_spec)
     source = zone_source(platform, zones_spec, zone_settings)
     outcomes = read_outcomes(outcomes_file) if outcomes_file else None
+    given = click.get_current_context().get_parameter_source("max_risk")
+    if learned_dir is None and given is not click.core.ParameterSource.DEFAULT:
+        raise PushsafeError(
+            f"max-risk = {max_risk:g} acts only with --learned (the predicted P(failure) it "
+            "limits comes from a learned folder); give --learned DIR or leave it out",
+            param="max_risk",
+        )
     p = make_plan(load_cases(cases_spec), source, outcomes)
-    p, learned = _hold_back(p, learned_dir, max_risk)
+    p, learned = _hold_back(p, learned_dir, max_risk, platform)
     with interrupted_exits():
         probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
@@ -203,9 +213,10 @@ def plan(
         click.echo(learned[1])
 
 
-def _hold_back(p: Plan, learned_dir: str | None, max_risk: float):
+def _hold_back(p: Plan, learned_dir: str | None, max_risk: float, platform):
     """``--learned``: the plan without the cases predicted above ``--max-risk``; the predictions
-    as JSON and as text (None without ``--learned``)."""
+    as JSON and as text (None without ``--learned``). A folder learned for another vehicle
+    than ``--platform`` is refused."""
     if learned_dir is None:
         return p, None
     from ..learn import LearnedVehicle, beyond_measured
@@ -213,6 +224,23 @@ def _hold_back(p: Plan, learned_dir: str | None, max_risk: float):
     from ..planning import hold_back
 
     lv = LearnedVehicle.load(learned_dir)
+    b = lv.platform
+    same = (
+        b.n_rotors == platform.n_rotors
+        and all(
+            math.isclose(getattr(b, k), getattr(platform, k), rel_tol=1e-9, abs_tol=1e-12)
+            for k in ("mass", "m_e", "b1", "b2", "t_max", "g")  # the CoM offset is learned
+        )
+        and np.allclose([(r.px, r.py) for r in b.rotors], [(r.px, r.py) for r in platform.rotors])
+    )
+    if not same:
+        raise PushsafeError(
+            f"learned = {learned_dir}: learned for {b.name!r} ({b.n_rotors} rotors, T_max "
+            f"{b.t_max:g} N), but the plan is for {platform.name!r} ({platform.n_rotors} rotors, "
+            f"T_max {platform.t_max:g} N): learn again with this --platform, or plan with the "
+            "one it was learned for",
+            param="learned",
+        )
     preds = lv.predict([pc.case for pc in p.to_run()])
     risks = {Case(x.beta_deg, x.phi_deg): x.p_failure for x in preds if x.p_failure is not None}
     p = hold_back(p, risks, max_risk, f"learned: {learned_dir}", held=beyond_measured(lv, preds))
