@@ -71,13 +71,16 @@ class RigProcess:
 
     ``lines`` are what it printed on start (the link last), ``link`` the
     printed link, ``url`` the link without its ``#token=...`` and ``token``
-    that token (``None`` without one).
+    that token (``None`` without one). ``tmp``: its temporary folder
+    (``$TMPDIR``), the caller's to remove where given; ``env``: more of its
+    environment.
     """
 
-    def __init__(self, *args: str) -> None:
+    def __init__(self, *args: str, tmp=None, env=None) -> None:
         # its temporary files go to a folder of its own, removed when it ends (kill -9 included)
-        self.tmp = tempfile.mkdtemp(prefix="pushsafe-test-rig-")
-        env = dict(os.environ, PYTHONUNBUFFERED="1", TMPDIR=self.tmp)
+        self.own_tmp = tmp is None
+        self.tmp = tempfile.mkdtemp(prefix="pushsafe-test-rig-") if tmp is None else str(tmp)
+        env = dict(os.environ, PYTHONUNBUFFERED="1", TMPDIR=self.tmp, **(env or {}))
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "pushsafe", "rig", "--port", "0", *args],
             stdout=subprocess.PIPE,
@@ -115,7 +118,8 @@ class RigProcess:
         self.proc.wait(timeout=10)
         self.proc.stdout.close()
         self.proc.stderr.close()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        if self.own_tmp:
+            shutil.rmtree(self.tmp, ignore_errors=True)
 
     def stop(self) -> None:
         self.proc.terminate()
@@ -126,7 +130,26 @@ class RigProcess:
             self.proc.wait()
         self.proc.stdout.close()
         self.proc.stderr.close()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        if self.own_tmp:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def signal(self, sig: int, within: float = 10) -> tuple[int, str, float]:
+        """Send ``sig``; ``(exit code, stderr, seconds it took to exit)``."""
+        t0 = time.monotonic()
+        self.proc.send_signal(sig)
+        try:
+            rc = self.proc.wait(timeout=within)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            rc = None
+        took = time.monotonic() - t0
+        err = self.proc.stderr.read()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        if self.own_tmp:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+        return rc, err, took
 
 
 def fill(folder) -> None:

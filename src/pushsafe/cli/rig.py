@@ -80,7 +80,9 @@ def rig(
         cases = load_cases(cases_spec)
         headroom = None
         if headroom_text is not None:
-            headroom = _headroom(headroom_text, platform, cases, show=True)
+            # measured per case in the simulator (cached), given as (beta, phi) pairs
+            pairs = [(c.beta_deg, c.phi_deg) for c in cases]
+            headroom = _headroom(headroom_text, platform, pairs, show=True)
         console = open_console(
             platform,
             cases,
