@@ -13,10 +13,14 @@ Routes:
   ``phi_deg`` and ``files``, a list of ``{"name", "data"}`` with the bytes in
   base64; names as ``pushsafe learn`` sorts them: ``*wrench*.csv``,
   ``*attitude*.csv``, ``*motors*.csv``, a ``.ulg``, a ``.bag`` / ``.mcap``):
-  201 and the new state, learned again; 413 for a body over
-  :data:`UPLOAD_MAX` bytes, 400 for a file the log readers refuse (naming
-  it), 409 for a case with no record. The files are kept in the ``--db``
-  file in one committed transaction.
+  201 and the new state, learned again, with ``upload`` saying where the
+  files went (the case, the upload's number, which of the case's uploads it
+  is; the latest is the one used); 413 for a body over :data:`UPLOAD_MAX`
+  bytes, 400 for a file no log reader can parse (every file is read at
+  upload, naming the file), 409 for a case with no record and for logs that
+  are evidently another case's (their roll in contact further than
+  :func:`~.learning.roll_tolerance` from the case's ``phi0``). The files
+  are kept in the ``--db`` file in one committed transaction, or not at all.
 
 Every ``/api/`` answer is 503, naming the ``--db`` file and the cause, when
 the file cannot keep a record (deleted or replaced under the server, full
@@ -47,7 +51,7 @@ from typing import Any
 
 from ..errors import PushsafeError, require
 from .campaign import Campaign, RigConflict, RigInputError, _number, outcomes_csv, parse_record
-from .learning import LogRefused, check_log_name
+from .learning import LogCopyFailed, LogMisfiled, LogRefused, check_case, check_log_name
 from .store import RigStore, RigStoreUnavailable
 
 __all__ = [
@@ -240,7 +244,13 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
 
     def state_now() -> dict:
         records = store.records()
-        doc = campaign.state(records, learned_of(records), store.predictions(), store.log_names())
+        doc = campaign.state(
+            records,
+            learned_of(records),
+            store.predictions(),
+            store.log_names(),
+            store.upload_history(),
+        )
         doc["learning"]["upload_max_bytes"] = UPLOAD_MAX
         return doc
 
@@ -387,8 +397,13 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             flight = await run_in_threadpool(
                 learner.read_upload, rec, files, f"trial-{next(trials)}"
             )
+            check_case(flight, [r for r in records if r.id != rec.id])
         except LogRefused as exc:
             return error(400, f"not kept: {exc}")
+        except LogMisfiled as exc:
+            return error(409, f"not kept: {exc}")
+        except LogCopyFailed as exc:
+            return error(503, str(exc))
 
         def still_there(now):
             if all(r.id != rec.id for r in now):
@@ -403,7 +418,23 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         except RigStoreUnavailable as exc:
             return error(503, f"not kept: {exc}")
         learner.remember(upload, flight)
-        return respond(await state(), 201)
+        kept = f"the logs of case ({beta:g}, {phi:g}) are kept in {store.path} (upload {upload}); "
+        try:
+            doc = await state()
+            ups = store.upload_history().get(rec.id, [])
+        except RigStoreUnavailable as exc:
+            return error(503, f"{kept}but the state cannot be read now: {exc}")
+        doc["upload"] = {
+            "id": upload,
+            "record_id": rec.id,
+            "beta_deg": rec.beta_deg,
+            "phi_deg": rec.phi_deg,
+            "files": [name for name, _ in files],
+            "of_case": ups.index(upload) + 1 if upload in ups else None,
+            "uploads_of_case": len(ups),
+            "used": bool(ups) and ups[-1] == upload,
+        }
+        return respond(doc, 201)
 
     async def undo_last(request: Request) -> Response:
         try:

@@ -270,12 +270,14 @@ class Campaign:
         learned=None,
         before: dict | None = None,
         logs: dict | None = None,
+        uploads: dict | None = None,
     ) -> dict[str, Any]:
         """The ``GET /api/state`` document.
 
         ``learned`` is the :class:`~.learning.LearnedState` of ``records``,
         ``before`` the predictions made before each case flew (by record id),
-        ``logs`` the uploaded file names (by record id).
+        ``logs`` the file names of the latest upload and ``uploads`` the
+        numbers of every upload (by record id; the latest is the one used).
         """
         plan = self.plan(records, learned)
         by_case = {(r.beta_deg, r.phi_deg): r for r in records}
@@ -300,12 +302,19 @@ class Campaign:
                 "finished": not todo,
                 "records": len(records),
                 "last": records[-1].to_dict() if records else None,
-                **self._learning(plan, records, learned, before or {}, logs or {}),
+                **self._learning(plan, records, learned, before or {}, logs or {}, uploads or {}),
             }
         )
 
-    def _learning(self, plan: Plan, records, learned, before: dict, logs: dict) -> dict:
-        """``learning``, ``learned`` and ``predictions`` of the state document."""
+    def _learning(
+        self, plan: Plan, records, learned, before: dict, logs: dict, uploads: dict
+    ) -> dict:
+        """``learning``, ``learned`` and ``predictions`` of the state document.
+
+        A flown case's row says how many uploads it had (``uploads``) and which
+        of them is used (``upload_used``, 1-based: the latest) and its number
+        in the file (``upload_id``).
+        """
         on = self.learning_on
         lv = learned.vehicle if learned is not None else None
         why = ""
@@ -341,6 +350,7 @@ class Campaign:
         for i, r in enumerate(records):
             p = before.get(r.id)
             notes = list(flown[i].notes) if i < len(flown) and r.id in logs else []
+            ups = uploads.get(r.id, [])
             rows.append(
                 {
                     "beta_deg": r.beta_deg,
@@ -348,6 +358,9 @@ class Campaign:
                     "flown": True,
                     "outcome": r.outcome.value,
                     "logs": logs.get(r.id, []),
+                    "uploads": len(ups),
+                    "upload_used": len(ups) if ups else None,
+                    "upload_id": ups[-1] if ups else None,
                     "predicted_max_command": None if p is None else p.get("command"),
                     "predicted_max_command_low": None if p is None else p.get("command_low"),
                     "predicted_max_command_high": None if p is None else p.get("command_high"),

@@ -9,13 +9,25 @@ was learned from (the records and their latest uploads), so a page refresh
 does not learn again; the windows of an upload are read once.
 
 Log files are read from a private folder the bytes are written to (the
-readers take paths); the campaign file is what keeps them.
+readers take paths); the campaign file is what keeps them. Each upload's
+copies are removed once they are read; the folder is removed when the
+console closes.
+
+Every file of an upload is read by its reader when it is uploaded (the
+wrench by :func:`~pushsafe.logs.wrench.read_wrench`, the attitude source by
+:func:`~pushsafe.logs.sources.open_source`, the motor commands by
+:func:`~pushsafe.logs.wrench.read_motors_csv`): a file no reader can parse is
+refused (:class:`LogRefused`, HTTP 400), naming it. Logs whose roll in their
+quasi-static contact windows is far from the case's planned ``phi0`` belong
+to another case (:func:`check_case`, :class:`LogMisfiled`, HTTP 409).
 """
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
+import statistics
 import tempfile
 import threading
 from collections.abc import Sequence
@@ -28,14 +40,82 @@ from ..planning import Case
 from ..platform import Platform
 from .store import Record, RigStore
 
-__all__ = ["LearnedState", "LogRefused", "RigLearner", "check_log_name", "measured_command"]
+__all__ = [
+    "ROLL_TOLERANCE_DEG",
+    "ROLL_TOLERANCE_SHARE",
+    "LearnedState",
+    "LogCopyFailed",
+    "LogMisfiled",
+    "LogRefused",
+    "RigLearner",
+    "check_case",
+    "check_log_name",
+    "contact_roll",
+    "measured_command",
+    "roll_tolerance",
+]
 
 #: What a file name may hold (the readers tell a file's role by its name).
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+#: Logs whose roll in contact is further than ``max(ROLL_TOLERANCE_DEG, ROLL_TOLERANCE_SHARE
+#: * phi0)`` from the case's planned ``phi0`` are another case's (a flight that held its case
+#: is within a few tenths of a degree; the paper's cases are 5 deg apart).
+ROLL_TOLERANCE_DEG = 3.0
+ROLL_TOLERANCE_SHARE = 0.2
 
 
 class LogRefused(PushsafeError):
     """An uploaded file that the readers refuse (HTTP 400), naming it."""
+
+
+class LogCopyFailed(PushsafeError):
+    """The console cannot copy an upload's files to its temporary folder (HTTP 503)."""
+
+
+class LogMisfiled(PushsafeError):
+    """Logs that evidently belong to another case than the one named (HTTP 409)."""
+
+
+def roll_tolerance(phi0_deg: float) -> float:
+    """How far, deg, the roll in contact may be from ``phi0`` for logs of that case."""
+    return max(ROLL_TOLERANCE_DEG, ROLL_TOLERANCE_SHARE * abs(phi0_deg))
+
+
+def contact_roll(flight) -> tuple[float, int] | None:
+    """The median ``|roll|`` over the flight's quasi-static contact windows, deg, and their
+    number; None without such a window."""
+    rolls = [w.phi0_deg for w in flight.windows or () if w.kind == "contact"]
+    return (float(statistics.median(rolls)), len(rolls)) if rolls else None
+
+
+def check_case(flight, records: Sequence[Record] = ()) -> None:
+    """Raise :class:`LogMisfiled` where the flight's logs are evidently another case's.
+
+    The evidence is the roll: the median ``|roll|`` of the logs' quasi-static
+    contact windows further than :func:`roll_tolerance` from the case's
+    ``phi0``. Logs without a contact window cannot tell, and pass.
+    ``records`` (the flown cases) are named where one fits the roll.
+    """
+    got = contact_roll(flight)
+    if got is None:
+        return
+    roll, n = got
+    phi0 = abs(flight.phi_deg)
+    if abs(roll - phi0) <= roll_tolerance(phi0):
+        return
+    fits = [
+        f"({r.beta_deg:g}, {r.phi_deg:g})"
+        for r in records
+        if abs(roll - r.phi_deg) <= roll_tolerance(r.phi_deg)
+    ]
+    hint = f"; flown cases with that roll: {', '.join(fits)}" if fits else ""
+    raise LogMisfiled(
+        f"case ({abs(flight.beta_deg):g}, {phi0:g}): these logs are another case's: their roll "
+        f"in contact is {roll:.1f} deg (median of {n} quasi-static contact window"
+        f"{'s' if n != 1 else ''}), {abs(roll - phi0):.1f} deg from its phi0 = {phi0:g} deg "
+        f"(at most max({ROLL_TOLERANCE_DEG:g} deg, {100 * ROLL_TOLERANCE_SHARE:g} % of phi0) "
+        f"apart); choose the case they belong to{hint}"
+    )
 
 
 def check_log_name(name: Any) -> str:
@@ -46,6 +126,36 @@ def check_log_name(name: Any) -> str:
             "100 characters), such as wrench.csv, attitude.csv, motors.csv or flight.ulg"
         )
     return name
+
+
+def _read_each(logs, prefix: str) -> None:
+    """Read every file of ``logs`` with its reader; :class:`LogRefused` naming the first that
+    cannot be read (``prefix``, the private folder, is taken out of the message).
+
+    A file set without an attitude or a wrench is never read for windows, so it is read here.
+    A bag that also stands for the attitude is read as the wrench it holds (its attitude is
+    the windows' concern).
+    """
+    from ..logs.sources import open_source
+    from ..logs.wrench import read_motors_csv, read_wrench
+
+    def read(path, how) -> None:
+        try:
+            how(path)
+        except PushsafeError as exc:
+            raise LogRefused(str(exc).replace(prefix, "")) from None
+        except Exception as exc:  # a reader's own error on a damaged file: name the file
+            detail = str(exc).replace(prefix, "")
+            raise LogRefused(
+                f"{path.name}: no log reader can read it ({type(exc).__name__}: {detail})"
+            ) from None
+
+    if logs.wrench is not None:
+        read(logs.wrench, read_wrench)
+    if logs.attitude is not None and logs.attitude != logs.wrench:
+        read(logs.attitude, lambda p: open_source(p, motors=logs.motors).attitude())
+    if logs.motors is not None:
+        read(logs.motors, read_motors_csv)
 
 
 def measured_command(flight) -> float | None:
@@ -107,31 +217,44 @@ class RigLearner:
                 shutil.rmtree(self._dir, ignore_errors=True)
                 self._dir = None
 
+    def _folder(self) -> Path:
+        """The private folder of copies (made at the first call)."""
+        with self._dir_lock:
+            if self._dir is None:
+                self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
+            return self._dir
+
     # -- reading one upload ---------------------------------------------------
     def read_upload(self, record: Record, files: Sequence[tuple[str, bytes]], tag: str):
         """The flight of ``record`` with the windows of these files, or :class:`LogRefused`.
 
-        ``tag`` names a private folder for the files (an upload number, or a
-        trial name before the upload is kept).
+        Every file is read by its reader (:class:`LogRefused` names the first
+        that none can read). ``tag`` names a private folder for the files (an
+        upload number, or a trial name before the upload is kept); it is
+        removed once they are read (the flight keeps their windows).
         """
-        from ..errors import InputFileError
         from ..learn import Flight, FlightLogs, read_windows
 
-        with self._dir_lock:
-            if self._dir is None:
-                self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
-            folder = self._dir / tag
-        shutil.rmtree(folder, ignore_errors=True)
-        folder.mkdir(parents=True)
-        paths = []
-        for name, data in files:
-            p = folder / check_log_name(name)
-            p.write_bytes(data)
-            paths.append(p)
-        where = f"case ({record.beta_deg:g}, {record.phi_deg:g})"
-        prefix = str(folder) + "/"
+        names = [check_log_name(name) for name, _ in files]
         try:
+            folder = self._folder() / tag
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir(parents=True)
+            paths = [folder / name for name in names]
+            for p, (_, data) in zip(paths, files, strict=True):
+                p.write_bytes(data)
+        except OSError as exc:
+            if self._dir is not None:
+                shutil.rmtree(self._dir / tag, ignore_errors=True)
+            raise LogCopyFailed(
+                f"the logs cannot be copied to the temporary folder {tempfile.gettempdir()} "
+                f"to be read ({exc.strerror or exc}); nothing kept"
+            ) from None
+        prefix = str(folder) + os.sep
+        try:
+            where = f"case ({record.beta_deg:g}, {record.phi_deg:g})"
             logs = FlightLogs.from_paths(paths, where)
+            _read_each(logs, prefix)
             flight = Flight(
                 record.beta_deg,
                 record.phi_deg,
@@ -141,8 +264,8 @@ class RigLearner:
                 f"record {record.id} {where}",
             )
             flight = read_windows(flight, self.platform)
-        except InputFileError as exc:
-            raise LogRefused(str(exc).replace(prefix, "")) from None
+        except LogRefused:
+            raise
         except PushsafeError as exc:
             raise LogRefused(str(exc).replace(prefix, "")) from None
         except Exception as exc:  # a reader's own error on a damaged file: say which files
@@ -151,7 +274,10 @@ class RigLearner:
                 f"{names}: the log readers cannot read them ({type(exc).__name__}: "
                 f"{str(exc).replace(prefix, '')})"
             ) from None
-        return flight
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        # the notes name the files, not the private folder they were read from
+        return replace(flight, notes=tuple(n.replace(prefix, "") for n in flight.notes))
 
     def _flight(self, store: RigStore, record: Record, upload: int | None):
         from ..learn import Flight
@@ -173,6 +299,8 @@ class RigLearner:
                 fl = self.read_upload(record, files, f"upload-{upload}")
             except LogRefused as exc:  # kept, but no longer readable: its outcome alone
                 fl = replace(self._flight(store, record, None), notes=(str(exc),))
+            except LogCopyFailed as exc:  # not read now (the temporary folder): read again later
+                return replace(self._flight(store, record, None), notes=(str(exc),))
             self._flights[upload] = fl
         # the outcome and note are the record's (an upload keeps its windows)
         return replace(fl, outcome=record.outcome, reason=record.note)

@@ -442,6 +442,21 @@ class RigStore:
             ).fetchall()
         return {int(a): int(b) for a, b in rows}
 
+    def upload_history(self) -> dict[int, list[int]]:
+        """``record id -> the numbers of its uploads``, oldest first, for records not undone.
+
+        The last of each list is the one :meth:`uploads` gives (the one learned from).
+        """
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT DISTINCT l.record_id, l.upload FROM log_files l JOIN records r "
+                "ON r.id = l.record_id WHERE r.undone_at IS NULL ORDER BY l.upload"
+            ).fetchall()
+        out: dict[int, list[int]] = {}
+        for rid, up in rows:
+            out.setdefault(int(rid), []).append(int(up))
+        return out
+
     def log_files(self, upload: int) -> list[LogFile]:
         """The files of one upload, in the order given."""
         with self._lock:
