@@ -330,3 +330,75 @@ def test_logs_uploaded_in_the_page_are_learned_and_fit_a_phone_and_a_laptop(brow
     finally:
         page.close()
         rig.stop()
+
+
+def test_each_upload_in_one_open_page_goes_to_the_case_just_recorded(browser, tmp_path):
+    """F2: in one open page, record a case, upload its logs with "Flown case" as the page
+    sets it, three times: each case's stored logs are its own (every upload after the first
+    went to the first case). The page keeps a choice the person made, says where each upload
+    went, and which of a case's uploads is used."""
+    import sqlite3
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import learnsynth as ls
+
+    truth = ls.truth(scale=0.85, k=0.3, c=0.008)
+    db = tmp_path / "c.sqlite"
+    rig = RigProcess("--db", str(db))
+    page = browser.new_page(viewport=PHONE)
+    page.clock.install()
+    sent = {}  # (beta, phi) -> the bytes of its files, by name
+    try:
+        page.goto(rig.url + "/")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 1")
+        for i in range(3):
+            nxt = call(rig.url, "GET", "/api/state")[1]["next"]
+            b, f = nxt["beta_deg"], nxt["phi_deg"]
+            page.click("#btn-success")
+            sync_api.expect(page.locator("#campaign-status")).to_contain_text(f"{i + 1} recorded")
+            logs = ls.write_flight(tmp_path / f"logs{i}", truth, b, f, seed=i)
+            paths = [logs.wrench, logs.attitude, logs.motors]
+            sent[(b, f)] = {p.name: p.read_bytes() for p in paths}
+            page.set_input_files("#log-files", [str(p) for p in paths])
+            page.click("#btn-upload")  # the select left as the page set it
+            sync_api.expect(page.locator("#message")).to_have_text(
+                f"Kept 3 log file(s) for β₀ = {b:g}°, φ₀ = {f:g}° (its first upload)."
+            )
+        with sqlite3.connect(db) as con:
+            rows = con.execute(
+                "SELECT r.beta_deg, r.phi_deg, l.name, l.data FROM log_files l "
+                "JOIN records r ON r.id = l.record_id ORDER BY l.id"
+            ).fetchall()
+        got = {}
+        for b, f, name, data in rows:
+            got.setdefault((b, f), {})[name] = bytes(data)
+        assert got == sent  # each case's logs, and only its own
+
+        # a choice the person made stays through a refresh with no new record
+        first = next(iter(sent))
+        key = f"{first[0]:g},{first[1]:g}"
+        page.select_option("#log-case", key)
+        logs = ls.write_flight(tmp_path / "again", truth, *first, seed=9)
+        again = [logs.wrench, logs.attitude]
+        page.set_input_files("#log-files", [str(p) for p in again])
+        page.click("#btn-upload")
+        sync_api.expect(page.locator("#message")).to_contain_text(
+            f"Kept 2 log file(s) for β₀ = {first[0]:g}°, φ₀ = {first[1]:g}° (upload 2 of 2 for "
+            "this case: the latest, the one used)"
+        )
+        page.clock.run_for(10_500)  # the page's own refresh
+        row = page.locator(f'#logs-kept li[data-beta="{first[0]:g}"][data-phi="{first[1]:g}"]')
+        sync_api.expect(row).to_contain_text(
+            "wrench.csv, attitude.csv — upload 2 of 2 used (the latest)"
+        )
+        assert page.locator("#log-case").input_value() == key
+        sync_api.expect(page.locator("#log-case option:checked")).to_contain_text(
+            "logs: upload 2 of 2 used (the latest)"
+        )
+        page.screenshot(path=str(tmp_path / "phone-uploads.png"), full_page=True)
+        fit = page.evaluate(_OVERFLOW)
+        assert fit["page"] <= fit["width"] == PHONE["width"], fit
+    finally:
+        page.close()
+        rig.stop()

@@ -3,11 +3,17 @@
 // them: the ceiling with its 95 % interval, and for every case the predicted largest rotor
 // command (made before the case flew) against the measured one, and P(saturation).
 // A section of app.js's list (see its head comment); loaded after app.js (defer).
+//
+// "Flown case" is set to the case just recorded whenever a new record appears (its logs are
+// the ones that come next); otherwise it keeps the person's choice. The server refuses logs
+// that are evidently another case's, and the page says which case each upload went to and
+// which of a case's uploads is used (the latest).
 "use strict";
 
 (function (rig) {
   const $ = (id) => document.getElementById(id);
   const { el, fmt } = rig;
+  let newestSeen = 0;  // the largest record id drawn so far: a larger one is a new record
 
   function readBase64(file) {
     return new Promise((resolve, reject) => {
@@ -30,6 +36,14 @@
     return p < 0.001 ? "< 0.001" : p > 0.999 ? "> 0.999" : fmt(p, 3);
   }
 
+  function caseText(c) { return `β₀ = ${c.beta_deg}°, φ₀ = ${c.phi_deg}°`; }
+
+  // "upload 2 of 2 used (the latest)": which of a flown case's uploads the learning reads
+  function usedText(p) {
+    if (!p.uploads) return "";
+    return `upload ${p.upload_used} of ${p.uploads} used${p.uploads > 1 ? " (the latest)" : ""}`;
+  }
+
   function render(s) {
     const L = s.learning;
     // the flown cases, latest first: the one the files belong to
@@ -38,14 +52,27 @@
     const had = sel.value;
     sel.replaceChildren();
     for (const p of flown) {
-      const o = el("option", `β₀ = ${p.beta_deg}°, φ₀ = ${p.phi_deg}° (${p.outcome}` +
-        `${p.logs.length ? ", logs kept" : ""})`);
+      const o = el("option", `${caseText(p)} (${p.outcome}` +
+        `${p.uploads ? `, logs: ${usedText(p)}` : ""})`);
       o.value = caseKey(p);
       sel.append(o);
     }
-    if (had && flown.some((p) => caseKey(p) === had)) sel.value = had;
+    const last = s.last ? s.last.id : 0;
+    if (flown.length && last > newestSeen) sel.value = caseKey(flown[0]);  // just recorded
+    else if (had && flown.some((p) => caseKey(p) === had)) sel.value = had;
+    newestSeen = Math.max(newestSeen, last);
     $("upload-form").hidden = flown.length === 0;
     $("upload-none").hidden = flown.length > 0;
+    // every flown case's kept logs, and which upload is used
+    const kept = $("logs-kept");
+    kept.replaceChildren();
+    for (const p of flown.filter((q) => q.uploads)) {
+      const li = el("li", `${caseText(p)}: ${p.logs.join(", ")} — ${usedText(p)}`);
+      li.dataset.beta = p.beta_deg;
+      li.dataset.phi = p.phi_deg;
+      kept.append(li);
+    }
+    kept.hidden = !kept.children.length;
 
     $("learn-status").textContent = L.on
       ? (L.why || `Learned from ${s.learned.flights} flown case(s) in ${fmt(s.learned.seconds, 1)} s. ` +
@@ -132,7 +159,12 @@
       rig.setBusy(false);
       if (status === 201) {
         $("log-files").value = "";
-        rig.say(`Kept ${files.length} log file(s) of β₀ = ${beta}°, φ₀ = ${phi}°` +
+        const u = doc.upload;  // where the server put them
+        const which = u.uploads_of_case > 1
+          ? `upload ${u.of_case} of ${u.uploads_of_case} for this case: ` +
+            (u.used ? "the latest, the one used" : "a later one is used")
+          : "its first upload";
+        rig.say(`Kept ${u.files.length} log file(s) for ${caseText(u)} (${which})` +
           (doc.learning.on ? "; learned again." : "."), "ok");
         rig.render(doc);
       } else {
