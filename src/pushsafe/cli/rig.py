@@ -1,6 +1,17 @@
-"""CLI command ``rig``: the campaign console in the browser, stored in SQLite."""
+"""CLI command ``rig``: the campaign console in the browser, stored in SQLite.
+
+Ctrl-C and SIGTERM stop it the same way: the requests in flight are
+answered (those waiting on the learning at once, with 503), the campaign
+file is closed and the private copies of the logs removed; one line on
+stderr, exit code 130 (Ctrl-C) or 143 (SIGTERM, 128 + 15).
+"""
 
 from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
 
 import click
 
@@ -18,6 +29,31 @@ from .assess import MAX_RISK
 from .learn import _headroom
 
 __all__ = ["COMMANDS", "rig"]
+
+#: Exit codes of a console stopped by Ctrl-C and by SIGTERM (128 + the signal's number).
+STOPPED_BY = {"Ctrl-C": 130, "SIGTERM": 128 + signal.SIGTERM}
+
+
+class _Terminated(Exception):
+    """SIGTERM arrived: stop as for Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_stops() -> Iterator[None]:
+    """SIGTERM raises :class:`_Terminated` in the main thread (as Ctrl-C raises
+    ``KeyboardInterrupt``), so the console closes its file and removes its log copies."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise _Terminated()
+
+    was = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, was)
 
 
 @click.command()
@@ -71,40 +107,54 @@ def rig(
     (kept in --db); with --headroom it learns from them and holds back a case whose
     P(failure) exceeds --max-risk. Binds to loopback unless --host and --token say otherwise;
     with a token every API request carries it. For --host 0.0.0.0 the printed link
-    names this machine's outward address.
+    names this machine's outward address. Ctrl-C or SIGTERM stops it at once (exit
+    code 130 or 143), even while it learns.
     """
     from ..rig import open_console
 
     platform = get_platform(platform_spec)
-    with interrupted_exits("nothing recorded"):  # Ctrl-C during the P(failure) estimate
-        cases = load_cases(cases_spec)
-        headroom = None
-        if headroom_text is not None:
-            # measured per case in the simulator (cached), given as (beta, phi) pairs
-            pairs = [(c.beta_deg, c.phi_deg) for c in cases]
-            headroom = _headroom(headroom_text, platform, pairs, show=True)
-        console = open_console(
-            platform,
-            cases,
-            zone_source(platform, zones_spec, zone_settings),
-            db,
-            settings=zone_settings,
-            uncertainty=uncertainty,
-            samples=samples,
-            host=host,
-            port=port,
-            token=token,
-            headroom=headroom,
-            max_risk=max_risk,
+    console = None
+    try:
+        with _sigterm_stops():
+            with interrupted_exits("nothing recorded"):  # Ctrl-C during the P(failure) estimate
+                cases = load_cases(cases_spec)
+                headroom = None
+                if headroom_text is not None:
+                    # measured per case in the simulator (cached), given as (beta, phi) pairs
+                    pairs = [(c.beta_deg, c.phi_deg) for c in cases]
+                    headroom = _headroom(headroom_text, platform, pairs, show=True)
+                console = open_console(
+                    platform,
+                    cases,
+                    zone_source(platform, zones_spec, zone_settings),
+                    db,
+                    settings=zone_settings,
+                    uncertainty=uncertainty,
+                    samples=samples,
+                    host=host,
+                    port=port,
+                    token=token,
+                    headroom=headroom,
+                    max_risk=max_risk,
+                )
+            n = len(console.store.records())
+            where = "" if console.address == console.host else f"listening on {host}; "
+            if console.address_note:
+                click.echo(f"pushsafe rig: {console.address_note}")
+            click.echo(
+                f"pushsafe rig: {console.link}  ({where}campaign file {db}: {n} records; "
+                "Ctrl-C stops)"
+            )
+            console.serve()
+    except (KeyboardInterrupt, _Terminated) as stop:
+        how = "SIGTERM" if isinstance(stop, _Terminated) else "Ctrl-C"
+        kept = (
+            f"every record and upload it acknowledged is in {db}"
+            if console is not None
+            else "nothing served"
         )
-    n = len(console.store.records())
-    where = "" if console.address == console.host else f"listening on {host}; "
-    if console.address_note:
-        click.echo(f"pushsafe rig: {console.address_note}")
-    click.echo(
-        f"pushsafe rig: {console.link}  ({where}campaign file {db}: {n} records; Ctrl-C stops)"
-    )
-    console.serve()
+        click.echo(f"pushsafe rig: stopped ({how}); {kept}", err=True)
+        raise click.exceptions.Exit(STOPPED_BY[how]) from None
 
 
 COMMANDS = [rig]

@@ -25,7 +25,7 @@ from ..platform import Platform
 from ..zones import ZoneSettings, ZoneSource, zone_settings
 from .app import check_bind, create_app, is_loopback, listen, outward_host, serve
 from .campaign import Campaign
-from .learning import RigLearner
+from .learning import RigLearner, sweep_stale_copies
 from .store import RigStore
 
 __all__ = ["Campaign", "Console", "RigStore", "create_app", "open_console"]
@@ -77,7 +77,9 @@ class Console:
         return self.url + (f"#token={self.token}" if self.token else "")
 
     def serve(self) -> None:
-        """Serve until interrupted; the store is closed afterwards."""
+        """Serve until Ctrl-C or SIGTERM; the store is closed and the log copies removed
+        afterwards (Ctrl-C raises ``KeyboardInterrupt`` then; what SIGTERM does is the
+        caller's handler's: ``pushsafe rig`` stops as for Ctrl-C, exit code 143)."""
         try:
             serve(self.app, self.sock)
         finally:
@@ -148,6 +150,7 @@ def open_console(
 
         headroom = Headroom.given(float(headroom))
     settings = zone_settings(settings)
+    sweep_stale_copies()  # the log copies of consoles killed before (kill -9, power cut)
     campaign = Campaign(platform, list(cases), zones, settings)
     campaign.learner = RigLearner(platform, headroom, settings.model, seed)
     campaign.max_risk = max_risk

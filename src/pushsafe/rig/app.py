@@ -22,6 +22,11 @@ Routes:
   :func:`~.learning.roll_tolerance` from the case's ``phi0``). The files
   are kept in the ``--db`` file in one committed transaction, or not at all.
 
+Work that may take seconds (learning) runs in daemon threads
+(:class:`Background`): when the console stops (Ctrl-C, SIGTERM), a request
+waiting on it is answered 503 at once, saying what was kept, and the
+process does not wait for the learning to end.
+
 Every ``/api/`` answer is 503, naming the ``--db`` file and the cause, when
 the file cannot keep a record (deleted or replaced under the server, full
 disk, read-only, I/O error): nothing is acknowledged that is not in the file.
@@ -38,13 +43,17 @@ without the token can ask for it.
 
 from __future__ import annotations
 
+import asyncio
 import base64
 import binascii
 import hmac
 import ipaddress
 import itertools
 import json
+import queue
 import socket
+import threading
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -56,6 +65,9 @@ from .store import RigStore, RigStoreUnavailable
 
 __all__ = [
     "BODY_MAX",
+    "GRACE_S",
+    "Background",
+    "ConsoleStopping",
     "UPLOAD_FILES",
     "UPLOAD_MAX",
     "TOKEN_HEADER",
@@ -79,6 +91,9 @@ UPLOAD_FILES = 8
 TOKEN_MIN = 16
 TOKEN_HEADER = "x-pushsafe-token"
 LOOPBACK_NAMES = ("localhost",)
+#: Longest a stopping console waits for its requests to be answered, s (those waiting on
+#: the learning are answered at once: :class:`Background`).
+GRACE_S = 3.0
 
 #: media type of each kind of file in ``static/`` (other files are not served)
 _MEDIA = {
@@ -167,6 +182,85 @@ def outward_host(host: str) -> tuple[str, str | None]:
     )
 
 
+class ConsoleStopping(Exception):
+    """The console is stopping: the work a request waited on is abandoned (HTTP 503)."""
+
+
+class Background:
+    """Daemon threads for the work of the requests that may take seconds (the learning).
+
+    A request awaits :meth:`run`; once :meth:`stop` is called (the server
+    is shutting down), every such wait raises :class:`ConsoleStopping` at
+    once and new ones are refused, while the threads are left to end or to
+    die with the process: they are daemon threads, which the interpreter does
+    not wait for at exit. At most ``limit`` threads run; more calls queue.
+    """
+
+    def __init__(self, limit: int = 16) -> None:
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._workers = 0
+        self._idle = 0
+        self._limit = limit
+        self._pending: set[asyncio.Future] = set()
+        self.stopping = False
+
+    def _work(self) -> None:
+        while True:
+            with self._lock:
+                self._idle += 1
+            job = self._jobs.get()
+            with self._lock:
+                self._idle -= 1
+            job()
+
+    async def run(self, func: Callable[..., Any], *args: Any) -> Any:
+        """``func(*args)`` in a daemon thread; its result, its exception or
+        :class:`ConsoleStopping`."""
+        if self.stopping:
+            raise ConsoleStopping()
+        loop = asyncio.get_running_loop()
+        fut = loop.create_future()
+
+        def settle(out: Any, exc: BaseException | None) -> None:
+            if fut.done():  # answered already (the console is stopping)
+                return
+            if exc is None:
+                fut.set_result(out)
+            else:
+                fut.set_exception(exc)
+
+        def job() -> None:
+            try:
+                out, exc = func(*args), None
+            except BaseException as e:  # handed to the request that waits
+                out, exc = None, e
+            try:
+                loop.call_soon_threadsafe(settle, out, exc)
+            except RuntimeError:  # the loop is closed: nobody waits any more
+                pass
+
+        with self._lock:
+            start = self._idle == 0 and self._workers < self._limit
+            if start:
+                self._workers += 1
+        self._jobs.put(job)
+        if start:
+            threading.Thread(target=self._work, name="pushsafe-rig-work", daemon=True).start()
+        self._pending.add(fut)
+        try:
+            return await fut
+        finally:
+            self._pending.discard(fut)
+
+    def stop(self) -> None:
+        """From now on every wait raises :class:`ConsoleStopping` (call it in the loop)."""
+        self.stopping = True
+        for fut in list(self._pending):
+            if not fut.done():
+                fut.set_exception(ConsoleStopping())
+
+
 def _text_problem(doc: Any, where: str = "the body") -> str | None:
     """Where ``doc`` holds a string that is not text (a lone surrogate, ``"\\ud800"``)."""
     if isinstance(doc, str):
@@ -219,7 +313,6 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     """
     require("starlette", "rig")
     from starlette.applications import Starlette
-    from starlette.concurrency import run_in_threadpool
     from starlette.middleware import Middleware
     from starlette.middleware.trustedhost import TrustedHostMiddleware
     from starlette.requests import Request
@@ -237,6 +330,15 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
 
     learner = campaign.learner
     trials = itertools.count(1)
+    background = Background()
+
+    def stopping(done: str = "") -> Response:
+        """503 for a request whose work was abandoned because the console stops."""
+        return error(
+            503,
+            f"{done}the console is stopping (Ctrl-C or SIGTERM at the rig): restart pushsafe "
+            "rig on the same --db and reload the page",
+        )
 
     def learned_of(records):
         """The learned state of these records (learns where not cached), or None."""
@@ -255,7 +357,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         return doc
 
     async def state() -> dict:
-        return await run_in_threadpool(state_now)
+        return await background.run(state_now)
 
     def refuse(request: Request, write: bool) -> Response | None:
         """The checks every API request passes first: origin (writes), then the token."""
@@ -294,6 +396,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return respond(await state())
         except RigStoreUnavailable as exc:
             return error(503, str(exc))
+        except ConsoleStopping:
+            return stopping()
 
     def not_json(request: Request) -> Response | None:
         """400 unless the request says its body is JSON."""
@@ -327,7 +431,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         try:
             rec = parse_record(doc)
             # the state before it flew: its prediction is kept with the record
-            before = await run_in_threadpool(learned_of, store.records())
+            before = await background.run(learned_of, store.records())
             store.add(
                 rec.beta_deg,
                 rec.phi_deg,
@@ -343,7 +447,13 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(409, str(exc))
         except RigStoreUnavailable as exc:  # nothing was recorded: say why
             return error(503, f"not recorded: {exc}")
-        return respond(await state(), 201)
+        except ConsoleStopping:
+            return stopping("not recorded: ")
+        try:
+            return respond(await state(), 201)
+        except ConsoleStopping:
+            done = f"case ({rec.beta_deg:g}, {rec.phi_deg:g}) is recorded in {store.path}; "
+            return stopping(done)
 
     async def read_capped(request: Request, limit: int) -> bytes | None:
         """The body, or None once it passes ``limit`` bytes (not read further)."""
@@ -394,9 +504,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
                 "then upload its logs",
             )
         try:
-            flight = await run_in_threadpool(
-                learner.read_upload, rec, files, f"trial-{next(trials)}"
-            )
+            flight = await background.run(learner.read_upload, rec, files, f"trial-{next(trials)}")
             check_case(flight, [r for r in records if r.id != rec.id])
         except LogRefused as exc:
             return error(400, f"not kept: {exc}")
@@ -404,6 +512,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(409, f"not kept: {exc}")
         except LogCopyFailed as exc:
             return error(503, str(exc))
+        except ConsoleStopping:
+            return stopping("not kept: ")
 
         def still_there(now):
             if all(r.id != rec.id for r in now):
@@ -422,6 +532,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         try:
             doc = await state()
             ups = store.upload_history().get(rec.id, [])
+        except ConsoleStopping:
+            return stopping(kept + "nothing was learned from them yet: ")
         except RigStoreUnavailable as exc:
             return error(503, f"{kept}but the state cannot be read now: {exc}")
         doc["upload"] = {
@@ -443,7 +555,10 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(503, f"not undone: {exc}")
         if undone is None:
             return error(409, "nothing to undo: no outcome is recorded")
-        return respond(await state())
+        try:
+            return respond(await state())
+        except ConsoleStopping:
+            return stopping(f"case ({undone.beta_deg:g}, {undone.phi_deg:g}) is undone; ")
 
     async def get_csv(request: Request) -> Response:
         # served even when the file is gone: the open connection still holds the records
@@ -466,7 +581,9 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     if loopback:
         allowed = ["127.0.0.1", "localhost", "::1", "[::1]"]
         middleware.append(Middleware(TrustedHostMiddleware, allowed_hosts=allowed))
-    return Starlette(routes=routes, middleware=middleware, exception_handlers={500: on_error})
+    app = Starlette(routes=routes, middleware=middleware, exception_handlers={500: on_error})
+    app.state.background = background  # serve() stops it first when the server shuts down
+    return app
 
 
 def _same(a: float, b: float) -> bool:
@@ -523,7 +640,26 @@ def listen(host: str, port: int) -> socket.socket:
 
 
 def serve(app, sock: socket.socket) -> None:
-    """Run ``app`` with uvicorn on ``sock`` until Ctrl-C."""
+    """Run ``app`` with uvicorn on ``sock`` until Ctrl-C or SIGTERM.
+
+    When it stops, the requests waiting on the learning are answered 503 at
+    once (:class:`Background`), the others within :data:`GRACE_S`; then
+    uvicorn raises the signal again (Ctrl-C: ``KeyboardInterrupt``).
+    """
     uvicorn = require("uvicorn", "rig")
-    config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="off")
-    uvicorn.Server(config).run(sockets=[sock])
+    background = getattr(getattr(app, "state", None), "background", None)
+
+    class Server(uvicorn.Server):
+        async def shutdown(self, sockets=None) -> None:
+            if background is not None:
+                background.stop()
+            await super().shutdown(sockets=sockets)
+
+    config = uvicorn.Config(
+        app,
+        log_level="warning",
+        access_log=False,
+        lifespan="off",
+        timeout_graceful_shutdown=GRACE_S,
+    )
+    Server(config).run(sockets=[sock])

@@ -9,9 +9,13 @@ was learned from (the records and their latest uploads), so a page refresh
 does not learn again; the windows of an upload are read once.
 
 Log files are read from a private folder the bytes are written to (the
-readers take paths); the campaign file is what keeps them. Each upload's
-copies are removed once they are read; the folder is removed when the
-console closes.
+readers take paths); the campaign file is what keeps them. The folder,
+``pushsafe-rig-logs-PID-XXXXXXXX`` in the temporary folder, is removed when
+the console closes (Ctrl-C or SIGTERM); one left by a console that was
+killed (``kill -9``, a power cut) is removed by the next console that starts:
+:func:`sweep_stale_copies` removes every such folder whose owner no longer
+runs (the owner holds a lock on its ``.owner`` file while it runs, which the
+kernel releases when the process dies; never the folder of a live console).
 
 Every file of an upload is read by its reader when it is uploaded (the
 wrench by :func:`~pushsafe.logs.wrench.read_wrench`, the attitude source by
@@ -41,6 +45,7 @@ from ..platform import Platform
 from .store import Record, RigStore
 
 __all__ = [
+    "COPIES_PREFIX",
     "ROLL_TOLERANCE_DEG",
     "ROLL_TOLERANCE_SHARE",
     "LearnedState",
@@ -53,10 +58,15 @@ __all__ = [
     "contact_roll",
     "measured_command",
     "roll_tolerance",
+    "sweep_stale_copies",
 ]
 
 #: What a file name may hold (the readers tell a file's role by its name).
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+#: Start of the name of a console's private folder of log copies (then its PID and ``-``).
+COPIES_PREFIX = "pushsafe-rig-logs-"
+_COPIES = re.compile(rf"^{re.escape(COPIES_PREFIX)}(\d+)-[A-Za-z0-9_]+$")
+_OWNER = ".owner"
 #: Logs whose roll in contact is further than ``max(ROLL_TOLERANCE_DEG, ROLL_TOLERANCE_SHARE
 #: * phi0)`` from the case's planned ``phi0`` are another case's (a flight that held its case
 #: is within a few tenths of a degree; the paper's cases are 5 deg apart).
@@ -116,6 +126,62 @@ def check_case(flight, records: Sequence[Record] = ()) -> None:
         f"(at most max({ROLL_TOLERANCE_DEG:g} deg, {100 * ROLL_TOLERANCE_SHARE:g} % of phi0) "
         f"apart); choose the case they belong to{hint}"
     )
+
+
+def _lock(fh, block: bool) -> bool:
+    """Take an exclusive lock on an open file; False where another process holds it."""
+    import fcntl
+
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | (0 if block else fcntl.LOCK_NB))
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _owner_runs(folder: Path, pid: int) -> bool:
+    """Whether the console that made ``folder`` (process ``pid``) still runs."""
+    try:
+        with open(folder / _OWNER, "rb") as fh:
+            return not _lock(fh, block=False)  # its owner holds the lock while it runs
+    except FileNotFoundError:  # not yet made (or an older console's): its PID tells
+        pass
+    except OSError:
+        return True  # cannot tell: keep it
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process: it runs
+        return True
+    return True
+
+
+def sweep_stale_copies(where: str | Path | None = None) -> list[Path]:
+    """Remove the log-copy folders of consoles that no longer run; the folders removed.
+
+    ``where``: the folder to look in (None: the temporary folder, ``$TMPDIR``).
+    A folder whose owner runs (or whose owner cannot be told) is kept.
+    """
+    if os.name != "posix":  # the owner's lock needs flock(2)
+        return []
+    root = Path(tempfile.gettempdir() if where is None else where)
+    gone = []
+    try:
+        found = sorted(root.glob(COPIES_PREFIX + "*"))
+    except OSError:
+        return []
+    for folder in found:
+        m = _COPIES.match(folder.name)
+        if m is None or folder.is_symlink() or not folder.is_dir():
+            continue
+        pid = int(m.group(1))
+        if pid == os.getpid() or _owner_runs(folder, pid):
+            continue
+        shutil.rmtree(folder, ignore_errors=True)
+        if not folder.exists():
+            gone.append(folder)
+    return gone
 
 
 def check_log_name(name: Any) -> str:
@@ -203,6 +269,7 @@ class RigLearner:
         self._cache: dict[tuple, LearnedState] = {}
         self._flights: dict[int, Any] = {}  # upload -> Flight with its windows read
         self._dir: Path | None = None  # private copies of the uploads, made at the first one
+        self._owner = None  # the open, locked .owner file of that folder
         self._dir_lock = threading.Lock()
 
     @property
@@ -216,12 +283,22 @@ class RigLearner:
             if self._dir is not None:
                 shutil.rmtree(self._dir, ignore_errors=True)
                 self._dir = None
+            if self._owner is not None:
+                self._owner.close()
+                self._owner = None
 
     def _folder(self) -> Path:
-        """The private folder of copies (made at the first call)."""
+        """The private folder of copies (made at the first call), its owner file locked."""
         with self._dir_lock:
             if self._dir is None:
-                self._dir = Path(tempfile.mkdtemp(prefix="pushsafe-rig-logs-"))
+                folder = Path(tempfile.mkdtemp(prefix=f"{COPIES_PREFIX}{os.getpid()}-"))
+                if os.name == "posix":
+                    owner = open(folder / _OWNER, "w")  # noqa: SIM115 (held while it runs)
+                    owner.write(f"{os.getpid()}\n")
+                    owner.flush()
+                    _lock(owner, block=True)
+                    self._owner = owner
+                self._dir = folder
             return self._dir
 
     # -- reading one upload ---------------------------------------------------
