@@ -19,7 +19,7 @@ from pushsafe.learn.model import (
     roll_direction,
     shortest_interval,
 )
-from pushsafe.learn.prior import PARAMETERS, PriorError
+from pushsafe.learn.prior import PriorError
 from pushsafe.outcomes import Outcome
 from pushsafe.platform import ThrustCurve
 from pushsafe.statics import equilibrium

@@ -203,3 +203,51 @@ def test_private_copies_of_the_logs_exist_only_while_needed(paper, tmp_path, mon
         assert upload(url, b, f, files_of(tmp_path / "g", TRUTH, b, f))[0] == 201
         assert len(left()) == 1
     assert left() == []  # closed with the server
+
+
+class _Predictions:
+    """A campaign file's stored predictions only (what the learner reads for its check)."""
+
+    def __init__(self, preds):
+        self.preds = preds
+
+    def predictions(self):
+        return self.preds
+
+
+def test_the_rig_judges_its_learning_by_what_it_predicted_before_each_flight():
+    """Each record's kept prediction against its measured command: the prequential check;
+    measured commands far above the predictions make it fail, widen the intervals and hold
+    back what lies beyond the measured commands."""
+    from pushsafe.learn import Headroom
+    from pushsafe.outcomes import Outcome
+    from pushsafe.rig.learning import RigLearner
+    from pushsafe.rig.store import Record
+
+    cases = [(90, 5), (80, 5), (60, 5), (90, 10), (80, 10)]
+    flights = ls.flights(TRUTH, cases, seed=2)
+    records = [Record(i + 1, b, f, Outcome.SUCCESS, None, "", "now") for i, (b, f) in enumerate(cases)]
+    learner = RigLearner(ls.BELIEF, Headroom.given(0.05))
+    plain = learner._learn((), records, flights)
+    assert plain.vehicle.fit().kind == "in-sample"
+    preds = {p: q for p, q in zip(range(1, 6), plain.vehicle.predict(cases), strict=True)}
+
+    def kept(shift):
+        out = {}
+        for rid, p in preds.items():
+            d = p.to_dict()
+            for k in ("command", "command_low", "command_high"):
+                d[k] -= shift
+            out[rid] = d
+        return out
+
+    good = learner._learn((), records, flights, _Predictions(kept(0.0))).vehicle.fit()
+    assert good.kind == "prequential" and good.ok and good.windows == 5
+    bad_state = learner._learn((), records, flights, _Predictions(kept(0.1)))
+    bad = bad_state.vehicle.fit()
+    assert bad.kind == "prequential" and not bad.ok and bad.statistic == 5
+    (wide,) = bad_state.vehicle.predict([(60, 10)])
+    (narrow,) = plain.vehicle.predict([(60, 10)])
+    assert wide.command_high - wide.command_low > narrow.command_high - narrow.command_low
+    far = bad_state.vehicle.predict(list(paper_cases()))
+    assert any(p.beyond_measured for p in far if p.command is not None)

@@ -202,7 +202,12 @@ class Campaign:
         if learned is not None and learned.vehicle is not None and self.learning_on:
             preds = self.learner.predict(learned, [pc.case for pc in plan.to_run()])
             risks = {Case(*k): p.p_failure for k, p in preds.items() if p.p_failure is not None}
-            plan = hold_back(plan, risks, self.max_risk, "learned from the flights at the rig")
+            from ..learn import beyond_measured
+
+            held = beyond_measured(learned.vehicle, list(preds.values()))
+            plan = hold_back(
+                plan, risks, self.max_risk, "learned from the flights at the rig", held=held
+            )
         return plan
 
     def check_next(self, records: Sequence[Record], rec: NewRecord, learned=None) -> None:
@@ -342,6 +347,7 @@ class Campaign:
             }
             doc["learned"]["flights"] = len(records)
             doc["learned"]["seconds"] = lv.seconds
+            doc["learned"]["fit"] = lv.fit().to_dict() | {"text": lv.fit().describe()}
         todo = [pc.case for pc in plan.cases if pc.outcome is None]
         now = self.learner.predict(learned, todo) if on and learned is not None else {}
         measured = (learned.measured or {}) if learned is not None else {}

@@ -224,9 +224,15 @@ def _read_each(logs, prefix: str) -> None:
         read(logs.motors, read_motors_csv)
 
 
-def measured_command(flight) -> float | None:
-    """The largest rotor's median command over the flight's quasi-static contact windows."""
-    us = [max(w.u) for w in flight.windows or () if w.kind == "contact" and w.u]
+def measured_command(flight, rotor: int | None = None) -> float | None:
+    """The largest median command over the flight's quasi-static contact windows: of rotor
+    ``rotor`` (1-based: the one predicted critical, so that like is compared with like), or
+    of the largest rotor."""
+    us = [
+        (max(w.u) if rotor is None else w.u[rotor - 1])
+        for w in flight.windows or ()
+        if w.kind == "contact" and w.u
+    ]
     return max(us) if us else None
 
 
@@ -408,11 +414,13 @@ class RigLearner:
                 st = LearnedState(key, why="nothing flown yet: nothing to learn from")
             else:
                 flights = [self._flight(store, r, uploads.get(r.id)) for r in records]
-                st = self._learn(key, records, flights)
+                st = self._learn(key, records, flights, store)
             self._cache = {key: st}  # only the latest: an undo relearns (a second or so)
             return st
 
-    def _learn(self, key: tuple, records: Sequence[Record], flights: list) -> LearnedState:
+    def _learn(
+        self, key: tuple, records: Sequence[Record], flights: list, store: RigStore | None = None
+    ) -> LearnedState:
         from ..learn import learn
 
         if self.headroom is None:
@@ -423,8 +431,29 @@ class RigLearner:
             )
         except PushsafeError as exc:
             return LearnedState(key, flights=tuple(flights), why=f"not learned: {exc}")
-        measured = {r.id: measured_command(f) for r, f in zip(records, lv.flights, strict=True)}
+        from ..learn import prequential_fit
+        from ..learn.result import CasePrediction
+
+        before = self._before(store) if store is not None else {}
+        fields = CasePrediction.__dataclass_fields__
+        measured, checked = {}, []
+        for r, f in zip(records, lv.flights, strict=True):
+            p = before.get(r.id)
+            rotor = p.get("rotor") if p else None
+            measured[r.id] = measured_command(f, rotor)
+            if p and p.get("command") is not None and measured[r.id] is not None:
+                pred = CasePrediction(**{k: p[k] for k in fields if k in p})
+                checked.append((pred, measured[r.id]))
+        if checked:  # the predictions made before each flight: the prequential check
+            lv = lv.with_fit(prequential_fit(checked))
         return LearnedState(key, lv, tuple(lv.flights), measured)
+
+    @staticmethod
+    def _before(store: RigStore) -> dict:
+        try:
+            return store.predictions()
+        except Exception:  # noqa: BLE001 - the check is skipped, the learning stands
+            return {}
 
     def predict(self, st: LearnedState, cases: Sequence[Case]) -> dict:
         """``(beta, phi) -> CasePrediction`` of ``cases`` under ``st`` (none without a vehicle)."""

@@ -98,6 +98,13 @@
         dl.append(d);
       }
     }
+    const fit = $("learn-fit");
+    const F = s.learned && s.learned.fit;
+    fit.hidden = !F;
+    if (F) {
+      fit.textContent = F.text;
+      fit.classList.toggle("error", !F.ok);
+    }
     $("learn-model").textContent = L.on && L.method
       ? `Predicted, not measured: ${L.method}; ${L.headroom}.` +
         (L.notes.length ? ` ${L.notes.join(" ")}` : "")
