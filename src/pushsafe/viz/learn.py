@@ -12,64 +12,89 @@ from ._mpl import pyplot, save
 __all__ = ["learn_figure"]
 
 _LABELS = {
-    "max_per_rotor": "thrust ceiling T_max (N)",
-    "thrust_curve": "thrust curve k",
-    "com_offset_y": "CoM offset (mm, towards the surface)",
+    "max_per_rotor": "common thrust ceiling T_max (N)",
+    "thrust_curve": "thrust curve k (1)",
+    "com_offset_y": "CoM offset towards the surface (mm)",
 }
+_UNITS = {"max_per_rotor": "N", "thrust_curve": "", "com_offset_y": "mm"}
 
 
 def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]:
     """Six panels.
 
-    Top: the posterior (histogram of the draws) against the prior (line) of the
-    ceiling, the curve and the CoM offset, each with its 95 % interval and the
-    belief's value. Bottom left: the ceiling against the curve (the draws).
-    Bottom middle: measured minus predicted command of every flown window and
-    rotor, with the posterior's 95 % band (hollow: not used, a failed flight's
-    contact). Bottom right: each remaining case's largest command, 95 %
-    predictive interval, against its saturation limit, coloured by P(failure).
+    Top: the posterior (histogram of the draws, density on the left axis) against the
+    prior (line, its density on the right axis) of the common ceiling, the curve and
+    the CoM offset, each with its 95 % interval and the belief's value; one legend
+    above them. Bottom left: each rotor's own ceiling, mean and 95 % interval, against
+    the platform file's. Bottom middle: measured minus predicted command of every flown
+    window and rotor, with the posterior's 95 % band (hollow: not used, a failed
+    flight's contact), titled with the fit check. Bottom right: each remaining case's
+    critical rotor's command, 95 % predictive interval, against its saturation limit,
+    coloured by P(failure).
     """
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(15.0, 8.4))
     q = lv.quantities()
     scale = {"com_offset_y": 1000.0}
+    handles = {}
     for ax, name in zip(axes[0], ("max_per_rotor", "thrust_curve", "com_offset_y"), strict=True):
         k = scale.get(name, 1.0)
         x = lv._column(name) * k
         qq = q[name]
-        ax.hist(x, bins=50, density=True, color="C0", alpha=0.55, label="posterior")
+        h = ax.hist(x, bins=50, density=True, color="C0", alpha=0.55)[2][0]
+        handles["posterior"] = h
         term = lv.prior.term("thrust_scale" if name == "max_per_rotor" else name)
+        unit = _UNITS[name]
         if not term.fixed:
             p_scale = lv.platform.t_max if name == "max_per_rotor" else 1.0
             lo, hi = term.support
             grid = np.linspace(lo, hi, 400)
             dens = np.exp(term.logpdf(grid)) / (p_scale * k)
             ax2 = ax.twinx()
-            ax2.plot(grid * p_scale * k, dens, color="0.4", lw=1.2, label="prior")
+            (line,) = ax2.plot(grid * p_scale * k, dens, color="0.4", lw=1.2)
+            handles["prior (right axis)"] = line
             ax2.set_ylim(0, max(float(np.max(dens)) * 1.1, 1e-12))
-            ax2.set_yticks([])
-        ax.axvspan(qq.low * k, qq.high * k, color="C0", alpha=0.12, label="95 % interval")
+            ax2.set_ylabel(f"prior density (1/{unit or '1'})", fontsize=8, color="0.4")
+            ax2.tick_params(labelsize=7, colors="0.4")
+        handles["95 % interval"] = ax.axvspan(qq.low * k, qq.high * k, color="C0", alpha=0.12)
         belief = {
             "max_per_rotor": lv.platform.t_max,
             "thrust_curve": lv.platform.thrust_curve.k,
             "com_offset_y": lv.platform.com_offset,
         }[name]
-        ax.axvline(belief * k, color="C3", ls="--", lw=1, label="platform file")
+        handles["platform file"] = ax.axvline(belief * k, color="C3", ls="--", lw=1)
         ax.set_xlabel(_LABELS[name])
-        ax.set_yticks([])
+        ax.set_ylabel(f"posterior density (1/{unit or '1'})", fontsize=8)
+        ax.tick_params(labelsize=7)
         nd = 2 if name == "com_offset_y" else 3
         ax.set_title(
-            f"{qq.mean * k:.{nd}f} [{qq.low * k:.{nd}f}, {qq.high * k:.{nd}f}]: {qq.told}",
+            f"{qq.mean * k:.{nd}f} [{qq.low * k:.{nd}f}, {qq.high * k:.{nd}f}] {unit}: "
+            f"{qq.told}".replace(" :", ":"),
             fontsize=9,
         )
-        ax.legend(fontsize=7, loc="upper left")
 
     ax = axes[1, 0]
-    ax.plot(lv._column("thrust_curve"), lv._column("max_per_rotor"), ".", ms=2, alpha=0.3)
-    ax.set_xlabel(_LABELS["thrust_curve"])
-    ax.set_ylabel(_LABELS["max_per_rotor"])
+    n = lv.platform.n_rotors
+    labels = lv.platform.rotor_labels()
+    rows = [q[f"max_rotor_{i}"] for i in range(1, n + 1)]
+    ax.errorbar(
+        range(n),
+        [r.mean for r in rows],
+        yerr=[[r.mean - r.low for r in rows], [r.high - r.mean for r in rows]],
+        fmt="o",
+        color="C0",
+        capsize=3,
+    )
+    ax.axhline(lv.platform.t_max, color="C3", ls="--", lw=1)
+    ax.set_xticks(range(n), labels, fontsize=7)
+    ax.set_ylabel("rotor's thrust ceiling (N)")
+    spread = q["rotor_spread"]
     rho = lv.correlation("max_per_rotor", "thrust_curve")
-    ax.set_title(f"posterior draws (correlation {rho:+.2f})", fontsize=9)
+    ax.set_title(
+        f"each rotor's ceiling [95 %] (N); rotor spread {spread.mean:.3f} "
+        f"[{spread.low:.3f}, {spread.high:.3f}]\nceiling-curve correlation {rho:+.2f}",
+        fontsize=8,
+    )
 
     ax = axes[1, 1]
     fits = lv.window_fits()
@@ -104,8 +129,16 @@ def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]
         ax.legend(fontsize=7)
     else:
         ax.text(0.5, 0.5, "no window with rotor commands", ha="center", transform=ax.transAxes)
-    ax.set_ylabel("measured - predicted command")
-    ax.set_title("flown windows (o contact, ^ hover; hollow: not used)", fontsize=9)
+    ax.set_ylabel("measured - predicted command (1)")
+    fit = lv.fit()
+    verdict = "no window to check" if not fit.windows else (
+        f"fit {'holds' if fit.ok else 'DOES NOT HOLD'} ({fit.kind})"
+    )
+    ax.set_title(
+        f"flown windows (o contact, ^ hover; hollow: not used); {verdict}",
+        fontsize=9,
+        color="k" if fit.ok else "C3",
+    )
 
     ax = axes[1, 2]
     ps = [p for p in predictions if p.p_failure is not None]
@@ -128,8 +161,11 @@ def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]
         ax.set_xticks(
             range(len(ps)), [f"({p.beta_deg:g},{p.phi_deg:g})" for p in ps], rotation=60, fontsize=7
         )
-        ax.set_ylabel("largest rotor command")
-        ax.set_title("remaining cases: command [95 %], limit (bar), P(failure)", fontsize=9)
+        ax.set_ylabel("critical rotor's command (1)")
+        ax.set_title(
+            "remaining cases: critical rotor's command [95 %], limit (bar), P(failure)",
+            fontsize=9,
+        )
     else:
         ax.text(0.5, 0.5, "no remaining case", ha="center", transform=ax.transAxes)
         ax.set_axis_off()
@@ -138,5 +174,9 @@ def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]
         f"({lv.model}) + learned posterior + simulated headroom; update {lv.seconds:.2f} s",
         fontsize=10,
     )
-    fig.tight_layout()
+    fig.legend(
+        list(handles.values()), list(handles), loc="upper center", ncol=len(handles),
+        fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.965),
+    )  # fmt: skip
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
     return save(fig, path)
