@@ -10,8 +10,10 @@ Both run in the same call on the same candidates' objective (the worst over beta
 Cases: the paper's platform with ``manipulator.b1`` alone, then with ``manipulator.b1`` and
 ``manipulator.b2``; then the hexarotor example (min-max allocation) with ``b1``. Prints for
 each the optimiser's time and value, the grid's time and value, and their ratio; the last
-line is ``grid_over_optimiser_b1=<ratio>``. The times include every candidate's platform
-checks (``platform_from_dict``). ``--quick`` runs smaller grids.
+lines are ``grid_over_optimiser_b1=<ratio>`` and ``optimiser_minus_grid_b1_n=<N>`` (the
+optimiser's value less the dense grid's: docs/optimize.md says it is within 1e-3 N or
+above). The times include every candidate's platform checks (``platform_from_dict``).
+``--quick`` runs smaller grids.
 
 Run: ``python benchmarks/bench_optimize.py [--quick]``.
 """
@@ -28,7 +30,7 @@ HEX = Path(__file__).resolve().parents[1] / "examples" / "hexarotor.toml"
 BETAS = (30.0, 60.0, 90.0)
 
 
-def case(name: str, platform, vary: list[str], points: int) -> float:
+def case(name: str, platform, vary: list[str], points: int) -> tuple[float, float]:
     t0 = time.perf_counter()
     r = optimize(platform, BETAS, vary, grid_points=points)
     total = time.perf_counter() - t0
@@ -39,7 +41,7 @@ def case(name: str, platform, vary: list[str], points: int) -> float:
         f"{r.grid_s:.2f} s -> {r.grid.best_value_n:.6f} N; grid / optimiser time {ratio:.1f}x, "
         f"optimiser - grid {r.value_n - r.grid.best_value_n:+.2e} N (whole call {total:.2f} s)"
     )
-    return ratio
+    return ratio, r.value_n - r.grid.best_value_n
 
 
 def main() -> None:
@@ -48,7 +50,7 @@ def main() -> None:
     args = ap.parse_args()
     optimize("x500-paper", BETAS, ["manipulator.b1=0.1:0.2"], grid_points=3)  # imports, warm
     n1, n2, nh = (1001, 41, 101) if args.quick else (4001, 121, 401)
-    r1 = case("paper, manipulator.b1", "x500-paper", ["manipulator.b1=0.02:0.4"], n1)
+    r1, d1 = case("paper, manipulator.b1", "x500-paper", ["manipulator.b1=0.02:0.4"], n1)
     case(
         "paper, manipulator.b1 + b2",
         "x500-paper",
@@ -57,6 +59,7 @@ def main() -> None:
     )
     case("hexarotor, manipulator.b1", HEX, ["manipulator.b1=0.02:0.4"], nh)
     print(f"grid_over_optimiser_b1={r1:.1f}")
+    print(f"optimiser_minus_grid_b1_n={d1:.3e}")
 
 
 if __name__ == "__main__":

@@ -5,8 +5,12 @@ ends with machine-readable ``name=<number>`` lines (``realtime_factor=...``,
 ``batched_speedup=...``). Here each script found in ``benchmarks/`` (a new
 one is picked up by the glob) runs in its own process on this checkout's
 ``src``; the test asserts that it exits 0 and that its ``name=<number>``
-lines are there and finite. It never judges the timings: the machine is
-shared, and ``--quick`` sizes are too small to quote.
+lines are there and finite, and that each holds the direction its README or
+docs sentence states (:data:`CLAIMS`: learning flies no more saturations than
+the paper's rule, the optimiser is within its stated distance of the dense
+grid, the episode is a share of the engine's time). It never judges the
+timings' size: the machine is shared, and ``--quick`` sizes are too small to
+quote.
 """
 
 from __future__ import annotations
@@ -26,6 +30,39 @@ REPO = Path(__file__).resolve().parents[2]
 SCRIPTS = sorted((REPO / "benchmarks").glob("*.py"))
 #: A result line: ``name=<number>``, the whole line.
 RESULT = re.compile(r"^([a-z][a-z0-9_]*)=(\S+)$")
+
+
+#: script -> (the claim, a test on its ``name=<number>`` results); the directions the
+#: README and docs state, not sizes.
+CLAIMS = {
+    "bench_sim": [
+        ("the runner's loop includes the engine: its speed is a share of the engine's",
+         lambda r: 0.0 < r["ratio_episode_engine"] <= 1.05),
+    ],
+    "bench_sweep": [
+        ("the batched path spends a share of its time in the engine",
+         lambda r: 0.0 < r["engine_share"] <= 1.0),
+    ],
+    "bench_zones": [
+        ("vectorised intervals beat the plain-Python loop doing the same work",
+         lambda r: r["intervals_speedup_vs_python_loop"] > 1.0),
+        ("the vectorised map beats the loop", lambda r: r["speedup_vs_python_loop"] > 1.0),
+        ("the exact hexarotor map beats a linear programme per point",
+         lambda r: r["hexarotor_map_speedup_vs_lp"] > 1.0),
+    ],
+    "bench_optimize": [
+        ("the optimiser is within 1e-3 N of the dense grid, or above it",
+         lambda r: r["optimiser_minus_grid_b1_n"] >= -1e-3),
+    ],
+    "learning_study": [
+        ("learning flies no more saturations than the paper's rule",
+         lambda r: r["saturations_learning"] <= r["saturations_paper"]),
+    ],
+    "reality_gap": [
+        ("learning flies no more saturations than the paper's rule",
+         lambda r: r["saturations_learning"] <= r["saturations_paper"]),
+    ],
+}  # fmt: skip
 
 
 def results(stdout: str) -> dict[str, str]:
@@ -68,3 +105,10 @@ def test_benchmark_runs_quick_and_prints_finite_ratios(script: Path):
         except ValueError:
             pytest.fail(f"{script.name}: {name}={value} is not a number")
         assert math.isfinite(x), f"{script.name}: {name}={value} is not finite"
+    values = {k: float(v) for k, v in found.items()}
+    for claim, holds in CLAIMS.get(script.stem, []):
+        assert holds(values), f"{script.name}: {claim}: not so in {values}"
+
+
+def test_every_benchmark_states_a_claim():
+    assert {p.stem for p in SCRIPTS} <= set(CLAIMS), "a benchmark without a stated claim"
