@@ -7,14 +7,16 @@ import math
 
 import pytest
 
-from pushsafe.calibrate import calibrate, read_trials
-from pushsafe.cli import main
-from pushsafe.errors import PushsafeError
-from pushsafe.outcomes import Outcome
-from pushsafe.planning import Case
-from pushsafe.sampling import Task, load_uncertainty, uncertainty_from_dict
-from pushsafe.sweep.backends.static import StaticBackend
-from pushsafe.sweep.estimate import estimate_failures, interval95
+pytest.importorskip("pyarrow")  # the estimator's episodes run through the sweep's store
+
+from pushsafe.calibrate import calibrate, read_trials  # noqa: E402
+from pushsafe.cli import main  # noqa: E402
+from pushsafe.errors import PushsafeError  # noqa: E402
+from pushsafe.outcomes import Outcome  # noqa: E402
+from pushsafe.planning import Case  # noqa: E402
+from pushsafe.sampling import Task, load_uncertainty, uncertainty_from_dict  # noqa: E402
+from pushsafe.sweep.backends.static import StaticBackend  # noqa: E402
+from pushsafe.sweep.estimate import estimate_failures, interval95  # noqa: E402
 
 PRIOR = {
     "thrust_scale": {"dist": "uniform", "low": 0.6, "high": 1.3},
