@@ -11,6 +11,7 @@ logs (:mod:`pushsafe.logs`), sweeps (:mod:`pushsafe.sweep`), figures
 ``docs/architecture.md`` says where each piece goes.
 """
 
+from ._version import __version__
 from .assessment import assess, assess_point, zones_for
 from .errors import DomainError, OutputError, PlatformError, PushsafeError
 from .outcomes import EpisodeOutcome, Outcome
@@ -18,8 +19,6 @@ from .planning import make_plan, paper_cases
 from .platform import Platform, Rotor, load_platform, paper_platform
 from .statics import Allocator, Equilibrium, equilibrium
 from .zones import Zone, ZoneIntervals, ZoneSettings, zone_intervals
-
-__version__ = "0.1.0"
 
 __all__ = [
     "Allocator",

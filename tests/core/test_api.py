@@ -20,6 +20,7 @@ import inspect
 import pkgutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -66,6 +67,7 @@ VIEWS = ("pushsafe.viz.", "pushsafe.report_html")
 #: The model layer and the utilities under it: they import nothing above them.
 MODEL = (
     "pushsafe._util",
+    "pushsafe._version",
     "pushsafe.errors",
     "pushsafe.geometry",
     "pushsafe.outcomes",
@@ -258,3 +260,13 @@ def test_the_model_layer_does_not_import_figures():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip() == ""
+
+
+def test_the_version_is_one_string_in_a_leaf_module(edges):
+    """``pushsafe.__version__`` comes from ``_version.py``, which imports nothing of
+    pushsafe (so any module may take it), and agrees with ``pyproject.toml``."""
+    from pushsafe import _version
+
+    pyproject = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
+    assert pushsafe.__version__ == _version.__version__ == pyproject["project"]["version"]
+    assert edges["pushsafe._version"] == []

@@ -17,7 +17,7 @@ import sys
 
 import click
 
-from .. import __version__
+from .._version import __version__
 from ..errors import PushsafeError
 from . import assess, calibrate, design, learn, logs, optimize, rig, sim, sweep
 

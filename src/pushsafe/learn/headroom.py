@@ -167,7 +167,7 @@ def cache_dir() -> Path:
 
 def headroom_key(platform: Platform) -> str:
     """Hash of what the headroom depends on: the platform, the controller, timing and judge."""
-    from .. import __version__
+    from .._version import __version__
     from ..sim import episode, judge
     from ..sim.control import Gains
 

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
 from .._util import read_toml
+from .._version import __version__
 from ..design import check_beta
 from ..errors import PlatformError, PushsafeError
 from ..platform import PRESETS, Platform, load_platform, platform_from_dict
