@@ -38,17 +38,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .errors import DomainError, PushsafeError
+from .estimates import FailureEstimate
 from .platform import Platform
 from .statics import contact_force, equilibrium
 from .zones import Zone, ZoneIntervals, ZoneSettings, zone_intervals, zone_settings
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .sweep.estimate import FailureEstimate
 
 __all__ = [
     "DesignPoint",

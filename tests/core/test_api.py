@@ -69,6 +69,7 @@ MODEL = (
     "pushsafe._util",
     "pushsafe._version",
     "pushsafe.errors",
+    "pushsafe.estimates",
     "pushsafe.geometry",
     "pushsafe.outcomes",
     "pushsafe.platform",

@@ -25,10 +25,10 @@ import numpy as np
 
 from .._util import atomic_write, json_ready
 from ..errors import PushsafeError
+from ..estimates import INTERVAL, interval95
 from ..platform import Platform
 from ..sampling import Uncertainty
 from ..zones import Zone, ZoneSettings, zone_intervals, zone_settings
-from .estimate import INTERVAL, interval95
 from .runner import SweepRun, run_sweep
 from .spec import SweepSpec
 from .store import read_episodes

@@ -105,7 +105,7 @@ def lambda_figure(an: SweepAnalysis, path: str | Path) -> list[Path]:
     list of Path
         The file written, or none when no grid point lies in the critical zone.
     """
-    from ..sweep.estimate import INTERVAL, interval95
+    from ..estimates import INTERVAL, interval95
 
     crit = [p for p in an.points if p.zone is Zone.CRITICAL and p.risk is not None]
     if not crit:
