@@ -230,7 +230,7 @@ def write_report(a: Assessment, path: str | Path, figures: Sequence[Path] = ()) 
 
 # -- the report of `pushsafe optimize` --------------------------------------------------
 if TYPE_CHECKING:  # pragma: no cover
-    from .optimize import OptimizeResult
+    from .optimize.result import OptimizeResult
 
 #: What each figure of ``optimize --out`` shows, by file stem.
 OPTIMIZE_CAPTIONS = {

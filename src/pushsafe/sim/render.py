@@ -56,9 +56,11 @@ def _render(xml: str, qpos: np.ndarray, path: Path, width: int, height: int) -> 
         img = r.render()
     finally:
         r.close()
-    from ..viz._mpl import pyplot
+    # matplotlib's image writer alone (what pyplot.imsave calls): no figure, no backend,
+    # and nothing of pushsafe.viz, which sits above the simulator
+    from matplotlib.image import imsave
 
-    pyplot().imsave(path, img, format="png")
+    imsave(path, img, format="png")
 
 
 def render_scene(

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 from ._mpl import pyplot, save
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..sim.episode import Episode
+    from ..sim.result import Episode
 
 __all__ = ["episode_figure"]
 
@@ -21,7 +21,7 @@ def episode_figure(ep: Episode, path: str | Path) -> list[Path]:
     Bottom: every rotor's thrust against the ``consistent`` prediction and
     the limits. The hold window over which the steady state is judged is shaded.
     """
-    from ..sim.episode import HOLD_WINDOW
+    from ..sim.result import HOLD_WINDOW
 
     plt = pyplot()
     s = ep.series

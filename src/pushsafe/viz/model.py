@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..planning import Outcome, Plan, Status
+from ..outcomes import Outcome
+from ..planning import Plan, Status
 from ..platform import Platform
 from ..statics import equilibrium
 from ..zones import (

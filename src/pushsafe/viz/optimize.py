@@ -14,7 +14,7 @@ from ._mpl import pyplot, save
 from .model import ZONE_COLORS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..optimize import OptimizeResult
+    from ..optimize.result import OptimizeResult
 
 __all__ = ["objective_figure", "surfaces_figure"]
 
