@@ -15,8 +15,10 @@
   defines it).
 - No import cycle, at import time or through function-level imports, a package's
   ``__init__`` included (so no two modules import each other, and no module takes a
-  name from a package that imports it). The one exception: a result's
-  ``.plot()``/``.write()`` importing its view in ``viz/`` or ``report_html.py``.
+  name from a package that imports it). The exceptions, each named: a result's
+  ``.plot()``/``.write()`` importing its view in ``viz/`` or ``report_html.py``, and
+  ``ZoneSettings.zone_source`` building the ``ModelZones`` those settings judge
+  (:data:`BUILDERS`).
 - A view (``viz/``, ``report_html.py``) takes each result from the module that defines
   it, not from a module that imports it from there.
 
@@ -76,6 +78,9 @@ def test_every_module_declares_and_documents_its_api(name):
 
 #: Where a result's ``.plot()`` / ``.write()`` may import its view (lazily).
 VIEWS = ("pushsafe.viz.", "pushsafe.report_html")
+#: A value's method that builds the object, above it in its package, which that value
+#: configures: ``(module, method) -> module imported``. The one other import up.
+BUILDERS = {("pushsafe.zones.pointwise", "zone_source"): "pushsafe.zones.sources"}
 #: The model layer and the utilities under it: they import nothing above them.
 MODEL = (
     "pushsafe._util",
@@ -91,6 +96,11 @@ MODEL = (
     "pushsafe.sampling",
     "pushsafe.statics",
     "pushsafe.zones",
+    "pushsafe.zones.formatting",
+    "pushsafe.zones.intervals",
+    "pushsafe.zones.pointwise",
+    "pushsafe.zones.roots",
+    "pushsafe.zones.sources",
     "pushsafe.planning",
     "pushsafe.assessment",
     "pushsafe.design",
@@ -188,6 +198,11 @@ def _is_view_import(target: str, fn: str | None) -> bool:
     return fn in ("plot", "write") and target.startswith(VIEWS)
 
 
+def _allowed_up(module: str, target: str, fn: str | None) -> bool:
+    """An import up the graph that is named as allowed: a view, or one of :data:`BUILDERS`."""
+    return _is_view_import(target, fn) or BUILDERS.get((module, fn)) == target
+
+
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     """Every import cycle found by a depth-first walk.
 
@@ -240,12 +255,12 @@ def _layer_breaks(edges: dict[str, list[Edge]]) -> list[str]:
 
 def _graph(edges, *, functions: bool) -> dict[str, set[str]]:
     """What imports what when it runs: at import time, or also inside functions (never
-    the imports under ``if TYPE_CHECKING:``, nor a result's view)."""
+    the imports under ``if TYPE_CHECKING:``, nor those :func:`_allowed_up`)."""
     return {
         m: {
             n
             for n, fn in es
-            if (fn is None or (functions and fn != TYPING)) and not _is_view_import(n, fn)
+            if (fn is None or (functions and fn != TYPING)) and not _allowed_up(m, n, fn)
         }
         for m, es in edges.items()
     }
@@ -263,7 +278,8 @@ def test_no_import_cycles_at_import_time(edges):
 
 def test_no_import_cycles_also_through_function_level_imports(edges):
     """No two modules import each other (no cycle at all), counting imports inside
-    functions; only a result's .plot()/.write() may import its view lazily."""
+    functions; only a result's .plot()/.write() may import its view lazily, and
+    ZoneSettings.zone_source the ModelZones it builds."""
     found = _cycles(_graph(edges, functions=True))
     assert found == [], "import cycles: " + "; ".join(" -> ".join(c) for c in found)
 
@@ -325,7 +341,10 @@ PLANTED = [
     ("pushsafe.sim.render", "def _render():\n    from ..viz._mpl import pyplot\n", "layer"),
     # a module taking a name from its own package's __init__, which imports it
     ("pushsafe.sweep.estimate", "from . import run_sweep\n", "import-cycle"),
+    ("pushsafe.zones.intervals", "from . import ModelZones\n", "import-cycle"),
     ("pushsafe.sweep.runner", "def f():\n    from . import analyse\n", "cycle"),
+    # the builder exception is one method: another one reaching up is a knot
+    ("pushsafe.zones.pointwise", "def classify():\n    from .sources import ModelZones\n", "cycle"),
 ]
 
 

@@ -23,11 +23,11 @@ from pushsafe.platform import Platform, Rotor
 from pushsafe.statics import Allocator, min_max_table
 from pushsafe.zones import (
     ZoneSettings,
-    _breakpoints_scan,
     checked_rotors,
     classify,
     zone_intervals,
 )
+from pushsafe.zones.roots import _breakpoints_scan
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "hexarotor.toml"
 many = st.sampled_from([5, 6, 7, 8])

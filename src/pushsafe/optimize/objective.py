@@ -19,11 +19,10 @@ from ..zones import (
     CODE_FAILURE,
     CODE_SAFE,
     ZoneSettings,
-    _linear_trig_coefficients,
-    _trig_roots,
     checked_rotors,
     classify_thrust,
 )
+from ..zones.roots import _linear_trig_coefficients, _trig_roots
 from .keys import Vary, _reason_kind, _with_values
 
 __all__ = ["ramp_force"]
@@ -83,7 +82,7 @@ class _Numbers:
 def _roots(coef: tuple[np.ndarray, ...]) -> np.ndarray:
     """Roots in ``(-pi, pi]`` of ``a0 + a1 cos + b1 sin + a2 cos 2x + b2 sin 2x``, ``(M, 4)``.
 
-    :func:`pushsafe.zones._trig_roots` for the rows of degree two; the rows whose
+    :func:`pushsafe.zones.roots._trig_roots` for the rows of degree two; the rows whose
     second-degree terms vanish (a rotor share that does not change with the roll
     torque on a piece of the min-max allocation) in closed form, vectorised, where
     ``_trig_roots`` would call ``numpy.roots`` once per row.
