@@ -118,7 +118,7 @@ FIGURE_USERS = ("viz", "cli", "report_html")
 #: The "function" of an import under ``if TYPE_CHECKING:`` (it never runs).
 TYPING = "if TYPE_CHECKING"
 
-Edge = tuple[str, str | None]  # (module imported, enclosing function, TYPING or None)
+Edge = tuple[str, str | None]  # (module imported, its function: a name, TYPING or None)
 
 
 def _target(pkg: str, node: ast.ImportFrom) -> str:
