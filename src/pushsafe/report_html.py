@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import __version__
+from ._version import __version__
 from .errors import PushsafeError
 from .zones import Zone, format_runs, integer_degree_zones
 
@@ -230,7 +230,7 @@ def write_report(a: Assessment, path: str | Path, figures: Sequence[Path] = ()) 
 
 # -- the report of `pushsafe optimize` --------------------------------------------------
 if TYPE_CHECKING:  # pragma: no cover
-    from .optimize import OptimizeResult
+    from .optimize.result import OptimizeResult
 
 #: What each figure of ``optimize --out`` shows, by file stem.
 OPTIMIZE_CAPTIONS = {
