@@ -201,8 +201,9 @@ class PointAssessment:
 
     @property
     def rotor_share(self) -> tuple[float, ...]:
-        """Each rotor's thrust over ``T_max``."""
-        return tuple(t / self.platform.t_max for t in self.rotor_thrust_n)
+        """Each rotor's thrust over its ceiling (``T_max``, or its own: ``thrust.rotor_scale``)."""
+        caps = self.platform.rotor_t_max
+        return tuple(t / c for t, c in zip(self.rotor_thrust_n, caps, strict=True))
 
     def to_dict(self) -> dict[str, Any]:
         """The ``point --format json`` document (N, N*m, deg)."""
@@ -239,8 +240,10 @@ class PointAssessment:
             f"  tau_x = {self.tau_x_nm:.4f} N*m (roll torque about the vehicle CoM)",
         ]
         labels = p.rotor_labels(math.copysign(1.0, b))
-        for lab, t in zip(labels, self.rotor_thrust_n, strict=True):
-            lines.append(f"  rotor {lab:8s} {t:8.4f} N  {100 * t / p.t_max:6.1f} % of T_max")
+        own = p.rotor_scale is not None
+        for lab, t, c in zip(labels, self.rotor_thrust_n, p.rotor_t_max, strict=True):
+            of = f"of its {c:.3g} N" if own else "of T_max"
+            lines.append(f"  rotor {lab:8s} {t:8.4f} N  {100 * t / c:6.1f} % {of}")
         lines.append(f"  zone: {self.zone.value} ({self.zone.message})")
         if self.risk is not None:
             lines.append(f"  risk lambda = {self.risk:.3f} (phi_u = {self.phi_u_deg:.3f} deg)")

@@ -379,7 +379,7 @@ def _points(
                 t_sum_n=float(eq.t_sum[k]),
                 tau_x_nm=float(eq.tau_x[k]),
                 rotor_thrust_n=thrust,
-                rotor_share=tuple(t / platform.t_max for t in thrust),
+                rotor_share=tuple(t / c for t, c in zip(thrust, platform.rotor_t_max, strict=True)),
                 rotor_labels=tuple(platform.rotor_labels(float(sign[k]))),
                 t_max_n=platform.t_max,
                 zone=zi.zone_of(f0),

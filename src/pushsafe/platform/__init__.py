@@ -42,12 +42,14 @@ from .vehicle import (
     Rotor,
     SimulationParams,
     ThrustCurve,
+    ThrustTable,
     allocation_rows,
     symmetric_quad,
 )
 
 __all__ = [
     "ThrustCurve",
+    "ThrustTable",
     "can_hover",
     "check_plausible",
     "allocation_rows",

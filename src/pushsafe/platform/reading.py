@@ -22,7 +22,15 @@ from typing import Any
 from .._util import read_toml
 from ..errors import PlatformError
 from .checks import can_hover, check_plausible
-from .vehicle import Platform, Rotor, SimulationParams, ThrustCurve, symmetric_quad
+from .vehicle import (
+    LOG_NOISE_KEYS,
+    Platform,
+    Rotor,
+    SimulationParams,
+    ThrustCurve,
+    ThrustTable,
+    symmetric_quad,
+)
 
 __all__ = ["PRESETS", "load_platform", "paper_platform", "platform_from_dict"]
 
@@ -34,8 +42,11 @@ _TOP_KEYS = {"name", "g", "vehicle", "manipulator", "thrust", "simulation", "sou
 _SECTION_KEYS = {
     "vehicle": {"mass", "lever_arm", "rotors", "com_offset"},
     "manipulator": {"mass", "b1", "b2"},
-    "thrust": {"max_per_rotor", "hover_ratio", "min_per_rotor", "curve"},
-    "simulation": {"inertia", "tip_distance", "motor_time_constant"},
+    "thrust": {
+        "max_per_rotor", "hover_ratio", "min_per_rotor", "curve", "curve_table",
+        "rotor_scale", "sag", "battery_s",
+    },
+    "simulation": {"inertia", "tip_distance", "motor_time_constant", "log_noise"},
 }
 _ROTOR_KEYS = {"px", "py", "km"}
 
@@ -196,7 +207,20 @@ def _read_thrust(thr: dict, weight: float, n: int) -> dict[str, Any]:
             )
     t_min = _num(thr, "min_per_rotor", "thrust.", "N", 0, None, required=False, default=0.0)
     curve = _num(thr, "curve", "thrust.", "(THR_MDL_FAC)", 0, 1, required=False, default=0.0)
-    return {"t_max": t_max, "t_min": t_min, "thrust_curve": ThrustCurve(curve, "thrust.curve")}
+    shape: ThrustCurve | ThrustTable = ThrustCurve(curve, "thrust.curve")
+    if "curve_table" in thr:
+        if "curve" in thr:
+            raise PlatformError(
+                "thrust.curve and thrust.curve_table both given: a table replaces the "
+                "quadratic; give one"
+            )
+        shape = ThrustTable(thr["curve_table"])
+    out: dict[str, Any] = {"t_max": t_max, "t_min": t_min, "thrust_curve": shape}
+    if "rotor_scale" in thr:
+        out["rotor_scale"] = thr["rotor_scale"]
+    out["sag"] = _num(thr, "sag", "thrust.", "(share)", 0, 0.5, required=False, default=0.0)
+    out["battery_s"] = _num(thr, "battery_s", "thrust.", "s", 10, None, required=False)
+    return out
 
 
 def _read_simulation(sim_t: dict, b2: float) -> SimulationParams:
@@ -221,6 +245,19 @@ def _read_simulation(sim_t: dict, b2: float) -> SimulationParams:
         kw["motor_time_constant"] = _num(
             sim_t, "motor_time_constant", "simulation.", "s", 0, 1, lo_open=True
         )
+    if "log_noise" in sim_t:
+        ln = sim_t["log_noise"]
+        if not isinstance(ln, dict):
+            raise PlatformError(
+                f"simulation.log_noise = {ln!r}: a table of {', '.join(LOG_NOISE_KEYS)}"
+            )
+        _unknown(_given(ln), set(LOG_NOISE_KEYS), "simulation.log_noise.")
+        limits = {"command": ("(normalised)", 0.1), "attitude_deg": ("deg", 5), "force_n": ("N", 5)}
+        kw["log_noise"] = tuple(
+            _num(ln, k, "simulation.log_noise.", limits[k][0], 0, limits[k][1], required=False,
+                 default=0.0)
+            for k in LOG_NOISE_KEYS
+        )  # fmt: skip
     return replace(SimulationParams(), **kw)
 
 

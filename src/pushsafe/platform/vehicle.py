@@ -28,10 +28,12 @@ from ..errors import PlatformError, PushsafeError
 
 __all__ = [
     "DEFAULT_KM",
+    "LOG_NOISE_KEYS",
     "Platform",
     "Rotor",
     "SimulationParams",
     "ThrustCurve",
+    "ThrustTable",
     "allocation_rows",
     "symmetric_quad",
 ]
@@ -119,6 +121,85 @@ class ThrustCurve:
         return f"{what} = (1 - {self.k:g}) u + {self.k:g} u^2"
 
 
+#: The keys of ``simulation.log_noise`` (normalised command, deg of roll, N of force).
+LOG_NOISE_KEYS = ("command", "attitude_deg", "force_n")
+
+
+@dataclass(frozen=True)
+class ThrustTable:
+    """A measured thrust-stand curve: relative thrust against normalised command, tabulated.
+
+    ``points`` are ``(u, T / T_max)`` pairs, both strictly increasing from ``(0, 0)`` to
+    ``(1, 1)``, joined by straight lines (``thrust.curve_table`` of a platform file).
+    A thrust stand's table of the vehicle's own motor and propeller is the source
+    (relative thrust against throttle is convex for such propulsion); one quadratic
+    ``k`` (PX4's ``THR_MDL_FAC``) does not follow every such curve.
+
+    Examples
+    --------
+    >>> c = ThrustTable(((0.0, 0.0), (0.5, 0.3), (1.0, 1.0)))
+    >>> float(c.ratio(0.25)), float(c.command(0.65))
+    (0.15, 0.75)
+    """
+
+    points: tuple[tuple[float, float], ...]
+    param: str = field(default="thrust.curve_table", compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        pts = self.points
+        ok = isinstance(pts, (tuple, list)) and len(pts) >= 2
+        try:
+            arr = np.array(pts, dtype=float) if ok else np.zeros((0, 2))
+        except (TypeError, ValueError):
+            ok, arr = False, np.zeros((0, 2))
+        ok = ok and arr.ndim == 2 and arr.shape[1] == 2 and bool(np.all(np.isfinite(arr)))
+        ok = ok and bool(np.all(np.diff(arr[:, 0]) > 0) and np.all(np.diff(arr[:, 1]) > 0))
+        ok = ok and tuple(arr[0]) == (0.0, 0.0) and tuple(arr[-1]) == (1.0, 1.0)
+        if not ok:
+            raise PlatformError(
+                f"{self.param} = {pts!r}: a list of [u, T/T_max] pairs, both strictly "
+                "increasing, from [0, 0] to [1, 1] (at least two points)"
+            )
+        object.__setattr__(self, "points", tuple((float(a), float(b)) for a, b in arr))
+
+    @property
+    def _uv(self) -> tuple[np.ndarray, np.ndarray]:
+        a = np.array(self.points)
+        return a[:, 0], a[:, 1]
+
+    @property
+    def k(self) -> float:
+        """The quadratic curve nearest the table (least squares over its points, in
+        ``[0, 1]``): the ``THR_MDL_FAC`` PX4 would be given for it."""
+        u, r = self._uv
+        d = u * u - u
+        denom = float(d @ d)
+        k = float(d @ (r - u)) / denom if denom > 0 else 0.0
+        return min(max(k, 0.0), 1.0)
+
+    @property
+    def proportional(self) -> bool:
+        """Whether the table is the straight line (thrust proportional to the command)."""
+        return len(self.points) == 2
+
+    def ratio(self, u: np.ndarray | float) -> np.ndarray:
+        """Relative thrust of the command ``u`` (linear between the table's points)."""
+        x, y = self._uv
+        return np.interp(np.asarray(u, dtype=float), x, y)
+
+    def command(self, ratio: np.ndarray | float) -> np.ndarray:
+        """The command giving the relative thrust ``ratio`` (the table read backwards)."""
+        x, y = self._uv
+        return np.interp(np.asarray(ratio, dtype=float), y, x)
+
+    def describe(self, what: str = "thrust / T_max") -> str:
+        """One line naming the model."""
+        return (
+            f"{what} from a thrust-stand table of {len(self.points)} points (the nearest "
+            f"quadratic has k = {self.k:.3g})"
+        )
+
+
 @dataclass(frozen=True)
 class SimulationParams:
     """Values a physics simulation needs that the paper does not give.
@@ -140,13 +221,32 @@ class SimulationParams:
         ``None`` means ``2 * b2`` (uniform rod).
     motor_time_constant : float
         First-order lag of each rotor's thrust, s.
+    log_noise : tuple of float
+        White noise the simulator adds to every logged sample (``simulation.log_noise``,
+        a table ``command`` (normalised, 0..1), ``attitude_deg`` (deg of roll) and
+        ``force_n`` (N of the F/T sensor's every axis)): an ESC's command quantisation
+        and a flight controller's jitter, an attitude estimate's noise (a few tenths of a
+        degree), an F/T sensor's noise (about 0.05-0.5 N for a 6-axis sensor of this
+        range). Default none.
     """
 
     inertia: tuple[float, float, float] = (0.0217, 0.0217, 0.040)
     tip_distance: float | None = None
     motor_time_constant: float = 0.03
+    log_noise: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        ln = self.log_noise
+        if not (
+            isinstance(ln, (tuple, list)) and len(ln) == 3
+            and all(isinstance(x, (int, float)) and 0 <= x for x in ln)
+            and ln[0] <= 0.1 and ln[1] <= 5.0 and ln[2] <= 5.0
+        ):  # fmt: skip
+            raise PlatformError(
+                f"simulation.log_noise = {ln!r}: command in [0, 0.1], attitude_deg in [0, 5] "
+                "deg, force_n in [0, 5] N"
+            )
+        object.__setattr__(self, "log_noise", tuple(float(x) for x in ln))
         iv = tuple(float(x) for x in self.inertia)
         if len(iv) != 3 or not all(math.isfinite(x) and x > 0 for x in iv):
             raise PlatformError(
@@ -196,17 +296,32 @@ class Platform:
         Where the platform came from (preset name or file path).
     simulation : SimulationParams
         Values only a simulation needs.
-    thrust_curve : ThrustCurve
+    thrust_curve : ThrustCurve or ThrustTable
         Relative thrust against normalised command (``thrust.curve``, PX4's
-        ``THR_MDL_FAC``; default proportional). ``t_max`` is the thrust at
-        command 1 whatever the curve, so thrusts and zones in N do not depend
-        on it; it maps them to the commands a log records (:meth:`command`).
+        ``THR_MDL_FAC``, or a measured ``thrust.curve_table``; default
+        proportional). ``t_max`` is the thrust at command 1 whatever the curve,
+        so thrusts and zones in N do not depend on it; it maps them to the
+        commands a log records (:meth:`command`).
     com_offset : float
         Offset of the vehicle CoM from the frame's centre along body ``+y``
         (towards the surface), m (``vehicle.com_offset``; default 0). The
         rotors and the joint are where the file puts them relative to the
         centre; torques balance about the CoM. The quantity the uncertainty
         file calls ``com_offset_y``, with the same sign.
+    rotor_scale : tuple of float or None
+        Each rotor's ceiling as a factor of ``t_max`` (``thrust.rotor_scale``, in
+        the order of :attr:`rotors`, which ``pushsafe point --format json`` lists;
+        None: all 1). A team that measured one weaker rotor says so here; zones,
+        design and the simulator then judge each rotor by its own ceiling
+        (:attr:`rotor_t_max`).
+    sag : float
+        Share of the ceiling lost from a full to an empty battery (``thrust.sag``,
+        0 by default): a LiPo's voltage falls from about 4.2 to 3.5 V per cell over
+        a flight, and a propeller's static thrust falls roughly with the voltage
+        squared, so 0.1-0.3 is typical.
+    battery_s : float or None
+        Flight seconds per battery (``thrust.battery_s``); with ``sag``, a campaign
+        swaps the battery when the next flight would not fit.
     """
 
     name: str
@@ -221,13 +336,26 @@ class Platform:
     lever_arm: float | None = None
     source: str = "<memory>"
     simulation: SimulationParams = field(default_factory=SimulationParams)
-    thrust_curve: ThrustCurve = field(default_factory=ThrustCurve)
+    thrust_curve: ThrustCurve | ThrustTable = field(default_factory=ThrustCurve)
     com_offset: float = 0.0
+    rotor_scale: tuple[float, ...] | None = None
+    sag: float = 0.0
+    battery_s: float | None = None
 
     def __post_init__(self) -> None:
         _check_layout(self.rotors, "vehicle.rotors")
+        self._check_rotor_scale()
+        if not (isinstance(self.sag, (int, float)) and 0.0 <= self.sag <= 0.5):
+            raise PlatformError(f"thrust.sag = {self.sag!r} is out of range; allowed [0, 0.5]")
+        if self.battery_s is not None and not (
+            isinstance(self.battery_s, (int, float)) and math.isfinite(self.battery_s)
+            and self.battery_s >= 10.0
+        ):  # fmt: skip
+            raise PlatformError(
+                f"thrust.battery_s = {self.battery_s!r} s is out of range; allowed >= 10 s"
+            )
         curve = self.thrust_curve
-        if not isinstance(curve, ThrustCurve):
+        if not isinstance(curve, (ThrustCurve, ThrustTable)):
             if isinstance(curve, bool) or not isinstance(curve, (int, float)):
                 raise PlatformError(f"thrust.curve = {curve!r} must be a number in [0, 1]")
             object.__setattr__(self, "thrust_curve", ThrustCurve(float(curve), "thrust.curve"))
@@ -235,7 +363,7 @@ class Platform:
         if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
             raise PlatformError(f"vehicle.com_offset = {c!r} must be a finite number (m)")
         object.__setattr__(self, "com_offset", float(c))
-        if self.t_max * self.n_rotors <= self.total_weight:
+        if float(np.sum(self.rotor_t_max)) <= self.total_weight:
             raise PlatformError(
                 f"thrust.max_per_rotor = {self.t_max:g} N is too small to hover: "
                 f"{self.n_rotors} rotors give {self.t_max * self.n_rotors:.3g} N, the weight is "
@@ -255,7 +383,41 @@ class Platform:
                 f"{self.total_weight / self.n_rotors:.4g} N"
             )
 
+    def _check_rotor_scale(self) -> None:
+        rs = self.rotor_scale
+        if rs is None:
+            return
+        n = len(self.rotors)
+        good = (
+            isinstance(rs, (tuple, list))
+            and len(rs) == n
+            and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and 0.5 <= x <= 1.5
+                for x in rs
+            )
+        )
+        if not good:
+            raise PlatformError(
+                f"thrust.rotor_scale = {rs!r}: one factor per rotor ({n}), each in [0.5, 1.5] "
+                "(the rotor's ceiling over max_per_rotor)"
+            )
+        scale = tuple(float(x) for x in rs)
+        if n > 4 and len(set(scale)) > 1:
+            raise PlatformError(
+                f"thrust.rotor_scale = {list(scale)}: rotors of their own ceiling are judged "
+                "for four-rotor layouts (the allocation is exact); with more rotors the "
+                "allocation that spares the weakest is not implemented"
+            )
+        object.__setattr__(self, "rotor_scale", None if set(scale) == {1.0} else scale)
+
     # -- derived quantities -------------------------------------------------
+    @property
+    def rotor_t_max(self) -> np.ndarray:
+        """Each rotor's ceiling, N, shape ``(n,)``: ``t_max`` times :attr:`rotor_scale`."""
+        if self.rotor_scale is None:
+            return np.full(self.n_rotors, self.t_max)
+        return self.t_max * np.asarray(self.rotor_scale)
+
     @property
     def n_rotors(self) -> int:
         """Number of rotors."""
@@ -332,17 +494,27 @@ class Platform:
         c = -self.com_offset if self.com_offset else 0.0
         return replace(self, rotors=rotors, com_offset=c)
 
+    def _ceilings(self, thrust: np.ndarray) -> np.ndarray | float:
+        """Each rotor's ceiling for thrusts whose last axis is the rotors (else ``t_max``)."""
+        if self.rotor_scale is not None and thrust.ndim and thrust.shape[-1] == self.n_rotors:
+            return self.rotor_t_max
+        return self.t_max
+
     def command(self, thrust: np.ndarray | float) -> np.ndarray:
         """The normalised command ``u`` (0..1) that gives rotor ``thrust`` (N): what a log records.
 
-        ``thrust / t_max = (1 - k) u + k u^2`` inverted (:class:`ThrustCurve`);
-        with ``k = 0`` this is ``thrust / t_max`` exactly.
+        ``thrust / T_max,i = (1 - k) u + k u^2`` inverted (:class:`ThrustCurve`, or a
+        :class:`ThrustTable` read backwards), ``T_max,i`` each rotor's ceiling when the
+        last axis of ``thrust`` is the rotors; with ``k = 0`` this is
+        ``thrust / t_max`` exactly.
         """
-        return self.thrust_curve.command(np.asarray(thrust, dtype=float) / self.t_max)
+        t = np.asarray(thrust, dtype=float)
+        return self.thrust_curve.command(t / self._ceilings(t))
 
     def thrust_at(self, command: np.ndarray | float) -> np.ndarray:
         """Rotor thrust (N) at the normalised ``command`` (the thrust curve)."""
-        return self.t_max * self.thrust_curve.ratio(command)
+        u = np.asarray(command, dtype=float)
+        return self._ceilings(u) * self.thrust_curve.ratio(u)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready description (SI units, keys as in the TOML file).
@@ -366,14 +538,35 @@ class Platform:
                 "max_per_rotor": self.t_max,
                 "min_per_rotor": self.t_min,
                 "hover_ratio": self.hover_ratio,
-                "curve": self.thrust_curve.k,
+                "curve": None
+                if isinstance(self.thrust_curve, ThrustTable)
+                else self.thrust_curve.k,
+                **self._extra_thrust(),
             },
             "simulation": {
                 "inertia": list(sim.inertia),
                 "tip_distance": sim.tip_distance,
                 "motor_time_constant": sim.motor_time_constant,
+                **(
+                    {"log_noise": dict(zip(LOG_NOISE_KEYS, sim.log_noise, strict=True))}
+                    if any(sim.log_noise)
+                    else {}
+                ),
             },
         }
+
+    def _extra_thrust(self) -> dict[str, Any]:
+        """The ``[thrust]`` keys a vehicle as it can be has, given only where set."""
+        out: dict[str, Any] = {}
+        if isinstance(self.thrust_curve, ThrustTable):
+            out["curve_table"] = [list(p) for p in self.thrust_curve.points]
+        if self.rotor_scale is not None:
+            out["rotor_scale"] = list(self.rotor_scale)
+        if self.sag:
+            out["sag"] = self.sag
+        if self.battery_s is not None:
+            out["battery_s"] = self.battery_s
+        return out
 
 
 # -- layout checks ----------------------------------------------------------

@@ -184,7 +184,7 @@ def _intervals(platform: Platform, betas: np.ndarray, settings: ZoneSettings) ->
     mids = np.concatenate([0.5 * (e[1:] + e[:-1]) for e in edges])
     bmid = np.concatenate([np.full(e.size - 1, b) for e, b in zip(edges, betas, strict=True)])
     eq = equilibrium(platform, bmid, mids, model, alloc)
-    codes = classify_thrust(eq.thrust[..., idx], platform, eta)
+    codes = classify_thrust(eq.thrust[..., idx], platform, eta, idx)
 
     results = []
     pos = 0

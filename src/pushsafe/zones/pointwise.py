@@ -186,13 +186,19 @@ def checked_rotors(platform: Platform, rotors: str, side: float = 1.0) -> np.nda
     return idx
 
 
-def classify_thrust(thrust: np.ndarray, platform: Platform, eta: float) -> np.ndarray:
+def classify_thrust(
+    thrust: np.ndarray, platform: Platform, eta: float, idx: np.ndarray | None = None
+) -> np.ndarray:
     """Integer zone codes from rotor thrusts of the checked rotors.
 
     Parameters
     ----------
     thrust : ndarray, shape ``(..., k)``
         Thrusts of the checked rotors, N; NaN marks out-of-domain points.
+    idx : ndarray of int, optional
+        Which rotors they are (:func:`checked_rotors`): each is judged by its own
+        ceiling (:attr:`~pushsafe.platform.Platform.rotor_t_max`); without it, every
+        rotor by ``t_max``.
 
     Returns
     -------
@@ -201,8 +207,11 @@ def classify_thrust(thrust: np.ndarray, platform: Platform, eta: float) -> np.nd
         :data:`CODE_OUT_OF_DOMAIN`.
     """
     with np.errstate(invalid="ignore"):
-        hi = np.max(thrust, axis=-1)
         lo = np.min(thrust, axis=-1)
+        if idx is not None and platform.rotor_scale is not None:
+            # each rotor's thrust as the same share of t_max as it is of its own ceiling
+            thrust = thrust * (platform.t_max / platform.rotor_t_max[np.asarray(idx)])
+        hi = np.max(thrust, axis=-1)
         code = np.where(
             (lo < platform.t_min) | (hi > platform.t_max),
             CODE_FAILURE,
@@ -227,11 +236,11 @@ def classify(platform: Platform, beta, phi, settings: ZoneSettings | None = None
     sides = (1.0, -1.0) if rotors == "outer" else (1.0,)
     if not alloc.is_linear:
         eq = equilibrium(platform, np.atleast_1d(beta), np.atleast_1d(phi), model, alloc)
-        code = classify_thrust(eq.thrust[..., checked_rotors(platform, rotors)], platform, eta)
+        idx = checked_rotors(platform, rotors)
+        code = classify_thrust(eq.thrust[..., idx], platform, eta, idx)
         if rotors == "outer":
-            mirrored = classify_thrust(
-                eq.thrust[..., checked_rotors(platform, rotors, -1)], platform, eta
-            )
+            idx_m = checked_rotors(platform, rotors, -1)
+            mirrored = classify_thrust(eq.thrust[..., idx_m], platform, eta, idx_m)
             code = np.where(sign < 0, mirrored, code)
         return code[0] if scalar else code
     # Linear allocation: t_i = P_i0 T_sum + P_i1 tau_x, one pass per distinct
@@ -241,14 +250,18 @@ def classify(platform: Platform, beta, phi, settings: ZoneSettings | None = None
     p = platform
     code = None
     for side in sides:
-        rows = np.unique(alloc.pinv[checked_rotors(platform, rotors, side), :2], axis=0)
+        idx = checked_rotors(platform, rotors, side)
+        share = p.t_max / p.rotor_t_max[idx]  # 1 unless the rotors have their own ceilings
+        rows = np.unique(np.column_stack([alloc.pinv[idx, :2], share]), axis=0)
         hi = lo = None
         with np.errstate(invalid="ignore"):
-            for p0, p1 in rows:
+            for p0, p1, f in rows:
                 t = p0 * t_sum
                 t += p1 * tau
-                hi = t if hi is None else np.maximum(hi, t, out=hi)
                 lo = t.copy() if lo is None else np.minimum(lo, t, out=lo)
+                if f != 1.0:
+                    t = t * f  # judged by its own ceiling (classify_thrust)
+                hi = t if hi is None else np.maximum(hi, t, out=hi)
             c = (hi > eta * p.t_max).view(np.int8)
             np.copyto(c, CODE_FAILURE, where=(hi > p.t_max) | (lo < p.t_min))
         code = c if code is None else np.where(sign < 0, c, code)

@@ -129,7 +129,10 @@ def _breakpoints_linear(platform, alloc, betas, idx, eta, model) -> list[np.ndar
     nb = betas.size
     b_rep = np.repeat(betas, len(idx) * len(levels))
     r_rep = np.tile(np.repeat(idx, len(levels)), nb)
-    l_rep = np.tile(np.array(levels * len(idx)), nb)
+    # each rotor's own levels: its minimum, eta and 1 times its own ceiling
+    scale = platform.rotor_t_max[np.asarray(idx)] / platform.t_max
+    per_rotor = [(levels[0], levels[1] * f, levels[2] * f) for f in scale]
+    l_rep = np.tile(np.array([v for lv in per_rotor for v in lv]), nb)
     coef = _trig_coefficients(platform, alloc, b_rep, r_rep, l_rep, k_model)
     roots = _trig_roots(coef).reshape(nb, -1)
     with np.errstate(invalid="ignore"):
@@ -204,7 +207,7 @@ def _breakpoints_scan(platform, alloc, betas, idx, eta, model, n_scan=400) -> li
 
         def code(phi, b=b):
             eq = equilibrium(platform, np.full(np.shape(phi), b), phi, model, alloc)
-            return classify_thrust(eq.thrust[..., idx], platform, eta)
+            return classify_thrust(eq.thrust[..., idx], platform, eta, idx)
 
         c = code(grid)
         pts = []

@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from ...outcomes import EpisodeOutcome
 from ...platform import Platform, Rotor
 from ...sampling import Sample, Task, Uncertainty, draw
@@ -143,8 +145,12 @@ class StaticBackend:
                 )
             else:
                 eq = equilibrium(p, beta, phi, self.model)
-                share = float(eq.thrust.max() / p.t_max)
-                bad = [i + 1 for i, t in enumerate(eq.thrust) if t > p.t_max or t < p.t_min]
+                caps = p.rotor_t_max
+                share = float(np.max(eq.thrust / caps))
+                bad = [
+                    i + 1 for i, (t, c) in enumerate(zip(eq.thrust, caps, strict=True))
+                    if t > c or t < p.t_min
+                ]  # fmt: skip
                 row.update(
                     outcome=_SUCCESS if not bad else _SATURATION,
                     reason="" if not bad else "rotors " + ",".join(map(str, bad)),
