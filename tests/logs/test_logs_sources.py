@@ -59,3 +59,108 @@ def test_validate_logs_equals_validate_on_the_series(tmp_path):
     one = validate_logs(wr, at, "x500-paper", 60.0)
     two = validate(read_wrench(wr), read_attitude(at), PLATFORM, 60.0)
     assert [x.to_dict() for x in one.windows] == [x.to_dict() for x in two.windows]
+
+
+# -- the one table of what a log file is (issue 21, item 3) --------------------------------------
+def test_log_role_tells_each_kind_and_a_csv_by_its_name(tmp_path):
+    from pushsafe.logs.sources import log_kind, log_role
+
+    bag_dir = tmp_path / "run_mcap"
+    bag_dir.mkdir()
+    names = {
+        "flight.ULG": "ulog",
+        "push.mcap": "bag",
+        "push.bag": "bag",
+        "motors.csv": "motors",
+        "push.ft.csv": "wrench",
+        "my_wrench.txt": "wrench",
+        "attitude.csv": "attitude",
+        "timeseries.csv": None,
+        "episode.json": None,
+    }
+    for name, role in names.items():
+        assert log_role(tmp_path / name) == role, name
+    assert log_role(bag_dir) == "bag" and log_kind(bag_dir).source == "file"
+    assert log_kind("x.ulg").source == "ulog" and log_kind("x.png") is None
+
+
+def _touch(folder, *names):
+    folder.mkdir(parents=True, exist_ok=True)
+    for n in names:
+        if n.endswith("/"):
+            (folder / n).mkdir()
+            (folder / n / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+        else:
+            (folder / n).write_text("x\n")
+    return folder
+
+
+def test_sort_logs_fills_the_roles_and_refuses_what_it_cannot_tell(tmp_path):
+    from pushsafe.errors import InputFileError
+    from pushsafe.logs.sources import sort_logs
+
+    f = _touch(
+        tmp_path / "a", "wrench.csv", "attitude.csv", "motors.csv", "f.ulg", "p.mcap", "t.csv"
+    )
+    got = sort_logs([f / "p.mcap", f / "motors.csv"], "row 1")
+    assert got == {"wrench": f / "p.mcap", "attitude": f / "p.mcap", "motors": f / "motors.csv"}
+    got = sort_logs([f / "p.mcap", f / "f.ulg"], "row 1")
+    assert got["attitude"] == f / "f.ulg" and got["wrench"] == f / "p.mcap"
+    for paths, words in (
+        ([f / "t.csv"], "cannot tell its role"),
+        ([f / "f.ulg", f / "attitude.csv"], "two attitude logs"),
+        ([f / "gone.csv"], "no such file"),
+    ):
+        with pytest.raises(InputFileError, match=words) as info:
+            sort_logs(paths, "row 1")
+        assert str(info.value).startswith("row 1: ")
+
+
+def test_folder_logs_takes_what_a_case_folder_holds(tmp_path):
+    from pushsafe.logs.sources import folder_logs
+
+    # the simulator's exports: the ROS 2 mcap folder is the bag; the CSVs their roles
+    a = _touch(tmp_path / "a", "episode.bag", "episode_sqlite3/", "episode_mcap/", "timeseries.csv",
+               "episode.json", "plots.png")  # fmt: skip
+    assert folder_logs(a) == {"wrench": a / "episode_mcap", "attitude": a / "episode_mcap",
+                              "motors": None}  # fmt: skip
+    _touch(a, "wrench.csv", "attitude.csv", "motors.csv")
+    assert folder_logs(a) == {"wrench": a / "wrench.csv", "attitude": a / "attitude.csv",
+                              "motors": a / "motors.csv"}  # fmt: skip
+    # a ULog is the attitude and carries its commands: a motors CSV beside it is not used
+    b = _touch(tmp_path / "b", "wrench.csv", "motors.csv", "flight.ulg")
+    assert folder_logs(b) == {"wrench": b / "wrench.csv", "attitude": b / "flight.ulg",
+                              "motors": None}  # fmt: skip
+    # no log at all (an episode without --truth), a plain subfolder, a hidden staging folder
+    c = _touch(tmp_path / "c", "episode.json", "timeseries.csv")
+    (c / "notes").mkdir()
+    _touch(c / ".pushsafe-staging-x", "wrench.csv")
+    assert folder_logs(c) is None and folder_logs(tmp_path / "none") is None
+
+
+def test_learn_and_validate_ask_the_one_table(tmp_path, monkeypatch):
+    """A suffix added to the table reaches learn's manifests, a campaign's case folders and
+    validate's source; a role decided anywhere else would not see it."""
+    import dataclasses
+
+    from pushsafe.errors import InputFileError
+    from pushsafe.learn.flights import FlightLogs, read_flights
+    from pushsafe.logs import sources
+
+    csv_kind = dataclasses.replace(sources.LOG_KINDS["csv"], suffixes=(".csv", ".txt", ".tsv"))
+    monkeypatch.setitem(sources.LOG_KINDS, "csv", csv_kind)
+    ulog_kind = dataclasses.replace(sources.LOG_KINDS["ulog"], suffixes=(".ulg", ".px4log"))
+    monkeypatch.setitem(sources.LOG_KINDS, "ulog", ulog_kind)
+    f = _touch(tmp_path / "camp" / "case-01_beta80_phi15", "wrench.tsv", "attitude.tsv",
+               "motors.tsv")  # fmt: skip
+    logs = FlightLogs.from_paths([f / "wrench.tsv", f / "attitude.tsv", f / "motors.tsv"], "r")
+    assert logs == FlightLogs(f / "wrench.tsv", f / "attitude.tsv", f / "motors.tsv")
+    (tmp_path / "camp" / "campaign.csv").write_text(
+        "beta_deg,phi_deg,zone,risk,order,status,outcome,note\n"
+        "80,15,safe,,1,done: success,success,\n"
+    )
+    assert read_flights(tmp_path / "camp")[0].logs == logs
+    u = _touch(tmp_path / "u", "flight.px4log", "push.mcap") / "flight.px4log"
+    assert FlightLogs.from_paths([u, u.parent / "push.mcap"], "r").attitude == u
+    with pytest.raises(InputFileError, match="flight.px4log"):  # opened as a ULog, not a CSV
+        sources.open_source(u)

@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 import click
-import numpy as np
 
 from .._util import replacing_dir
 from ..errors import MissingExtraError, PushsafeError, require
@@ -136,6 +135,7 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     formats = _export_formats(exports, out_dir)
     if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
         raise PushsafeError(f"out = {out_dir}: exists and is not a folder", param="out_dir")
+    from ..logs.writers import validate_command, write_episode_logs
     from ..sim.episode import (  # no mujoco import yet
         EpisodeConfig,
         check_angles,
@@ -154,7 +154,8 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
         with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
             written = write_episode(ep, out, render=not no_render)
             d["files"] = {k: str(out / v) for k, v in written["files"].items()}
-            exported, hint = _export_episode(ep, platform, out, formats)
+            exported = write_episode_logs(ep, platform, out, formats)
+        hint = validate_command(exported, ep.beta_deg)
         if written["render"] not in (None, "not requested"):
             click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
         if hint:
@@ -449,63 +450,14 @@ class _CaseBar:
         self.bar.close()
 
 
-EXPORT_FORMATS = ("mcap", "sqlite3", "ros1", "csv")
-
-
 def _export_formats(text: str, out_dir: str | None) -> list[str]:
     """Parse and check ``--export`` before anything runs."""
-    formats = [f.strip().lower() for f in text.split(",") if f.strip()]
-    bad = [f for f in formats if f not in EXPORT_FORMATS]
-    if bad:
-        raise PushsafeError(f"--export {bad[0]!r}: allowed: {', '.join(EXPORT_FORMATS)}")
+    from ..logs.writers import check_log_formats
+
+    formats = check_log_formats(text.split(","), param="exports")
     if formats and out_dir is None:
         raise PushsafeError("--export needs --out DIR (the folder the files go to)")
-    if any(f != "csv" for f in formats):
-        require("rosbags", "logs")
     return formats
-
-
-def _export_episode(ep, platform, out: Path, formats: list[str]) -> tuple[dict[str, Path], str]:
-    """Write the episode in the formats the validator reads (see ``pushsafe.logs.writers``).
-
-    Returns the files and the ``pushsafe validate`` command line that reads them
-    (empty without ``formats``).
-
-    The exported wrench is the one the tip applies to the board, in the sensor
-    (board) frame: its ``+z`` is the surface normal into the board, so a push
-    reads positive and `pushsafe validate` needs no axis option. (The
-    simulator's own sensor, in ``timeseries.csv``, reports the reaction: the
-    push on ``-z``.)
-    """
-    from ..logs import writers
-
-    s = ep.series
-    on_board = -np.asarray(s.wrench)
-    files: dict[str, Path] = {}
-    names = {"mcap": "episode_mcap", "sqlite3": "episode_sqlite3", "ros1": "episode.bag"}
-    for f in formats:
-        if f == "csv":
-            files["wrench_csv"] = writers.write_wrench_csv(out / "wrench.csv", s.time, on_board)
-            files["attitude_csv"] = writers.write_attitude_csv(
-                out / "attitude.csv", s.time, s.quaternion
-            )
-            files["motors_csv"] = writers.write_motors_csv(
-                out / "motors.csv", s.time, platform.command(s.thrust)
-            )
-        else:
-            files[f"bag_{f}"] = writers.write_episode_bag(
-                out / names[f], s.time, on_board, s.quaternion, storage=f
-            )
-    hint = ""
-    if formats:
-        bag = next((v for k, v in files.items() if k.startswith("bag_")), None)
-        src = (
-            f"--wrench {bag} --attitude {bag}"
-            if bag
-            else (f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}")
-        )
-        hint = f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g}"
-    return files, hint
 
 
 #: The commands this module adds to the ``pushsafe`` group.

@@ -8,14 +8,19 @@ with a wrench file, or the simulator's CSV / MCAP / bag exports with a
 ``motors.csv``). :func:`read_flights` reads a set of them from
 
 * a campaign folder (``pushsafe campaign --out``): ``campaign.csv`` and a
-  folder per flown case, whose log files are found by name
-  (``wrench.csv``, ``attitude.csv``, ``motors.csv``, ``episode_mcap/``,
-  ``episode_sqlite3/``, ``episode.bag``, ``*.ulg``);
+  folder per flown case, whose log files are found by kind and name
+  (:func:`pushsafe.logs.sources.folder_logs`: ``wrench.csv``, ``attitude.csv``,
+  ``motors.csv``, ``episode_mcap/``, ``episode_sqlite3/``, ``episode.bag``,
+  ``*.ulg``);
 * a CSV manifest ``beta_deg,phi_deg,outcome`` with optional columns
   ``reason`` (or ``note``), ``wrench``, ``attitude``, ``motors`` and
   ``logs`` (files or folders separated by ``;``, sorted into those roles by
-  name), paths relative to the manifest; the rig's export
-  (``GET /api/outcomes.csv``) is such a manifest without logs.
+  kind and name: :func:`pushsafe.logs.sources.sort_logs`), paths relative to
+  the manifest; the rig's export (``GET /api/outcomes.csv``) is such a
+  manifest without logs.
+
+What a log file is (which reader, which role) is decided in one place, the
+readers' table :data:`pushsafe.logs.sources.LOG_KINDS`; this module only asks it.
 
 :func:`read_windows` turns a flight's logs into :class:`Window` s: the
 quasi-static contact windows that ``pushsafe validate`` finds (same
@@ -35,7 +40,7 @@ from typing import Any
 from .._util import json_ready
 from ..errors import InputFileError
 from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
-from ..logs.sources import open_source
+from ..logs.sources import folder_logs, open_source, sort_logs
 from ..logs.windows import find_flight_windows
 from ..logs.wrench import read_wrench
 from ..outcomes import EpisodeOutcome, Outcome
@@ -73,37 +78,19 @@ class FlightLogs:
 
     @classmethod
     def from_paths(cls, paths: list[Path], where: str) -> FlightLogs:
-        """Sort files into the three roles by name and kind (see the module docstring).
+        """Sort files into the three roles by kind and name
+        (:func:`pushsafe.logs.sources.sort_logs`, the readers' one table).
 
         A bag (``.bag``, ``.mcap``, a ROS 2 folder) holds the wrench and, unless a
         ULog or an attitude CSV is also given, the attitude.
         """
-        wrench = attitude = motors = None
-        bags = []
-        for p in paths:
-            name = p.name.lower()
-            if not p.exists():
-                raise InputFileError(f"{where}: log {p}: no such file or folder")
-            if name.endswith(".ulg"):
-                attitude = _one(attitude, p, "attitude", where)
-            elif p.is_dir() or name.endswith((".bag", ".mcap")):
-                bags.append(p)
-            elif "motor" in name:
-                motors = _one(motors, p, "motors", where)
-            elif "wrench" in name or "ft" in name.split("."):
-                wrench = _one(wrench, p, "wrench", where)
-            elif "attitude" in name:
-                attitude = _one(attitude, p, "attitude", where)
-            else:
-                raise InputFileError(
-                    f"{where}: log {p}: cannot tell its role from its name; name it "
-                    "*wrench*.csv, *attitude*.csv, *motors*.csv, a .ulg or a bag, or use the "
-                    "manifest's wrench / attitude / motors columns"
-                )
-        if bags:
-            wrench = wrench or bags[0]
-            attitude = attitude or bags[0]
-        return cls(wrench, attitude, motors)
+        return cls(**sort_logs(paths, where))
+
+    @classmethod
+    def in_folder(cls, folder: str | Path) -> FlightLogs | None:
+        """The logs a folder holds (:func:`pushsafe.logs.sources.folder_logs`), or None."""
+        found = folder_logs(folder)
+        return None if found is None else cls(**found)
 
     @property
     def empty(self) -> bool:
@@ -113,12 +100,6 @@ class FlightLogs:
     def to_dict(self) -> dict[str, str | None]:
         """JSON-ready dict of the paths."""
         return {k: None if v is None else str(v) for k, v in vars(self).items()}
-
-
-def _one(have: Path | None, p: Path, role: str, where: str) -> Path:
-    if have is not None:
-        raise InputFileError(f"{where}: two {role} logs ({have.name}, {p.name}); give one")
-    return p
 
 
 @dataclass(frozen=True)
@@ -318,19 +299,7 @@ def _case_folder_logs(root: Path, beta: float, phi: float, where: str) -> Flight
     ]
     if not folders:
         return None
-    folder = folders[0]
-
-    def have(name: str) -> Path | None:
-        return folder / name if (folder / name).exists() else None
-
-    ulg = sorted(folder.glob("*.ulg"))
-    bag = have("episode_mcap") or have("episode_sqlite3") or have("episode.bag")
-    wrench = have("wrench.csv") or bag
-    attitude = ulg[0] if ulg else (have("attitude.csv") or bag)
-    motors = None if ulg else have("motors.csv")
-    if wrench is None and attitude is None:
-        return None
-    return FlightLogs(wrench, attitude, motors)
+    return FlightLogs.in_folder(folders[0])
 
 
 def _manifest_logs(rec: dict, base: Path, where: str) -> FlightLogs | None:

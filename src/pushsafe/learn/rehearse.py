@@ -32,7 +32,6 @@ from typing import Any
 from .._util import json_ready
 from ..planning import Case, CaseResult, Executor, Outcome, Plan, PlannedCase, hold_back, record
 from ..platform import Platform
-from ..sim.executor import LOG_FILES
 from .flights import Flight, FlightLogs, WindowSettings, read_windows
 from .headroom import Headroom
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
@@ -159,12 +158,7 @@ class Rehearsal:
 
 def flight_of(pc: PlannedCase, result: CaseResult, folder: str | Path | None) -> Flight:
     """The :class:`~.flights.Flight` of a flown case whose logs are in ``folder`` (or none)."""
-    logs = None
-    if folder is not None:
-        f = Path(folder)
-        paths = {k: f / v for k, v in LOG_FILES.items()}
-        if all(p.is_file() for p in paths.values()):
-            logs = FlightLogs(paths["wrench"], paths["attitude"], paths["motors"])
+    logs = None if folder is None else FlightLogs.in_folder(folder)
     return Flight(
         pc.case.beta_deg,
         pc.case.phi_deg,

@@ -8,24 +8,216 @@ window. :func:`open_source` picks the reader by the kind of file: a PX4 ULog
 optional motor-commands CSV (:class:`FileSource`). To add a format, write a
 class with these methods and a branch in :func:`open_source`; :mod:`.reader_template`
 is a working example to copy.
+
+What a log file *is* is decided here, once: :data:`LOG_KINDS` (by suffix, or a
+folder for a ROS 2 bag) says which reader opens it and which of a flight's three
+records (:data:`ROLES`: the F/T sensor's wrench, the attitude, the rotor commands)
+it can hold; :func:`log_role` names the role of one file (a CSV by its name),
+:func:`sort_logs` sorts a list of files into the roles (``pushsafe learn``'s
+manifests, the rig's uploads) and :func:`folder_logs` finds them in a folder (a
+campaign's case folder). ``validate`` opens its attitude source by the same
+table (:func:`open_source`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import PushsafeError
+from ..errors import InputFileError, PushsafeError
 from .series import Attitude, Motors
 from .ulog import FlightLog, ULogNames
 from .wrench import read_attitude, read_motors_csv
 
-__all__ = ["FileSource", "LogSource", "ULogSource", "describe_health", "open_source"]
+__all__ = [
+    "LOG_KINDS",
+    "ROLES",
+    "FileSource",
+    "LogKind",
+    "LogSource",
+    "ULogSource",
+    "describe_health",
+    "folder_logs",
+    "log_kind",
+    "log_role",
+    "open_source",
+    "sort_logs",
+]
 
 #: Kinds of source :func:`open_source` knows.
 SOURCE_KINDS = ("ulog", "file")
+
+#: The records of one flight: the F/T sensor's wrench, the attitude, the rotor commands.
+ROLES = ("wrench", "attitude", "motors")
+
+
+@dataclass(frozen=True)
+class LogKind:
+    """One kind of log file.
+
+    Attributes
+    ----------
+    name : str
+        ``"ulog"``, ``"bag"`` or ``"csv"``.
+    suffixes : tuple of str
+        File name endings, lower case (a folder is a ROS 2 bag).
+    source : str
+        The reader :func:`open_source` opens it with, as an attitude source: ``"ulog"``
+        (:class:`ULogSource`) or ``"file"`` (:class:`FileSource`).
+    holds : tuple of str
+        The roles (:data:`ROLES`) one file of this kind fills: a ULog the attitude and the
+        commands, a bag the wrench and the attitude; a CSV holds one, told by its name
+        (:func:`log_role`).
+    summary : str
+        In words.
+    """
+
+    name: str
+    suffixes: tuple[str, ...]
+    source: str
+    holds: tuple[str, ...]
+    summary: str
+
+
+#: Every kind of log file, by name; the first whose suffix matches decides.
+LOG_KINDS: dict[str, LogKind] = {
+    k.name: k
+    for k in (
+        LogKind("ulog", (".ulg",), "ulog", ("attitude", "motors"), "PX4 ULog"),
+        LogKind(
+            "bag",
+            (".bag", ".mcap"),
+            "file",
+            ("wrench", "attitude"),
+            "ROS 1 .bag, ROS 2 bag folder or .mcap",
+        ),
+        LogKind(
+            "csv",
+            (".csv", ".txt"),
+            "file",
+            (),
+            "CSV: *wrench*.csv (or *.ft.csv), *attitude*.csv, *motor*.csv",
+        ),
+    )
+}
+
+
+def log_kind(path: str | Path) -> LogKind | None:
+    """The :class:`LogKind` of ``path`` by its suffix (a folder: a ROS 2 bag), or None."""
+    p = Path(path)
+    if p.is_dir():
+        return LOG_KINDS["bag"]
+    name = p.name.lower()
+    return next((k for k in LOG_KINDS.values() if name.endswith(k.suffixes)), None)
+
+
+def log_role(path: str | Path) -> str | None:
+    """What ``path`` holds: ``"ulog"``, ``"bag"``, or a CSV's role (``"wrench"``,
+    ``"attitude"``, ``"motors"``) told by its name; None when it cannot be told.
+
+    A CSV whose name holds ``motor`` is the rotor commands, ``wrench`` (or an ``ft``
+    word: ``push.ft.csv``) the wrench, ``attitude`` the attitude, in that order.
+
+    >>> [log_role(n) for n in ("flight.ulg", "push.mcap", "motors.csv", "x.ft.csv", "a.csv")]
+    ['ulog', 'bag', 'motors', 'wrench', None]
+    """
+    p = Path(path)
+    kind = log_kind(p)
+    if kind is None:
+        return None
+    if kind.holds:
+        return kind.name
+    name = p.name.lower()
+    if "motor" in name:
+        return "motors"
+    if "wrench" in name or "ft" in name.split("."):
+        return "wrench"
+    if "attitude" in name:
+        return "attitude"
+    return None
+
+
+def _assign(found: dict[str, Path | None], role: str, p: Path, where: str) -> None:
+    if found[role] is not None:
+        raise InputFileError(f"{where}: two {role} logs ({found[role].name}, {p.name}); give one")
+    found[role] = p
+
+
+def sort_logs(paths: Iterable[str | Path], where: str) -> dict[str, Path | None]:
+    """The files of one flight sorted into :data:`ROLES` (``{role: path or None}``).
+
+    A ULog is the attitude (its commands come with it); a bag holds the wrench and,
+    unless a ULog or an attitude CSV is also given, the attitude (the first bag
+    given, when several are); a CSV fills the role its name tells (:func:`log_role`).
+
+    Raises
+    ------
+    InputFileError
+        A missing path, a file whose role cannot be told, two files of one role;
+        each message starts with ``where``.
+    """
+    found: dict[str, Path | None] = dict.fromkeys(ROLES)
+    bags: list[Path] = []
+    for p in map(Path, paths):
+        if not p.exists():
+            raise InputFileError(f"{where}: log {p}: no such file or folder")
+        role = log_role(p)
+        if role is None:
+            raise InputFileError(
+                f"{where}: log {p}: cannot tell its role from its name; name it "
+                "*wrench*.csv, *attitude*.csv, *motors*.csv, a .ulg or a bag, or use the "
+                "manifest's wrench / attitude / motors columns"
+            )
+        if role == "bag":
+            bags.append(p)
+        else:
+            _assign(found, "attitude" if role == "ulog" else role, p, where)
+    if bags:
+        found["wrench"] = found["wrench"] or bags[0]
+        found["attitude"] = found["attitude"] or bags[0]
+    return found
+
+
+def folder_logs(folder: str | Path) -> dict[str, Path | None] | None:
+    """The logs one folder holds (a campaign's case folder), or None if it holds none.
+
+    Every entry whose role can be told (:func:`log_role`) counts and the others
+    (``timeseries.csv``, ``episode.json``, figures, a folder without ROS 2's
+    ``metadata.yaml``) are passed over. Where several
+    files fill a role the first by name wins, and bags are taken ROS 2 folders
+    first, then ``.mcap``, then ``.bag``: ``simulate --export``'s ``episode_mcap``
+    before ``episode_sqlite3`` before ``episode.bag``. A ULog is the attitude and
+    its commands, so a motors CSV beside one is not used.
+    """
+    f = Path(folder)
+    if not f.is_dir():
+        return None
+    entries = sorted(f.iterdir(), key=lambda p: p.name)
+    roles = {
+        p: log_role(p)
+        for p in entries
+        if not p.name.startswith(".") and (not p.is_dir() or (p / "metadata.yaml").is_file())
+    }
+
+    def first(role: str) -> Path | None:
+        return next((p for p, r in roles.items() if r == role), None)
+
+    def bag_rank(p: Path) -> int:
+        return 0 if p.is_dir() else 1 if p.name.lower().endswith(".mcap") else 2
+
+    bags = sorted((p for p, r in roles.items() if r == "bag"), key=bag_rank)
+    bag = bags[0] if bags else None
+    ulog = first("ulog")
+    wrench = first("wrench") or bag
+    attitude = ulog or first("attitude") or bag
+    motors = None if ulog else first("motors")
+    if wrench is None and attitude is None:
+        return None
+    return {"wrench": wrench, "attitude": attitude, "motors": motors}
 
 
 @runtime_checkable
@@ -204,7 +396,8 @@ def open_source(
     path
         A PX4 ULog (``.ulg``), or a bag / CSV with the attitude.
     kind
-        ``"ulog"`` or ``"file"``; None: a ``.ulg`` suffix means a ULog.
+        ``"ulog"`` or ``"file"``; None: the file's :class:`LogKind` decides (a ``.ulg``
+        is a ULog).
     motors
         Motor-commands CSV for a bag / CSV source (a ULog carries its own).
     attitude_topic, columns
@@ -221,7 +414,8 @@ def open_source(
         :class:`~pushsafe.errors.InputFileError` for an unreadable ULog.
     """
     if kind is None:
-        kind = "ulog" if Path(path).suffix.lower() == ".ulg" else "file"
+        found = log_kind(path)
+        kind = found.source if found is not None else "file"
     if kind not in SOURCE_KINDS:
         raise PushsafeError(
             f"kind = {kind!r}: unknown source kind; allowed: {', '.join(SOURCE_KINDS)}",

@@ -3,12 +3,22 @@
 Every writer refuses to overwrite an existing path and checks the shapes of
 its arrays. Times are seconds on one clock (a simulator's episode time is
 fine: it is written to ``header.stamp`` and to the bag's record time).
+
+:func:`write_episode_logs` is the one way from a simulated episode to its logs
+(``simulate --export`` and every case folder of ``campaign --truth``): it turns
+the episode into :class:`EpisodeLogs` once (the wrench on the board, the
+vehicle's commands) and writes each format named, by the registry
+:data:`LOG_FORMATS`. To add a format: a function ``write(logs, out) -> {key:
+path}`` and one :class:`LogFormat` in :data:`LOG_FORMATS`.
 """
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -17,9 +27,15 @@ from ..errors import PushsafeError, require
 __all__ = [
     "DEFAULT_ATTITUDE_TOPIC",
     "DEFAULT_WRENCH_TOPIC",
+    "LOG_FORMATS",
     "STORAGES",
+    "EpisodeLogs",
+    "LogFormat",
+    "check_log_formats",
+    "validate_command",
     "write_attitude_csv",
     "write_episode_bag",
+    "write_episode_logs",
     "write_episode_mcap",
     "write_motors_csv",
     "write_wrench_csv",
@@ -193,3 +209,176 @@ def write_motors_csv(path: str | Path, t, u) -> Path:
         for k in range(t.size):
             out.writerow([repr(float(t[k]))] + [repr(float(x)) for x in u[k]])
     return p
+
+
+# -- an episode's logs: one record, one registry of formats -----------------------------
+@dataclass(frozen=True)
+class EpisodeLogs:
+    """What a flight controller and the F/T sensor would have logged of an episode.
+
+    Attributes
+    ----------
+    t : ndarray, shape ``(N,)``
+        Time, s.
+    wrench : ndarray, shape ``(N, 6)``
+        The wrench the tip applies to the board, in the sensor (board) frame:
+        its ``+z`` is the surface normal into the board, so a push reads
+        positive and ``pushsafe validate`` needs no axis option. (The
+        simulator's own sensor, in ``timeseries.csv``, reports the reaction:
+        the push on ``-z``.)
+    quat : ndarray, shape ``(N, 4)``
+        Body-to-world quaternion ``w, x, y, z``.
+    commands : ndarray, shape ``(N, n_rotors)``
+        The vehicle's normalised rotor commands of the simulated thrusts
+        (:meth:`~pushsafe.platform.Platform.command`: through its thrust
+        curve, as a flight controller logs them).
+    """
+
+    t: np.ndarray
+    wrench: np.ndarray
+    quat: np.ndarray
+    commands: np.ndarray
+
+    @classmethod
+    def of(cls, series: Any, vehicle: Any) -> EpisodeLogs:
+        """The logs of an episode's series (``time``, ``wrench``, ``quaternion``, ``thrust``)
+        flown by ``vehicle`` (a :class:`~pushsafe.platform.Platform`: the one whose thrust
+        curve turns thrust into command)."""
+        return cls(
+            np.asarray(series.time),
+            -np.asarray(series.wrench),
+            np.asarray(series.quaternion),
+            np.asarray(vehicle.command(series.thrust)),
+        )
+
+
+def _write_csv_logs(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
+    return {
+        "wrench_csv": write_wrench_csv(out / "wrench.csv", logs.t, logs.wrench),
+        "attitude_csv": write_attitude_csv(out / "attitude.csv", logs.t, logs.quat),
+        "motors_csv": write_motors_csv(out / "motors.csv", logs.t, logs.commands),
+    }
+
+
+def _bag_writer(storage: str, name: str) -> Callable[[EpisodeLogs, Path], dict[str, Path]]:
+    def write(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
+        bag = write_episode_bag(out / name, logs.t, logs.wrench, logs.quat, storage=storage)
+        return {f"bag_{storage}": bag}
+
+    return write
+
+
+@dataclass(frozen=True)
+class LogFormat:
+    """One format an episode's logs can be written in.
+
+    Attributes
+    ----------
+    name : str
+        The word of ``simulate --export``.
+    write : callable
+        ``write(logs, out) -> {key: path}``: writes :class:`EpisodeLogs` into the folder
+        ``out`` (each path new) and returns what it wrote.
+    summary : str
+        What it writes, in words.
+    extra : str or None
+        The optional dependency group it needs (``"logs"``: rosbags), or None.
+    bag : bool
+        Whether it writes one file holding the wrench and the attitude (a bag), which
+        ``pushsafe validate`` reads for both.
+    """
+
+    name: str
+    write: Callable[[EpisodeLogs, Path], dict[str, Path]]
+    summary: str
+    extra: str | None = None
+    bag: bool = False
+
+
+#: Every format an episode's logs can be written in, by name (``simulate --export``).
+LOG_FORMATS: dict[str, LogFormat] = {
+    f.name: f
+    for f in (
+        LogFormat(
+            "mcap",
+            _bag_writer("mcap", "episode_mcap"),
+            "ROS 2 bag folder, MCAP storage",
+            "logs",
+            True,
+        ),
+        LogFormat(
+            "sqlite3",
+            _bag_writer("sqlite3", "episode_sqlite3"),
+            "ROS 2 bag folder, SQLite storage",
+            "logs",
+            True,
+        ),
+        LogFormat("ros1", _bag_writer("ros1", "episode.bag"), "ROS 1 bag", "logs", True),
+        LogFormat(
+            "csv", _write_csv_logs, "wrench.csv, attitude.csv and motors.csv (no dependency)"
+        ),
+    )
+}
+
+
+def check_log_formats(formats: Sequence[str], *, param: str = "formats") -> list[str]:
+    """``formats`` lower-cased and checked against :data:`LOG_FORMATS` (and their extras).
+
+    Raises
+    ------
+    PushsafeError
+        An unknown name (naming ``param``), or a format whose extra is not installed.
+    """
+    names = [str(f).strip().lower() for f in formats if str(f).strip()]
+    bad = [f for f in names if f not in LOG_FORMATS]
+    if bad:
+        raise PushsafeError(f"{param} {bad[0]!r}: allowed: {', '.join(LOG_FORMATS)}", param=param)
+    for extra in sorted({LOG_FORMATS[f].extra for f in names} - {None}):
+        require("rosbags", extra)
+    return names
+
+
+def write_episode_logs(
+    episode: Any, vehicle: Any, out: str | Path, formats: Sequence[str] = ("csv",)
+) -> dict[str, Path]:
+    """Write a simulated episode's logs into the folder ``out`` in each of ``formats``.
+
+    Parameters
+    ----------
+    episode
+        A :class:`~pushsafe.sim.result.Episode` (its ``series``), or its series itself.
+    vehicle
+        The vehicle flown (:class:`~pushsafe.platform.Platform`): its thrust curve
+        turns the simulated thrusts into the logged commands.
+    out
+        An existing folder; every file written is new (:class:`EpisodeLogs` says
+        what they hold).
+    formats
+        Names of :data:`LOG_FORMATS`, written in this order.
+
+    Returns
+    -------
+    dict
+        ``{key: path}`` of what was written (``wrench_csv``, ``attitude_csv``,
+        ``motors_csv``, ``bag_mcap``, ...).
+    """
+    names = check_log_formats(formats)
+    logs = EpisodeLogs.of(getattr(episode, "series", episode), vehicle)
+    files: dict[str, Path] = {}
+    for f in names:
+        files.update(LOG_FORMATS[f].write(logs, Path(out)))
+    return files
+
+
+def validate_command(files: dict[str, Path], beta_deg: float) -> str:
+    """The ``pushsafe validate`` command line that reads what :func:`write_episode_logs` wrote
+    (a bag when one was written, else the CSV files); ``""`` for no files."""
+    bags = [f"bag_{n}" for n, f in LOG_FORMATS.items() if f.bag]
+    bag = next((files[k] for k in files if k in bags), None)
+    if bag is not None:
+        src = f"--wrench {bag} --attitude {bag}"
+    elif "wrench_csv" in files:
+        src = f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}"
+    else:
+        return ""
+    return f"validate with: pushsafe validate {src} --beta {abs(beta_deg):g}"

@@ -6,9 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .._util import staged_dir
+from ..logs.writers import write_episode_logs
 from ..planning import CaseResult, Outcome, PlannedCase
 from ..platform import Platform
 from .episode import nominal_plan, run_episode, write_episode
@@ -17,17 +16,16 @@ from .rollout import run_one
 from .scene import build_scene
 
 __all__ = [
-    "LOG_FILES",
+    "CASE_LOG_FORMATS",
     "CampaignInterrupted",
     "SimulationExecutor",
     "case_folder_name",
     "fly_campaign",
     "run_truth_episode",
-    "write_logs",
 ]
 
-#: The log files a case flown against a truth gets (what ``simulate --export csv`` writes).
-LOG_FILES = {"wrench": "wrench.csv", "attitude": "attitude.csv", "motors": "motors.csv"}
+#: The formats of the logs a case flown against a truth gets (``simulate --export csv``'s).
+CASE_LOG_FORMATS = ("csv",)
 
 
 def case_folder_name(case: PlannedCase) -> str:
@@ -59,27 +57,6 @@ def run_truth_episode(
     return run_one(flown, plan, belief=(scene, told))
 
 
-def write_logs(ep: Episode, vehicle: Platform, out: Path) -> dict[str, Path]:
-    """The episode's logs as ``simulate --export csv`` writes them (:data:`LOG_FILES`).
-
-    The wrench is the one the tip applies to the board (sensor frame, ``+z``
-    into the board); the motor commands are ``vehicle``'s normalised commands
-    of the simulated thrusts (:meth:`~pushsafe.platform.Platform.command`:
-    through its thrust curve, as a flight controller logs them).
-    """
-    from ..logs import writers
-
-    s = ep.series
-    on_board = -np.asarray(s.wrench)
-    return {
-        "wrench": writers.write_wrench_csv(out / LOG_FILES["wrench"], s.time, on_board),
-        "attitude": writers.write_attitude_csv(out / LOG_FILES["attitude"], s.time, s.quaternion),
-        "motors": writers.write_motors_csv(
-            out / LOG_FILES["motors"], s.time, vehicle.command(s.thrust)
-        ),
-    }
-
-
 @dataclass
 class SimulationExecutor:
     """Flies each planned case in the simulator and reports its outcome.
@@ -99,7 +76,8 @@ class SimulationExecutor:
     truth
         The vehicle as it is: flown instead of ``platform``, whose controller
         still believes ``platform`` (:func:`run_truth_episode`); each case's
-        folder then also holds its logs (:func:`write_logs`). ``None``: fly
+        folder then also holds its logs (``simulate --export csv``'s files:
+        :func:`~pushsafe.logs.writers.write_episode_logs`). ``None``: fly
         ``platform`` itself, exactly as before.
 
     Attributes
@@ -146,7 +124,7 @@ class SimulationExecutor:
             with staged_dir(self.out) as tmp:
                 written = write_episode(ep, tmp / folder.name, render=self.render)
                 if self.truth is not None:
-                    write_logs(ep, self.truth, tmp / folder.name)
+                    write_episode_logs(ep, self.truth, tmp / folder.name, CASE_LOG_FORMATS)
             details["folder"] = str(folder)
             if written["render"] not in (None, "not requested"):
                 self.render_notes.append(written["render"])
