@@ -15,7 +15,11 @@ failed *safe* case stops it too (an extension: the model then disagrees with
 the vehicle, and nothing riskier should fly until that is understood).
 
 A campaign is run case by case through an :class:`Executor`: the simulator is
-one, a person at a real rig recording outcomes another.
+one, a person at a real rig recording outcomes another. :func:`run_campaign` is
+the one loop that flies a plan (the order and the stop rule); whatever else a
+campaign does around each case (keep its files current, learn from the logs and
+hold back what is then predicted to fail, swap a battery) is a
+:class:`CampaignStep` passed to it.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from .zones import Zone, ZoneSource
 __all__ = [
     "Outcome",
     "Case",
+    "CampaignStep",
     "CaseResult",
     "check_plan_path",
     "Executor",
@@ -545,12 +550,39 @@ class PromptExecutor:
                 return CaseResult(Outcome.FAILED, reason="recorded at the rig")
 
 
+class CampaignStep:
+    """Something a campaign does around every case (:func:`run_campaign`'s ``steps``).
+
+    The base class does nothing; a step overrides what it needs. Steps are asked in
+    the order given, only while a case is left to run.
+    """
+
+    def before(self, plan: Plan) -> Plan:
+        """Before the next case is chosen: the plan to choose it from.
+
+        ``plan`` has every result so far recorded; a step may hold cases back
+        (:func:`hold_back`), which counts for this choice only: the next one starts
+        again from the recorded plan. Return ``plan`` to change nothing.
+        """
+        return plan
+
+    def after(self, case: PlannedCase, result: CaseResult, plan: Plan) -> None:
+        """After ``case`` flew: ``result`` is recorded in ``plan`` (its stop rule applied)."""
+
+
 def run_campaign(
     plan: Plan,
     executor: Executor,
     on_result: Callable[[PlannedCase, Plan], None] | None = None,
+    *,
+    steps: Sequence[CampaignStep] = (),
 ) -> Plan:
     """Execute the cases still to run, in order, until done or stopped.
+
+    Each round: the steps' :meth:`~CampaignStep.before` (in order) give the plan to
+    choose from; its first case still to run is executed and recorded; the steps'
+    :meth:`~CampaignStep.after` run, then ``on_result``. A failure ends the campaign
+    (the stop rule: nothing after it in the order runs).
 
     Parameters
     ----------
@@ -561,16 +593,35 @@ def run_campaign(
     on_result
         Called after each case with the case as recorded and the updated plan
         (for progress bars and incremental files).
+    steps
+        What is done around every case (:class:`CampaignStep`).
+
+    Returns
+    -------
+    Plan
+        The plan as flown: every result recorded, with the last choice's cases held
+        back (a step's :meth:`~CampaignStep.before`) where nothing was left to run.
     """
+    recorded = plan
     while True:
-        todo = plan.to_run()
+        view = recorded
+        if recorded.to_run():
+            for step in steps:
+                view = step.before(view)
+        todo = view.to_run()
         if not todo:
-            return plan
+            return view
         pc = todo[0]
         result = executor.execute(pc)
-        plan = record(plan, pc.case, result)
+        recorded = record(recorded, pc.case, result)
+        view = record(view, pc.case, result)
+        done = view.find(pc.case.beta_deg, pc.case.phi_deg)
+        for step in steps:
+            step.after(done, result, view)
         if on_result is not None:
-            on_result(plan.find(pc.case.beta_deg, pc.case.phi_deg), plan)
+            on_result(done, view)
+        if result.outcome is Outcome.FAILED:
+            return view
 
 
 def check_plan_path(path: str | Path) -> Path:

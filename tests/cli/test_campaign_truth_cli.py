@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -120,11 +121,15 @@ def test_learning_does_not_fly_the_saturation_the_paper_rule_flies(tmp_path, cap
         (["--truth", "no-such-truth.toml"], "truth"),
         (["--truth", "TRUTH", "--learn", "--max-risk", "1.5"], "--max-risk"),
         (["--truth", "TRUTH", "--learn", "--headroom", "lots"], "headroom"),
+        # issue 24, F4: a truth of another rotor count (was a broadcast traceback)
+        (["--truth", "HEX", "--headroom", "0.05"], "--truth "),
+        (["--truth", "HEX", "--learn", "--headroom", "0.05"], "6 rotors, but the belief"),
     ],
 )
 def test_campaign_truth_bad_input_one_line_nothing_written(tmp_path, capsys, args, needle):
     truth, spec = _files(tmp_path, 0.8, [(80, 15)])
-    args = [str(truth) if a == "TRUTH" else a for a in args]
+    hexa = Path(__file__).resolve().parents[2] / "examples" / "hexarotor.toml"
+    args = [{"TRUTH": str(truth), "HEX": str(hexa)}.get(a, a) for a in args]
     out = tmp_path / "never"
     rc = main(["campaign", "--cases", str(spec), "--out", str(out), *args])
     err = capsys.readouterr().err
@@ -132,3 +137,31 @@ def test_campaign_truth_bad_input_one_line_nothing_written(tmp_path, capsys, arg
     assert needle in err and len(err.strip().splitlines()) == 1
     assert err.startswith("pushsafe campaign: error:")
     assert not out.exists()
+
+
+def test_ctrl_c_while_learning_keeps_and_counts_the_case_flown(tmp_path, capsys, monkeypatch):
+    """Issue 24, F13: Ctrl-C in the learning after the first case said "0 of N cases flown"
+    with no campaign.csv, the flown case's folder left uncounted."""
+    from pushsafe.learn import rehearse
+
+    truth, spec = _files(tmp_path, 0.9, [(80, 15), (90, 10)])
+    learned = rehearse.Rehearsing.after
+
+    def learn_then_ctrl_c(self, case, result, plan):
+        learned(self, case, result, plan)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rehearse.Rehearsing, "after", learn_then_ctrl_c)
+    out = tmp_path / "camp"
+    rc = main(["campaign", "--cases", str(spec), "--truth", str(truth), "--learn",
+               "--headroom", "0.05", "--out", str(out), "--no-render"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 130
+    assert err.strip() == (
+        f"pushsafe: interrupted: 1 of 2 cases flown and kept in {out / 'campaign.csv'} and "
+        "their folders"
+    )
+    rows = (out / "campaign.csv").read_text().splitlines()
+    assert sum(",done: success," in r for r in rows) == 1
+    (folder,) = [p for p in out.iterdir() if p.is_dir()]
+    assert {"wrench.csv", "attitude.csv", "motors.csv"} <= {p.name for p in folder.iterdir()}

@@ -114,6 +114,51 @@ def test_prompt_executor_asks_until_it_understands(paper):
     assert "beta0 = 90" in prompts[0]
 
 
+def test_steps_hold_back_and_see_every_case_in_the_one_loop(paper):
+    """run_campaign's steps: ``before`` may hold a case back (for that choice only, asked
+    again from the recorded plan next time), ``after`` sees each result recorded, in the
+    order given; a failure ends the loop."""
+    from pushsafe.planning import CampaignStep, hold_back
+
+    plan = make_plan(paper_cases(), ModelZones(paper))
+    order = [pc.case for pc in plan.to_run()]
+    held = order[1]
+    seen = []
+
+    class Hold(CampaignStep):
+        def __init__(self):
+            self.asked = []
+
+        def before(self, plan):
+            self.asked.append(len(plan.to_run()))
+            return hold_back(plan, {held: 1.0}, 0.5, "a test")
+
+    class Note(CampaignStep):
+        def __init__(self, name):
+            self.name = name
+
+        def after(self, case, result, plan):
+            assert plan.find(case.case.beta_deg, case.case.phi_deg).status is Status.DONE
+            seen.append((self.name, case.case))
+
+    outcomes = {c: Outcome.SUCCESS for c in order}
+    outcomes[order[3]] = Outcome.FAILED
+    hold = Hold()
+    done = run_campaign(plan, RecordedExecutor(outcomes), steps=[hold, Note("a"), Note("b")])
+    flown = [order[0], order[2], order[3]]
+    assert seen == [(n, c) for c in flown for n in ("a", "b")]
+    # before was asked from the recorded plan each time: the held case still to run there
+    assert hold.asked == [len(order) - k for k in range(3)]
+    pc = done.find(held.beta_deg, held.phi_deg)
+    assert pc.status is Status.NOT_RUN_PREDICTED and "a test" in pc.note
+    assert done.to_run() == [] and done.find(order[4].beta_deg, order[4].phi_deg).status is (
+        Status.NOT_RUN_STOPPED
+    )
+    # without steps: the plain loop, every case flown up to the failure
+    plain = run_campaign(plan, RecordedExecutor(outcomes))
+    assert plain.find(held.beta_deg, held.phi_deg).status is Status.DONE
+
+
 def test_outcomes_must_name_runnable_cases(paper):
     with pytest.raises(InputFileError, match="not in the plan"):
         make_plan(paper_cases(), ModelZones(paper), {Case(45, 5): Outcome.SUCCESS})

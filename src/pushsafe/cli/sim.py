@@ -261,60 +261,74 @@ def campaign(
     a rehearsal of a campaign whose platform file is wrong. With --learn it
     learns after every flight and holds back what it then predicts will fail.
     """
-    from ..planning import hold_back, make_plan
-    from ..sim.episode import EpisodeConfig
-    from ..sim.executor import (
-        CampaignInterrupted,
-        SimulationExecutor,
-        case_folder_name,
-        fly_campaign,
-    )
-    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ..planning import make_plan
+    from ..sim.executor import CampaignInterrupted, SimulationExecutor, fly_campaign
+    from ..sweep.estimate import plan_failure_probabilities
     from ._interrupt import interrupted_exits
 
-    _check_duration(duration)
-    _check_seed(seed)
     platform = get_platform(platform_spec)
-    truth = _truth(truth_spec, learn_each)
+    truth = _truth(truth_spec, learn_each, max_risk)
+    executor = SimulationExecutor(platform, duration, seed, Path(out_dir), not no_render, truth)
     plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
-    if learn_each:
-        hold_back(plan, {}, max_risk)  # --max-risk checked before any work
-    for pc in plan.to_run():  # every case's timing and the folder, before any work
-        EpisodeConfig.for_case(pc.case.phi_deg, duration)
+    executor.check(plan)  # every case's timing, then the folder, before any work
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
-    headroom = None
     with interrupted_exits("no case flown yet"):
         probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
-        if truth is not None:
-            headroom = _campaign_headroom(headroom_text, platform, plan, fmt == "table")
+        steps = _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt)
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
-    rehearsal = None
-    try:  # one run's files, never mixed with an earlier campaign's; Ctrl-C keeps those flown
-        with replacing_dir(out_dir, keep_on_interrupt=True) as out:
-            executor = SimulationExecutor(
-                platform, duration, seed, out, render=not no_render, truth=truth
-            )
-            if truth is None:
-                plan = fly_campaign(plan, executor, on_case=bar.update)
-            else:
-                rehearsal = _rehearse(
-                    plan, executor, platform, learn_each, headroom, max_risk, seed, bar.update
-                )
-                plan = rehearsal.plan
+    try:
+        plan = fly_campaign(plan, executor, steps=steps, on_case=bar.update)
     except CampaignInterrupted as stop:
         bar.close()
-        click.echo(
-            f"pushsafe: interrupted: {stop.flown} of {stop.total} cases flown and kept in "
-            f"{stop.out}/campaign.csv and their folders",
-            err=True,
-        )
+        click.echo(f"pushsafe: {stop}", err=True)
         raise click.exceptions.Exit(130) from None
     bar.close()
     for note in sorted(set(executor.render_notes)):
         click.echo(f"pushsafe: no scene image ({note})", err=True)
-    if rehearsal is not None:
-        return _emit_rehearsal(rehearsal, truth_spec, out, probs, fmt)
+    if steps:
+        return _emit_rehearsal(steps[0].rehearsal(plan), truth_spec, executor.out, probs, fmt)
+    return _emit_campaign(plan, executor.out, probs, fmt)
+
+
+def _truth(truth_spec: str | None, learn_each: bool, max_risk: float):
+    """``--truth``'s platform (``--learn`` needs it, and a good ``--max-risk``), or None."""
+    from ..planning import Plan, hold_back
+
+    if truth_spec is None and learn_each:
+        raise PushsafeError(
+            "--learn needs --truth TRUTH.toml (the vehicle the simulator flies)", param="learn"
+        )
+    if learn_each:
+        hold_back(Plan(()), {}, max_risk)  # --max-risk checked before any work
+    if truth_spec is None:
+        return None
+    try:
+        return get_platform(truth_spec)
+    except PushsafeError as exc:
+        raise PushsafeError(f"truth: {exc}", param="truth") from None
+
+
+def _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt) -> tuple:
+    """``--truth``'s step of the campaign (:class:`~pushsafe.learn.rehearse.Rehearsing`), its
+    ``--headroom`` measured for the belief at every case to run (cached) or given; or none."""
+    if truth is None:
+        return ()
+    from ..learn.rehearse import Rehearsing
+    from .learn import _headroom
+
+    cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
+    headroom = _headroom(headroom_text, platform, cases, fmt == "table")
+    step = Rehearsing(platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk,
+                      seed=seed)  # fmt: skip
+    return (step,)
+
+
+def _emit_campaign(plan, out: Path, probs, fmt: str) -> int:
+    """``campaign``'s output: the plan as flown."""
+    from ..sim.executor import case_folder_name
+    from ..sweep.estimate import probability_table
+
     if fmt == "json":
         d = plan.to_dict() | {"files": {"campaign": str(out / "campaign.csv")}}
         d["files"]["evaluation"] = str(out / "evaluation.png")
@@ -331,76 +345,6 @@ def campaign(
         click.echo(probability_table(probs))
     click.echo(f"wrote {out / 'campaign.csv'}, {out / 'evaluation.png'} and a folder per case")
     return 0
-
-
-def _truth(truth_spec: str | None, learn_each: bool):
-    """``--truth``'s platform (``--learn`` needs it), or None."""
-    if truth_spec is None:
-        if learn_each:
-            raise PushsafeError(
-                "--learn needs --truth TRUTH.toml (the vehicle the simulator flies)",
-                param="learn",
-            )
-        return None
-    try:
-        return get_platform(truth_spec)
-    except PushsafeError as exc:
-        raise PushsafeError(f"truth: {exc}", param="truth") from None
-
-
-def _campaign_headroom(text: str, platform, plan, show: bool):
-    """``--headroom``: measured for the belief at every case to run (cached), or one number."""
-    from ..learn import Headroom, measure_headroom
-
-    if text.strip().lower() != "auto":
-        try:
-            return Headroom.given(float(text))
-        except ValueError:
-            raise PushsafeError(
-                f"headroom = {text!r}: 'auto' or a share of T_max in [0, 0.5)", param="headroom"
-            ) from None
-
-    def progress(b, f, hit):
-        if show and not hit:
-            click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
-
-    cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
-    return measure_headroom(platform, cases, on_case=progress)
-
-
-def _rehearse(plan, executor, platform, learn_each, headroom, max_risk, seed, on_case):
-    """Fly the plan against the truth, predicting each case first; campaign.csv kept current."""
-    from .._util import atomic_write
-    from ..learn.rehearse import rehearse
-    from ..planning import Status
-    from ..sim.executor import CampaignInterrupted
-
-    out = Path(executor.out)
-    total = len(plan.to_run())
-    state = {"plan": plan}
-
-    def record(pc, current):
-        state["plan"] = current
-        atomic_write(out / "campaign.csv", current.to_csv())
-        on_case(pc, current)
-
-    try:
-        reh = rehearse(
-            plan,
-            executor,
-            platform,
-            learn_each=learn_each,
-            headroom=headroom,
-            max_risk=max_risk,
-            seed=seed,
-            on_case=record,
-        )
-    except KeyboardInterrupt:
-        done = sum(1 for c in state["plan"].cases if c.status is Status.DONE)
-        raise CampaignInterrupted(done, total, out) from None
-    atomic_write(out / "campaign.csv", reh.plan.to_csv())
-    reh.plan.plot(out / "evaluation.png", svg=False)
-    return reh
 
 
 def _emit_rehearsal(reh, truth_spec: str, out: Path, probs, fmt: str) -> int:

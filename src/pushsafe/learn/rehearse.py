@@ -6,7 +6,9 @@ flown with an executor that flies the vehicle as it is: in the simulator,
 case folders hold the logs ``simulate --export csv`` writes. :func:`rehearse`
 runs the paper's order and stop rule, and before each case records what is
 known of it (:meth:`~.model.LearnedVehicle.predict`: the largest rotor's
-command with its 95 % interval and P(failure)).
+command with its 95 % interval and P(failure)). The learning is a step of the
+one campaign runner (:class:`Rehearsing`, a :class:`~pushsafe.planning.CampaignStep`
+of :func:`pushsafe.planning.run_campaign`), not a loop of its own.
 
 With ``learn_each`` (``--learn``) the vehicle is learned (:func:`~.model.learn`)
 after every flown case, before the next is chosen, and a case whose
@@ -24,20 +26,29 @@ has none.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .._util import json_ready
-from ..planning import Case, CaseResult, Executor, Outcome, Plan, PlannedCase, hold_back, record
+from ..planning import (
+    CampaignStep,
+    Case,
+    CaseResult,
+    Executor,
+    Plan,
+    PlannedCase,
+    hold_back,
+    run_campaign,
+)
 from ..platform import Platform
 from .flights import Flight, FlightLogs, WindowSettings, read_windows
 from .headroom import Headroom
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
 from .prior import Prior
 
-__all__ = ["Rehearsal", "RehearsedCase", "flight_of", "measured_command", "rehearse"]
+__all__ = ["Rehearsal", "RehearsedCase", "Rehearsing", "flight_of", "measured_command", "rehearse"]
 
 
 @dataclass(frozen=True)
@@ -175,6 +186,122 @@ def measured_command(flight: Flight) -> float | None:
     return max(contact[-1].u) if contact else None
 
 
+class Rehearsing(CampaignStep):
+    """The learning of a rehearsed campaign, as a :class:`~pushsafe.planning.CampaignStep`.
+
+    Before each choice it predicts every case still to run with what is known
+    (:meth:`~.model.LearnedVehicle.predict`) and, with ``learn_each``, holds back a case
+    whose predicted P(failure) exceeds ``max_risk`` (:func:`pushsafe.planning.hold_back`);
+    after each case it reads the case's logs (its folder, :data:`LOG_KINDS
+    <pushsafe.logs.sources.LOG_KINDS>`) and, with ``learn_each``, learns. Pass it to the
+    campaign runner (:func:`pushsafe.planning.run_campaign`, or the simulator's
+    :func:`pushsafe.sim.executor.fly_campaign`, which keeps the files), then
+    :meth:`rehearsal` of the plan it returned. :func:`rehearse` does all three.
+
+    Parameters
+    ----------
+    platform
+        The belief: the prior is its (default :func:`~.prior.default_prior`).
+    learn_each
+        Learn after every flight and hold back a case above ``max_risk``.
+    headroom, prior, model, settings, seed
+        As :func:`~.model.learn`.
+    max_risk
+        The largest predicted P(failure) of a case run (``learn_each``), in ``[0, 1]``.
+    folder_of
+        ``folder_of(case, result)``: the case's folder with its logs (default: the
+        result's ``details["folder"]``, as the simulator's executor reports it).
+    """
+
+    def __init__(
+        self,
+        platform: Platform,
+        *,
+        learn_each: bool,
+        headroom: Headroom | float = 0.05,
+        max_risk: float = 0.05,
+        prior: Prior | None = None,
+        model: str = "consistent",
+        settings: WindowSettings | None = None,
+        seed: int = 0,
+        folder_of: Callable[[PlannedCase, CaseResult], str | Path | None] | None = None,
+    ) -> None:
+        if learn_each:  # checked before any flight
+            hold_back(Plan((), ""), {}, max_risk)
+        self.platform, self.learn_each, self.max_risk = platform, learn_each, max_risk
+        self.prior, self.settings, self.folder_of = prior, settings, folder_of
+        self.known = prior_vehicle(platform, prior, headroom=headroom, model=model, seed=seed)
+        self.kw = {"headroom": self.known.headroom, "model": model, "settings": settings,
+                   "seed": seed}  # fmt: skip
+        self.flights: list[Flight] = []
+        self.before_flight: dict[Case, CasePrediction] = {}
+        self.last: dict[Case, CasePrediction] = {}
+        self.measured: dict[Case, float | None] = {}
+        self.seconds: list[float] = []
+        self.history: list[LearnedVehicle] = []
+        self.source = "the prior"
+
+    def before(self, plan: Plan) -> Plan:
+        """Predict every case still to run; with ``learn_each`` hold back the risky ones."""
+        todo = plan.to_run()
+        preds = self.known.predict([pc.case for pc in todo])
+        for pc, p in zip(todo, preds, strict=True):
+            self.last[pc.case] = p
+        if not self.learn_each:
+            return plan
+        risks = {pc.case: p.p_failure for pc, p in zip(todo, preds, strict=True)}
+        risks = {c: v for c, v in risks.items() if v is not None}
+        return hold_back(plan, risks, self.max_risk, f"learned from {self.source}")
+
+    def after(self, case: PlannedCase, result: CaseResult, plan: Plan) -> None:
+        """Read the flown case's logs; with ``learn_each`` learn from every flight so far."""
+        self.before_flight[case.case] = self.last[case.case]
+        self.history.append(self.known)
+        folder = self.folder_of(case, result) if self.folder_of else result.details.get("folder")
+        fl = read_windows(flight_of(case, result, folder), self.platform, self.settings)
+        self.flights.append(fl)
+        self.measured[case.case] = measured_command(fl)
+        if self.learn_each:
+            self._learn()
+            self.source = f"{len(self.flights)} flight(s)"
+
+    def _learn(self) -> None:
+        t0 = time.perf_counter()
+        self.known = learn(self.flights, self.platform, self.prior, **self.kw)
+        self.seconds.append(time.perf_counter() - t0)
+
+    def rehearsal(self, plan: Plan) -> Rehearsal:
+        """The :class:`Rehearsal` of ``plan``, the plan the runner returned.
+
+        Without ``learn_each`` the flights are learned here, once (what their logs told).
+        """
+        if self.flights and not self.learn_each and len(self.seconds) == 0:
+            self._learn()
+        rows = []
+        for c in plan.cases:
+            flown = c.case in self.measured or c.case in self.before_flight
+            rows.append(
+                RehearsedCase(
+                    c.case,
+                    flown,
+                    None if c.outcome is None else c.outcome.value,
+                    (c.result.reason if c.result is not None else "")
+                    if flown
+                    else (c.note or c.status.value),
+                    self.before_flight.get(c.case, self.last.get(c.case)),
+                    self.measured.get(c.case),
+                )
+            )
+        return Rehearsal(
+            plan,
+            tuple(rows),
+            self.known if self.flights else None,
+            self.learn_each,
+            tuple(self.seconds),
+            tuple(self.history),
+        )
+
+
 def rehearse(
     plan: Plan,
     executor: Executor,
@@ -189,8 +316,13 @@ def rehearse(
     seed: int = 0,
     folder_of: Callable[[PlannedCase, CaseResult], str | Path | None] | None = None,
     on_case: Callable[[PlannedCase, Plan], None] | None = None,
+    steps: Sequence[CampaignStep] = (),
 ) -> Rehearsal:
     """Fly ``plan`` with ``executor`` (the paper's order and stop rule), predicting each case first.
+
+    :func:`pushsafe.planning.run_campaign` with :class:`Rehearsing` (whose parameters
+    these are) after ``steps``; no files are kept (``campaign --truth`` keeps them with
+    :func:`pushsafe.sim.executor.fly_campaign` and the same step).
 
     Parameters
     ----------
@@ -198,90 +330,15 @@ def rehearse(
         Planned with the belief ``platform``.
     executor
         Flies a case; its result's ``details["folder"]`` (or ``folder_of``) is
-        the case's folder with the logs of :data:`LOG_FILES`.
-    platform
-        The belief: the prior is its (default :func:`~.prior.default_prior`).
-    learn_each
-        Learn after every flight and hold back a case above ``max_risk``.
-    headroom, prior, model, settings, seed
-        As :func:`~.model.learn`.
+        the case's folder with its logs.
     on_case
         Called ``(planned_case, current_plan)`` after each case (progress).
+    steps
+        Other :class:`~pushsafe.planning.CampaignStep` s, asked before this one.
     """
-    if learn_each:  # checked before any flight
-        hold_back(plan, {}, max_risk)
-    known = prior_vehicle(platform, prior, headroom=headroom, model=model, seed=seed)
-    kw = {"headroom": known.headroom, "model": model, "settings": settings, "seed": seed}
-    base = view = plan
-    flights: list[Flight] = []
-    before: dict[Case, CasePrediction] = {}
-    last: dict[Case, CasePrediction] = {}
-    measured: dict[Case, float | None] = {}
-    seconds: list[float] = []
-    history: list[LearnedVehicle] = []
-    source = "the prior"
-    while True:
-        todo = base.to_run()
-        if not todo:
-            view = base
-            break
-        preds = known.predict([pc.case for pc in todo])
-        for pc, p in zip(todo, preds, strict=True):
-            last[pc.case] = p
-        if learn_each:
-            risks = {pc.case: p.p_failure for pc, p in zip(todo, preds, strict=True)}
-            risks = {c: v for c, v in risks.items() if v is not None}
-            view = hold_back(base, risks, max_risk, f"learned from {source}")
-        else:
-            view = base
-        nxt = view.to_run()
-        if not nxt:
-            break
-        pc = nxt[0]
-        before[pc.case] = last[pc.case]
-        history.append(known)
-        result = executor.execute(pc)
-        folder = folder_of(pc, result) if folder_of else result.details.get("folder")
-        fl = read_windows(flight_of(pc, result, folder), platform, settings)
-        flights.append(fl)
-        measured[pc.case] = measured_command(fl)
-        base = record(base, pc.case, result)
-        if learn_each:
-            t0 = time.perf_counter()
-            known = learn(flights, platform, prior, **kw)
-            seconds.append(time.perf_counter() - t0)
-            source = f"{len(flights)} flight(s)"
-        if result.outcome is Outcome.FAILED:
-            view = record(view, pc.case, result)
-            if on_case is not None:
-                on_case(view.find(pc.case.beta_deg, pc.case.phi_deg), view)
-            break
-        if on_case is not None:
-            on_case(base.find(pc.case.beta_deg, pc.case.phi_deg), base)
-    if flights and not learn_each:
-        t0 = time.perf_counter()
-        known = learn(flights, platform, prior, **kw)
-        seconds.append(time.perf_counter() - t0)
-    rows = []
-    for c in view.cases:
-        flown = c.case in measured or c.case in before
-        rows.append(
-            RehearsedCase(
-                c.case,
-                flown,
-                None if c.outcome is None else c.outcome.value,
-                (c.result.reason if c.result is not None else "")
-                if flown
-                else (c.note or c.status.value),
-                before.get(c.case, last.get(c.case)),
-                measured.get(c.case),
-            )
-        )
-    return Rehearsal(
-        view,
-        tuple(rows),
-        known if flights else None,
-        learn_each,
-        tuple(seconds),
-        tuple(history),
-    )
+    step = Rehearsing(
+        platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk, prior=prior,
+        model=model, settings=settings, seed=seed, folder_of=folder_of,
+    )  # fmt: skip
+    done = run_campaign(plan, executor, on_case, steps=(*steps, step))
+    return step.rehearsal(done)

@@ -1,17 +1,38 @@
-"""The simulator as a campaign executor (:class:`pushsafe.planning.Executor`)."""
+"""The simulator as a campaign executor (:class:`pushsafe.planning.Executor`), and its campaign.
+
+:class:`SimulationExecutor` flies one planned case (against a truth, optionally) and
+writes its folder; :func:`fly_campaign` is the one campaign runner of ``pushsafe
+campaign`` (with or without ``--truth``/``--learn``): the plan flown by
+:func:`pushsafe.planning.run_campaign` with ``campaign.csv`` kept current after every
+case, Ctrl-C turned into :class:`CampaignInterrupted` that counts what is kept, and
+``evaluation.png`` at the end. What else is done around each case (the learning of
+``--learn``, :class:`pushsafe.learn.rehearse.Rehearsing`) comes in as a
+:class:`~pushsafe.planning.CampaignStep`.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._util import staged_dir
+from .._util import atomic_write, replacing_dir, staged_dir
+from ..errors import PushsafeError
 from ..logs.writers import write_episode_logs
-from ..planning import CaseResult, Outcome, PlannedCase
+from ..planning import (
+    CampaignStep,
+    CaseResult,
+    Outcome,
+    Plan,
+    PlannedCase,
+    Status,
+    record,
+    run_campaign,
+)
 from ..platform import Platform
 from .episode import nominal_plan, run_episode, write_episode
-from .result import Episode, EpisodeConfig
+from .result import Episode, EpisodeConfig, check_duration
 from .rollout import run_one
 from .scene import build_scene
 
@@ -19,7 +40,9 @@ __all__ = [
     "CASE_LOG_FORMATS",
     "CampaignInterrupted",
     "SimulationExecutor",
+    "CampaignFiles",
     "case_folder_name",
+    "check_truth",
     "fly_campaign",
     "run_truth_episode",
 ]
@@ -32,6 +55,23 @@ def case_folder_name(case: PlannedCase) -> str:
     """Folder of a case's files: ``case-03_beta60_phi15`` (order, then the angles)."""
     order = "xx" if case.order is None else f"{case.order:02d}"
     return f"case-{order}_beta{case.case.beta_deg:g}_phi{case.case.phi_deg:g}"
+
+
+def check_truth(truth: Platform, belief: Platform) -> None:
+    """Refuse a truth the belief's controller cannot fly: another number of rotors.
+
+    Raises
+    ------
+    PushsafeError
+        One line (``param="truth"``).
+    """
+    if truth.n_rotors != belief.n_rotors:
+        raise PushsafeError(
+            f"truth = {truth.name!r}: {truth.n_rotors} rotors, but the belief (the platform "
+            f"planned with) has {belief.n_rotors}; a truth is the belief's vehicle with other "
+            "values (ceiling, curve, mass, CoM), its rotors the same",
+            param="truth",
+        )
 
 
 def run_truth_episode(
@@ -49,7 +89,9 @@ def run_truth_episode(
     reset with ``belief`` and the belief's scene of the same case, so it
     allocates and feeds forward with the thrusts, ceiling and CoM it believes.
     With ``truth == belief`` this is :func:`~pushsafe.sim.episode.run_episode`.
+    A truth with another number of rotors is refused (:func:`check_truth`).
     """
+    check_truth(truth, belief)
     plan, flown = nominal_plan(truth, beta_deg, phi_deg, config, seed)
     told = belief.mirrored() if beta_deg < 0 else belief
     sc = plan.scene
@@ -84,6 +126,9 @@ class SimulationExecutor:
     ----------
     episodes : list of Episode
         Every episode flown, in order.
+    finished : list of (PlannedCase, CaseResult)
+        Every case whose folder is written, in order (a campaign interrupted between
+        the folder and its row in ``campaign.csv`` still counts it: :func:`fly_campaign`).
     """
 
     platform: Platform
@@ -94,6 +139,20 @@ class SimulationExecutor:
     truth: Platform | None = None
     episodes: list[Episode] = field(default_factory=list)
     render_notes: list[str] = field(default_factory=list)
+    finished: list[tuple[PlannedCase, CaseResult]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise PushsafeError(f"seed = {self.seed}: must be >= 0", param="seed")
+        if self.duration is not None:
+            check_duration(self.duration)
+        if self.truth is not None:
+            check_truth(self.truth, self.platform)
+
+    def check(self, plan: Plan) -> None:
+        """Refuse, before any flight, a case to run whose episode does not fit ``duration``."""
+        for pc in plan.to_run():
+            EpisodeConfig.for_case(pc.case.phi_deg, self.duration)
 
     def execute(self, case: PlannedCase) -> CaseResult:
         """Run one episode; ``SUCCESS`` only if the push settled and held."""
@@ -118,53 +177,98 @@ class SimulationExecutor:
                 "realtime_factor",
             )
         }
-        if self.out is not None:
-            # the case's folder appears whole or not at all (Ctrl-C, full disk)
-            folder = Path(self.out) / case_folder_name(case)
-            with staged_dir(self.out) as tmp:
-                written = write_episode(ep, tmp / folder.name, render=self.render)
-                if self.truth is not None:
-                    write_episode_logs(ep, self.truth, tmp / folder.name, CASE_LOG_FORMATS)
-            details["folder"] = str(folder)
-            if written["render"] not in (None, "not requested"):
-                self.render_notes.append(written["render"])
         outcome = Outcome.SUCCESS if ep.outcome.ok else Outcome.FAILED
         reason = ep.outcome.value
         if ep.saturated_rotor_labels:
             reason += f" ({', '.join(ep.saturated_rotor_labels)})"
-        return CaseResult(outcome, reason=reason, details=details)
+        result = CaseResult(outcome, reason=reason, details=details)
+        if self.out is not None:
+            # the case's folder appears whole or not at all (Ctrl-C, full disk)
+            folder = Path(self.out) / case_folder_name(case)
+            details["folder"] = str(folder)
+            with staged_dir(self.out) as tmp:
+                written = write_episode(ep, tmp / folder.name, render=self.render)
+                if self.truth is not None:
+                    write_episode_logs(ep, self.truth, tmp / folder.name, CASE_LOG_FORMATS)
+            self.finished.append((case, result))
+            if written["render"] not in (None, "not requested"):
+                self.render_notes.append(written["render"])
+        return result
 
 
 class CampaignInterrupted(KeyboardInterrupt):
     """Ctrl-C during a simulated campaign; the cases flown so far are kept.
 
+    ``str()`` of it is the line to print: what was flown and where it is kept.
+
     Attributes
     ----------
     flown, total : int
-        Cases flown and kept (``campaign.csv`` and their folders), and cases planned to run.
+        Cases flown and kept (each a row of ``campaign.csv`` and its folder), and
+        cases planned to run.
     out : Path
-        The campaign's folder.
+        The campaign's folder (removed again, or as an earlier run left it, when
+        nothing was flown).
     """
 
     def __init__(self, flown: int, total: int, out: Path) -> None:
-        super().__init__(f"{flown} of {total} cases flown")
-        self.flown, self.total, self.out = flown, total, out
+        self.flown, self.total, self.out = flown, total, Path(out)
+        if flown:
+            text = (
+                f"interrupted: {flown} of {total} cases flown and kept in "
+                f"{self.out / 'campaign.csv'} and their folders"
+            )
+        else:
+            text = f"interrupted: 0 of {total} cases flown; nothing kept in {self.out}"
+        super().__init__(text)
+
+
+class CampaignFiles(CampaignStep):
+    """The step that keeps ``campaign.csv`` in ``out`` current: rewritten after every case.
+
+    It is :func:`fly_campaign`'s first step, so the row of a flown case is written
+    before any later step (learning, seconds to minutes) runs.
+    """
+
+    def __init__(self, out: str | Path) -> None:
+        self.out = Path(out)
+        self.kept: Plan | None = None
+
+    def after(self, case: PlannedCase, result: CaseResult, plan: Plan) -> None:
+        """Write ``plan`` as ``campaign.csv`` (atomically)."""
+        self.write(plan)
+
+    def write(self, plan: Plan) -> None:
+        """Replace ``campaign.csv`` with ``plan`` in one rename."""
+        atomic_write(self.out / "campaign.csv", plan.to_csv())
+        self.kept = plan
+
+
+class _NothingFlown(Exception):
+    """Ctrl-C before any case was kept: not a KeyboardInterrupt, so the folder rolls back."""
 
 
 def fly_campaign(
-    plan,
+    plan: Plan,
     executor: SimulationExecutor,
     *,
-    on_case=None,
-):
-    """Fly ``plan`` with ``executor`` (stop rule applied), keeping ``campaign.csv`` current.
+    steps: Sequence[CampaignStep] = (),
+    on_case: Callable[[PlannedCase, Plan], None] | None = None,
+) -> Plan:
+    """Fly ``plan`` with ``executor`` into its folder: the one campaign runner.
 
-    After every case ``campaign.csv`` in ``executor.out`` is replaced atomically and
-    the case's folder appears whole (:func:`pushsafe._util.staged_dir`), so an
-    interruption keeps every case flown. At the end ``evaluation.png`` is drawn.
+    ``executor.out`` is made this run's folder (:func:`pushsafe._util.replacing_dir`: an
+    earlier run's files are replaced as a whole). The plan is flown by
+    :func:`pushsafe.planning.run_campaign` (order, stop rule, ``steps``), with
+    :class:`CampaignFiles` first: after every case ``campaign.csv`` is replaced
+    atomically and the case's folder appears whole (:func:`pushsafe._util.staged_dir`),
+    so an interruption keeps every case flown. At the end ``evaluation.png`` is drawn.
 
     Parameters
     ----------
+    steps
+        What else is done around every case (:class:`~pushsafe.planning.CampaignStep`:
+        the learning of ``campaign --truth --learn``), after ``campaign.csv`` is written.
     on_case
         Called with ``(planned_case, current_plan)`` after each case (progress).
 
@@ -176,26 +280,39 @@ def fly_campaign(
     Raises
     ------
     CampaignInterrupted
-        On Ctrl-C, after keeping what was flown.
+        On Ctrl-C, counting the cases kept: each a row of ``campaign.csv`` and its
+        folder. A case whose folder was written but not yet its row gets its row first.
+        With none kept, the folder is as before the run (removed, or an earlier run's).
     """
-    from .._util import atomic_write
-    from ..planning import run_campaign
-
-    out = Path(executor.out)
+    files = CampaignFiles(executor.out)
     total = len(plan.to_run())
-    state = {"plan": plan}
-
-    def record(pc, current):
-        state["plan"] = current
-        atomic_write(out / "campaign.csv", current.to_csv())
-        if on_case is not None:
-            on_case(pc, current)
-
+    flown = 0
     try:
-        plan = run_campaign(plan, executor, on_result=record)
-    except KeyboardInterrupt:
-        done = total - len(state["plan"].to_run())
-        raise CampaignInterrupted(done, total, out) from None
-    atomic_write(out / "campaign.csv", plan.to_csv())
-    plan.plot(out / "evaluation.png", svg=False)
+        with replacing_dir(executor.out, keep_on_interrupt=True):
+            try:
+                plan = run_campaign(plan, executor, on_case, steps=(files, *steps))
+                files.write(plan)
+                plan.plot(files.out / "evaluation.png", svg=False)
+            except KeyboardInterrupt:
+                flown = _keep(files, plan, executor)
+                if not flown:
+                    raise _NothingFlown from None
+                raise
+    except (KeyboardInterrupt, _NothingFlown):
+        raise CampaignInterrupted(flown, total, files.out) from None
     return plan
+
+
+def _keep(files: CampaignFiles, plan: Plan, executor: SimulationExecutor) -> int:
+    """On Ctrl-C: give every case with a folder its row in ``campaign.csv``; how many are kept."""
+    kept = files.kept or plan
+    missing = [
+        (pc, res)
+        for pc, res in executor.finished
+        if kept.find(pc.case.beta_deg, pc.case.phi_deg).status is not Status.DONE
+    ]
+    for pc, res in missing:
+        kept = record(kept, pc.case, res)
+    if missing:
+        files.write(kept)
+    return sum(1 for c in kept.cases if c.status is Status.DONE)
