@@ -129,20 +129,13 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     OpenGL works); --export adds the sensor's WrenchStamped and the attitude as a
     ROS bag (mcap, sqlite3, ros1) and/or CSV files that `pushsafe validate` reads.
     """
+    from ..logs.writers import validate_command
+    from ..sim.episode import EpisodeConfig, check_angles, run_episode, write_episode
+
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
     formats = _export_formats(exports, out_dir)
-    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
-        raise PushsafeError(f"out = {out_dir}: exists and is not a folder", param="out_dir")
-    from ..logs.writers import validate_command, write_episode_logs
-    from ..sim.episode import (  # no mujoco import yet
-        EpisodeConfig,
-        check_angles,
-        run_episode,
-        write_episode,
-    )
-
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
     if out_dir is not None:
@@ -152,16 +145,17 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     d = ep.to_dict()
     if out_dir is not None:
         with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
-            written = write_episode(ep, out, render=not no_render)
-            d["files"] = {k: str(out / v) for k, v in written["files"].items()}
-            exported = write_episode_logs(ep, platform, out, formats)
-        hint = validate_command(exported, ep.beta_deg)
-        if written["render"] not in (None, "not requested"):
-            click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
-        if hint:
-            click.echo(hint, err=True)
-        for k, v in exported.items():
-            d["files"][k] = str(v)
+            w = write_episode(ep, out, render=not no_render, logs=formats, vehicle=platform)
+        d["files"] = {k: str(out / v) for k, v in (w["files"] | w["logs"]).items()}
+        if w["render"] not in (None, "not requested"):
+            click.echo(f"pushsafe: no scene image ({w['render']})", err=True)
+        if w["logs"]:
+            click.echo(validate_command({k: out / v for k, v in w["logs"].items()}, beta), err=True)
+    return _emit_episode(d, fmt)
+
+
+def _emit_episode(d: dict, fmt: str) -> int:
+    """``simulate``'s output: the episode (and the files written)."""
     if fmt == "json":
         echo_json(d)
     else:

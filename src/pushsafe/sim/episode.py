@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from .._util import atomic_write, json_ready, prepare_out_dir, staged_dir
-from ..errors import DomainError
+from ..errors import DomainError, PushsafeError
+from ..logs.writers import write_episode_logs
 from ..platform import Platform
 from ..sampling import Sample, Task, episode_rng
 from ..statics import domain, domain_message
@@ -57,17 +59,33 @@ __all__ = [
 ]
 
 
-def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[str, Any]:
+def write_episode(
+    ep: Episode,
+    out: str | Path,
+    *,
+    render: bool = True,
+    logs: Sequence[str] = (),
+    vehicle: Platform | None = None,
+) -> dict[str, Any]:
     """Write ``episode.json``, ``timeseries.csv``, ``plots.png`` and ``scene.png`` to ``out``.
+
+    ``logs``: also the episode's logs in these formats
+    (:data:`pushsafe.logs.writers.LOG_FORMATS`: ``csv``, ``mcap``, ...;
+    :func:`pushsafe.logs.writers.write_episode_logs`), the commands as ``vehicle``
+    logs them (the platform whose thrust curve turns the simulated thrusts into
+    commands; needed with ``logs``).
 
     All or nothing (:func:`pushsafe._util.staged_dir`): a full disk or a read-only
     folder leaves ``out`` as it was and raises one
     :class:`~pushsafe.errors.OutputError`. The folder is made if needed. Returns
-    the names of the files written and, under ``"render"``, why no scene image
-    was made (``None`` if it was).
+    the names of the files written (``"files"``, as ``episode.json`` lists them;
+    ``"logs"``, the logs' keys and names) and, under ``"render"``, why no scene
+    image was made (``None`` if it was).
     """
     from .render import render_scene
 
+    if logs and vehicle is None:
+        raise PushsafeError("logs need the vehicle whose commands they log", param="vehicle")
     out = prepare_out_dir(out)
     files = {
         "episode": "episode.json",
@@ -85,7 +103,9 @@ def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[
         d = ep.to_dict()
         d["files"] = files
         atomic_write(tmp / files["episode"], json.dumps(json_ready(d), indent=2, allow_nan=False))
-    return {"files": files, "render": why}
+        written = write_episode_logs(ep, vehicle, tmp, logs) if logs else {}
+    names = {k: str(p.relative_to(tmp)) for k, p in written.items()}
+    return {"files": files, "logs": names, "render": why}
 
 
 # -- running ------------------------------------------------------------------

@@ -19,7 +19,6 @@ from typing import Any
 
 from .._util import atomic_write, replacing_dir, staged_dir
 from ..errors import PushsafeError
-from ..logs.writers import write_episode_logs
 from ..planning import (
     CampaignStep,
     CaseResult,
@@ -186,10 +185,11 @@ class SimulationExecutor:
             # the case's folder appears whole or not at all (Ctrl-C, full disk)
             folder = Path(self.out) / case_folder_name(case)
             details["folder"] = str(folder)
+            logs = CASE_LOG_FORMATS if self.truth is not None else ()
             with staged_dir(self.out) as tmp:
-                written = write_episode(ep, tmp / folder.name, render=self.render)
-                if self.truth is not None:
-                    write_episode_logs(ep, self.truth, tmp / folder.name, CASE_LOG_FORMATS)
+                written = write_episode(
+                    ep, tmp / folder.name, render=self.render, logs=logs, vehicle=self.truth
+                )
             self.finished.append((case, result))
             if written["render"] not in (None, "not requested"):
                 self.render_notes.append(written["render"])
