@@ -164,3 +164,18 @@ def test_learn_and_validate_ask_the_one_table(tmp_path, monkeypatch):
     assert FlightLogs.from_paths([u, u.parent / "push.mcap"], "r").attitude == u
     with pytest.raises(InputFileError, match="flight.px4log"):  # opened as a ULog, not a CSV
         sources.open_source(u)
+
+
+def test_the_bag_readers_take_every_suffix_the_table_names(tmp_path):
+    """``wrench.file_kind`` (the bag / CSV readers' own check of a file's content) accepts
+    every suffix :data:`LOG_KINDS` sends to it, so the table and the readers agree."""
+    from pushsafe.logs.sources import LOG_KINDS
+    from pushsafe.logs.wrench import file_kind
+
+    magic = {".bag": b"#ROSBAG V2.0\n", ".mcap": b"\x89MCAP0\r\n"}
+    for kind in ("bag", "csv"):
+        assert LOG_KINDS[kind].source == "file"
+        for suffix in LOG_KINDS[kind].suffixes:
+            p = tmp_path / f"log{suffix}"
+            p.write_bytes(magic.get(suffix, b"time_s,qw,qx,qy,qz\n"))
+            assert file_kind(p) in ("ros1", "mcap", "csv"), suffix

@@ -30,6 +30,7 @@ from ._options import (
     zones_option,
 )
 from .assess import MAX_RISK
+from .sweep import controller_option
 
 __all__ = ["COMMANDS"]
 
@@ -120,8 +121,11 @@ def _episode_table(d: dict) -> str:
     help="Also write the episode for `pushsafe validate`: any of mcap,sqlite3,ros1,csv "
     "(comma-separated; needs --out and the logs extra).",
 )
+@controller_option
 @format_option(("table", "json"))
-def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, fmt):
+def simulate(
+    beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, controller, fmt
+):
     """Fly one push in the MuJoCo simulator: approach, contact, hold; print the outcome.
 
     With --out DIR it writes episode.json, timeseries.csv, plots.png (roll and
@@ -130,18 +134,20 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     ROS bag (mcap, sqlite3, ros1) and/or CSV files that `pushsafe validate` reads.
     """
     from ..logs.writers import validate_command
+    from ..sim.controllers import get_controller
     from ..sim.episode import EpisodeConfig, check_angles, run_episode, write_episode
 
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
     formats = _export_formats(exports, out_dir)
+    get_controller(controller)
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
     if out_dir is not None:
         prepare_out_dir(out_dir)  # every input checked; now checked writable (made when written)
     _need_mujoco()
-    ep = run_episode(platform, beta, phi, cfg, seed)
+    ep = run_episode(platform, beta, phi, cfg, seed, controller)
     d = ep.to_dict()
     if out_dir is not None:
         with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
@@ -227,6 +233,7 @@ def _emit_episode(d: dict, fmt: str) -> int:
     help="With --truth: the belief's control headroom (share of T_max), measured in the "
     "simulator per case and cached, or one number for every case (as `pushsafe learn`).",
 )
+@controller_option
 @format_option(("table", "json"))
 def campaign(
     cases_spec,
@@ -244,6 +251,7 @@ def campaign(
     learn_each,
     max_risk,
     headroom_text,
+    controller,
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
@@ -261,8 +269,10 @@ def campaign(
     from ._interrupt import interrupted_exits
 
     platform = get_platform(platform_spec)
-    truth = _truth(truth_spec, learn_each, max_risk)
-    executor = SimulationExecutor(platform, duration, seed, Path(out_dir), not no_render, truth)
+    truth = _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text)
+    executor = SimulationExecutor(
+        platform, duration, seed, Path(out_dir), not no_render, truth, controller
+    )
     plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
     executor.check(plan)  # every case's timing, then the folder, before any work
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
@@ -285,9 +295,27 @@ def campaign(
     return _emit_campaign(plan, executor.out, probs, fmt)
 
 
-def _truth(truth_spec: str | None, learn_each: bool, max_risk: float):
-    """``--truth``'s platform (``--learn`` needs it, and a good ``--max-risk``), or None."""
+def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text):
+    """``--truth``'s platform (``--learn`` needs it, and a good ``--max-risk``), or None.
+
+    Another ``--controller`` than the default cannot go with what measures the default's
+    numbers: ``--uncertainty`` (its P(failure) estimate) and ``--headroom auto``.
+    """
     from ..planning import Plan, hold_back
+    from ..sim.controllers import DEFAULT_CONTROLLER, get_controller
+
+    get_controller(controller)
+    if controller != DEFAULT_CONTROLLER and unc_spec is not None:
+        raise PushsafeError(
+            f"--controller {controller} with --uncertainty: the P(failure) estimate flies the "
+            f"{DEFAULT_CONTROLLER} controller; leave one out"
+        )
+    if controller != DEFAULT_CONTROLLER and truth_spec is not None:
+        if headroom_text.strip().lower() == "auto":
+            raise PushsafeError(
+                f"--controller {controller} with --truth: --headroom auto measures the "
+                f"{DEFAULT_CONTROLLER} controller's headroom; give --headroom H (a share of T_max)"
+            )
 
     if truth_spec is None and learn_each:
         raise PushsafeError(

@@ -12,7 +12,7 @@ from ..sweep.backends import BACKENDS, make_backend
 from ..sweep.schedulers import WORKERS_PER_CORE
 from ._options import model_options, platform_option
 
-__all__ = ["COMMANDS", "sweep", "workers_option"]
+__all__ = ["COMMANDS", "controller_option", "sweep", "workers_option"]
 
 
 def workers_option(f):
@@ -23,6 +23,21 @@ def workers_option(f):
         default=None,
         help=f"Worker processes (default: all cores; at most {WORKERS_PER_CORE} per core, and "
         "never more than there are chunks of episodes to run).",
+    )(f)
+
+
+def controller_option(f):
+    """``--controller``, as every command that flies episodes takes it (the registry's names)."""
+    from ..sim.controllers import CONTROLLERS, DEFAULT_CONTROLLER
+
+    return click.option(
+        "--controller",
+        default=DEFAULT_CONTROLLER,
+        show_default=True,
+        metavar="NAME",
+        help="The controller that flies each push: "
+        + "; ".join(f"'{e.name}' {e.summary}" for e in CONTROLLERS.values())
+        + "; or MODULE:NAME, a Controller class to import (see docs/simulation.md).",
     )(f)
 
 
@@ -73,8 +88,10 @@ def workers_option(f):
     "batched",
     default=True,
     show_default=True,
-    help="Sim backend: step many episodes together (same results, faster).",
+    help="Sim backend: step many episodes together (same results, faster; a controller "
+    "without a batched form flies one by one).",
 )
+@controller_option
 @click.option(
     "--scheduler",
     default="local",
@@ -124,6 +141,7 @@ def sweep(
     backend,
     duration,
     batched,
+    controller,
     scheduler,
     workers,
     chunk_size,
@@ -148,7 +166,7 @@ def sweep(
 
     platform, unc = load_platform(platform_spec), load_uncertainty(unc_spec)
     model = zone_settings.model
-    be = make_backend(backend, model=model, duration=duration, batched=batched)
+    be = _backend(backend, controller, model=model, duration=duration, batched=batched)
     spec = SweepSpec.build(
         betas=beta_spec, phis=phi_spec, samples=samples, seed=seed, platform=platform,
         uncertainty=unc, backend=be, model=model,
@@ -174,6 +192,26 @@ def sweep(
         bar.close()
     for line in report.summary_lines():
         click.echo(line)
+
+
+def _backend(name: str, controller: str, **settings):
+    """``--backend`` built with ``--controller`` (which only the sim backend flies)."""
+    from ..errors import PushsafeError
+    from ..sim.controllers import DEFAULT_CONTROLLER
+
+    if name != "sim" and controller != DEFAULT_CONTROLLER:
+        raise PushsafeError(
+            f"--controller {controller}: only the sim backend flies a controller "
+            f"(--backend {name} has none); leave --controller out or use --backend sim"
+        )
+    be = make_backend(name, controller=controller, **settings)
+    if name == "sim" and settings.get("batched") and not be.flies_batched:
+        click.echo(
+            f"pushsafe sweep: controller {controller!r} has no batched form; its episodes "
+            "are flown one by one (the same rows, slower)",
+            err=True,
+        )
+    return be
 
 
 class _Bar:

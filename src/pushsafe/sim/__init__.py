@@ -1,9 +1,10 @@
 """The MuJoCo rehearsal of the push (needs ``pushsafe[sim]`` to run an episode).
 
 ``scene`` (the rig and its physics), ``control`` (the interaction law, scalar
-and batched), ``result`` (an episode's timing and judged result), ``rollout``
-(the one episode runner), ``judge`` (the rules table), ``episode`` (the
-nominal run and its files), ``executor`` (a campaign), ``render``.
+and batched), ``controllers`` (the registry of controllers by name),
+``result`` (an episode's timing and judged result), ``rollout`` (the one
+episode runner), ``judge`` (the rules table), ``episode`` (the nominal run and
+its files), ``executor`` (a campaign), ``render``.
 """
 
 from .control import BatchInteractionController, Controller, InteractionController

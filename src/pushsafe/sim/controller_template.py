@@ -25,10 +25,16 @@ What the episode asks of a controller:
 * optionally ``reference_roll(t)`` (rad): the roll the judge compares the held roll with;
   without it, the roll the link is locked for.
 
-A controller is flown by :func:`pushsafe.sim.episode.run_episode` (``controller=...``) and by
+This one is registered as ``hold`` (:data:`pushsafe.sim.controllers.CONTROLLERS`), so every
+command flies it by name, ``pushsafe simulate --beta 90 --phi 5 --controller hold``, as
+``campaign`` and ``sweep`` do; a copy of it is flown by its import path,
+``--controller mypackage.mycontrol:MyController`` (a class whose call with no arguments makes
+a controller), or by name once it has a
+:class:`~pushsafe.sim.controllers.ControllerEntry`. In the library it is flown by
+:func:`pushsafe.sim.episode.run_episode` (``controller=`` an instance or a name) and by
 :func:`pushsafe.sim.rollout.run_one` (an :class:`~pushsafe.sim.rollout.EpisodePlan` built with
-``controller=`` a factory). The batched path (:func:`~pushsafe.sim.rollout.run_batch`) and so
-the ``sim`` sweep backend fly the interaction controller only.
+``controller=`` a name or a factory). The batched path (:func:`~pushsafe.sim.rollout.run_batch`)
+has the interaction law only: a sweep of any other controller flies its episodes one by one.
 """
 
 from __future__ import annotations

@@ -26,6 +26,7 @@ from ..platform import Platform
 from ..sampling import Sample, Task, episode_rng
 from ..statics import domain, domain_message
 from .control import Controller
+from .controllers import ControllerEntry
 from .judge import LIMITS, Limits, Series
 from .result import (
     CONTROL_DT,
@@ -128,7 +129,7 @@ def nominal_plan(
     config: EpisodeConfig | None = None,
     seed: int = 0,
     *,
-    controller: Controller | None = None,
+    controller: Controller | str | ControllerEntry | None = None,
     standoff: float | None = None,
     limits: Limits = LIMITS,
 ) -> tuple[EpisodePlan, Platform]:
@@ -148,10 +149,10 @@ def nominal_plan(
         values = values.replace(standoff=float(standoff))
     rng = episode_rng(seed, Task(abs(beta_deg), abs(phi_deg), 0))
     scene = build_scene(platform, beta0, phi0)
-    factory = None
-    if controller is not None:
+    factory = controller
+    if controller is not None and not isinstance(controller, (str, ControllerEntry)):
 
-        def factory():
+        def factory():  # the one instance, reset for this flight
             return controller
 
     plan = plan_episode(
@@ -175,7 +176,7 @@ def run_episode(
     phi_deg: float,
     config: EpisodeConfig | None = None,
     seed: int = 0,
-    controller: Controller | None = None,
+    controller: Controller | str | ControllerEntry | None = None,
     *,
     standoff: float | None = None,
     limits: Limits = LIMITS,
@@ -193,7 +194,9 @@ def run_episode(
     seed
         Seed of the initial position perturbation. Same seed, same numbers.
     controller
-        Default :class:`~pushsafe.sim.control.InteractionController`. Its
+        A controller, or a name or entry of the registry
+        (:mod:`pushsafe.sim.controllers`: ``"hold"``, ``"module:Class"``); default
+        ``interaction``, :class:`~pushsafe.sim.control.InteractionController`. Its
         first command (asked once at ``t = 0``) sets the rotors' initial
         thrust, so the run starts in trim. A controller without a
         ``reference_roll(t)`` method is judged against the roll the link is

@@ -30,6 +30,7 @@ from ..planning import (
     run_campaign,
 )
 from ..platform import Platform
+from .controllers import DEFAULT_CONTROLLER, ControllerEntry, get_controller
 from .episode import nominal_plan, run_episode, write_episode
 from .result import Episode, EpisodeConfig, check_duration
 from .rollout import run_one
@@ -80,6 +81,7 @@ def run_truth_episode(
     phi_deg: float,
     config: EpisodeConfig | None = None,
     seed: int = 0,
+    controller: str | ControllerEntry | None = None,
 ) -> Episode:
     """Fly the vehicle as it is (``truth``) with a controller that believes ``belief``.
 
@@ -89,9 +91,11 @@ def run_truth_episode(
     allocates and feeds forward with the thrusts, ceiling and CoM it believes.
     With ``truth == belief`` this is :func:`~pushsafe.sim.episode.run_episode`.
     A truth with another number of rotors is refused (:func:`check_truth`).
+    ``controller``: a name or entry of :mod:`pushsafe.sim.controllers` (default
+    ``interaction``).
     """
     check_truth(truth, belief)
-    plan, flown = nominal_plan(truth, beta_deg, phi_deg, config, seed)
+    plan, flown = nominal_plan(truth, beta_deg, phi_deg, config, seed, controller=controller)
     told = belief.mirrored() if beta_deg < 0 else belief
     sc = plan.scene
     scene = build_scene(told, sc.beta0, sc.phi0).with_standoff(sc.standoff)
@@ -120,6 +124,10 @@ class SimulationExecutor:
         folder then also holds its logs (``simulate --export csv``'s files:
         :func:`~pushsafe.logs.writers.write_episode_logs`). ``None``: fly
         ``platform`` itself, exactly as before.
+    controller
+        The controller every case is flown with: a name of
+        :mod:`pushsafe.sim.controllers` (``interaction``, ``hold``, ``module:Class``)
+        or an entry.
 
     Attributes
     ----------
@@ -136,6 +144,7 @@ class SimulationExecutor:
     out: Path | None = None
     render: bool = True
     truth: Platform | None = None
+    controller: str | ControllerEntry = DEFAULT_CONTROLLER
     episodes: list[Episode] = field(default_factory=list)
     render_notes: list[str] = field(default_factory=list)
     finished: list[tuple[PlannedCase, CaseResult]] = field(default_factory=list)
@@ -147,6 +156,7 @@ class SimulationExecutor:
             check_duration(self.duration)
         if self.truth is not None:
             check_truth(self.truth, self.platform)
+        get_controller(self.controller)  # an unknown name: one line, before any flight
 
     def check(self, plan: Plan) -> None:
         """Refuse, before any flight, a case to run whose episode does not fit ``duration``."""
@@ -157,10 +167,11 @@ class SimulationExecutor:
         """Run one episode; ``SUCCESS`` only if the push settled and held."""
         cfg = EpisodeConfig.for_case(case.case.phi_deg, self.duration)
         b, f = case.case.beta_deg, case.case.phi_deg
+        ctrl = self.controller
         if self.truth is None:
-            ep = run_episode(self.platform, b, f, cfg, self.seed)
+            ep = run_episode(self.platform, b, f, cfg, self.seed, ctrl)
         else:
-            ep = run_truth_episode(self.truth, self.platform, b, f, cfg, self.seed)
+            ep = run_truth_episode(self.truth, self.platform, b, f, cfg, self.seed, ctrl)
         self.episodes.append(ep)
         details: dict[str, Any] = {
             k: v

@@ -63,6 +63,7 @@ from ..outcomes import EpisodeOutcome
 from ..platform import Platform
 from ..sampling import Sample
 from .control import BatchInteractionController, Controller, InteractionController
+from .controllers import ControllerEntry, controller_factory
 from .judge import (
     LIMITS,
     STOPS,
@@ -170,15 +171,16 @@ def plan_episode(
     values: Sample,
     config: EpisodeConfig,
     gust_axes: str = "y",
-    controller: Callable[[], Controller] | None = None,
+    controller: str | ControllerEntry | Callable[[], Controller] | None = None,
     seed: int = 0,
     limits: Limits = LIMITS,
 ) -> EpisodePlan:
     """Draw the rest of an episode's randomness (after ``values``) and lay it out.
 
-    ``scene`` is the nominal scene of the case; ``controller`` (default the
-    paper's :class:`~pushsafe.sim.control.InteractionController`) is called
-    once per flight.
+    ``scene`` is the nominal scene of the case; ``controller`` is a name or an entry
+    of the registry (:mod:`pushsafe.sim.controllers`; default ``interaction``, the
+    paper's :class:`~pushsafe.sim.control.InteractionController`) or a factory
+    called once per flight.
     """
     cfg = config
     nsub = max(1, round(cfg.control_dt / scene.physics.timestep))
@@ -204,11 +206,7 @@ def plan_episode(
     start = np.array(sc.standoff_position) - APPROACH_DISTANCE * n + perturb
     beta_true = sc.beta0 + math.radians(values.surface_angle_error_deg)
     n_true = (0.0, math.sin(beta_true), math.cos(beta_true))
-    if controller is None:
-
-        def controller(phi=sc.phi0, ts=cfg.t_switch, tr=cfg.t_ramp):
-            return InteractionController(phi, ts, tr)
-
+    controller = controller_factory(controller, sc.phi0, cfg)
     return EpisodePlan(
         beta_deg=beta_deg,
         phi_deg=phi_deg,

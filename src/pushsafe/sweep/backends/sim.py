@@ -6,8 +6,11 @@ physics is documented there), flown by the simulator's one runner
 (:func:`~pushsafe.sim.rollout.run_one`, or
 :func:`~pushsafe.sim.rollout.run_batch` for ``batch_size`` episodes at a
 time), judged by :mod:`pushsafe.sim.judge`, and written as one row. This
-module has no loop and no control law of its own. With an empty uncertainty
-file, sample 0 at seed ``S`` is exactly ``pushsafe simulate --seed S``.
+module has no loop and no control law of its own: the controller is a name of the
+registry (:mod:`pushsafe.sim.controllers`, ``--controller``); one without a batched
+form flies one by one even when ``batched`` is asked (same rows). With an empty
+uncertainty file, sample 0 at seed ``S`` is exactly ``pushsafe simulate --seed S``
+(with the same ``--controller``).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from typing import Any
 
 from ...platform import Platform
 from ...sampling import Task, Uncertainty, draw
+from ...sim.controllers import DEFAULT_CONTROLLER, get_controller
 from ...sim.episode import SETTLE_TIME, EpisodeConfig, check_angles
 from ...sim.rollout import EpisodePlan, plan_episode, run_batch, run_one
 from ...sim.scene import build_scene
@@ -79,7 +83,8 @@ class SimBackend:
         last 1.5 s), when ``duration`` is None.
     batched : bool
         Step ``batch_size`` episodes together (rollout + vectorised
-        controller); False: one Python loop per episode.
+        controller); False: one Python loop per episode. A controller without
+        a batched form flies one by one either way (:attr:`flies_batched`).
     batch_size : int
         Episodes per rollout batch.
     threads : int
@@ -90,6 +95,10 @@ class SimBackend:
         push plane, towards or away from the surface), ``"x"`` (along the
         contact line) or ``"xy"``. Both components are always drawn, so the
         random stream does not depend on this.
+    controller : str
+        The controller every episode is flown with: a name of
+        :mod:`pushsafe.sim.controllers` (``interaction``, ``hold``, ``module:Class``;
+        a plain string, so the backend pickles to the workers).
     """
 
     duration: float | None = None
@@ -98,6 +107,7 @@ class SimBackend:
     batch_size: int = BATCH_SIZE
     threads: int = 1
     gust_axes: str = "y"
+    controller: str = DEFAULT_CONTROLLER
     name: str = "sim"
     #: A chunk (one Parquet file, the most an interrupt loses per worker) takes a few
     #: seconds of one core: about 0.1-0.3 s per 9.5 s episode.
@@ -123,22 +133,38 @@ class SimBackend:
         model: str = "consistent",
         duration: float | None = None,
         batched: bool = True,
+        controller: str | None = None,
         **_ignored,
     ) -> SimBackend:
         """The backend with the CLI's settings (``model`` is the statics' and not used here)."""
-        return cls(duration=duration, batched=batched)
+        name = DEFAULT_CONTROLLER if controller is None else str(controller)
+        get_controller(name)  # an unknown name: one line, before any work
+        return cls(duration=duration, batched=batched, controller=name)
+
+    @property
+    def flies_batched(self) -> bool:
+        """Whether the batched path runs: asked for, and the controller has a batched form."""
+        return self.batched and get_controller(self.controller).batched
 
     def options(self) -> dict:
-        """Settings stored in ``sweep.json`` (``--resume`` refuses a change)."""
-        return {
+        """Settings stored in ``sweep.json`` (``--resume`` refuses a change).
+
+        The controller is stored when it is not the default (so a sweep made before
+        controllers were a choice resumes as it was).
+        """
+        opts = {
             "duration": self.duration,
             "settle": self.settle,
             "gust_axes": self.gust_axes,
             "physics": "v2: stiff wood contact, damped tip spring, drag, stand-off from rest",
         }
+        if self.controller != DEFAULT_CONTROLLER:
+            opts["controller"] = self.controller
+        return opts
 
     def check(self, spec) -> None:
-        """Every point's episode must fit in ``duration`` (approach, ramp, hold)."""
+        """The controller must be known; every point's episode must fit in ``duration``."""
+        get_controller(self.controller)
         for f in sorted({f for _, f in spec.points()}):
             episode_duration(f, self.duration, self.settle)
 
@@ -163,6 +189,7 @@ class SimBackend:
                 values=v,
                 config=cfg,
                 gust_axes=self.gust_axes,
+                controller=self.controller,
                 seed=seed,
             )
             plans.append(plan)
@@ -174,7 +201,7 @@ class SimBackend:
     ) -> list[dict[str, Any]]:
         plans, rows, scenes = self.plans(platform, uncertainty, tasks, seed)
         models = {k: s.compile() for k, s in scenes.items()}
-        if self.batched:
+        if self.flies_batched:
             eps = []
             size = max(1, int(self.batch_size))
             for i in range(0, len(plans), size):
