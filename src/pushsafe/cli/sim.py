@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 import click
-import numpy as np
 
 from .._util import replacing_dir
 from ..errors import MissingExtraError, PushsafeError, require
@@ -31,6 +30,7 @@ from ._options import (
     zones_option,
 )
 from .assess import MAX_RISK
+from .sweep import controller_option
 
 __all__ = ["COMMANDS"]
 
@@ -121,8 +121,11 @@ def _episode_table(d: dict) -> str:
     help="Also write the episode for `pushsafe validate`: any of mcap,sqlite3,ros1,csv "
     "(comma-separated; needs --out and the logs extra).",
 )
+@controller_option
 @format_option(("table", "json"))
-def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, fmt):
+def simulate(
+    beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, controller, fmt
+):
     """Fly one push in the MuJoCo simulator: approach, contact, hold; print the outcome.
 
     With --out DIR it writes episode.json, timeseries.csv, plots.png (roll and
@@ -130,37 +133,35 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     OpenGL works); --export adds the sensor's WrenchStamped and the attitude as a
     ROS bag (mcap, sqlite3, ros1) and/or CSV files that `pushsafe validate` reads.
     """
+    from ..logs.writers import validate_command
+    from ..sim.controllers import get_controller
+    from ..sim.episode import EpisodeConfig, check_angles, run_episode, write_episode
+
     _check_duration(duration)
     _check_seed(seed)
     platform = get_platform(platform_spec)
     formats = _export_formats(exports, out_dir)
-    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
-        raise PushsafeError(f"out = {out_dir}: exists and is not a folder", param="out_dir")
-    from ..sim.episode import (  # no mujoco import yet
-        EpisodeConfig,
-        check_angles,
-        run_episode,
-        write_episode,
-    )
-
+    get_controller(controller)
     check_angles(beta, phi)
     cfg = EpisodeConfig.for_case(phi, duration)
     if out_dir is not None:
         prepare_out_dir(out_dir)  # every input checked; now checked writable (made when written)
     _need_mujoco()
-    ep = run_episode(platform, beta, phi, cfg, seed)
+    ep = run_episode(platform, beta, phi, cfg, seed, controller)
     d = ep.to_dict()
     if out_dir is not None:
         with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
-            written = write_episode(ep, out, render=not no_render)
-            d["files"] = {k: str(out / v) for k, v in written["files"].items()}
-            exported, hint = _export_episode(ep, platform, out, formats)
-        if written["render"] not in (None, "not requested"):
-            click.echo(f"pushsafe: no scene image ({written['render']})", err=True)
-        if hint:
-            click.echo(hint, err=True)
-        for k, v in exported.items():
-            d["files"][k] = str(v)
+            w = write_episode(ep, out, render=not no_render, logs=formats, vehicle=platform)
+        d["files"] = {k: str(out / v) for k, v in (w["files"] | w["logs"]).items()}
+        if w["render"] not in (None, "not requested"):
+            click.echo(f"pushsafe: no scene image ({w['render']})", err=True)
+        if w["logs"]:
+            click.echo(validate_command({k: out / v for k, v in w["logs"].items()}, beta), err=True)
+    return _emit_episode(d, fmt)
+
+
+def _emit_episode(d: dict, fmt: str) -> int:
+    """``simulate``'s output: the episode (and the files written)."""
     if fmt == "json":
         echo_json(d)
     else:
@@ -232,6 +233,7 @@ def simulate(beta, phi, platform_spec, duration, seed, out_dir, no_render, expor
     help="With --truth: the belief's control headroom (share of T_max), measured in the "
     "simulator per case and cached, or one number for every case (as `pushsafe learn`).",
 )
+@controller_option
 @format_option(("table", "json"))
 def campaign(
     cases_spec,
@@ -249,6 +251,7 @@ def campaign(
     learn_each,
     max_risk,
     headroom_text,
+    controller,
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
@@ -260,60 +263,94 @@ def campaign(
     a rehearsal of a campaign whose platform file is wrong. With --learn it
     learns after every flight and holds back what it then predicts will fail.
     """
-    from ..planning import hold_back, make_plan
-    from ..sim.episode import EpisodeConfig
-    from ..sim.executor import (
-        CampaignInterrupted,
-        SimulationExecutor,
-        case_folder_name,
-        fly_campaign,
-    )
-    from ..sweep.estimate import plan_failure_probabilities, probability_table
+    from ..planning import make_plan
+    from ..sim.executor import CampaignInterrupted, SimulationExecutor, fly_campaign
+    from ..sweep.estimate import plan_failure_probabilities
     from ._interrupt import interrupted_exits
 
-    _check_duration(duration)
-    _check_seed(seed)
     platform = get_platform(platform_spec)
-    truth = _truth(truth_spec, learn_each)
+    truth = _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text)
+    executor = SimulationExecutor(
+        platform, duration, seed, Path(out_dir), not no_render, truth, controller
+    )
     plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
-    if learn_each:
-        hold_back(plan, {}, max_risk)  # --max-risk checked before any work
-    for pc in plan.to_run():  # every case's timing and the folder, before any work
-        EpisodeConfig.for_case(pc.case.phi_deg, duration)
+    executor.check(plan)  # every case's timing, then the folder, before any work
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
-    headroom = None
     with interrupted_exits("no case flown yet"):
         probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
-        if truth is not None:
-            headroom = _campaign_headroom(headroom_text, platform, plan, fmt == "table")
+        steps = _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt)
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
-    rehearsal = None
-    try:  # one run's files, never mixed with an earlier campaign's; Ctrl-C keeps those flown
-        with replacing_dir(out_dir, keep_on_interrupt=True) as out:
-            executor = SimulationExecutor(
-                platform, duration, seed, out, render=not no_render, truth=truth
-            )
-            if truth is None:
-                plan = fly_campaign(plan, executor, on_case=bar.update)
-            else:
-                rehearsal = _rehearse(
-                    plan, executor, platform, learn_each, headroom, max_risk, seed, bar.update
-                )
-                plan = rehearsal.plan
+    try:
+        plan = fly_campaign(plan, executor, steps=steps, on_case=bar.update)
     except CampaignInterrupted as stop:
         bar.close()
-        click.echo(
-            f"pushsafe: interrupted: {stop.flown} of {stop.total} cases flown and kept in "
-            f"{stop.out}/campaign.csv and their folders",
-            err=True,
-        )
+        click.echo(f"pushsafe: {stop}", err=True)
         raise click.exceptions.Exit(130) from None
     bar.close()
     for note in sorted(set(executor.render_notes)):
         click.echo(f"pushsafe: no scene image ({note})", err=True)
-    if rehearsal is not None:
-        return _emit_rehearsal(rehearsal, truth_spec, out, probs, fmt)
+    if steps:
+        return _emit_rehearsal(steps[0].rehearsal(plan), truth_spec, executor.out, probs, fmt)
+    return _emit_campaign(plan, executor.out, probs, fmt)
+
+
+def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text):
+    """``--truth``'s platform (``--learn`` needs it, and a good ``--max-risk``), or None.
+
+    Another ``--controller`` than the default cannot go with what measures the default's
+    numbers: ``--uncertainty`` (its P(failure) estimate) and ``--headroom auto``.
+    """
+    from ..planning import Plan, hold_back
+    from ..sim.controllers import DEFAULT_CONTROLLER, get_controller
+
+    get_controller(controller)
+    if controller != DEFAULT_CONTROLLER and unc_spec is not None:
+        raise PushsafeError(
+            f"--controller {controller} with --uncertainty: the P(failure) estimate flies the "
+            f"{DEFAULT_CONTROLLER} controller; leave one out"
+        )
+    if controller != DEFAULT_CONTROLLER and truth_spec is not None:
+        if headroom_text.strip().lower() == "auto":
+            raise PushsafeError(
+                f"--controller {controller} with --truth: --headroom auto measures the "
+                f"{DEFAULT_CONTROLLER} controller's headroom; give --headroom H (a share of T_max)"
+            )
+
+    if truth_spec is None and learn_each:
+        raise PushsafeError(
+            "--learn needs --truth TRUTH.toml (the vehicle the simulator flies)", param="learn"
+        )
+    if learn_each:
+        hold_back(Plan(()), {}, max_risk)  # --max-risk checked before any work
+    if truth_spec is None:
+        return None
+    try:
+        return get_platform(truth_spec)
+    except PushsafeError as exc:
+        raise PushsafeError(f"truth: {exc}", param="truth") from None
+
+
+def _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt) -> tuple:
+    """``--truth``'s step of the campaign (:class:`~pushsafe.learn.rehearse.Rehearsing`), its
+    ``--headroom`` measured for the belief at every case to run (cached) or given; or none."""
+    if truth is None:
+        return ()
+    from ..learn.rehearse import Rehearsing
+    from .learn import _headroom
+
+    cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
+    headroom = _headroom(headroom_text, platform, cases, fmt == "table")
+    step = Rehearsing(platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk,
+                      seed=seed)  # fmt: skip
+    return (step,)
+
+
+def _emit_campaign(plan, out: Path, probs, fmt: str) -> int:
+    """``campaign``'s output: the plan as flown."""
+    from ..sim.executor import case_folder_name
+    from ..sweep.estimate import probability_table
+
     if fmt == "json":
         d = plan.to_dict() | {"files": {"campaign": str(out / "campaign.csv")}}
         d["files"]["evaluation"] = str(out / "evaluation.png")
@@ -330,76 +367,6 @@ def campaign(
         click.echo(probability_table(probs))
     click.echo(f"wrote {out / 'campaign.csv'}, {out / 'evaluation.png'} and a folder per case")
     return 0
-
-
-def _truth(truth_spec: str | None, learn_each: bool):
-    """``--truth``'s platform (``--learn`` needs it), or None."""
-    if truth_spec is None:
-        if learn_each:
-            raise PushsafeError(
-                "--learn needs --truth TRUTH.toml (the vehicle the simulator flies)",
-                param="learn",
-            )
-        return None
-    try:
-        return get_platform(truth_spec)
-    except PushsafeError as exc:
-        raise PushsafeError(f"truth: {exc}", param="truth") from None
-
-
-def _campaign_headroom(text: str, platform, plan, show: bool):
-    """``--headroom``: measured for the belief at every case to run (cached), or one number."""
-    from ..learn import Headroom, measure_headroom
-
-    if text.strip().lower() != "auto":
-        try:
-            return Headroom.given(float(text))
-        except ValueError:
-            raise PushsafeError(
-                f"headroom = {text!r}: 'auto' or a share of T_max in [0, 0.5)", param="headroom"
-            ) from None
-
-    def progress(b, f, hit):
-        if show and not hit:
-            click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
-
-    cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
-    return measure_headroom(platform, cases, on_case=progress)
-
-
-def _rehearse(plan, executor, platform, learn_each, headroom, max_risk, seed, on_case):
-    """Fly the plan against the truth, predicting each case first; campaign.csv kept current."""
-    from .._util import atomic_write
-    from ..learn.rehearse import rehearse
-    from ..planning import Status
-    from ..sim.executor import CampaignInterrupted
-
-    out = Path(executor.out)
-    total = len(plan.to_run())
-    state = {"plan": plan}
-
-    def record(pc, current):
-        state["plan"] = current
-        atomic_write(out / "campaign.csv", current.to_csv())
-        on_case(pc, current)
-
-    try:
-        reh = rehearse(
-            plan,
-            executor,
-            platform,
-            learn_each=learn_each,
-            headroom=headroom,
-            max_risk=max_risk,
-            seed=seed,
-            on_case=record,
-        )
-    except KeyboardInterrupt:
-        done = sum(1 for c in state["plan"].cases if c.status is Status.DONE)
-        raise CampaignInterrupted(done, total, out) from None
-    atomic_write(out / "campaign.csv", reh.plan.to_csv())
-    reh.plan.plot(out / "evaluation.png", svg=False)
-    return reh
 
 
 def _emit_rehearsal(reh, truth_spec: str, out: Path, probs, fmt: str) -> int:
@@ -449,63 +416,14 @@ class _CaseBar:
         self.bar.close()
 
 
-EXPORT_FORMATS = ("mcap", "sqlite3", "ros1", "csv")
-
-
 def _export_formats(text: str, out_dir: str | None) -> list[str]:
     """Parse and check ``--export`` before anything runs."""
-    formats = [f.strip().lower() for f in text.split(",") if f.strip()]
-    bad = [f for f in formats if f not in EXPORT_FORMATS]
-    if bad:
-        raise PushsafeError(f"--export {bad[0]!r}: allowed: {', '.join(EXPORT_FORMATS)}")
+    from ..logs.writers import check_log_formats
+
+    formats = check_log_formats(text.split(","), param="exports")
     if formats and out_dir is None:
         raise PushsafeError("--export needs --out DIR (the folder the files go to)")
-    if any(f != "csv" for f in formats):
-        require("rosbags", "logs")
     return formats
-
-
-def _export_episode(ep, platform, out: Path, formats: list[str]) -> tuple[dict[str, Path], str]:
-    """Write the episode in the formats the validator reads (see ``pushsafe.logs.writers``).
-
-    Returns the files and the ``pushsafe validate`` command line that reads them
-    (empty without ``formats``).
-
-    The exported wrench is the one the tip applies to the board, in the sensor
-    (board) frame: its ``+z`` is the surface normal into the board, so a push
-    reads positive and `pushsafe validate` needs no axis option. (The
-    simulator's own sensor, in ``timeseries.csv``, reports the reaction: the
-    push on ``-z``.)
-    """
-    from ..logs import writers
-
-    s = ep.series
-    on_board = -np.asarray(s.wrench)
-    files: dict[str, Path] = {}
-    names = {"mcap": "episode_mcap", "sqlite3": "episode_sqlite3", "ros1": "episode.bag"}
-    for f in formats:
-        if f == "csv":
-            files["wrench_csv"] = writers.write_wrench_csv(out / "wrench.csv", s.time, on_board)
-            files["attitude_csv"] = writers.write_attitude_csv(
-                out / "attitude.csv", s.time, s.quaternion
-            )
-            files["motors_csv"] = writers.write_motors_csv(
-                out / "motors.csv", s.time, platform.command(s.thrust)
-            )
-        else:
-            files[f"bag_{f}"] = writers.write_episode_bag(
-                out / names[f], s.time, on_board, s.quaternion, storage=f
-            )
-    hint = ""
-    if formats:
-        bag = next((v for k, v in files.items() if k.startswith("bag_")), None)
-        src = (
-            f"--wrench {bag} --attitude {bag}"
-            if bag
-            else (f"--wrench {files['wrench_csv']} --attitude {files['attitude_csv']}")
-        )
-        hint = f"validate with: pushsafe validate {src} --beta {abs(ep.beta_deg):g}"
-    return files, hint
 
 
 #: The commands this module adds to the ``pushsafe`` group.

@@ -15,15 +15,18 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from .._util import atomic_write, json_ready, prepare_out_dir, staged_dir
-from ..errors import DomainError
+from ..errors import DomainError, PushsafeError
+from ..logs.writers import write_episode_logs
 from ..platform import Platform
 from ..sampling import Sample, Task, episode_rng
 from ..statics import domain, domain_message
 from .control import Controller
+from .controllers import ControllerEntry
 from .judge import LIMITS, Limits, Series
 from .result import (
     CONTROL_DT,
@@ -57,17 +60,33 @@ __all__ = [
 ]
 
 
-def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[str, Any]:
+def write_episode(
+    ep: Episode,
+    out: str | Path,
+    *,
+    render: bool = True,
+    logs: Sequence[str] = (),
+    vehicle: Platform | None = None,
+) -> dict[str, Any]:
     """Write ``episode.json``, ``timeseries.csv``, ``plots.png`` and ``scene.png`` to ``out``.
+
+    ``logs``: also the episode's logs in these formats
+    (:data:`pushsafe.logs.writers.LOG_FORMATS`: ``csv``, ``mcap``, ...;
+    :func:`pushsafe.logs.writers.write_episode_logs`), the commands as ``vehicle``
+    logs them (the platform whose thrust curve turns the simulated thrusts into
+    commands; needed with ``logs``).
 
     All or nothing (:func:`pushsafe._util.staged_dir`): a full disk or a read-only
     folder leaves ``out`` as it was and raises one
     :class:`~pushsafe.errors.OutputError`. The folder is made if needed. Returns
-    the names of the files written and, under ``"render"``, why no scene image
-    was made (``None`` if it was).
+    the names of the files written (``"files"``, as ``episode.json`` lists them;
+    ``"logs"``, the logs' keys and names) and, under ``"render"``, why no scene
+    image was made (``None`` if it was).
     """
     from .render import render_scene
 
+    if logs and vehicle is None:
+        raise PushsafeError("logs need the vehicle whose commands they log", param="vehicle")
     out = prepare_out_dir(out)
     files = {
         "episode": "episode.json",
@@ -85,7 +104,9 @@ def write_episode(ep: Episode, out: str | Path, *, render: bool = True) -> dict[
         d = ep.to_dict()
         d["files"] = files
         atomic_write(tmp / files["episode"], json.dumps(json_ready(d), indent=2, allow_nan=False))
-    return {"files": files, "render": why}
+        written = write_episode_logs(ep, vehicle, tmp, logs) if logs else {}
+    names = {k: str(p.relative_to(tmp)) for k, p in written.items()}
+    return {"files": files, "logs": names, "render": why}
 
 
 # -- running ------------------------------------------------------------------
@@ -108,7 +129,7 @@ def nominal_plan(
     config: EpisodeConfig | None = None,
     seed: int = 0,
     *,
-    controller: Controller | None = None,
+    controller: Controller | str | ControllerEntry | None = None,
     standoff: float | None = None,
     limits: Limits = LIMITS,
 ) -> tuple[EpisodePlan, Platform]:
@@ -128,10 +149,10 @@ def nominal_plan(
         values = values.replace(standoff=float(standoff))
     rng = episode_rng(seed, Task(abs(beta_deg), abs(phi_deg), 0))
     scene = build_scene(platform, beta0, phi0)
-    factory = None
-    if controller is not None:
+    factory = controller
+    if controller is not None and not isinstance(controller, (str, ControllerEntry)):
 
-        def factory():
+        def factory():  # the one instance, reset for this flight
             return controller
 
     plan = plan_episode(
@@ -155,7 +176,7 @@ def run_episode(
     phi_deg: float,
     config: EpisodeConfig | None = None,
     seed: int = 0,
-    controller: Controller | None = None,
+    controller: Controller | str | ControllerEntry | None = None,
     *,
     standoff: float | None = None,
     limits: Limits = LIMITS,
@@ -173,7 +194,9 @@ def run_episode(
     seed
         Seed of the initial position perturbation. Same seed, same numbers.
     controller
-        Default :class:`~pushsafe.sim.control.InteractionController`. Its
+        A controller, or a name or entry of the registry
+        (:mod:`pushsafe.sim.controllers`: ``"hold"``, ``"module:Class"``); default
+        ``interaction``, :class:`~pushsafe.sim.control.InteractionController`. Its
         first command (asked once at ``t = 0``) sets the rotors' initial
         thrust, so the run starts in trim. A controller without a
         ``reference_roll(t)`` method is judged against the roll the link is
