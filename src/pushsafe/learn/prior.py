@@ -39,7 +39,8 @@ beyond that the statics are not what the logs measure).
     windows, one for the contact windows: a link or a mass not quite what the
     file says, the approach's dynamics inside a hover window, a propeller's
     inflow near the surface, the tip's friction in a push). Learned, default
-    ``loguniform(5e-4, 0.05)``: a real vehicle's statics miss by a few tenths
+    ``loguniform(5e-4, 0.03)`` (to twice the largest of the effects below): a real
+    vehicle's statics miss by a few tenths
     of a percent to a few percent (a 1 cm error in a lever moves a share by
     about 1 %; ground effect adds about 1.6 % thrust at two propeller radii
     from a surface, Cheeseman and Bennett 1955). It is partly confounded with
@@ -51,12 +52,12 @@ beyond that the statics are not what the logs measure).
     Each rotor's ceiling: the common one (``thrust_scale``) times
     ``exp(rotor_spread (rotor_i - mean_j rotor_j))``, the ``rotor_i``
     standard normal (cut at 4) and ``rotor_spread`` the rotors' spread of
-    log-ceilings, learned (default ``loguniform(0.003, 0.3)``: rotors of one
-    batch differ by a few percent on a thrust stand, a chipped propeller or a
-    tired motor loses 10-20 %). Hover windows, where the rotors share the load
-    the statics say, measure their ratios; pushes load them unevenly and tell
-    them apart from the CoM offset. ``rotor_i`` past the platform's rotor
-    count are fixed at 0.
+    log-ceilings, learned (default ``truncnorm(0, 0.04, 0.002 .. 0.3)``: rotors of
+    one batch differ by a few percent on a thrust stand; a chipped propeller or a
+    tired motor, 10-20 % down, lies in the tail the logs can reach). Hover
+    windows, where the rotors share the load the statics say, measure their
+    ratios; pushes load them unevenly and tell them apart from the CoM offset.
+    ``rotor_i`` past the platform's rotor count are fixed at 0.
 
 A prior file (``--prior FILE.toml``) replaces any of them; each table names
 one quantity and its distribution (``uniform``: low, high; ``truncnorm``:
@@ -341,20 +342,22 @@ def default_prior(platform: Platform) -> Prior:
             PriorTerm(
                 "model_error",
                 "loguniform",
-                (("low", 5e-4), ("high", 0.05)),
+                (("low", 5e-4), ("high", 0.03)),
                 "what the statics miss on a real vehicle, the same in every window of a kind: "
                 "a mass, a link or an arm not quite the file's (a 1 cm error in the link's "
                 "lever moves a rotor's share by about 1 %), the inflow a propeller gains near "
                 "a surface (ground effect: about +1.6 % thrust at two radii, Cheeseman and "
-                "Bennett 1955); a scale prior from a careful bench's 0.05 % to 5 %",
+                "Bennett 1955); a scale prior from a careful bench's 0.05 % to 3 %, twice the "
+                "largest of these",
             ),
             PriorTerm(
                 "rotor_spread",
-                "loguniform",
-                (("low", 0.003), ("high", 0.3)),
-                "rotors of one batch differ by a few percent in static thrust on a thrust stand; "
-                "a chipped propeller or a tired motor loses 10-20 %; 0.3 (a rotor at 74 % or "
-                "135 % of the others) bounds a vehicle that still flies a campaign",
+                "truncnorm",
+                (("mean", 0.0), ("std", 0.04), ("low", 0.002), ("high", 0.3)),
+                "rotors of one batch differ by a few percent in static thrust on a thrust stand "
+                "(std 0.04 of the log-ceiling); a chipped propeller or a tired motor, 10-20 % "
+                "down, is in the tail the logs can reach; 0.3 (a rotor at 74 % or 135 % of the "
+                "others) bounds a vehicle that still flies a campaign",
             ),
         )
         + tuple(
