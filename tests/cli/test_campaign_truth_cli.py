@@ -93,7 +93,10 @@ def test_campaign_truth_json_shape_logs_and_first_prediction(tmp_path, capsys):
 def test_learning_does_not_fly_the_saturation_the_paper_rule_flies(tmp_path, capsys):
     truth, spec = _files(tmp_path, 0.8, [(80, 15), (60, 10), (60, 15)])
     plain = _campaign(capsys, truth, spec, tmp_path / "plain")
-    learned = _campaign(capsys, truth, spec, tmp_path / "learn", "--learn")
+    # the prior alone (rotors of their own ceiling, the statics' error learned) rates the
+    # first case (80, 15) at P 0.058: a limit of 0.1 lets the safe cases fly, and learning
+    # from them still holds back the saturation the paper's rule flies
+    learned = _campaign(capsys, truth, spec, tmp_path / "learn", "--learn", "--max-risk", "0.1")
 
     def row(d, b, f):
         return next(c for c in d["cases"] if (c["beta_deg"], c["phi_deg"]) == (b, f))
@@ -102,7 +105,7 @@ def test_learning_does_not_fly_the_saturation_the_paper_rule_flies(tmp_path, cap
     assert r["flown"] and r["outcome"] == "failed" and "saturation" in r["reason"]
     r = row(learned, 60, 15)
     assert not r["flown"] and r["outcome"] is None
-    assert r["p_saturation"] > 0.05 and "P(failure)" in r["reason"]
+    assert r["p_saturation"] > 0.1 and "P(failure)" in r["reason"]
     # the safe flights before it flew in both, with the same logs
     for b, f in ((80, 15), (60, 10)):
         assert (

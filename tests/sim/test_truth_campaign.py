@@ -46,7 +46,8 @@ class Scripted:
 def test_predictions_are_made_before_each_case_flies():
     plan = make_plan(CASES, ModelZones(BELIEF))
     ex = Scripted({(c.beta_deg, c.phi_deg): Outcome.SUCCESS for c in CASES})
-    reh = rehearse(plan, ex, BELIEF, learn_each=True, headroom=0.05, seed=3)
+    # the prior alone rates (80, 15) at P 0.058: a limit of 0.1 lets the rehearsal begin
+    reh = rehearse(plan, ex, BELIEF, learn_each=True, headroom=0.05, seed=3, max_risk=0.1)
     assert len(ex.asked) >= 2
     assert {c.case for c in reh.cases if c.flown} == set(ex.asked)
     # the first case's prediction is the prior's (made of every case still to run, as then)
