@@ -47,6 +47,7 @@ from .flights import Flight, FlightLogs, WindowSettings, read_windows
 from .headroom import Headroom
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
 from .prior import Prior
+from .result import beyond_measured, prequential_fit
 
 __all__ = ["Rehearsal", "RehearsedCase", "Rehearsing", "flight_of", "measured_command", "rehearse"]
 
@@ -180,10 +181,15 @@ def flight_of(pc: PlannedCase, result: CaseResult, folder: str | Path | None) ->
     )
 
 
-def measured_command(flight: Flight) -> float | None:
-    """The largest rotor's median command over the flight's last quasi-static contact window."""
+def measured_command(flight: Flight, rotor: int | None = None) -> float | None:
+    """The median command over the flight's last quasi-static contact window: of ``rotor``
+    (1-based; the one predicted critical, so that like is compared with like), or of the
+    largest rotor."""
     contact = [w for w in flight.windows or () if w.kind == "contact"]
-    return max(contact[-1].u) if contact else None
+    if not contact:
+        return None
+    u = contact[-1].u
+    return max(u) if rotor is None else u[rotor - 1]
 
 
 class Rehearsing(CampaignStep):
@@ -251,7 +257,8 @@ class Rehearsing(CampaignStep):
             return plan
         risks = {pc.case: p.p_failure for pc, p in zip(todo, preds, strict=True)}
         risks = {c: v for c, v in risks.items() if v is not None}
-        return hold_back(plan, risks, self.max_risk, f"learned from {self.source}")
+        held = beyond_measured(self.known, preds)  # while the logs do not fit
+        return hold_back(plan, risks, self.max_risk, f"learned from {self.source}", held=held)
 
     def after(self, case: PlannedCase, result: CaseResult, plan: Plan) -> None:
         """Read the flown case's logs; with ``learn_each`` learn from every flight so far."""
@@ -260,14 +267,17 @@ class Rehearsing(CampaignStep):
         folder = self.folder_of(case, result) if self.folder_of else result.details.get("folder")
         fl = read_windows(flight_of(case, result, folder), self.platform, self.settings)
         self.flights.append(fl)
-        self.measured[case.case] = measured_command(fl)
+        self.measured[case.case] = measured_command(fl, self.last[case.case].rotor)
         if self.learn_each:
             self._learn()
             self.source = f"{len(self.flights)} flight(s)"
 
     def _learn(self) -> None:
         t0 = time.perf_counter()
-        self.known = learn(self.flights, self.platform, self.prior, **self.kw)
+        known = learn(self.flights, self.platform, self.prior, **self.kw)
+        # judged by what it predicted before each flight (the prequential fit check)
+        checked = [(self.before_flight.get(c), m) for c, m in self.measured.items()]
+        self.known = known.with_fit(prequential_fit(checked))
         self.seconds.append(time.perf_counter() - t0)
 
     def rehearsal(self, plan: Plan) -> Rehearsal:
