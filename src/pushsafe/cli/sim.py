@@ -233,6 +233,15 @@ def _emit_episode(d: dict, fmt: str) -> int:
     help="With --truth: the belief's control headroom (share of T_max), measured in the "
     "simulator per case and cached, or one number for every case (as `pushsafe learn`).",
 )
+@click.option(
+    "--log-format",
+    "log_format",
+    type=click.Choice(("csv", "ulog")),
+    default="csv",
+    show_default=True,
+    help="With --truth: each case's logs as wrench/attitude/motors CSV, or as a PX4 ULog "
+    "(flight.ulg) with the F/T sensor's wrench.csv beside it.",
+)
 @controller_option
 @format_option(("table", "json"))
 def campaign(
@@ -251,6 +260,7 @@ def campaign(
     learn_each,
     max_risk,
     headroom_text,
+    log_format,
     controller,
     fmt,
 ):
@@ -270,8 +280,12 @@ def campaign(
 
     platform = get_platform(platform_spec)
     truth = _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text)
+    if truth is None and log_format != "csv":
+        raise PushsafeError(
+            f"log-format = {log_format}: case logs come with --truth only", param="log_format"
+        )
     executor = SimulationExecutor(
-        platform, duration, seed, Path(out_dir), not no_render, truth, controller
+        platform, duration, seed, Path(out_dir), not no_render, truth, controller, (log_format,)
     )
     plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
     executor.check(plan)  # every case's timing, then the folder, before any work

@@ -231,25 +231,103 @@ class EpisodeLogs:
     commands : ndarray, shape ``(N, n_rotors)``
         The vehicle's normalised rotor commands of the simulated thrusts
         (:meth:`~pushsafe.platform.Platform.command`: through its thrust
-        curve, as a flight controller logs them).
+        curve and each rotor's own ceiling, as a flight controller logs them).
+    vehicle : Platform or None
+        The vehicle flown (what a PX4 log's parameters describe).
+
+    The vehicle's ``simulation.log_noise`` is added to every sample, white and
+    seeded by ``seed``: ``command`` (normalised) to each command (kept in
+    ``[0, 1]``), ``attitude_deg`` as a roll about body ``x``, ``force_n`` to each
+    force axis of the wrench.
     """
 
     t: np.ndarray
     wrench: np.ndarray
     quat: np.ndarray
     commands: np.ndarray
+    vehicle: Any = None
 
     @classmethod
-    def of(cls, series: Any, vehicle: Any) -> EpisodeLogs:
+    def of(cls, series: Any, vehicle: Any, seed: int = 0) -> EpisodeLogs:
         """The logs of an episode's series (``time``, ``wrench``, ``quaternion``, ``thrust``)
         flown by ``vehicle`` (a :class:`~pushsafe.platform.Platform`: the one whose thrust
-        curve turns thrust into command)."""
-        return cls(
-            np.asarray(series.time),
-            -np.asarray(series.wrench),
-            np.asarray(series.quaternion),
-            np.asarray(vehicle.command(series.thrust)),
-        )
+        curve turns thrust into command), with its log noise."""
+        t = np.asarray(series.time)
+        wrench = -np.asarray(series.wrench, dtype=float)
+        quat = np.asarray(series.quaternion, dtype=float)
+        u = np.asarray(vehicle.command(series.thrust), dtype=float)
+        sim = getattr(vehicle, "simulation", None)
+        du, droll, df = getattr(sim, "log_noise", (0.0, 0.0, 0.0))
+        if du or droll or df:
+            rng = np.random.default_rng([int(seed), 0x106])
+            if du:
+                u = np.clip(u + du * rng.standard_normal(u.shape), 0.0, 1.0)
+            if droll:
+                half = 0.5 * np.radians(droll) * rng.standard_normal(t.size)
+                qx = np.column_stack([np.cos(half), np.sin(half), 0 * half, 0 * half])
+                quat = _qmul(quat, qx)
+            if df:
+                wrench = wrench.copy()
+                wrench[:, :3] += df * rng.standard_normal((t.size, 3))
+        return cls(t, wrench, quat, u, vehicle)
+
+
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.column_stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
+
+
+#: Samples free of contact (normal force under this, N) and at least this long in flight (s)
+#: make the hover estimate a PX4 log carries; its filter's time constant, s.
+HOVER_FREE_N, HOVER_AFTER_S, HOVER_TAU_S = 0.2, 1.0, 1.0
+
+
+def _write_ulog_logs(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
+    """``flight.ulg`` (PX4's names and meanings, :mod:`.ulog_writer`) and the F/T sensor's
+    ``wrench.csv`` beside it (unless the CSV format wrote it)."""
+    from .ulog_writer import write_px4_flight
+
+    v = logs.vehicle
+    if v is None:
+        raise PushsafeError("the ULog format needs the vehicle flown (its rotors and curve)")
+    # PX4's hover thrust estimate: the collective thrust set-point in steady free flight,
+    # filtered (hover_thrust_estimate is in thrust units, before the thrust model)
+    f = v.thrust_curve.k
+    share = f * logs.commands**2 + (1.0 - f) * logs.commands
+    free = (np.abs(logs.wrench[:, 2]) < HOVER_FREE_N) & (logs.t >= HOVER_AFTER_S)
+    est = np.empty(logs.t.size)
+    acc, last = float(np.mean(share[0])), logs.t[0]
+    for i, (ti, m) in enumerate(zip(logs.t, share.mean(axis=1), strict=True)):
+        a = min(1.0, (ti - last) / HOVER_TAU_S)
+        acc += a * (m - acc)
+        last = ti
+        est[i] = acc
+    step = max(1, int(round(0.1 / max(float(np.median(np.diff(logs.t))), 1e-6))))
+    keep = slice(None, None, step)  # PX4 publishes it at about 10 Hz
+    hover = (logs.t[keep], est[keep], np.full(est[keep].size, 1e-4), free[keep])
+    ulg = write_px4_flight(
+        out / "flight.ulg",
+        logs.t,
+        logs.quat,
+        logs.commands,
+        thrust_model_factor=f,
+        rotors_px_py=[(r.px, r.py) for r in v.rotors],
+        hover_ratio=min(max(v.hover_ratio, 0.0), 1.0),
+        hover=hover,
+        start_us=0,  # the simulator's clock, as the CSVs and the wrench have it
+    )
+    files = {"ulog": ulg}
+    if not (out / "wrench.csv").exists():
+        files["wrench_csv"] = write_wrench_csv(out / "wrench.csv", logs.t, logs.wrench)
+    return files
 
 
 def _write_csv_logs(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
@@ -317,6 +395,13 @@ LOG_FORMATS: dict[str, LogFormat] = {
         LogFormat(
             "csv", _write_csv_logs, "wrench.csv, attitude.csv and motors.csv (no dependency)"
         ),
+        LogFormat(
+            "ulog",
+            _write_ulog_logs,
+            "flight.ulg in PX4's names (vehicle_attitude, actuator_motors, actuator_outputs, "
+            "hover_thrust_estimate, THR_MDL_FAC and the PWM limits) and the F/T sensor's "
+            "wrench.csv beside it (no dependency)",
+        ),
     )
 }
 
@@ -363,7 +448,8 @@ def write_episode_logs(
         ``motors_csv``, ``bag_mcap``, ...).
     """
     names = check_log_formats(formats)
-    logs = EpisodeLogs.of(getattr(episode, "series", episode), vehicle)
+    seed = int(getattr(episode, "seed", 0) or 0)  # the episode's: its log noise is its own
+    logs = EpisodeLogs.of(getattr(episode, "series", episode), vehicle, seed)
     files: dict[str, Path] = {}
     for f in names:
         files.update(LOG_FORMATS[f].write(logs, Path(out)))

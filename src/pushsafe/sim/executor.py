@@ -12,8 +12,10 @@ case, Ctrl-C turned into :class:`CampaignInterrupted` that counts what is kept, 
 
 from __future__ import annotations
 
+import csv
+import io
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -128,6 +130,15 @@ class SimulationExecutor:
         The controller every case is flown with: a name of
         :mod:`pushsafe.sim.controllers` (``interaction``, ``hold``, ``module:Class``)
         or an entry.
+    log_formats
+        The formats of a truth's case logs (:data:`~pushsafe.logs.writers.LOG_FORMATS`:
+        ``csv``, the default, or ``ulog``, PX4's format with the wrench as CSV).
+
+    With a truth that has ``thrust.battery_s`` the flights run on numbered batteries,
+    swapped when the next flight would not fit in the charge left; with ``thrust.sag``
+    each flight's rotors lose ``sag (1 - c)`` of their ceiling, ``c`` the charge at the
+    middle of the flight. ``campaign.csv`` records each flight's battery and its charge
+    at the start.
 
     Attributes
     ----------
@@ -145,9 +156,12 @@ class SimulationExecutor:
     render: bool = True
     truth: Platform | None = None
     controller: str | ControllerEntry = DEFAULT_CONTROLLER
+    log_formats: tuple[str, ...] = CASE_LOG_FORMATS
     episodes: list[Episode] = field(default_factory=list)
     render_notes: list[str] = field(default_factory=list)
     finished: list[tuple[PlannedCase, CaseResult]] = field(default_factory=list)
+    _battery: int = field(default=1, repr=False)
+    _charge: float = field(default=1.0, repr=False)
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -163,15 +177,40 @@ class SimulationExecutor:
         for pc in plan.to_run():
             EpisodeConfig.for_case(pc.case.phi_deg, self.duration)
 
+    def _battery_truth(self, flight_s: float) -> tuple[Platform, dict[str, Any]]:
+        """The truth as this flight's battery leaves it, and what to record of the battery.
+
+        With ``thrust.battery_s`` the battery is swapped when the next flight would not fit
+        in its charge; with ``thrust.sag`` every rotor's ceiling is ``1 - sag (1 - c)`` of
+        the full battery's, ``c`` the charge at the middle of the flight.
+        """
+        truth = self.truth
+        assert truth is not None
+        if truth.battery_s is None:
+            return truth, {}
+        if self._charge * truth.battery_s < flight_s:
+            self._battery, self._charge = self._battery + 1, 1.0
+        start = self._charge
+        mid = start - 0.5 * flight_s / truth.battery_s
+        self._charge = max(0.0, start - flight_s / truth.battery_s)
+        if truth.sag:
+            f = 1.0 - truth.sag * (1.0 - mid)
+            base = truth.rotor_scale or (1.0,) * truth.n_rotors
+            truth = replace(truth, rotor_scale=tuple(min(1.5, max(0.5, s * f)) for s in base))
+        return truth, {"battery": self._battery, "charge": round(start, 6)}
+
     def execute(self, case: PlannedCase) -> CaseResult:
         """Run one episode; ``SUCCESS`` only if the push settled and held."""
         cfg = EpisodeConfig.for_case(case.case.phi_deg, self.duration)
         b, f = case.case.beta_deg, case.case.phi_deg
         ctrl = self.controller
+        battery: dict[str, Any] = {}
+        flown = self.truth
         if self.truth is None:
             ep = run_episode(self.platform, b, f, cfg, self.seed, ctrl)
         else:
-            ep = run_truth_episode(self.truth, self.platform, b, f, cfg, self.seed, ctrl)
+            flown, battery = self._battery_truth(cfg.duration)
+            ep = run_truth_episode(flown, self.platform, b, f, cfg, self.seed, ctrl)
         self.episodes.append(ep)
         details: dict[str, Any] = {
             k: v
@@ -191,15 +230,16 @@ class SimulationExecutor:
         reason = ep.outcome.value
         if ep.saturated_rotor_labels:
             reason += f" ({', '.join(ep.saturated_rotor_labels)})"
+        details.update(battery)
         result = CaseResult(outcome, reason=reason, details=details)
         if self.out is not None:
             # the case's folder appears whole or not at all (Ctrl-C, full disk)
             folder = Path(self.out) / case_folder_name(case)
             details["folder"] = str(folder)
-            logs = CASE_LOG_FORMATS if self.truth is not None else ()
+            logs = self.log_formats if self.truth is not None else ()
             with staged_dir(self.out) as tmp:
                 written = write_episode(
-                    ep, tmp / folder.name, render=self.render, logs=logs, vehicle=self.truth
+                    ep, tmp / folder.name, render=self.render, logs=logs, vehicle=flown
                 )
             self.finished.append((case, result))
             if written["render"] not in (None, "not requested"):
@@ -250,8 +290,26 @@ class CampaignFiles(CampaignStep):
         self.write(plan)
 
     def write(self, plan: Plan) -> None:
-        """Replace ``campaign.csv`` with ``plan`` in one rename."""
-        atomic_write(self.out / "campaign.csv", plan.to_csv())
+        """Replace ``campaign.csv`` with ``plan`` in one rename (with each flight's
+        ``battery`` and its ``charge`` at the start, where the truth has a battery)."""
+        text = plan.to_csv()
+        got = {
+            (c.case.beta_deg, c.case.phi_deg): c.result.details
+            for c in plan.cases
+            if c.result is not None and "battery" in c.result.details
+        }
+        if got:
+            rows = list(csv.reader(io.StringIO(text)))
+            head = rows[0]
+            ib, ip = head.index("beta_deg"), head.index("phi_deg")
+            out = [head + ["battery", "charge"]]
+            for r in rows[1:]:
+                d = got.get((float(r[ib]), float(r[ip])), {})
+                out.append(r + [str(d.get("battery", "")), str(d.get("charge", ""))])
+            buf = io.StringIO()
+            csv.writer(buf, lineterminator="\n").writerows(out)
+            text = buf.getvalue()
+        atomic_write(self.out / "campaign.csv", text)
         self.kept = plan
 
 

@@ -326,24 +326,33 @@ def judge(
     stop: EpisodeOutcome | None,
     beta_deg: float,
     phi_deg: float,
-    t_max: float | None = None,
+    t_max: float | np.ndarray | None = None,
     limits: Limits = LIMITS,
 ) -> Verdict:
     """Decide the outcome of a run from its series (the rules table in the module docstring).
 
     ``scene`` gives the true board normal; ``t_max`` is the true rotor limit
-    (default the platform's), N.
+    (default the platform's), N: one for every rotor, or each rotor's own.
     """
     b, f = math.radians(beta_deg), math.radians(phi_deg)
     pred = equilibrium(platform, abs(b), abs(f), "consistent")
     pred_p = equilibrium(platform, abs(b), abs(f), "paper")
     labels = platform.rotor_labels()
-    t_hi = platform.t_max if t_max is None else float(t_max)
+    t_hi = platform.t_max if t_max is None else t_max
+    if np.ndim(t_hi):
+        t_hi = np.asarray(t_hi, float)
+        if np.all(t_hi == t_hi[0]):
+            t_hi = float(t_hi[0])
+    else:
+        t_hi = float(t_hi)
     t = s.time
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.008
     hold = t >= (duration - limits.hold_window - 1e-9)
     push = t >= t_switch
-    details: dict[str, Any] = {"t_max_N": t_hi, "t_min_N": platform.t_min}
+    details: dict[str, Any] = {
+        "t_max_N": t_hi if isinstance(t_hi, float) else [float(v) for v in t_hi],
+        "t_min_N": platform.t_min,
+    }
     n = np.array(scene.normal)
 
     # the impact: the vehicle's speed along the normal when the tip first touches
@@ -363,7 +372,7 @@ def judge(
     max_err = float(np.max(np.abs(roll_err[after_ramp]))) if after_ramp.any() else 0.0
     details["roll_error_max_after_ramp_deg"] = max_err
     h = hold if hold.any() else t >= t[-1] - limits.hold_window
-    details["max_thrust_share"] = float(np.max(np.mean(s.command[h], axis=0)) / t_hi)
+    details["max_thrust_share"] = float(np.max(np.mean(s.command[h], axis=0) / t_hi))
 
     complete = stop is None and hold.any()
     outcome = EpisodeOutcome.SUCCESS

@@ -126,7 +126,7 @@ class EpisodePlan:
         Quaternion of the attitude error the controller sees (about world x).
     bias : float
         Attitude bias, rad.
-    t_max_true : float
+    t_max_true : float or ndarray
         The true rotor limit, N.
     controller : callable
         Returns a fresh :class:`~pushsafe.sim.control.Controller`.
@@ -150,7 +150,7 @@ class EpisodePlan:
     att_w: np.ndarray
     att_x: np.ndarray
     bias: float
-    t_max_true: float
+    t_max_true: float | np.ndarray
     controller: Callable[[], Controller]
     seed: int = 0
     limits: Limits = LIMITS
@@ -222,7 +222,11 @@ def plan_episode(
         att_w=att_w,
         att_x=att_x,
         bias=math.radians(values.attitude_bias_deg),
-        t_max_true=platform.t_max * values.thrust_scale,
+        t_max_true=(
+            platform.t_max * values.thrust_scale
+            if platform.rotor_scale is None
+            else platform.rotor_t_max * values.thrust_scale  # each rotor's own ceiling
+        ),
         controller=controller,
         seed=seed,
         limits=limits,
