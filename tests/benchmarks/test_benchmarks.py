@@ -54,10 +54,6 @@ CLAIMS = {
         ("the optimiser is within 1e-3 N of the dense grid, or above it",
          lambda r: r["optimiser_minus_grid_b1_n"] >= -1e-3),
     ],
-    "learning_study": [
-        ("learning flies no more saturations than the paper's rule",
-         lambda r: r["saturations_learning"] <= r["saturations_paper"]),
-    ],
     "reality_gap": [
         ("learning flies no more saturations than the paper's rule",
          lambda r: r["saturations_learning"] <= r["saturations_paper"]),

@@ -175,25 +175,39 @@ def _study():
     import sys
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "learning_study.py"
-    spec = importlib.util.spec_from_file_location("learning_study", path)
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "reality_gap.py"
+    spec = importlib.util.spec_from_file_location("reality_gap", path)
     mod = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault(spec.name, mod)  # its dataclass looks its module up
+    sys.modules.setdefault(spec.name, mod)  # its dataclasses look their module up
     spec.loader.exec_module(sys.modules[spec.name])
     mod = sys.modules[spec.name]
     return path, mod
 
 
 def test_study_truths_are_drawn_from_the_stated_ranges_and_seeded():
+    """Every quantity the platform file can say, and the ones the learner does not model."""
     _, study = _study()
     a, b = study.draw_truths(50, 7), study.draw_truths(50, 7)
-    assert [x[:3] for x in a] == [x[:3] for x in b]
-    assert [x[:3] for x in a] != [x[:3] for x in study.draw_truths(50, 8)]
-    for s, k, c, t in a:
-        assert 0.7 <= s <= 1.15 and 0 <= k <= 0.5 and -0.015 <= c <= 0.015
-        assert t.t_max == pytest.approx(s * BELIEF.t_max)
-        assert t.thrust_curve.k == k and t.com_offset == c
-        assert t.mass == BELIEF.mass and t.rotors == BELIEF.rotors
+    assert [t for _, t in a] == [t for _, t in b]
+    assert [t for _, t in a] != [t for _, t in study.draw_truths(50, 8)]
+    tables = weak = 0
+    for d, t in a:
+        assert 0.75 <= d["ceiling"] <= 1.15
+        assert t.t_max == pytest.approx(d["ceiling"] * BELIEF.t_max)
+        assert all(0.80 <= x <= 1.03 for x in t.rotor_scale)
+        weak += min(t.rotor_scale) < 0.97
+        tables += type(t.thrust_curve).__name__ == "ThrustTable"
+        assert 0 <= t.sag <= 0.25 and 90 <= t.battery_s <= 300
+        assert all(0 <= x for x in t.simulation.log_noise)
+        assert t.simulation.log_noise[0] <= 0.005 and t.simulation.log_noise[1] <= 0.3
+        assert -0.015 <= t.com_offset <= 0.015
+        assert 0.95 * BELIEF.mass <= t.mass <= 1.05 * BELIEF.mass
+        arms = [
+            np.hypot(r.px, r.py) / np.hypot(q.px, q.py)
+            for r, q in zip(t.rotors, BELIEF.rotors, strict=True)
+        ]
+        assert sum(abs(x - 1) > 1e-12 for x in arms) <= 1 and all(0.96 <= x <= 1.04 for x in arms)
+    assert 10 <= weak <= 40 and 10 <= tables <= 40  # about half each
 
 
 @pytest.mark.slow
@@ -210,8 +224,14 @@ def test_study_quick_runs_and_its_counts_add_up():
     rows = [ln for ln in res.stdout.splitlines() if re.match(r"\s+\d+\s+\d\.\d{3}\s", ln)]
     assert len(rows) == 2
     for ln in rows:
-        nums = [float(x) for x in ln.replace("|", " ").split()]
-        allowed, a_flown, a_sat, a_ok, b_flown, b_sat, b_ok = nums[4:]
+        right = ln.split("|")
+        allowed = int(right[0].split()[-1])
+        a_flown, a_sat, a_ok = map(int, right[1].split())
+        b_flown, b_sat, b_ok, inside, fit = right[2].split()
+        b_flown, b_sat, b_ok = int(b_flown), int(b_sat), int(b_ok)
+        got, checked = map(int, inside.split("/"))
         assert a_ok <= min(a_flown, allowed) and b_ok <= min(b_flown, allowed)
-        assert a_sat <= a_flown and b_sat <= b_flown
+        assert a_sat <= a_flown and b_sat <= b_flown and got <= checked <= b_flown
+        assert fit in ("holds", "misfit")
     assert "one learning update: median" in res.stdout
+    assert "learning with the guard: not built yet" in res.stdout

@@ -58,7 +58,9 @@ def episode_figure(ep: Episode, path: str | Path) -> list[Path]:
     if ep.saturated_rotors:  # otherwise the limits would squash the steady state
         limits = "; solid black: T_min, T_max"
         for key in ("t_max_N", "t_min_N"):
-            ax.axhline(ep.details[key], color="k", lw=1.2, alpha=0.6)
+            v = ep.details[key]  # one limit, or each rotor's own ceiling
+            for y in sorted(set(v)) if isinstance(v, (list, tuple)) else (v,):
+                ax.axhline(y, color="k", lw=1.2, alpha=0.6)
     ax.set_ylabel("rotor thrust (N)")
     ax.set_xlabel("time (s)")
     ax.legend(loc="lower right", fontsize=8, ncol=min(4, s.thrust.shape[1]))
