@@ -4,9 +4,11 @@ The normal force is resampled on a uniform grid, smoothed with a moving
 average of ``smooth_s`` seconds, and its rate is the difference of that average
 across one smoothing span. A window is a run of at least ``min_duration_s``
 seconds with the smoothed force above ``min_force`` N and ``|rate|`` below
-``max_rate`` N/s (:class:`~.options.WindowOptions`); where the record has a gap
-longer than 5 sample periods no window spans it. Each window's statistics use
-the raw samples inside it (:mod:`.validate`, :mod:`.windows`).
+``max_rate`` N/s (:class:`~.options.WindowOptions`), or below three standard
+deviations of the rate the sensor's own noise makes where that is more
+(:func:`rate_noise`); where the record has a gap longer than 5 sample periods no
+window spans it. Each window's statistics use the raw samples inside it
+(:mod:`.validate`, :mod:`.windows`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from .._util import true_runs
 from .options import WindowOptions
 
-__all__ = ["contact_onset", "contact_windows", "out_of_contact"]
+__all__ = ["NOISE_RATE_SIGMAS", "contact_onset", "contact_windows", "out_of_contact", "rate_noise"]
 
 
 def _grid(t: np.ndarray, f: np.ndarray, smooth_s: float):
@@ -52,6 +54,31 @@ def _grid(t: np.ndarray, f: np.ndarray, smooth_s: float):
     return tg, ma, rate, span_ok
 
 
+#: A window's rate limit is at least this many standard deviations of the rate that the
+#: sensor's own noise makes (:func:`rate_noise`): a noisy record still shows its steady pushes.
+NOISE_RATE_SIGMAS = 3.0
+
+
+def rate_noise(t, f, tg, ma, smooth_s: float) -> float:
+    """The standard deviation of the smoothed rate that white sensor noise alone makes, N/s.
+
+    The noise is the median absolute deviation (times 1.4826) of the samples about their
+    moving average; the rate differences two averages of ``2 h + 1`` grid points ``2 h``
+    points apart, so its noise is ``sigma sqrt(2 / m) / (2 h dt)`` with ``m`` the real
+    samples in one average.
+    """
+    if t.size < 3 or not np.any(np.isfinite(ma)):
+        return 0.0
+    dt = float(tg[1] - tg[0]) if tg.size > 1 else 1e-3
+    resid = f - np.interp(t, tg[np.isfinite(ma)], ma[np.isfinite(ma)])
+    sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    h = max(1, int(round(smooth_s / dt / 2)))
+    dts = np.diff(t)
+    per = float(np.median(dts[dts > 0])) if np.any(dts > 0) else dt
+    m = max(1.0, (2 * h + 1) * dt / per)
+    return sigma * math.sqrt(2.0 / m) / (2 * h * dt)
+
+
 def contact_windows(
     t: np.ndarray, f_n: np.ndarray, opts: WindowOptions | None = None
 ) -> list[tuple[float, float]]:
@@ -68,8 +95,9 @@ def contact_windows(
     if t.size < 3:
         return []
     tg, ma, rate, ok = _grid(t, f_n, o.smooth_s)
+    limit = max(o.max_rate, NOISE_RATE_SIGMAS * rate_noise(t, f_n, tg, ma, o.smooth_s))
     with np.errstate(invalid="ignore"):
-        m = ok & (ma > o.min_force) & (np.abs(rate) < o.max_rate)
+        m = ok & (ma > o.min_force) & (np.abs(rate) < limit)
     return [
         (float(tg[k]), float(tg[stop - 1]))
         for k, stop in zip(*true_runs(m), strict=True)
