@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PushsafeError, require
+from .ulog_writer import write_px4_flight
 
 __all__ = [
     "DEFAULT_ATTITUDE_TOPIC",
@@ -293,8 +294,6 @@ HOVER_FREE_N, HOVER_AFTER_S, HOVER_TAU_S = 0.2, 1.0, 1.0
 def _write_ulog_logs(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
     """``flight.ulg`` (PX4's names and meanings, :mod:`.ulog_writer`) and the F/T sensor's
     ``wrench.csv`` beside it (unless the CSV format wrote it)."""
-    from .ulog_writer import write_px4_flight
-
     v = logs.vehicle
     if v is None:
         raise PushsafeError("the ULog format needs the vehicle flown (its rotors and curve)")
