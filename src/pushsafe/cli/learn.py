@@ -55,6 +55,24 @@ def _headroom(text: str, platform, cases, show: bool):
     return measure_headroom(platform, cases, on_case=progress)
 
 
+def _offset_option(text: str) -> float | str:
+    """``--offset``: seconds, ``auto`` or ``onset``."""
+    t = text.strip().lower()
+    if t in ("auto", "onset"):
+        return t
+    try:
+        v = float(t)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise PushsafeError(
+            f"offset = {text!r}: seconds added to the attitude log's clock to reach the "
+            "wrench's, 'auto' or 'onset'",
+            param="offset",
+        )
+    return v
+
+
 def _cases(flights: str, cases_spec: str):
     """The cases of ``--cases``; unless it was given, a campaign folder's own (its
     ``campaign.csv``: every case it planned)."""
@@ -103,6 +121,15 @@ def _cases(flights: str, cases_spec: str):
     "(default: the shipped default).",
 )
 @click.option(
+    "--offset",
+    "offset_text",
+    default="auto",
+    show_default=True,
+    metavar="S|auto|onset",
+    help="Seconds added to the attitude/ULog times to reach the wrench clock (as validate); a "
+    "manifest's offset column overrides it per flight.",
+)
+@click.option(
     "--normal-axis",
     type=click.Choice(("x", "y", "z", "-x", "-y", "-z")),
     default="z",
@@ -135,6 +162,7 @@ def learn(
     headroom_text,
     model,
     unc_spec,
+    offset_text,
     normal_axis,
     simulate,
     samples,
@@ -158,6 +186,7 @@ def learn(
     from ..logs.options import SensorMapping
     from ..sampling import load_uncertainty
 
+    offset = _offset_option(offset_text)  # checked before any file is read
     platform = get_platform(platform_spec)
     prior = load_prior(prior_spec, platform)
     base = None if unc_spec is None else load_uncertainty(unc_spec)
@@ -173,7 +202,7 @@ def learn(
     show = sys.stderr.isatty()
     every = sorted(flown_cases | {(c.beta_deg, c.phi_deg) for c in remaining})
     headroom = _headroom(headroom_text, platform, every, show)
-    settings = WindowSettings(mapping=SensorMapping(normal_axis=normal_axis))
+    settings = WindowSettings(mapping=SensorMapping(normal_axis=normal_axis), offset=offset)
     lv: LearnedVehicle = run_learn(
         flown, platform, prior, headroom=headroom, model=model, settings=settings, seed=seed
     )

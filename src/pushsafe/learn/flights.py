@@ -13,7 +13,9 @@ with a wrench file, or the simulator's CSV / MCAP / bag exports with a
   ``motors.csv``, ``episode_mcap/``, ``episode_sqlite3/``, ``episode.bag``,
   ``*.ulg``);
 * a CSV manifest ``beta_deg,phi_deg,outcome`` with optional columns
-  ``reason`` (or ``note``), ``wrench``, ``attitude``, ``motors`` and
+  ``reason`` (or ``note``), ``offset`` (seconds from the attitude log's clock to the
+  wrench's, ``auto`` or ``onset``: a ULog and a wrench on different clocks), ``wrench``,
+  ``attitude``, ``motors`` and
   ``logs`` (files or folders separated by ``;``, sorted into those roles by
   kind and name: :func:`pushsafe.logs.sources.sort_logs`), paths relative to
   the manifest; the rig's export (``GET /api/outcomes.csv``) is such a
@@ -159,6 +161,9 @@ class Flight:
         The windows of its logs; None until :func:`read_windows` ran.
     notes : tuple of str
         What could not be used, and why.
+    offset : float, str or None
+        Seconds added to its attitude log's clock to reach the wrench's, ``"auto"`` or
+        ``"onset"`` (the manifest's ``offset`` column); None: the settings'.
     """
 
     beta_deg: float
@@ -169,6 +174,7 @@ class Flight:
     label: str = ""
     windows: tuple[Window, ...] | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    offset: float | str | None = None
 
     @property
     def case(self) -> Case:
@@ -260,6 +266,7 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
             f"{what} {path}: needs the columns {','.join(need)}; found {','.join(cols) or 'none'}"
         )
     out: list[Flight] = []
+    seen: dict[tuple, str] = {}
     for n, rec in enumerate(reader, start=1):
         where = f"{what} {path}: row {n}"
         word = (rec.get("outcome") or "").strip().lower()
@@ -276,14 +283,42 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
                 "(a mirrored push has both negative)"
             )
         reason = (rec.get("reason") or rec.get("note") or "").strip()
+        offset = _offset(rec.get("offset"), where)
         if campaign:
             logs = _case_folder_logs(path.parent, beta, phi, where)
         else:
             logs = _manifest_logs(rec, path.parent, where)
-        out.append(Flight(beta, phi, Outcome(word), reason, logs, where))
+        key = (beta, phi, word, reason, None if logs is None else tuple(logs.to_dict().items()))
+        if logs is not None and key in seen:
+            raise InputFileError(
+                f"{where}: the same flight as {seen[key]} (case ({beta:g}, {phi:g}), the same "
+                "logs): a flight listed twice would count twice and narrow every interval; list "
+                "it once"
+            )
+        seen.setdefault(key, where)
+        out.append(Flight(beta, phi, Outcome(word), reason, logs, where, offset=offset))
     if not out:
         raise InputFileError(f"{what} {path}: no flown case (no row with success or failed)")
     return out
+
+
+def _offset(text: str | None, where: str) -> float | str | None:
+    """The manifest's ``offset``: seconds, ``auto`` or ``onset``; None when empty."""
+    t = (text or "").strip()
+    if not t:
+        return None
+    if t.lower() in ("auto", "onset"):
+        return t.lower()
+    try:
+        v = float(t)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise InputFileError(
+            f"{where}: offset = {text!r}: seconds added to the attitude log's clock to reach the "
+            "wrench's, 'auto' or 'onset'"
+        )
+    return v
 
 
 def _angle(rec: dict, key: str, where: str) -> float:
@@ -429,7 +464,7 @@ def read_windows(
             mapping=s.mapping,
             window_options=s.contact,
             hover_options=s.hover,
-            offset=s.offset,
+            offset=s.offset if flight.offset is None else flight.offset,
             motor_order=s.motor_order,
         )
     except InputFileError as exc:
