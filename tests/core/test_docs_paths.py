@@ -118,3 +118,17 @@ def test_each_doc_cites_only_what_exists(doc):
 def test_a_stale_citation_is_found(text, strict, found):
     """Planted: each kind of stale citation is reported, and only those."""
     assert missing("docs/x.md", text, strict=strict) == [f"docs/x.md: {f}" for f in found]
+
+
+def test_architecture_names_every_module():
+    """docs/architecture.md says where every module of the package lives (issue 21.6)."""
+    root = Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "architecture.md").read_text(encoding="utf-8")
+    pkg = root / "src" / "pushsafe"
+    missing = [
+        p.relative_to(pkg).as_posix()
+        for p in sorted(pkg.rglob("*.py"))
+        if p.name not in ("__init__.py", "__main__.py")
+        and f"`{p.relative_to(pkg).as_posix()}`" not in doc
+    ]
+    assert not missing, f"docs/architecture.md does not name {missing}"
