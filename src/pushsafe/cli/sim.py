@@ -279,11 +279,8 @@ def campaign(
     from ._interrupt import interrupted_exits
 
     platform = get_platform(platform_spec)
-    truth = _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text)
-    if truth is None and log_format != "csv":
-        raise PushsafeError(
-            f"log-format = {log_format}: case logs come with --truth only", param="log_format"
-        )
+    truth = _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text,
+                   log_format)  # fmt: skip
     executor = SimulationExecutor(
         platform, duration, seed, Path(out_dir), not no_render, truth, controller, (log_format,)
     )
@@ -309,8 +306,9 @@ def campaign(
     return _emit_campaign(plan, executor.out, probs, fmt)
 
 
-def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text):
-    """``--truth``'s platform (``--learn`` needs it, and a good ``--max-risk``), or None.
+def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text, log_format):
+    """``--truth``'s platform (``--learn`` and ``--log-format`` need it, and a good
+    ``--max-risk``), or None.
 
     Another ``--controller`` than the default cannot go with what measures the default's
     numbers: ``--uncertainty`` (its P(failure) estimate) and ``--headroom auto``.
@@ -319,6 +317,10 @@ def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text
     from ..sim.controllers import DEFAULT_CONTROLLER, get_controller
 
     get_controller(controller)
+    if truth_spec is None and log_format != "csv":
+        raise PushsafeError(
+            f"log-format = {log_format}: case logs come with --truth only", param="log_format"
+        )
     if controller != DEFAULT_CONTROLLER and unc_spec is not None:
         raise PushsafeError(
             f"--controller {controller} with --uncertainty: the P(failure) estimate flies the "
