@@ -105,8 +105,9 @@ def test_one_registry_of_formats_for_simulate_and_the_campaigns_case_folders(
     assert np.mean(a["wrench"][hold, 2]) == pytest.approx(ep["f_e_measured"], rel=0.02)
 
     paper = load_platform("x500-paper")
-    monkeypatch.setattr(executor, "CASE_LOG_FORMATS", ("npz",))
-    ex = executor.SimulationExecutor(paper, None, 0, tmp_path / "camp", render=False, truth=paper)
+    ex = executor.SimulationExecutor(
+        paper, None, 0, tmp_path / "camp", render=False, truth=paper, log_formats=("npz",)
+    )
     ex.execute(make_plan([Case(60, 10)], ModelZones(paper)).to_run()[0])
     b = np.load(tmp_path / "camp" / "case-01_beta60_phi10" / "episode.npz")
     for k in ("t", "wrench", "quat", "u"):
@@ -114,5 +115,5 @@ def test_one_registry_of_formats_for_simulate_and_the_campaigns_case_folders(
 
     code, _, err = cli("simulate", "--beta", "60", "--phi", "10", "--out", tmp_path / "no",
                        "--export", "hdf5")  # fmt: skip
-    assert code == 2 and "--export 'hdf5': allowed: mcap, sqlite3, ros1, csv, npz" in err
+    assert code == 2 and "--export 'hdf5': allowed: mcap, sqlite3, ros1, csv, ulog, npz" in err
     assert not (tmp_path / "no").exists()
