@@ -51,3 +51,18 @@ def test_a_ulog_on_its_own_clock_takes_the_manifest_s_offset(flight, one_line_er
     m.write_text(f"beta_deg,phi_deg,outcome,offset,logs\n60,10,success,soon,{ulg};{logs.wrench}\n")
     one_line_error(["learn", m], "row 1", "offset = 'soon'")
     one_line_error(["learn", m, "--offset", "x"], "--offset 'x'")
+
+
+def test_a_case_folder_in_the_logs_column_is_read(flight, tmp_path):
+    """F15: a folder of a case's logs in ``logs`` was silently outcome-only."""
+    root, logs = flight
+    m = root / "folder.csv"
+    m.write_text(f"beta_deg,phi_deg,outcome,logs\n60,10,success,{logs.wrench.parent}\n")
+    (fl,) = read_flights(m)
+    assert fl.logs is not None and fl.logs.wrench == logs.wrench
+    assert any(w.kind == "contact" for w in read_windows(fl, BELIEF).windows)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    m.write_text(f"beta_deg,phi_deg,outcome,logs\n60,10,success,{empty}\n")
+    with pytest.raises(Exception, match="a folder with no log the readers take"):
+        read_flights(m)

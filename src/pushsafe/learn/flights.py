@@ -346,7 +346,17 @@ def _manifest_logs(rec: dict, base: Path, where: str) -> FlightLogs | None:
         return p if p.is_absolute() else base / p
 
     listed = [path(v) for v in (rec.get("logs") or "").split(";") if v.strip()]
-    logs = FlightLogs.from_paths(listed, where) if listed else FlightLogs()
+    # a case's folder (not a ROS 2 bag): the logs it holds, as a campaign folder's are found
+    if len(listed) == 1 and listed[0].is_dir() and not (listed[0] / "metadata.yaml").exists():
+        held = FlightLogs.in_folder(listed[0])
+        if held is None:
+            raise InputFileError(
+                f"{where}: logs {listed[0]}: a folder with no log the readers take (wrench.csv "
+                "with attitude.csv and motors.csv, a .ulg, or a bag)"
+            )
+        listed, logs = [], held
+    else:
+        logs = FlightLogs.from_paths(listed, where) if listed else FlightLogs()
     given = {}
     for role in ("wrench", "attitude", "motors"):
         v = (rec.get(role) or "").strip()
