@@ -67,3 +67,62 @@ def test_learn_gives_the_same_posterior_from_the_ulog_as_from_the_csv(tmp_path, 
         qa, qu = ca["learned"][q], cu["learned"][q]
         assert abs(qa["mean"] - qu["mean"]) < 0.35 * max(qa["std"], qu["std"]), (q, qa, qu)
         assert qa["low"] < qu["high"] and qu["low"] < qa["high"]
+
+
+def _contact_only(vehicle, cases, px4):
+    from dataclasses import replace
+
+    import learnsynth as ls
+
+    fl = ls.flights(vehicle, cases, seed=4, hover=False)
+    return [replace(f, px4=px4) for f in fl]
+
+
+def test_px4_s_thrust_model_is_the_curve_as_configured_and_zero_says_nothing():
+    import learnsynth as ls
+
+    from pushsafe.learn import learn
+
+    t = ls.truth(0.9, 0.3, 0.0)
+    cases = [(90, 5), (60, 10)]
+    lv = learn(_contact_only(t, cases, {"thr_mdl_fac": 0.3, "hover_thrust": None}), ls.BELIEF,
+               headroom=0.05)  # fmt: skip
+    term = lv.prior.term("thrust_curve")
+    assert term.dist == "truncnorm" and term.p("mean") == 0.3 and "THR_MDL_FAC" in term.reason
+    assert any("THR_MDL_FAC = 0.3" in n for n in lv.notes)
+    lv0 = learn(_contact_only(t, cases, {"thr_mdl_fac": 0.0, "hover_thrust": None}), ls.BELIEF,
+                headroom=0.05)  # fmt: skip
+    assert lv0.prior.term("thrust_curve").dist == "uniform"
+    assert any("PX4's default" in n for n in lv0.notes)
+
+
+def test_px4_s_hover_estimate_tells_the_ceiling_where_no_hover_window_does():
+    """Contact windows alone leave the ceiling and the curve on a ridge; PX4's hover thrust
+    estimate (the collective set-point in hover, in its own thrust units) cuts it."""
+    import math
+
+    import learnsynth as ls
+
+    from pushsafe.learn import learn
+    from pushsafe.statics import equilibrium
+
+    t = ls.truth(0.85, 0.3, 0.0)
+    cases = [(90, 5), (80, 10)]
+    f = 0.3
+    shares = []
+    for b, p in cases:  # the truth's hover at each flight's link angle, through PX4's model
+        th = equilibrium(t, math.radians(b - p), 0.0).thrust
+        u = t.command(th)
+        shares.append(float(np.mean(f * u**2 + (1 - f) * u)))
+    without = learn(_contact_only(t, cases, None), ls.BELIEF, headroom=0.05)
+    from dataclasses import replace
+
+    fl = [
+        replace(x, px4={"thr_mdl_fac": f, "hover_thrust": h})
+        for x, h in zip(_contact_only(t, cases, None), shares, strict=True)
+    ]
+    with_h = learn(fl, ls.BELIEF, headroom=0.05)
+    q0, q1 = without.quantities()["max_per_rotor"], with_h.quantities()["max_per_rotor"]
+    assert q1.low <= 0.85 * ls.BELIEF.t_max <= q1.high
+    assert (q1.high - q1.low) < 0.8 * (q0.high - q0.low)
+    assert any("hover thrust estimate" in n and "(used)" in n for n in with_h.notes)

@@ -39,6 +39,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._util import json_ready
 from ..errors import InputFileError
 from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
@@ -164,6 +166,10 @@ class Flight:
     offset : float, str or None
         Seconds added to its attitude log's clock to reach the wrench's, ``"auto"`` or
         ``"onset"`` (the manifest's ``offset`` column); None: the settings'.
+    px4 : dict or None
+        What a PX4 log says of the vehicle (read with the windows): ``thr_mdl_fac`` (the
+        thrust model PX4 was configured with, None where the log lacks it) and
+        ``hover_thrust`` (the median of PX4's valid ``hover_thrust_estimate``, None without).
     """
 
     beta_deg: float
@@ -175,6 +181,7 @@ class Flight:
     windows: tuple[Window, ...] | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
     offset: float | str | None = None
+    px4: dict[str, Any] | None = None
 
     @property
     def case(self) -> Case:
@@ -219,6 +226,7 @@ class Flight:
                 "logs": None if self.logs is None else self.logs.to_dict(),
                 "windows": None if self.windows is None else [w.to_dict() for w in self.windows],
                 "notes": list(self.notes),
+                "px4": self.px4,
             }
         )
 
@@ -499,4 +507,23 @@ def read_windows(
     where = fw.sources.get("motors", str(logs.attitude)).split(" (")[0]  # file:topic.field
     _check_commands_carry(windows, platform, where)
     notes = () if fw.quasi_static else ("no quasi-static contact window: hover windows only",)
-    return replace(flight, windows=tuple(windows), notes=flight.notes + notes)
+    return replace(
+        flight, windows=tuple(windows), notes=flight.notes + notes, px4=_px4_of(src)
+    )
+
+
+def _px4_of(src) -> dict[str, Any] | None:
+    """``thr_mdl_fac`` and ``hover_thrust`` of a ULog source (None for other sources)."""
+    log = getattr(src, "log", None)
+    if log is None or not hasattr(log, "thrust_model_factor"):
+        return None
+    fac = log.parameters.get("THR_MDL_FAC")
+    hover = None
+    if log.has(log.names.hover):
+        try:
+            _t, h, _var, valid = log.hover_estimate()
+            ok = valid & np.isfinite(h) & (h > 0)
+            hover = float(np.median(h[ok])) if np.any(ok) else None
+        except InputFileError:
+            hover = None
+    return {"thr_mdl_fac": None if fac is None else float(fac), "hover_thrust": hover}

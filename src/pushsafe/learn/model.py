@@ -45,8 +45,8 @@ from .forward import COM_GRID, _design, _window_point, _window_used, curve_comma
 from .forward import _Design as _Design
 from .headroom import Headroom
 from .likelihood import _Likelihood as _Likelihood
-from .likelihood import _Space
-from .prior import Prior, default_prior
+from .likelihood import _Space, ceilings
+from .prior import Prior, PriorTerm, default_prior
 from .result import CasePrediction, LearnedVehicle, Quantity, WindowFit, shortest_interval
 from .sampler import POSTERIOR_DRAWS, _posterior
 
@@ -110,6 +110,7 @@ def learn(
     flights = tuple(read_windows(f, platform, settings) for f in flights)
     t0 = time.perf_counter()
     notes: list[str] = []
+    prior = _px4_curve_prior(prior, flights, notes)
     c_lo, c_hi = prior.term("com_offset_y").support
     c_grid = np.array([c_lo]) if c_lo == c_hi else np.linspace(c_lo, c_hi, COM_GRID)
     if not hasattr(platform, "com_offset") and not prior.term("com_offset_y").fixed:
@@ -151,6 +152,7 @@ def learn(
         np.array(signs, float),
         hr.std,
     )
+    lik = _with_px4_hover(lik, platform, flights, c_grid, model, notes)
     space = _Space(prior)
     rng = np.random.default_rng(seed)
     draws, ess, sampler = _posterior(lik, space, rng)
@@ -191,6 +193,97 @@ def prior_vehicle(
     return LearnedVehicle(
         platform, prior, hr, model, (), draws, float(POSTERIOR_DRAWS), method, 0.0, (), seed
     )
+
+
+#: The spread of PX4's hover thrust estimate as evidence on the ceiling (normalised thrust):
+#: its estimator settles within a few thousandths (``hover_thrust_var``), and a flight's
+#: estimate moves with the battery and the air by about a percent.
+PX4_HOVER_STD = 0.01
+
+
+def _px4_curve_prior(prior: Prior, flights, notes: list[str]) -> Prior:
+    """The thrust curve as PX4 was configured, where the logs say and the prior is the default.
+
+    A ``THR_MDL_FAC`` above 0 is a setting a team made (from a thrust stand or PX4's
+    guide): the default uniform prior of ``thrust_curve`` becomes a truncated normal about
+    it (std 0.05, for what that setting misses). 0 is PX4's default (not configured) and
+    says nothing: the prior stays.
+    """
+    facs = sorted(
+        {f.px4["thr_mdl_fac"] for f in flights if f.px4 and f.px4["thr_mdl_fac"] is not None}
+    )
+    if not facs:
+        return prior
+    term = prior.term("thrust_curve")
+    if len(facs) > 1:
+        notes.append(
+            f"the logs' THR_MDL_FAC differ ({', '.join(f'{v:g}' for v in facs)}): not used"
+        )
+        return prior
+    fac = facs[0]
+    if fac <= 0:
+        notes.append("THR_MDL_FAC = 0 in the logs (PX4's default, the curve not configured): "
+                     "thrust_curve keeps its prior")  # fmt: skip
+        return prior
+    if term.dist != "uniform" or term.support != (0.0, 1.0):
+        notes.append(f"THR_MDL_FAC = {fac:g} in the logs; the prior file's thrust_curve is kept")
+        return prior
+    new = PriorTerm(
+        "thrust_curve",
+        "truncnorm",
+        (("mean", fac), ("std", 0.05), ("low", 0.0), ("high", 1.0)),
+        f"the logs' THR_MDL_FAC = {fac:g}: the curve PX4 was configured with; 0.05 for what "
+        "that setting misses",
+    )
+    notes.append(f"thrust_curve: prior about the logs' THR_MDL_FAC = {fac:g} (std 0.05)")
+    terms = tuple(new if t.name == "thrust_curve" else t for t in prior.terms)
+    return replace(prior, terms=terms, source=f"{prior.source}; thrust_curve from THR_MDL_FAC")
+
+
+def _with_px4_hover(lik, platform, flights, c_grid, model, notes: list[str]):
+    """``lik`` with PX4's hover thrust estimate of each flight that has no hover window.
+
+    PX4's ``hover_thrust`` is the collective thrust set-point in steady hover, in its own
+    thrust units (before its thrust model ``f = THR_MDL_FAC``): the model's is the mean over
+    the rotors of ``f u_i^2 + (1 - f) u_i`` with ``u_i`` each rotor's hover command
+    (the hover point of :mod:`.forward`), compared with a Gaussian of
+    :data:`PX4_HOVER_STD`. A flight with hover windows already tells it: not used twice.
+    """
+    from .forward import _design as design_of
+
+    pts, obs, facs = [], [], []
+    for fl in flights:
+        px = fl.px4 or {}
+        h = px.get("hover_thrust")
+        if h is None:
+            continue
+        has_hover = any(w.kind == "hover" for w in fl.windows or ())
+        notes.append(
+            f"{fl.label}: PX4's hover thrust estimate {h:.3f}"
+            + (" (its hover windows tell the same; not used twice)" if has_hover else " (used)")
+        )
+        if has_hover:
+            continue
+        alpha0 = math.radians(abs(fl.beta_deg) - abs(fl.phi_deg))
+        pts.append((fl.side * alpha0, 0.0))
+        obs.append(h)
+        facs.append(px.get("thr_mdl_fac") or 0.0)
+    if not pts:
+        return lik
+    d = design_of(platform, pts, c_grid, model)
+    obs_a, f_a = np.array(obs), np.array(facs)
+    t0 = platform.t_max
+    n = platform.n_rotors
+
+    def total(x):
+        out = lik(x)
+        cap = ceilings(x, n) * t0  # (N, n)
+        u = curve_command(d.at(x[2]) / cap[:, None, :], x[1][:, None, None])  # (N, H, n)
+        pred = np.mean(f_a[None, :, None] * u**2 + (1 - f_a[None, :, None]) * u, axis=2)
+        r = (obs_a[None] - pred) / PX4_HOVER_STD
+        return out - 0.5 * np.sum(r * r, axis=1)
+
+    return total
 
 
 def _what_not_told(lv: LearnedVehicle) -> list[str]:
