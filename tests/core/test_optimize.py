@@ -291,3 +291,45 @@ def test_parse_vary_reads_rotor_indices():
 def test_the_same_seed_gives_the_same_result(b1_result):
     r = optimize("x500-paper", BETAS, ["manipulator.b1=0.02:0.4"])
     assert r.to_dict() == b1_result.to_dict()
+
+
+def test_on_a_plateau_ties_break_by_the_next_worst_surface():
+    """b1 and b2 give a ridge of equal worst-surface optima; the one reported keeps the most
+    on the next-worst surfaces (leximin) of every plateau point found."""
+    import numpy as _np
+
+    from pushsafe.optimize import optimize as _optimize
+
+    r = _optimize("x500-paper", (30.0, 60.0, 90.0),
+                  ["manipulator.b1=0.02:0.4", "manipulator.b2=0.2:0.8"])  # fmt: skip
+    assert r.plateau is not None and "leximin" in r.plateau.describe()
+    best = sorted(s.best_n for s in r.per_surface)
+    from pushsafe.design import force_limits
+    from pushsafe.optimize.objective import (
+        _Candidates,  # noqa: F401 - the evaluator's module
+        ramp_force,
+    )
+    from pushsafe.platform import load_platform
+
+    base = load_platform("x500-paper").to_dict()
+    for b1, b2 in r.plateau.samples:
+        d = dict(base, manipulator=dict(base["manipulator"], b1=b1, b2=b2))
+        from pushsafe.platform import platform_from_dict
+
+        lims = force_limits(platform_from_dict(d), [30.0, 60.0, 90.0])
+        other = sorted(ramp_force(x) for x in lims)
+        assert other[0] <= best[0] + 1e-5  # the same worst surface, within the plateau's 1e-6
+        assert tuple(_np.round(other[1:], 6)) <= tuple(_np.round(best[1:], 6))
+
+
+def test_an_optimum_at_a_bound_says_so_and_non_design_keys_and_repeats_are_refused(
+    one_line_error,
+):
+    from pushsafe.optimize import optimize as _optimize
+
+    r = _optimize("x500-paper", (30.0, 60.0, 90.0), ["manipulator.b1=0.02:0.1"])
+    assert r.best["manipulator.b1"] == pytest.approx(0.1)
+    assert any("at the upper bound" in n for n in r.notes)
+    one_line_error(["optimize", "--vary", "g=9:10", "--beta", "30,60"], "--vary", "gravity, not a design choice")
+    one_line_error(["optimize", "--vary", "manipulator.b1=0.05:0.2", "--beta", "30,60,30"],
+                   "--beta", "30 deg given twice")  # fmt: skip

@@ -134,6 +134,15 @@ def _is_range_error(message: str, key: str) -> bool:
     )
 
 
+#: Keys of a platform file that describe the world or the file, not what a team builds.
+NOT_DESIGN = {
+    "g": "gravity",
+    "thrust.hover_ratio": "a measurement of the vehicle (vary thrust.max_per_rotor instead)",
+    "vehicle.com_offset": "where the CoM is found to be",
+    "simulation.log_noise": "the logs' noise",
+}
+
+
 def _check_vary(data: dict, source: str, vary: Sequence[Vary]) -> None:
     """Refuse an unknown key, a non-numeric key, a duplicate, or a bound outside a key's range."""
     if not vary:
@@ -147,6 +156,11 @@ def _check_vary(data: dict, source: str, vary: Sequence[Vary]) -> None:
         if v.key in seen:
             raise PushsafeError(f"vary {v.text()}: {v.key} is varied twice", param="vary")
         seen.add(v.key)
+        if v.key in NOT_DESIGN:
+            raise PushsafeError(
+                f"vary {v.text()}: {v.key} is {NOT_DESIGN[v.key]}, not a design choice",
+                param="vary",
+            )
         have = _get(data, v.path)
         if have is not _MISSING and (isinstance(have, bool) or not isinstance(have, (int, float))):
             kind = {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(

@@ -100,7 +100,8 @@ class Plateau:
         ext = ", ".join(f"{k} in [{a:.6g}, {b:.6g}]" for k, (a, b) in self.extent.items())
         return (
             f"equally good values (within 1e-6) span {ext} "
-            f"({self.points} points found; the set may reach further)"
+            f"({self.points} points found; the set may reach further); the one reported "
+            "keeps the most on the next-worst surface, then the next (leximin)"
         )
 
 

@@ -198,8 +198,33 @@ def _plateau(
     else:
         centre = 0.5 * (lo + hi)
         mid = pts[np.argmin(np.sum(((pts - centre) / span) ** 2, axis=1))]
+    if cands.objective == "worst" and cands.betas.size > 1:
+        mid = _leximin(cands, pts, mid, tol)
     samples = tuple(dict.fromkeys(tuple(float(v) for v in p) for p in pts))
     return Plateau(extent, samples), mid
+
+
+def _leximin(cands: _Candidates, pts: np.ndarray, mid: np.ndarray, tol: float) -> np.ndarray:
+    """The plateau point whose next-worst surface, then the next, is the best (leximin).
+
+    Every point of the plateau holds the same worst surface (within ``tol``); among them
+    the ties break by the sorted per-surface forces, from the second-worst up; an exact
+    tie keeps ``mid`` (the plateau's middle)."""
+    cand = np.vstack([mid[None, :], pts])
+    _, per = cands.evaluate(cand)
+    ok = np.all(np.isfinite(per), axis=1)
+    if not np.any(ok):
+        return mid
+    srt = np.sort(per, axis=1)
+    best = 0 if ok[0] else int(np.flatnonzero(ok)[0])
+    for i in np.flatnonzero(ok):
+        for a, b in zip(srt[i, 1:], srt[best, 1:], strict=True):
+            if a > b + tol:
+                best = i
+                break
+            if a < b - tol:
+                break
+    return cand[best]
 
 
 def _spread_starts(values: np.ndarray, axes, cands: _Candidates, n: int) -> list[np.ndarray]:
@@ -339,6 +364,13 @@ def optimize(
     betas = [check_beta(float(b)) for b in betas_deg]
     if not betas:
         raise PushsafeError("beta: give at least one surface", param="beta")
+    twice = sorted({b for b in betas if betas.count(b) > 1})
+    if twice:
+        raise PushsafeError(
+            f"beta: {', '.join(f'{b:g}' for b in twice)} deg given twice; each surface once "
+            "(a repeat would weigh it twice in the mean and nothing in the worst)",
+            param="beta",
+        )
     vs = tuple(v if isinstance(v, Vary) else parse_vary(v) for v in vary)
     if grid_points is not None and (
         isinstance(grid_points, bool) or not isinstance(grid_points, int) or grid_points < 3
@@ -408,6 +440,13 @@ def optimize(
         x_best = mid
         v_best = float(cands.evaluate(mid[None, :])[0][0])
 
+    for v, x in zip(vs, x_best, strict=True):  # an optimum at a bound says so
+        if min(abs(x - v.low), abs(v.high - x)) <= 1e-6 * max(v.high - v.low, 1e-12):
+            end = "upper" if abs(v.high - x) < abs(x - v.low) else "lower"
+            notes.append(
+                f"{v.key} = {x:.6g} is at the {end} bound of its range: the optimum may lie "
+                "beyond it (widen the range, if the vehicle allows)"
+            )
     # the reported numbers: force_limits, the same as `design` prints
     best_p = cands.platform(x_best)
     f_best = cands.exact_forces(best_p)
