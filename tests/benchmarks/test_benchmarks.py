@@ -8,9 +8,9 @@ one is picked up by the glob) runs in its own process on this checkout's
 lines are there and finite, and that each holds the direction its README or
 docs sentence states (:data:`CLAIMS`: learning flies no more saturations than
 the paper's rule, the optimiser is within its stated distance of the dense
-grid, the episode is a share of the engine's time). It never judges the
-timings' size: the machine is shared, and ``--quick`` sizes are too small to
-quote.
+grid, the engine's share of the batched sweep's time). Claims that are timings
+(a speed-up, the episode against the engine) are not asserted: the machine is
+shared, and ``--quick`` sizes are too small to quote.
 """
 
 from __future__ import annotations
@@ -35,21 +35,14 @@ RESULT = re.compile(r"^([a-z][a-z0-9_]*)=(\S+)$")
 #: script -> (the claim, a test on its ``name=<number>`` results); the directions the
 #: README and docs state, not sizes.
 CLAIMS = {
-    "bench_sim": [
-        ("the runner's loop includes the engine: its speed is a share of the engine's",
-         lambda r: 0.0 < r["ratio_episode_engine"] <= 1.05),
-    ],
+    # timing only: a ratio of two timings in one run is noisy on a shared machine (1.24
+    # seen under load where a quiet machine gives 0.83-0.85), and timings are never asserted
+    "bench_sim": [],
     "bench_sweep": [
         ("the batched path spends a share of its time in the engine",
          lambda r: 0.0 < r["engine_share"] <= 1.0),
     ],
-    "bench_zones": [
-        ("vectorised intervals beat the plain-Python loop doing the same work",
-         lambda r: r["intervals_speedup_vs_python_loop"] > 1.0),
-        ("the vectorised map beats the loop", lambda r: r["speedup_vs_python_loop"] > 1.0),
-        ("the exact hexarotor map beats a linear programme per point",
-         lambda r: r["hexarotor_map_speedup_vs_lp"] > 1.0),
-    ],
+    "bench_zones": [],  # timing only (speed-ups); both sides' answers are checked in the script
     "bench_optimize": [
         ("the optimiser is within 1e-3 N of the dense grid, or above it",
          lambda r: r["optimiser_minus_grid_b1_n"] >= -1e-3),
