@@ -71,7 +71,7 @@ from pushsafe.planning import (
 from pushsafe.platform import Rotor, ThrustCurve, ThrustTable, load_platform
 from pushsafe.sampling import Task, Uncertainty, draw, load_uncertainty
 from pushsafe.sim.episode import EpisodeConfig, check_angles, write_episode
-from pushsafe.sim.executor import case_folder_name
+from pushsafe.sim.executor import Battery, case_folder_name
 from pushsafe.sim.rollout import plan_episode, run_one
 from pushsafe.sim.scene import build_scene
 from pushsafe.zones import ModelZones
@@ -144,17 +144,8 @@ class Flying:
 
     def __init__(self, truth, root: Path, seed: int, unc: Uncertainty) -> None:
         self.truth, self.root, self.seed, self.unc = truth, root, seed, unc
-        self.battery, self.charge = 1, 1.0
+        self.battery = Battery()
         self.root.mkdir(parents=True, exist_ok=True)
-
-    def vehicle_now(self, flight_s: float):
-        t = self.truth
-        if self.charge * t.battery_s < flight_s:
-            self.battery, self.charge = self.battery + 1, 1.0
-        mid = self.charge - 0.5 * flight_s / t.battery_s
-        self.charge -= flight_s / t.battery_s
-        f = 1.0 - t.sag * (1.0 - mid)
-        return replace(t, rotor_scale=tuple(min(1.5, max(0.5, s * f)) for s in t.rotor_scale))
 
     def fly(self, case: Case, vehicle):
         b, f = case.beta_deg, case.phi_deg
@@ -170,7 +161,7 @@ class Flying:
 
     def execute(self, pc) -> CaseResult:
         cfg = EpisodeConfig.for_case(pc.case.phi_deg, None)
-        vehicle = self.vehicle_now(cfg.duration)
+        vehicle, _ = self.battery.fly(self.truth, cfg.duration)
         ep, _ = self.fly(pc.case, vehicle)
         folder = self.root / case_folder_name(pc)
         write_episode(ep, folder, render=False, logs=("csv",), vehicle=vehicle)

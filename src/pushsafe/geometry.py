@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "quat_multiply",
     "quat_to_matrix",
     "quat_to_roll",
     "rot_x",
@@ -113,6 +114,26 @@ def tilt_towards_surface(quat) -> np.ndarray:
     q = np.asarray(quat, dtype=float)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.arctan2(2 * (y * z - w * x), 1 - 2 * (x * x + y * y))
+
+
+def quat_multiply(a, b) -> np.ndarray:
+    """Hamilton product ``a b`` of quaternions ``(w, x, y, z)``, broadcast over ``(..., 4)``.
+
+    >>> quat_multiply(roll_to_quat(0.1), roll_to_quat(0.2)).round(12).tolist() == (
+    ...     roll_to_quat(0.3).round(12).tolist())
+    True
+    """
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
 
 
 def roll_to_quat(roll) -> np.ndarray:

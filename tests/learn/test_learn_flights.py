@@ -49,7 +49,7 @@ def test_a_ulog_on_its_own_clock_takes_the_manifest_s_offset(flight, one_line_er
     got = read_windows(fl, BELIEF)
     assert any(w.kind == "contact" for w in got.windows), got.notes
     m.write_text(f"beta_deg,phi_deg,outcome,offset,logs\n60,10,success,soon,{ulg};{logs.wrench}\n")
-    one_line_error(["learn", m], "row 1", "offset = 'soon'")
+    one_line_error(["learn", m], "row 1", "offset 'soon'")
     one_line_error(["learn", m, "--offset", "x"], "--offset 'x'")
 
 

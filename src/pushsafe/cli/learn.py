@@ -14,6 +14,7 @@ import click
 
 from .._util import replacing_dir
 from ..errors import PushsafeError, require
+from ..logs.align import parse_offset
 from ._options import (
     cases_option,
     echo_json,
@@ -53,24 +54,6 @@ def _headroom(text: str, platform, cases, show: bool):
             click.echo(f"  measuring the control headroom at ({b:g}, {f:g}) ...", err=True)
 
     return measure_headroom(platform, cases, on_case=progress)
-
-
-def _offset_option(text: str) -> float | str:
-    """``--offset``: seconds, ``auto`` or ``onset``."""
-    t = text.strip().lower()
-    if t in ("auto", "onset"):
-        return t
-    try:
-        v = float(t)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v):
-        raise PushsafeError(
-            f"offset = {text!r}: seconds added to the attitude log's clock to reach the "
-            "wrench's, 'auto' or 'onset'",
-            param="offset",
-        )
-    return v
 
 
 def _cases(flights: str, cases_spec: str):
@@ -186,7 +169,7 @@ def learn(
     from ..logs.options import SensorMapping
     from ..sampling import load_uncertainty
 
-    offset = _offset_option(offset_text)  # checked before any file is read
+    offset = parse_offset(offset_text)  # checked before any file is read
     platform = get_platform(platform_spec)
     prior = load_prior(prior_spec, platform)
     base = None if unc_spec is None else load_uncertainty(unc_spec)

@@ -42,7 +42,8 @@ from typing import Any
 import numpy as np
 
 from .._util import json_ready
-from ..errors import InputFileError
+from ..errors import InputFileError, PushsafeError
+from ..logs.align import parse_offset
 from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
 from ..logs.sources import folder_logs, open_source, sort_logs
 from ..logs.windows import find_flight_windows
@@ -311,22 +312,13 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
 
 
 def _offset(text: str | None, where: str) -> float | str | None:
-    """The manifest's ``offset``: seconds, ``auto`` or ``onset``; None when empty."""
-    t = (text or "").strip()
-    if not t:
+    """The manifest's ``offset`` (:func:`pushsafe.logs.align.parse_offset`); None when empty."""
+    if not (text or "").strip():
         return None
-    if t.lower() in ("auto", "onset"):
-        return t.lower()
     try:
-        v = float(t)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v):
-        raise InputFileError(
-            f"{where}: offset = {text!r}: seconds added to the attitude log's clock to reach the "
-            "wrench's, 'auto' or 'onset'"
-        )
-    return v
+        return parse_offset(text)
+    except PushsafeError as exc:
+        raise InputFileError(f"{where}: {exc}") from None
 
 
 def _angle(rec: dict, key: str, where: str) -> float:

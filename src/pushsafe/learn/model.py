@@ -249,8 +249,6 @@ def _with_px4_hover(lik, platform, flights, c_grid, model, notes: list[str]):
     (the hover point of :mod:`.forward`), compared with a Gaussian of
     :data:`PX4_HOVER_STD`. A flight with hover windows already tells it: not used twice.
     """
-    from .forward import _design as design_of
-
     pts, obs, facs = [], [], []
     for fl in flights:
         px = fl.px4 or {}
@@ -270,7 +268,7 @@ def _with_px4_hover(lik, platform, flights, c_grid, model, notes: list[str]):
         facs.append(px.get("thr_mdl_fac") or 0.0)
     if not pts:
         return lik
-    d = design_of(platform, pts, c_grid, model)
+    d = _design(platform, pts, c_grid, model)
     obs_a, f_a = np.array(obs), np.array(facs)
     t0 = platform.t_max
     n = platform.n_rotors

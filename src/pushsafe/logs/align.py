@@ -38,10 +38,38 @@ __all__ = [
     "check_cover",
     "check_motor_range",
     "find_offset",
+    "parse_offset",
     "roll_onset",
 ]
 
 OFFSET_METHODS = ("auto", "onset")
+
+
+def parse_offset(method: float | str) -> float | str:
+    """An offset as given: seconds (a number or its text), ``"auto"`` or ``"onset"``.
+
+    Raises
+    ------
+    PushsafeError
+        Anything else, or a number that is not finite (``param="offset"``).
+
+    >>> parse_offset("-5"), parse_offset(" Onset ")
+    (-5.0, 'onset')
+    """
+    if isinstance(method, str) and method.strip().lower() in OFFSET_METHODS:
+        return method.strip().lower()
+    try:
+        v = float(method)
+    except (TypeError, ValueError):
+        v = math.nan
+        if isinstance(method, str):
+            raise PushsafeError(
+                f"offset {method!r}: expected a number of seconds, 'auto' or 'onset'",
+                param="offset",
+            ) from None
+    if not math.isfinite(v):
+        raise PushsafeError(f"offset {method!r}: must be finite", param="offset")
+    return v
 
 
 def roll_onset(att: Attitude, threshold_deg: float = 2.0) -> float | None:
@@ -158,20 +186,9 @@ def find_offset(
         A malformed ``method`` (``param="offset"``); :class:`InputFileError`
         when no offset can be found.
     """
+    method = parse_offset(method)
     if not isinstance(method, str):
-        v = float(method)
-        if not math.isfinite(v):
-            raise PushsafeError(f"offset {method!r}: must be finite", param="offset")
-        return v, "given"
-    if method not in OFFSET_METHODS:
-        try:
-            v = float(method)
-        except ValueError:
-            raise PushsafeError(
-                f"offset {method!r}: expected a number of seconds, 'auto' or 'onset'",
-                param="offset",
-            ) from None
-        return find_offset(wrench, f_n, attitude, v)
+        return method, "given"
     tw, ta = wrench.t, attitude.t
     if method == "onset":
         on_w = contact_onset(tw, f_n, opts)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PushsafeError
+from ..geometry import quat_multiply
 
 __all__ = ["PWM_RANGE", "ULogTopic", "frd_ned_quaternion", "write_px4_flight", "write_ulog"]
 
@@ -173,20 +174,6 @@ def write_ulog(
 
 
 # -- a flight in PX4's names and meanings --------------------------------------
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
 def frd_ned_quaternion(quat_flu_zup: np.ndarray) -> np.ndarray:
     """PX4's ``q`` (FRD body to NED) of pushsafe's FLU-body-to-z-up-world quaternions.
 
@@ -196,7 +183,7 @@ def frd_ned_quaternion(quat_flu_zup: np.ndarray) -> np.ndarray:
     """
     q = np.asarray(quat_flu_zup, dtype=float)
     qx = np.broadcast_to(np.array([0.0, 1.0, 0.0, 0.0]), q.shape)
-    return _qmul(_qmul(qx, q), -qx)  # qx(pi)^-1 = -qx(pi)
+    return quat_multiply(quat_multiply(qx, q), -qx)  # qx(pi)^-1 = -qx(pi)
 
 
 def write_px4_flight(

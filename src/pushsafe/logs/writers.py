@@ -21,8 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import signal
 
 from ..errors import PushsafeError, require
+from ..geometry import quat_multiply
 from .ulog_writer import write_px4_flight
 
 __all__ = [
@@ -266,24 +268,11 @@ class EpisodeLogs:
             if droll:
                 half = 0.5 * np.radians(droll) * rng.standard_normal(t.size)
                 qx = np.column_stack([np.cos(half), np.sin(half), 0 * half, 0 * half])
-                quat = _qmul(quat, qx)
+                quat = quat_multiply(quat, qx)
             if df:
                 wrench = wrench.copy()
                 wrench[:, :3] += df * rng.standard_normal((t.size, 3))
         return cls(t, wrench, quat, u, vehicle)
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = a.T
-    bw, bx, by, bz = b.T
-    return np.column_stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
-    )
 
 
 #: Samples free of contact (normal force under this, N) and at least this long in flight (s)
@@ -302,14 +291,11 @@ def _write_ulog_logs(logs: EpisodeLogs, out: Path) -> dict[str, Path]:
     f = v.thrust_curve.k
     share = f * logs.commands**2 + (1.0 - f) * logs.commands
     free = (np.abs(logs.wrench[:, 2]) < HOVER_FREE_N) & (logs.t >= HOVER_AFTER_S)
-    est = np.empty(logs.t.size)
-    acc, last = float(np.mean(share[0])), logs.t[0]
-    for i, (ti, m) in enumerate(zip(logs.t, share.mean(axis=1), strict=True)):
-        a = min(1.0, (ti - last) / HOVER_TAU_S)
-        acc += a * (m - acc)
-        last = ti
-        est[i] = acc
-    step = max(1, int(round(0.1 / max(float(np.median(np.diff(logs.t))), 1e-6))))
+    dt = max(float(np.median(np.diff(logs.t))) if logs.t.size > 1 else 0.01, 1e-6)
+    a = min(1.0, dt / HOVER_TAU_S)  # first-order filter: est += a (mean share - est)
+    mean = share.mean(axis=1)
+    est, _ = signal.lfilter([a], [1.0, a - 1.0], mean, zi=[(1.0 - a) * mean[0]])
+    step = max(1, int(round(0.1 / dt)))
     keep = slice(None, None, step)  # PX4 publishes it at about 10 Hz
     hover = (logs.t[keep], est[keep], np.full(est[keep].size, 1e-4), free[keep])
     ulg = write_px4_flight(

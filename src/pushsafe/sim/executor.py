@@ -40,6 +40,7 @@ from .scene import build_scene
 
 __all__ = [
     "CASE_LOG_FORMATS",
+    "Battery",
     "CampaignInterrupted",
     "SimulationExecutor",
     "CampaignFiles",
@@ -105,6 +106,35 @@ def run_truth_episode(
 
 
 @dataclass
+class Battery:
+    """The batteries of a campaign against a truth: which one flies, and its charge.
+
+    With the truth's ``thrust.battery_s`` a battery is swapped when the next flight would
+    not fit in the charge left; with ``thrust.sag`` every rotor's ceiling during a flight
+    is ``1 - sag (1 - c)`` of the full battery's, ``c`` the charge at its middle.
+    """
+
+    number: int = 1
+    charge: float = 1.0
+
+    def fly(self, truth: Platform, flight_s: float) -> tuple[Platform, dict[str, Any]]:
+        """The truth as this flight's battery leaves it, and what to record of the battery
+        (nothing without ``battery_s``)."""
+        if truth.battery_s is None:
+            return truth, {}
+        if self.charge * truth.battery_s < flight_s:
+            self.number, self.charge = self.number + 1, 1.0
+        start = self.charge
+        mid = start - 0.5 * flight_s / truth.battery_s
+        self.charge = max(0.0, start - flight_s / truth.battery_s)
+        if truth.sag:
+            f = 1.0 - truth.sag * (1.0 - mid)
+            base = truth.rotor_scale or (1.0,) * truth.n_rotors
+            truth = replace(truth, rotor_scale=tuple(min(1.5, max(0.5, s * f)) for s in base))
+        return truth, {"battery": self.number, "charge": round(start, 6)}
+
+
+@dataclass
 class SimulationExecutor:
     """Flies each planned case in the simulator and reports its outcome.
 
@@ -160,8 +190,7 @@ class SimulationExecutor:
     episodes: list[Episode] = field(default_factory=list)
     render_notes: list[str] = field(default_factory=list)
     finished: list[tuple[PlannedCase, CaseResult]] = field(default_factory=list)
-    _battery: int = field(default=1, repr=False)
-    _charge: float = field(default=1.0, repr=False)
+    battery: Battery = field(default_factory=lambda: Battery(), repr=False)
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -177,28 +206,6 @@ class SimulationExecutor:
         for pc in plan.to_run():
             EpisodeConfig.for_case(pc.case.phi_deg, self.duration)
 
-    def _battery_truth(self, flight_s: float) -> tuple[Platform, dict[str, Any]]:
-        """The truth as this flight's battery leaves it, and what to record of the battery.
-
-        With ``thrust.battery_s`` the battery is swapped when the next flight would not fit
-        in its charge; with ``thrust.sag`` every rotor's ceiling is ``1 - sag (1 - c)`` of
-        the full battery's, ``c`` the charge at the middle of the flight.
-        """
-        truth = self.truth
-        assert truth is not None
-        if truth.battery_s is None:
-            return truth, {}
-        if self._charge * truth.battery_s < flight_s:
-            self._battery, self._charge = self._battery + 1, 1.0
-        start = self._charge
-        mid = start - 0.5 * flight_s / truth.battery_s
-        self._charge = max(0.0, start - flight_s / truth.battery_s)
-        if truth.sag:
-            f = 1.0 - truth.sag * (1.0 - mid)
-            base = truth.rotor_scale or (1.0,) * truth.n_rotors
-            truth = replace(truth, rotor_scale=tuple(min(1.5, max(0.5, s * f)) for s in base))
-        return truth, {"battery": self._battery, "charge": round(start, 6)}
-
     def execute(self, case: PlannedCase) -> CaseResult:
         """Run one episode; ``SUCCESS`` only if the push settled and held."""
         cfg = EpisodeConfig.for_case(case.case.phi_deg, self.duration)
@@ -209,7 +216,7 @@ class SimulationExecutor:
         if self.truth is None:
             ep = run_episode(self.platform, b, f, cfg, self.seed, ctrl)
         else:
-            flown, battery = self._battery_truth(cfg.duration)
+            flown, battery = self.battery.fly(self.truth, cfg.duration)
             ep = run_truth_episode(flown, self.platform, b, f, cfg, self.seed, ctrl)
         self.episodes.append(ep)
         details: dict[str, Any] = {
