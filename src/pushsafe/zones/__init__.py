@@ -14,21 +14,9 @@ travel together as one :class:`ZoneSettings`. A zone is a union of intervals of 
 ``[0, phi_s]``: the boundaries are the roots of ``t_i(phi0) = level`` for the
 levels ``T_min``, ``eta T_max`` and ``T_max``.
 
-For a linear allocation (every quadrotor) each ``t_i(phi0) sin(beta0 - phi0)``
-is a trigonometric polynomial of degree two in ``phi0``, so every root is an
-eigenvalue of a 4x4 companion matrix on the unit circle: all roots are found,
-none missed, then polished by Newton's method to machine precision. The
-min-max allocation of more rotors is piecewise linear in ``(T_sum, tau_x)``
-(:class:`~pushsafe.statics.MinMaxTable`): on each piece, and on the
-minimum-norm fallback where no allocation keeps every rotor above ``T_min``,
-``t_i`` is again linear in ``(T_sum, tau_x)``, and the ends of the pieces
-(``tau_x / T_sum`` = constant) are roots of the same kind. So the same
-companion-matrix roots give every boundary, exactly, for any rotor count up to
-:data:`~pushsafe.statics.MAX_EXACT_ROTORS`. Only beyond that (or for
-``T_min > 0`` with ``sum(px)`` or ``sum(km)`` not zero, see
-:func:`~pushsafe.statics.min_max_table`) a bracketing bisection (to 1e-13 rad)
-on a 400-point scan of ``[0, beta0)`` with a linear programme per point is
-used; there a zone narrower than ``beta0 / 400`` could be missed.
+The roots are found exactly, for any rotor count up to
+:data:`~pushsafe.statics.MAX_EXACT_ROTORS` (companion-matrix roots polished by Newton's
+method; the method and its one fallback are stated once, in :mod:`.roots`).
 
 Risk in the critical zone (paper Sec. V-B): ``lambda = phi0 / phi_u`` with
 ``phi_u`` the upper end of the critical interval that holds ``phi0``.
