@@ -2,15 +2,17 @@
 
 :class:`EpisodeOutcome` says how one push ended (each value carries a sentence
 for the user); :class:`Outcome` is what a campaign records for a case
-(``success`` / ``failed``), whoever flew it: a person at the rig, the
-simulator, a replay. :meth:`EpisodeOutcome.to_outcome` maps one to the other.
+(``success`` / ``failed`` / ``aborted``), whoever flew it: a person at the rig,
+the simulator, a replay. :meth:`EpisodeOutcome.to_outcome` maps one to the other.
+``aborted`` is a guarded push that the run-time guard stopped before any rotor
+saturated (:mod:`pushsafe.sim.guard`): neither a success nor a failure.
 """
 
 from __future__ import annotations
 
 from enum import StrEnum
 
-__all__ = ["EpisodeOutcome", "Outcome"]
+__all__ = ["OUTCOME_WORDS", "EpisodeOutcome", "Outcome"]
 
 
 class Outcome(StrEnum):
@@ -18,6 +20,16 @@ class Outcome(StrEnum):
 
     SUCCESS = "success"
     FAILED = "failed"
+    ABORTED = "aborted"
+
+    @property
+    def failed(self) -> bool:
+        """True for :attr:`FAILED` (what the stop rule acts on)."""
+        return self is Outcome.FAILED
+
+
+#: The outcome words a record may carry, for messages.
+OUTCOME_WORDS = ", ".join(o.value for o in Outcome)
 
 
 class EpisodeOutcome(StrEnum):
@@ -31,6 +43,7 @@ class EpisodeOutcome(StrEnum):
     CRASH = "crash"
     DIVERGENCE = "divergence"
     NOT_SETTLED = "not settled"
+    ABORTED = "aborted"
 
     @property
     def message(self) -> str:
@@ -43,7 +56,9 @@ class EpisodeOutcome(StrEnum):
         return self is EpisodeOutcome.SUCCESS
 
     def to_outcome(self) -> Outcome:
-        """The campaign's word for this ending: success, or failed for every failure reason."""
+        """The campaign's word: success, aborted (the guard stopped it), else failed."""
+        if self is EpisodeOutcome.ABORTED:
+            return Outcome.ABORTED
         return Outcome.SUCCESS if self.ok else Outcome.FAILED
 
 
@@ -56,4 +71,8 @@ _MESSAGES = {
     EpisodeOutcome.CRASH: "the frame, a propeller or the link hit the board",
     EpisodeOutcome.DIVERGENCE: "the simulation diverged (non-finite or runaway state)",
     EpisodeOutcome.NOT_SETTLED: "the push did not settle within the episode",
+    EpisodeOutcome.ABORTED: (
+        "the guard stopped the push: a rotor command reached the abort level, "
+        "and the vehicle backed off before any rotor saturated"
+    ),
 }

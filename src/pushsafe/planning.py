@@ -37,8 +37,10 @@ from typing import Any, Protocol, runtime_checkable
 
 from ._util import atomic_write, check_path_name, csv_records
 from .errors import InputFileError, OutputError
-from .outcomes import Outcome
+from .outcomes import OUTCOME_WORDS, Outcome
 from .zones import Zone, ZoneSource
+
+OUTCOME_WORDS_SET = frozenset(o.value for o in Outcome)
 
 __all__ = [
     "Outcome",
@@ -313,17 +315,17 @@ def read_cases(path: str | Path) -> list[Case]:
 
 
 def read_outcomes(path: str | Path) -> dict[Case, Outcome]:
-    """Read recorded outcomes: CSV ``beta_deg,phi_deg,outcome`` (success | failed)."""
+    """Read recorded outcomes: CSV ``beta_deg,phi_deg,outcome`` (success | failed | aborted)."""
     path = Path(path)
     recs = _csv_records(path, "outcomes file", ("beta_deg", "phi_deg", "outcome"))
     out: dict[Case, Outcome] = {}
     for n, r in enumerate(recs, start=1):
         case = _case(r, path, "outcomes file", n)
         word = (r["outcome"] or "").strip().lower()
-        if word not in ("success", "failed"):
+        if word not in OUTCOME_WORDS_SET:
             raise InputFileError(
                 f"outcomes file {path}: row {n}: outcome = {r['outcome']!r}; "
-                "allowed: success, failed"
+                f"allowed: {OUTCOME_WORDS}"
             )
         if case in out and out[case] is not Outcome(word):
             raise InputFileError(
@@ -435,14 +437,16 @@ def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
     """A new plan with ``result`` recorded for ``case`` and the stop rule applied.
 
     A failure stops the campaign: every case still to run after it in the
-    order becomes *not run: campaign stopped*.
+    order becomes *not run: campaign stopped*. An abort (the run-time guard stopped
+    the push before a rotor saturated) does not: nothing failed, and what comes
+    next is flown under the same guard; its reason is kept in the note.
     """
     pc = plan.find(case.beta_deg, case.phi_deg)
     new = []
     for c in plan.cases:
         if c is pc:
             note = c.note
-            if result.outcome is Outcome.FAILED and result.reason:
+            if result.outcome is not Outcome.SUCCESS and result.reason:
                 note = "; ".join(x for x in (c.note, result.reason) if x)
             c = replace(c, status=Status.DONE, outcome=result.outcome, result=result, note=note)
         new.append(c)
@@ -549,7 +553,7 @@ class PromptExecutor:
                 self.ask(
                     f"Fly case {case.order}: beta0 = {case.case.beta_deg:g} deg, "
                     f"phi0 = {case.case.phi_deg:g} deg ({case.zone.value}{risk}). "
-                    "Outcome [s]uccess/[f]ailed? "
+                    "Outcome [s]uccess/[f]ailed/[a]borted? "
                 )
                 .strip()
                 .lower()
@@ -558,6 +562,8 @@ class PromptExecutor:
                 return CaseResult(Outcome.SUCCESS, reason="recorded at the rig")
             if answer in ("f", "failed", "fail"):
                 return CaseResult(Outcome.FAILED, reason="recorded at the rig")
+            if answer in ("a", "aborted", "abort"):
+                return CaseResult(Outcome.ABORTED, reason="recorded at the rig: aborted")
 
 
 class CampaignStep:
