@@ -37,6 +37,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from ._util import atomic_write, check_path_name, csv_records
 from .errors import InputFileError, OutputError
+from .guard import RAMP_DEG_S
 from .outcomes import OUTCOME_WORDS, Outcome
 from .zones import Zone, ZoneSource
 
@@ -138,6 +139,14 @@ class PlannedCase:
         For done cases.
     note : str
         Human-readable remark (why not run, the reason of a failure, ...).
+    guard_level : float or None
+        The run-time guard's abort level (normalised rotor command, 0..1: "abort if any
+        motor command > level"); None: flown unguarded, the paper's procedure.
+    ramp_deg_s : float or None
+        The roll ramp the case is flown with, deg/s (:data:`pushsafe.guard.RAMP_DEG_S`).
+    added_by : str or None
+        The rule that proposed the case when it was not in the plan as made (``explore``),
+        else None.
     """
 
     case: Case
@@ -148,6 +157,9 @@ class PlannedCase:
     outcome: Outcome | None = None
     note: str = ""
     result: CaseResult | None = None
+    guard_level: float | None = None
+    ramp_deg_s: float | None = RAMP_DEG_S
+    added_by: str | None = None
 
     @property
     def status_text(self) -> str:
@@ -172,6 +184,9 @@ class PlannedCase:
             "status": self.status_text,
             "outcome": self.outcome_token,
             "note": self.note,
+            "guard_level": self.guard_level,
+            "ramp_deg_s": self.ramp_deg_s,
+            "added_by": self.added_by,
         }
 
 
@@ -204,11 +219,15 @@ class Plan:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         cols = ["beta_deg", "phi_deg", "zone", "risk", "order", "status", "outcome", "note"]
+        cols += ["guard_level", "ramp_deg_s", "added_by"]
         w.writerow(cols)
         for c in self.cases:
             d = c.to_dict()
             d["risk"] = "" if c.risk is None else f"{c.risk:.3f}"
             d["order"] = "" if c.order is None else c.order
+            d["guard_level"] = "" if c.guard_level is None else f"{c.guard_level:.3f}"
+            d["ramp_deg_s"] = "" if c.ramp_deg_s is None else f"{c.ramp_deg_s:g}"
+            d["added_by"] = c.added_by or ""
             w.writerow([_fmt(d[k]) for k in cols])
         return buf.getvalue()
 

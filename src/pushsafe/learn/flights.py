@@ -48,8 +48,8 @@ from ..logs.options import HoverWindowOptions, SensorMapping, WindowOptions
 from ..logs.sources import folder_logs, open_source, sort_logs
 from ..logs.windows import find_flight_windows
 from ..logs.wrench import read_wrench
-from ..outcomes import EpisodeOutcome, Outcome
-from ..planning import Case
+from ..outcomes import OUTCOME_WORDS, EpisodeOutcome, Outcome
+from ..planning import OUTCOME_WORDS_SET, Case
 from ..platform import Platform
 from .prior import CEILING_MAX
 
@@ -153,7 +153,7 @@ class Flight:
         Surface orientation and planned roll, deg, signed (both negative for a
         mirrored push).
     outcome : Outcome
-        ``success`` or ``failed``.
+        ``success``, ``failed`` or ``aborted`` (the run-time guard stopped the push).
     reason : str
         How it ended, in words (``"rotor saturation (rotors 2 (out))"``), if known.
     logs : FlightLogs or None
@@ -171,6 +171,12 @@ class Flight:
         What a PX4 log says of the vehicle (read with the windows): ``thr_mdl_fac`` (the
         thrust model PX4 was configured with, None where the log lacks it) and
         ``hover_thrust`` (the median of PX4's valid ``hover_thrust_estimate``, None without).
+    aborted_at_phi_deg : float or None
+        For an aborted flight: the roll (deg, magnitude) the push had reached when the guard
+        acted (the manifest's or ``campaign.csv``'s ``aborted_at_phi_deg``); None otherwise
+        or when not recorded.
+    guard_level : float or None
+        The abort level the flight was guarded with (normalised command, 0..1), if any.
     """
 
     beta_deg: float
@@ -183,6 +189,13 @@ class Flight:
     notes: tuple[str, ...] = field(default_factory=tuple)
     offset: float | str | None = None
     px4: dict[str, Any] | None = None
+    aborted_at_phi_deg: float | None = None
+    guard_level: float | None = None
+
+    @property
+    def aborted(self) -> bool:
+        """Whether the guard stopped this push (a censored observation, not a failure)."""
+        return self.outcome is Outcome.ABORTED
 
     @property
     def case(self) -> Case:
@@ -202,7 +215,7 @@ class Flight:
         "failed"): the learner then takes it as the paper's failure, a saturation,
         and says so. Always False for a success.
         """
-        if self.outcome is Outcome.SUCCESS:
+        if self.outcome is not Outcome.FAILED:
             return False
         text = self.reason.lower()
         sat = EpisodeOutcome.ROTOR_SATURATION
@@ -228,6 +241,8 @@ class Flight:
                 "windows": None if self.windows is None else [w.to_dict() for w in self.windows],
                 "notes": list(self.notes),
                 "px4": self.px4,
+                "aborted_at_phi_deg": self.aborted_at_phi_deg,
+                "guard_level": self.guard_level,
             }
         )
 
@@ -279,12 +294,14 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
     for n, rec in enumerate(reader, start=1):
         where = f"{what} {path}: row {n}"
         word = (rec.get("outcome") or "").strip().lower()
-        if word not in ("success", "failed"):
+        if word not in OUTCOME_WORDS_SET:
             if campaign or word in ("to_run", "not_run_failure_zone", "not_run_stopped"):
                 continue  # a case not flown
             if word.startswith("not_run") or word == "":
                 continue
-            raise InputFileError(f"{where}: outcome = {rec['outcome']!r}; allowed: success, failed")
+            raise InputFileError(
+                f"{where}: outcome = {rec['outcome']!r}; allowed: {OUTCOME_WORDS}"
+            )
         beta, phi = _angle(rec, "beta_deg", where), _angle(rec, "phi_deg", where)
         if phi != 0 and (beta < 0) != (phi < 0):
             raise InputFileError(
@@ -305,10 +322,43 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
                 "it once"
             )
         seen.setdefault(key, where)
-        out.append(Flight(beta, phi, Outcome(word), reason, logs, where, offset=offset))
+        out.append(
+            Flight(
+                beta,
+                phi,
+                Outcome(word),
+                reason,
+                logs,
+                where,
+                offset=offset,
+                aborted_at_phi_deg=_optional_number(
+                    rec, "aborted_at_phi_deg", where, 0.0, 90.0, "deg"
+                ),
+                guard_level=_optional_number(rec, "guard_level", where, 0.0, 1.0, ""),
+            )
+        )
     if not out:
-        raise InputFileError(f"{what} {path}: no flown case (no row with success or failed)")
+        raise InputFileError(
+            f"{what} {path}: no flown case (no row with success, failed or aborted)"
+        )
     return out
+
+
+def _optional_number(
+    rec: dict, key: str, where: str, lo: float, hi: float, unit: str
+) -> float | None:
+    """An optional numeric column in ``[lo, hi]`` (magnitude); None when absent or empty."""
+    text = (rec.get(key) or "").strip()
+    if not text:
+        return None
+    try:
+        v = abs(float(text))
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and lo <= v <= hi):
+        u = f" {unit}" if unit else ""
+        raise InputFileError(f"{where}: {key} = {text!r}: must be a number in [{lo:g}, {hi:g}]{u}")
+    return v
 
 
 def _offset(text: str | None, where: str) -> float | str | None:

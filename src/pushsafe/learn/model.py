@@ -130,6 +130,8 @@ def learn(
             notes.append(f"{fl.label}: case outside the model's domain: its outcome is not used")
             continue
         sat = fl.saturation
+        if fl.aborted:
+            continue  # a censored observation: the guard's abort (below)
         if fl.outcome is Outcome.FAILED and sat is False:
             notes.append(
                 f"{fl.label}: failed ({fl.reason}), not a saturation: says nothing of the ceiling"

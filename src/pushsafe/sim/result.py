@@ -20,6 +20,7 @@ import numpy as np
 
 from .._util import json_ready
 from ..errors import PushsafeError
+from ..guard import MIN_RAMP_S, RAMP_DEG_S
 from ..outcomes import EpisodeOutcome
 from .judge import LIMITS, Series
 
@@ -39,9 +40,9 @@ __all__ = [
 HOLD_WINDOW = LIMITS.hold_window
 #: Controller period, s (the physics runs at :data:`pushsafe.sim.scene.TIMESTEP`).
 CONTROL_DT = 0.008
-#: Roll-reference ramp rate, deg/s, and shortest ramp, s.
-RAMP_RATE = 6.0
-MIN_RAMP = 1.0
+#: Roll-reference ramp rate, deg/s, and shortest ramp, s (the guard's rules state them once).
+RAMP_RATE = RAMP_DEG_S
+MIN_RAMP = MIN_RAMP_S
 #: Time after the ramp to settle and hold, s (default episodes).
 SETTLE_TIME = 6.0
 #: Longest episode accepted, s (the logs are preallocated: an hour is 3.6 M steps).
