@@ -54,6 +54,10 @@ def interval95(k: int, n: int) -> tuple[float, float]:
     return (lo, hi)
 
 
+#: Episode outcomes that are not failures: a success, and a guard's abort.
+NOT_FAILURES = frozenset({"success", "aborted"})
+
+
 @dataclass(frozen=True)
 class FailureEstimate:
     """``k`` failures in ``n`` sampled episodes at one case, the interval and the model.
@@ -105,15 +109,24 @@ class FailureEstimate:
         seed: int,
         model: str,
     ) -> FailureEstimate:
-        """Count the failures (every outcome but ``success``) in one case's rows."""
+        """Count the failures in one case's rows: every outcome but ``success`` and ``aborted``.
+
+        An aborted episode (the run-time guard stopped the push before any rotor
+        saturated, :mod:`pushsafe.guard`) is no failure; :attr:`aborts` counts them.
+        """
         words = [str(r["outcome"]) for r in rows]
-        k, n = sum(w != "success" for w in words), len(words)
+        k, n = sum(w not in NOT_FAILURES for w in words), len(words)
         lo, hi = interval95(k, n)
         counts = tuple(sorted((w, words.count(w)) for w in set(words)))
         return cls(
             float(beta_deg), float(phi_deg), k, n, lo, hi, backend, str(uncertainty), int(seed),
             model, counts, tuple(sorted(rows, key=lambda r: r["sample"])),
         )  # fmt: skip
+
+    @property
+    def aborts(self) -> int:
+        """Episodes the guard aborted (neither successes nor failures)."""
+        return dict(self.outcomes).get("aborted", 0)
 
     @property
     def p_failure(self) -> float:

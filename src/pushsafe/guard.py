@@ -64,8 +64,8 @@ MIN_RAMP_S = 1.0
 #: passes the ramp's quasi-static rise (time constant 0.04 s) and keeps out spikes much
 #: shorter than the judge's 0.25 s saturation rule (the impact).
 FILTER_HZ = 4.0
-#: The back-off: roll reference back to 0 at this rate, deg/s (twice the ramp's).
-BACKOFF_DEG_S = 12.0
+#: The back-off: roll reference back to 0 from the roll at the abort, deg/s (the ramp's rate).
+BACKOFF_DEG_S = 6.0
 #: Room kept between the abort level and full command for what the command still rises
 #: after the guard trips (normalised command).
 GUARD_MARGIN = 0.05

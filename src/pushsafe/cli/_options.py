@@ -21,6 +21,7 @@ __all__ = [
     "echo_json",
     "format_option",
     "get_platform",
+    "guard_option",
     "load_cases",
     "model_options",
     "parse_float_list",
@@ -85,6 +86,28 @@ def format_option(choices=("table", "json", "csv"), default="table"):
     """``--format``."""
     return click.option(
         "--format", "fmt", type=click.Choice(choices), default=default, show_default=True
+    )
+
+
+def guard_option(help_text: str):
+    """``--guard LEVEL|auto|off`` (:func:`pushsafe.guard.parse_guard`), as ``guard``."""
+
+    def convert(ctx, param, value):
+        from ..guard import parse_guard
+
+        try:
+            return parse_guard(value)
+        except PushsafeError as exc:
+            raise click.BadParameter(str(exc).removeprefix("guard = "), param=param) from None
+
+    return click.option(
+        "--guard",
+        "guard",
+        default="off",
+        show_default=True,
+        metavar="LEVEL|auto|off",
+        callback=convert,
+        help=help_text,
     )
 
 

@@ -15,6 +15,7 @@ import click
 
 from .._util import replacing_dir
 from ..errors import MissingExtraError, PushsafeError, require
+from ..guard import LEVEL_CAP
 from ..sim.episode import check_duration
 from ..sim.render import choose_headless_gl
 from ._options import (
@@ -22,6 +23,7 @@ from ._options import (
     echo_json,
     format_option,
     get_platform,
+    guard_option,
     load_cases,
     model_options,
     platform_option,
@@ -81,6 +83,18 @@ def _episode_table(d: dict) -> str:
         ("rotor thrust predicted, consistent (N)", _fmt(d["rotor_thrust_predicted"])),
         ("rotor thrust predicted, paper (N)", _fmt(d["rotor_thrust_predicted_paper"])),
         ("saturated rotors", ", ".join(d["saturated_rotor_labels"]) or "none"),
+        *([("guard", d["guard"])] if d.get("guard") and "guard_level" in d["details"] else []),
+        *(
+            [
+                (
+                    "aborted at roll (deg), command",
+                    f"{_fmt(d['details']['aborted_at_phi_deg'], 2)}, rotor "
+                    f"{d['details']['abort_rotor']} at {_fmt(d['details']['abort_command'])}",
+                )
+            ]
+            if d["details"].get("aborted_at_phi_deg") is not None
+            else []
+        ),
         ("impact speed (m/s)", _fmt(d["details"].get("impact_speed_m_s"))),
         ("stand-off (m)", _fmt(d["details"].get("standoff_m"))),
         (
@@ -122,9 +136,14 @@ def _episode_table(d: dict) -> str:
     "(comma-separated; needs --out and the logs extra).",
 )
 @controller_option
+@guard_option(
+    "The run-time guard: abort the push when any rotor's filtered command exceeds LEVEL "
+    "(a normalised command in (0, 1), e.g. 0.93), back off and leave the surface; auto: "
+    f"{LEVEL_CAP:g} here (no predicted distribution); off: the paper's procedure."
+)
 @format_option(("table", "json"))
 def simulate(
-    beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, controller, fmt
+    beta, phi, platform_spec, duration, seed, out_dir, no_render, exports, controller, guard, fmt
 ):
     """Fly one push in the MuJoCo simulator: approach, contact, hold; print the outcome.
 
@@ -136,6 +155,7 @@ def simulate(
     from ..logs.writers import validate_command
     from ..sim.controllers import get_controller
     from ..sim.episode import EpisodeConfig, check_angles, run_episode, write_episode
+    from ..sim.guard import Guard
 
     _check_duration(duration)
     _check_seed(seed)
@@ -147,8 +167,12 @@ def simulate(
     if out_dir is not None:
         prepare_out_dir(out_dir)  # every input checked; now checked writable (made when written)
     _need_mujoco()
-    ep = run_episode(platform, beta, phi, cfg, seed, controller)
+    level = guard.level_for()
+    ep = run_episode(
+        platform, beta, phi, cfg, seed, controller, guard=None if level is None else Guard(level)
+    )
     d = ep.to_dict()
+    d["guard"] = guard.describe()
     if out_dir is not None:
         with replacing_dir(out_dir) as out:  # episode and exports: one run's files, whole
             w = write_episode(ep, out, render=not no_render, logs=formats, vehicle=platform)

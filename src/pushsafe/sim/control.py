@@ -47,6 +47,7 @@ import numpy as np
 
 from ..errors import PushsafeError
 from ..geometry import rotation_entries
+from ..guard import BACKOFF_DEG_S
 from ..platform import Platform
 from ..statics import Allocator, contact_force, roll_torque
 from .scene import SENSOR_TOUCH_TIP, Scene
@@ -241,6 +242,11 @@ class InteractionGains:
         )
 
 
+#: Shortest back-off after a guard's abort, s.
+BACKOFF_MIN_S = 0.3
+#: Seconds level after the back-off before the position controller takes the vehicle back.
+LEVEL_HOLD = 0.25
+
 #: Points of the feed-forward table along the roll ramp.
 FEEDFORWARD_POINTS = 400
 
@@ -344,7 +350,7 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
     g = c.g
     x, y, zz = pos
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_entries(*quat)
-    if t < c.t_switch:
+    if t < c.t_switch or c.leaving:
         tx, ty, tz = g.target
         fx = -g.kx * (x - tx) - g.kv * vel[0]
         fy = -g.kx * (y - ty) - g.kv * vel[1]
@@ -456,8 +462,37 @@ class InteractionController:
         self.phi_start: float | None = None
         self.table: FeedforwardTable | None = None
         self._ff_phi, self._ff = math.nan, (math.nan, math.nan)
-        #: Phase log: ``"position"`` or ``"attitude"``.
+        #: Phase log: ``"position"``, ``"attitude"``, then, after a guard's abort,
+        #: ``"back-off"`` and ``"leave"``.
         self.phase = "position"
+        #: After :meth:`abort`: when, from which roll reference (rad), for how long.
+        self.t_abort: float | None = None
+        self.phi_abort = 0.0
+        self.t_back = 0.0
+        #: Back at the stand-off under position control (after the back-off).
+        self.leaving = False
+        self._q_seen: list[float] | None = None
+
+    def abort(self, t: float, backoff_deg_s: float = BACKOFF_DEG_S) -> None:
+        """The guard's abort at time ``t``: stop tilting and back off (:mod:`pushsafe.guard`).
+
+        The roll reference goes from where it is back to 0 at ``backoff_deg_s``
+        (smoothstep, at least :data:`BACKOFF_MIN_S` long), and the roll integral (the
+        torque the contact needed, found in the push) shrinks with it in proportion;
+        :data:`LEVEL_HOLD` s after it is level the position controller flies the vehicle
+        back to the stand-off point, off the surface. A second call changes nothing.
+        """
+        if self.t_abort is not None:
+            return
+        # stop tilting: from the roll it reads now (the reference leads it on the ramp)
+        q = self._q_seen
+        r = rotation_entries(*q) if q is not None else None
+        phi_now = math.atan2(r[5], r[8]) if r is not None else self.reference_roll(t)
+        self.phi_abort = min(max(phi_now, 0.0), self.reference_roll(t))
+        self._i_abort = self.integral
+        self.t_abort = float(t)
+        self.t_back = max(BACKOFF_MIN_S, math.degrees(abs(self.phi_abort)) / backoff_deg_s)
+        self.phase = "back-off"
 
     def start_ramp(self, r12: float, r22: float) -> None:
         """At the first attitude step: the ramp starts from the roll now, kept in [0, phi_ref]."""
@@ -483,6 +518,11 @@ class InteractionController:
         ps = self.phi_start
         if t < self.t_switch or ps is None:
             return 0.0
+        ta = self.t_abort
+        if ta is not None and t >= ta:  # the back-off: from the roll at the abort to level
+            u = (t - ta) / self.t_back
+            u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+            return self.phi_abort * (1.0 - u * u * (3.0 - 2.0 * u))
         u = (t - self.t_switch) / self.t_ramp
         u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)  # _Scalar.clip, inlined
         return ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
@@ -498,6 +538,8 @@ class InteractionController:
         ps = self.phi_start
         if ps is None:
             return np.zeros(t.shape)
+        if self.t_abort is not None:  # an aborted push: per element, the same function
+            return np.array([self.reference_roll(x) for x in t.tolist()], float)
         u = np.clip((t - self.t_switch) / self.t_ramp, 0.0, 1.0)
         r = ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
         return np.where(t < self.t_switch, 0.0, r)
@@ -505,6 +547,14 @@ class InteractionController:
     def update(
         self, t: float, qpos: list[float], qvel: list[float], sensors: list[float]
     ) -> list[float]:
+        self._q_seen = qpos[3:7]
+        ta = self.t_abort
+        if ta is not None and not self.leaving:
+            if t >= ta + self.t_back + LEVEL_HOLD:
+                self.leaving = True
+                self.phase = "leave"
+            elif self.phi_abort > 0.0:  # the contact's roll torque goes with the push
+                self.integral = self._i_abort * max(0.0, self.reference_roll(t) / self.phi_abort)
         w = interaction_law(
             _Scalar,
             self,
@@ -576,6 +626,8 @@ class BatchInteractionController:
         self.has_yaw = mix.has_yaw
         self.cols = [np.array(col, float) for col in mix._cols]
         self.active: np.ndarray | None = None
+        #: A batch is never guarded (the guard flies one by one): never leaving.
+        self.leaving = False
 
     def _take(self, i: int) -> None:
         tb = self.scalar[i].table

@@ -27,6 +27,7 @@ from ..sampling import Sample, Task, episode_rng
 from ..statics import domain, domain_message
 from .control import Controller
 from .controllers import ControllerEntry
+from .guard import Guard
 from .judge import LIMITS, Limits, Series
 from .result import (
     CONTROL_DT,
@@ -132,6 +133,7 @@ def nominal_plan(
     controller: Controller | str | ControllerEntry | None = None,
     standoff: float | None = None,
     limits: Limits = LIMITS,
+    guard: Guard | None = None,
 ) -> tuple[EpisodePlan, Platform]:
     """The :class:`~pushsafe.sim.rollout.EpisodePlan` of ``pushsafe simulate``.
 
@@ -166,6 +168,7 @@ def nominal_plan(
         controller=factory,
         seed=seed,
         limits=limits,
+        guard=guard,
     )
     return plan, platform
 
@@ -180,6 +183,7 @@ def run_episode(
     *,
     standoff: float | None = None,
     limits: Limits = LIMITS,
+    guard: Guard | None = None,
 ) -> Episode:
     """Fly one nominal push and judge it (:func:`nominal_plan` + :func:`~.rollout.run_one`).
 
@@ -206,6 +210,10 @@ def run_episode(
         :data:`pushsafe.sim.scene.STANDOFF`).
     limits
         The judge's thresholds (:class:`~pushsafe.sim.judge.Limits`).
+    guard
+        The run-time guard (:class:`~pushsafe.sim.guard.Guard`: abort when a rotor's
+        filtered command exceeds its level; :mod:`pushsafe.guard`); None: the paper's
+        procedure.
 
     Raises
     ------
@@ -221,5 +229,6 @@ def run_episode(
         controller=controller,
         standoff=standoff,
         limits=limits,
+        guard=guard,
     )
     return run_one(platform, plan)

@@ -34,6 +34,7 @@ from ..planning import (
 from ..platform import Platform
 from .controllers import DEFAULT_CONTROLLER, ControllerEntry, get_controller
 from .episode import nominal_plan, run_episode, write_episode
+from .guard import Guard
 from .result import Episode, EpisodeConfig, check_duration
 from .rollout import run_one
 from .scene import build_scene
@@ -85,6 +86,7 @@ def run_truth_episode(
     config: EpisodeConfig | None = None,
     seed: int = 0,
     controller: str | ControllerEntry | None = None,
+    guard: Guard | None = None,
 ) -> Episode:
     """Fly the vehicle as it is (``truth``) with a controller that believes ``belief``.
 
@@ -95,10 +97,13 @@ def run_truth_episode(
     With ``truth == belief`` this is :func:`~pushsafe.sim.episode.run_episode`.
     A truth with another number of rotors is refused (:func:`check_truth`).
     ``controller``: a name or entry of :mod:`pushsafe.sim.controllers` (default
-    ``interaction``).
+    ``interaction``). ``guard``: the run-time guard (:mod:`pushsafe.sim.guard`), watching
+    the commands the vehicle flown is given.
     """
     check_truth(truth, belief)
-    plan, flown = nominal_plan(truth, beta_deg, phi_deg, config, seed, controller=controller)
+    plan, flown = nominal_plan(
+        truth, beta_deg, phi_deg, config, seed, controller=controller, guard=guard
+    )
     told = belief.mirrored() if beta_deg < 0 else belief
     sc = plan.scene
     scene = build_scene(told, sc.beta0, sc.phi0).with_standoff(sc.standoff)

@@ -16,6 +16,10 @@ same function in both runners):
    ``[T_min, T_max]`` (the engine clips it) for ``saturation_sustain`` s in a
    row; the reason says whether the attitude was lost (roll error above
    ``attitude_lost_deg``).
+   A guarded push (:mod:`pushsafe.sim.guard`) whose guard tripped and no rotor
+   saturated is ``aborted`` (after the stops of 1-3, which still name a crash in
+   the back-off), with the roll and the filtered command where it stopped; the
+   steady-state rules 5-7 do not apply to it (it never held).
 5. ``contact lost``: the tip is off the board for more than
    ``contact_gap_share`` of the hold window.
 6. ``tip slip``: the tip moves along the board by more than
@@ -328,11 +332,14 @@ def judge(
     phi_deg: float,
     t_max: float | np.ndarray | None = None,
     limits: Limits = LIMITS,
+    guard: dict[str, Any] | None = None,
 ) -> Verdict:
     """Decide the outcome of a run from its series (the rules table in the module docstring).
 
     ``scene`` gives the true board normal; ``t_max`` is the true rotor limit
     (default the platform's), N: one for every rotor, or each rotor's own.
+    ``guard``: a guarded flight's :meth:`~pushsafe.sim.guard.GuardWatch.report`
+    (its level, and when, which rotor and which filtered command tripped it).
     """
     b, f = math.radians(beta_deg), math.radians(phi_deg)
     pred = equilibrium(platform, abs(b), abs(f), "consistent")
@@ -374,7 +381,24 @@ def judge(
     h = hold if hold.any() else t >= t[-1] - limits.hold_window
     details["max_thrust_share"] = float(np.max(np.mean(s.command[h], axis=0) / t_hi))
 
-    complete = stop is None and hold.any()
+    tripped = guard is not None and guard.get("t_trip") is not None
+    if guard is not None:
+        details["guard_level"] = float(guard["level"])
+        details["guard_filter_hz"] = float(guard["filter_hz"])
+        details["guard_peak_command"] = float(guard["peak"])
+        details["aborted_at_phi_deg"] = None
+        if tripped:
+            k = int(np.searchsorted(t, guard["t_trip"], side="right"))
+            k = min(max(k, 0), len(t) - 1)
+            sign = -1.0 if beta_deg < 0 else 1.0
+            details.update(
+                abort_time_s=float(guard["t_trip"]),
+                aborted_at_phi_deg=sign * float(s.roll_deg[k]),
+                abort_reference_deg=sign * float(s.roll_reference_deg[k]),
+                abort_rotor=int(guard["rotor"]),
+                abort_command=float(guard["command"]),
+            )
+    complete = stop is None and hold.any() and not tripped
     outcome = EpisodeOutcome.SUCCESS
     extra = ""
     if sat_rotors:
@@ -388,10 +412,21 @@ def judge(
         )
         if stop is not None:
             extra += f"; then {stop.value}"
+        if tripped:
+            extra += f"; the guard tripped at t = {guard['t_trip']:.2f} s, too late"
         details["attitude_lost"] = bool(lost)
     elif stop is not None:
         outcome = stop
         extra = f"at t = {t[-1]:.2f} s"
+        if tripped:
+            extra += f", after the guard's abort at t = {guard['t_trip']:.2f} s"
+    elif tripped:
+        outcome = EpisodeOutcome.ABORTED
+        r = int(guard["rotor"])
+        extra = (
+            f"at roll {abs(details['aborted_at_phi_deg']):.1f} deg of {abs(phi_deg):g}: rotor "
+            f"{labels[r - 1]} command {guard['command']:.4f} > {guard['level']:g}"
+        )
     elif not hold.any():  # pragma: no cover - guarded by EpisodeConfig
         outcome = EpisodeOutcome.NOT_SETTLED
 

@@ -64,6 +64,7 @@ from ..platform import Platform
 from ..sampling import Sample
 from .control import BatchInteractionController, Controller, InteractionController
 from .controllers import ControllerEntry, controller_factory
+from .guard import Guard, GuardWatch
 from .judge import (
     LIMITS,
     STOPS,
@@ -134,6 +135,8 @@ class EpisodePlan:
         Seed of the episode's random stream.
     limits : Limits
         The judge's thresholds.
+    guard : Guard or None
+        The run-time guard (:mod:`pushsafe.sim.guard`); None: the paper's procedure.
     """
 
     beta_deg: float
@@ -154,6 +157,7 @@ class EpisodePlan:
     controller: Callable[[], Controller]
     seed: int = 0
     limits: Limits = LIMITS
+    guard: Guard | None = None
 
     @property
     def key(self) -> tuple[float, float]:
@@ -174,13 +178,15 @@ def plan_episode(
     controller: str | ControllerEntry | Callable[[], Controller] | None = None,
     seed: int = 0,
     limits: Limits = LIMITS,
+    guard: Guard | None = None,
 ) -> EpisodePlan:
     """Draw the rest of an episode's randomness (after ``values``) and lay it out.
 
     ``scene`` is the nominal scene of the case; ``controller`` is a name or an entry
     of the registry (:mod:`pushsafe.sim.controllers`; default ``interaction``, the
     paper's :class:`~pushsafe.sim.control.InteractionController`) or a factory
-    called once per flight.
+    called once per flight; ``guard`` the run-time guard (None: unguarded). The guard
+    draws nothing: a guarded plan has the random stream of the unguarded one.
     """
     cfg = config
     nsub = max(1, round(cfg.control_dt / scene.physics.timestep))
@@ -230,6 +236,7 @@ def plan_episode(
         controller=controller,
         seed=seed,
         limits=limits,
+        guard=guard,
     )
 
 
@@ -314,7 +321,9 @@ def _mj():
     return require("mujoco", "sim")
 
 
-def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv, wall) -> Episode:
+def _episode(
+    platform, plan, states, commands, sensors, refs, tare, stop, nq, nv, wall, guard=None
+) -> Episode:
     lim = plan.limits
     series = series_from_log(
         platform,
@@ -329,7 +338,7 @@ def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv
         limits=lim,
     )
     cfg = plan.config
-    v = judge_run(platform, plan, series, stop)
+    v = judge_run(platform, plan, series, stop, guard)
     sim_s = float(states[-1, 0])
     return Episode(
         outcome=v.outcome,
@@ -357,8 +366,11 @@ def _episode(platform, plan, states, commands, sensors, refs, tare, stop, nq, nv
     )
 
 
-def judge_run(platform, plan: EpisodePlan, series, stop):
-    """The judge of :mod:`pushsafe.sim.judge` with the plan's timing, true limit and limits."""
+def judge_run(platform, plan: EpisodePlan, series, stop, guard=None):
+    """The judge of :mod:`pushsafe.sim.judge` with the plan's timing, true limit and limits.
+
+    ``guard``: the watch's :meth:`~pushsafe.sim.guard.GuardWatch.report` of a guarded flight.
+    """
     cfg = plan.config
     return judge(
         platform,
@@ -372,6 +384,7 @@ def judge_run(platform, plan: EpisodePlan, series, stop):
         phi_deg=plan.phi_deg,
         t_max=plan.t_max_true,
         limits=plan.limits,
+        guard=guard,
     )
 
 
@@ -394,6 +407,19 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform, belief)
+    watch = abort = None
+    if plan.guard is not None:
+        abort = getattr(ctrl, "abort", None)
+        if not callable(abort):
+            raise PushsafeError(
+                f"guard: the controller {type(ctrl).__name__} has no abort(t): it cannot be "
+                "guarded (the interaction controller can)",
+                param="guard",
+            )
+        watch = GuardWatch(
+            plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch
+        )
+        backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
     st = mujoco.mjtState
     # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
@@ -447,6 +473,8 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
             a * qz + b * qy,
         )
         u = update(t, qp, qv, sd)
+        if watch is not None and watch.step(t, u):
+            abort(t, backoff)
         dctrl[:] = u
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
@@ -491,6 +519,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
         nq,
         nv,
         wall,
+        None if watch is None else watch.report(),
     )
 
 
@@ -509,6 +538,8 @@ def run_batch(
     N = len(plans)
     if any(p.beta_deg < 0 for p in plans):
         raise PushsafeError("a batch flies magnitudes only", param="beta")
+    if any(p.guard is not None for p in plans):
+        raise PushsafeError("a guarded push flies one by one (run_one)", param="guard")
     models = [perturb_model(base_models[p.key], p) for p in plans]
     m0 = models[0]
     nq, nv, nu, ns = m0.nq, m0.nv, m0.nu, m0.nsensordata

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +44,11 @@ __all__ = [
     "DEFAULT_SAMPLES",
     "INTERVAL",
     "FailureEstimate",
+    "GUARD_STRESS",
+    "GuardRisk",
     "design_failures",
     "estimate_failures",
+    "estimate_guard_risk",
     "interval95",
     "plan_failure_probabilities",
     "probability_table",
@@ -82,6 +85,7 @@ def estimate_failures(
     workers: int | None = None,
     store: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    guard_level: float | None = None,
 ) -> list[FailureEstimate]:
     """Estimate P(failure) at each case from ``samples`` sampled episodes (module docstring).
 
@@ -114,6 +118,10 @@ def estimate_failures(
         missing. ``None``: kept in memory only.
     progress
         Called with ``(episodes_done, episodes_total)``.
+    guard_level
+        Fly every episode under the run-time guard at this abort level (sim backend
+        only; :mod:`pushsafe.guard`): the estimate is then of P(failure) with the
+        guard, an abort counting as no failure.
 
     Returns
     -------
@@ -129,7 +137,13 @@ def estimate_failures(
     """
     pts = _cases(cases)
     unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
-    be = make_backend(backend, model=model, duration=duration)
+    if guard_level is not None and backend != "sim":
+        raise SweepError(
+            f"guard = {guard_level:g}: the guard acts in a flight; it needs the sim backend",
+            param="guard",
+        )
+    settings = {} if guard_level is None else {"guard_level": guard_level}
+    be = make_backend(backend, model=model, duration=duration, **settings)
     spec = CaseSpec.build(
         cases=pts, samples=samples, seed=seed, platform=platform, uncertainty=unc, backend=be,
         model=model,
@@ -252,3 +266,120 @@ def probability_table(rows: list[dict[str, Any]]) -> str:
             f"and its {INTERVAL} 95 % interval"
         )
     return "\n".join(lines)
+
+
+#: The guard-risk estimate's stress: each episode's ceiling is drawn (``thrust_scale``,
+#: uniform) so that the critical rotor's static share at the case lies in this range, a
+#: push the guard must stop or that saturates; never so low that the hover command
+#: exceeds :data:`GUARD_STRESS_HOVER`, where the vehicle saturates before any push.
+GUARD_STRESS = (0.95, 1.25)
+#: The highest hover command share a stressed vehicle may have.
+GUARD_STRESS_HOVER = 0.85
+#: Episodes per case of the guard-risk estimate unless asked otherwise.
+GUARD_SAMPLES = 8
+
+
+@dataclass(frozen=True)
+class GuardRisk:
+    """P(a saturation the guard does not stop | the guard must act), from the simulator.
+
+    Attributes
+    ----------
+    level : float
+        The abort level flown.
+    estimates : tuple of FailureEstimate
+        Per case: the guarded episodes of the stressed vehicle (:data:`GUARD_STRESS`);
+        a failure is a saturation (or any failure) despite the guard.
+    failures, samples : int
+        Pooled over the cases.
+    low, high : float
+        The pooled 95 % Jeffreys interval.
+    """
+
+    level: float
+    estimates: tuple[FailureEstimate, ...]
+    failures: int
+    samples: int
+    low: float
+    high: float
+
+    @property
+    def aborts(self) -> int:
+        """Episodes the guard stopped."""
+        return sum(e.aborts for e in self.estimates)
+
+    def describe(self) -> str:
+        """The number and the model behind it, in words."""
+        model = self.estimates[0].model_text() if self.estimates else "no episodes"
+        return (
+            f"P(saturation despite the guard at {self.level:g} | it must act) <= "
+            f"{self.high:.3f} (95 % {INTERVAL}: {self.failures}/{self.samples} guarded episodes "
+            f"failed, {self.aborts} aborted; ceiling drawn so the static share is "
+            f"{GUARD_STRESS[0]:g}-{GUARD_STRESS[1]:g}; {model})"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "level": self.level,
+            "failures": self.failures,
+            "samples": self.samples,
+            "aborts": self.aborts,
+            "low": self.low,
+            "high": self.high,
+            "interval": f"95 % {INTERVAL}",
+            "stress_share": list(GUARD_STRESS),
+            "text": self.describe(),
+        }
+
+
+def estimate_guard_risk(
+    platform: Platform,
+    cases: Sequence[tuple[float, float]],
+    level: float,
+    uncertainty: Uncertainty | str | Path | None = None,
+    *,
+    samples: int = GUARD_SAMPLES,
+    seed: int = 0,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> GuardRisk:
+    """The guard's own risk: how often a push it must stop saturates anyway.
+
+    At each case, ``samples`` sim episodes under ``uncertainty`` (default the shipped
+    description) with ``thrust_scale`` replaced by a uniform draw that puts the
+    critical rotor's static share at the case in :data:`GUARD_STRESS` (the push would
+    saturate, or nearly: the guard must act), flown under the guard at ``level``,
+    through :func:`estimate_failures` (the one estimator: an abort is no failure).
+    Cases whose push is too close to hover to be stressed so are left out. A lower
+    level trips earlier, so the number bounds the risk of every level below ``level``.
+    """
+    from ..sampling import Distribution
+    from ..statics import equilibrium
+
+    unc = uncertainty if isinstance(uncertainty, Uncertainty) else load_uncertainty(uncertainty)
+    hover = platform.total_weight / float(sum(platform.rotor_t_max))
+    out = []
+    for b, f in _cases(cases):
+        if not bool(domain(math.radians(b), math.radians(f))[3]):
+            continue
+        eq = equilibrium(platform, math.radians(b), math.radians(f), "consistent")
+        share = float(max(eq.thrust / platform.rotor_t_max))
+        lo = max(share / GUARD_STRESS[1], hover / GUARD_STRESS_HOVER)
+        hi = share / GUARD_STRESS[0]
+        if not lo < hi:
+            continue
+        dist = Distribution("thrust_scale", "uniform", (("low", lo), ("high", hi)))
+        stressed = replace(
+            unc,
+            distributions=tuple(d for d in unc.distributions if d.name != "thrust_scale")
+            + (dist,),
+            source=f"{unc.source} with thrust_scale uniform({lo:.3f}, {hi:.3f})",
+        )
+        out += estimate_failures(
+            platform, [(b, f)], stressed, backend="sim", samples=samples, seed=seed,
+            workers=workers, progress=progress, guard_level=level,
+        )  # fmt: skip
+    k = sum(e.failures for e in out)
+    n = sum(e.samples for e in out)
+    lo95, hi95 = interval95(k, n) if n else (0.0, 1.0)
+    return GuardRisk(float(level), tuple(out), k, n, lo95, hi95)

@@ -24,6 +24,7 @@ from ...platform import Platform
 from ...sampling import Task, Uncertainty, draw
 from ...sim.controllers import DEFAULT_CONTROLLER, get_controller
 from ...sim.episode import SETTLE_TIME, EpisodeConfig, check_angles
+from ...sim.guard import Guard
 from ...sim.rollout import EpisodePlan, plan_episode, run_batch, run_one
 from ...sim.scene import build_scene
 from . import base_row
@@ -99,6 +100,10 @@ class SimBackend:
         The controller every episode is flown with: a name of
         :mod:`pushsafe.sim.controllers` (``interaction``, ``hold``, ``module:Class``;
         a plain string, so the backend pickles to the workers).
+    guard_level : float or None
+        Fly every episode under the run-time guard at this abort level
+        (:mod:`pushsafe.guard`; one by one, the guard has no batched form); None: the
+        paper's procedure. An aborted episode is no failure in the estimate.
     """
 
     duration: float | None = None
@@ -108,6 +113,7 @@ class SimBackend:
     threads: int = 1
     gust_axes: str = "y"
     controller: str = DEFAULT_CONTROLLER
+    guard_level: float | None = None
     name: str = "sim"
     #: A chunk (one Parquet file, the most an interrupt loses per worker) takes a few
     #: seconds of one core: about 0.1-0.3 s per 9.5 s episode.
@@ -134,17 +140,22 @@ class SimBackend:
         duration: float | None = None,
         batched: bool = True,
         controller: str | None = None,
+        guard_level: float | None = None,
         **_ignored,
     ) -> SimBackend:
         """The backend with the CLI's settings (``model`` is the statics' and not used here)."""
         name = DEFAULT_CONTROLLER if controller is None else str(controller)
         get_controller(name)  # an unknown name: one line, before any work
-        return cls(duration=duration, batched=batched, controller=name)
+        if guard_level is not None:
+            guard_level = Guard(float(guard_level)).level  # a bad level: one line
+        return cls(duration=duration, batched=batched, controller=name, guard_level=guard_level)
 
     @property
     def flies_batched(self) -> bool:
         """Whether the batched path runs: asked for, and the controller has a batched form."""
-        return self.batched and get_controller(self.controller).batched
+        return (
+            self.batched and self.guard_level is None and get_controller(self.controller).batched
+        )
 
     def options(self) -> dict:
         """Settings stored in ``sweep.json`` (``--resume`` refuses a change).
@@ -160,6 +171,8 @@ class SimBackend:
         }
         if self.controller != DEFAULT_CONTROLLER:
             opts["controller"] = self.controller
+        if self.guard_level is not None:
+            opts["guard_level"] = self.guard_level
         return opts
 
     def check(self, spec) -> None:
@@ -191,6 +204,7 @@ class SimBackend:
                 gust_axes=self.gust_axes,
                 controller=self.controller,
                 seed=seed,
+                guard=None if self.guard_level is None else Guard(self.guard_level),
             )
             plans.append(plan)
             rows.append(base_row(task, seed, v, self.name))

@@ -1,0 +1,134 @@
+"""The run-time guard in the simulator: watching every rotor's command, and the abort.
+
+The rules (level, filter, ramp, back-off) are stated once in :mod:`pushsafe.guard`;
+this module is their mechanism in a simulated flight. :class:`GuardWatch` sees each
+control period's rotor thrust commands as the flight controller sends them: the
+normalised command ``u_i`` (0..1) that rotor ``i`` of the vehicle flown is given for
+that thrust (:meth:`~pushsafe.platform.Platform.command`, through its thrust curve
+and its own ceiling, clamped to ``[0, 1]`` as a motor output is), low-passed at
+:data:`~pushsafe.guard.FILTER_HZ` (first order). After the switch to the push, the
+first period a filtered command exceeds the level trips it: the runner calls the
+controller's ``abort(t)`` (:meth:`pushsafe.sim.control.InteractionController.abort`),
+which stops tilting and backs off. The watch keeps when, which rotor and which
+filtered command tripped it; the judge (:func:`pushsafe.sim.judge.judge`) makes the
+outcome ``aborted`` of it when no rotor saturated, else the saturation stands (the
+guard acted too late).
+
+A guarded flight flies on the one-by-one runner (:func:`~pushsafe.sim.rollout.run_one`);
+the batched runner refuses it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import PushsafeError
+from ..guard import BACKOFF_DEG_S, FILTER_HZ
+from ..platform import Platform
+
+__all__ = ["Guard", "GuardWatch"]
+
+
+@dataclass(frozen=True)
+class Guard:
+    """The guard of one flight.
+
+    Attributes
+    ----------
+    level : float
+        Abort when any filtered rotor command exceeds this (normalised, in ``(0, 1)``).
+    filter_hz : float
+        Cut-off of the first-order low-pass on each command, Hz.
+    backoff_deg_s : float
+        Rate at which the roll reference goes back to 0 after the abort, deg/s.
+    """
+
+    level: float
+    filter_hz: float = FILTER_HZ
+    backoff_deg_s: float = BACKOFF_DEG_S
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.level) and 0.0 < self.level < 1.0):
+            raise PushsafeError(
+                f"guard = {self.level!r}: a level is a normalised motor command in (0, 1)",
+                param="guard",
+            )
+        if not (math.isfinite(self.filter_hz) and self.filter_hz > 0):
+            raise PushsafeError(f"filter_hz = {self.filter_hz!r}: must be > 0", param="guard")
+
+
+class GuardWatch:
+    """One flight's watch: filtered commands, and the trip (module docstring).
+
+    Parameters
+    ----------
+    guard
+        The level and filter.
+    vehicle
+        The vehicle flown (its thrust curve and rotors' ceilings make a thrust a command).
+    t_max
+        The rotors' true ceilings this flight, N (one, or one per rotor).
+    dt
+        Control period, s.
+    t_switch
+        The switch to the push, s: the guard watches from then on.
+    """
+
+    def __init__(
+        self,
+        guard: Guard,
+        vehicle: Platform,
+        t_max: float | np.ndarray,
+        dt: float,
+        t_switch: float,
+    ) -> None:
+        self.guard = guard
+        self._curve = vehicle.thrust_curve
+        self._t_max = np.broadcast_to(np.asarray(t_max, float), (vehicle.n_rotors,)).copy()
+        self._a = 1.0 - math.exp(-2.0 * math.pi * guard.filter_hz * dt)
+        self._t_switch = float(t_switch)
+        self.filtered: np.ndarray | None = None
+        #: When the guard tripped (s), which rotor (1-based), its filtered command; None before.
+        self.t_trip: float | None = None
+        self.rotor: int | None = None
+        self.command: float | None = None
+        #: Largest filtered command seen after the switch (any rotor).
+        self.peak = 0.0
+
+    def commands(self, thrust: list[float] | np.ndarray) -> np.ndarray:
+        """The normalised commands (0..1) the flight controller sends for these thrusts."""
+        r = np.clip(np.asarray(thrust, float) / self._t_max, 0.0, 1.0)
+        return np.clip(self._curve.command(r), 0.0, 1.0)
+
+    def step(self, t: float, thrust: list[float]) -> bool:
+        """Watch one period's commands (thrusts, N) at time ``t``; True the period it trips."""
+        u = self.commands(thrust)
+        if self.filtered is None:
+            self.filtered = u
+        else:
+            self.filtered = self.filtered + self._a * (u - self.filtered)
+        if t < self._t_switch or self.t_trip is not None:
+            return False
+        top = int(np.argmax(self.filtered))
+        v = float(self.filtered[top])
+        self.peak = max(self.peak, v)
+        if v > self.guard.level:
+            self.t_trip, self.rotor, self.command = float(t), top + 1, v
+            return True
+        return False
+
+    def report(self) -> dict[str, Any]:
+        """What the judge needs: the level, and the trip (None values when it never tripped)."""
+        return {
+            "level": self.guard.level,
+            "filter_hz": self.guard.filter_hz,
+            "backoff_deg_s": self.guard.backoff_deg_s,
+            "t_trip": self.t_trip,
+            "rotor": self.rotor,
+            "command": self.command,
+            "peak": self.peak,
+        }

@@ -1,0 +1,115 @@
+"""The run-time guard in the simulator: it watches, trips, backs off; and changes nothing else.
+
+Invariants, not re-typed formulas: an untripped guard leaves the flight bit for bit as
+the paper's procedure; a tripped one stops before the saturation the same vehicle
+flies unguarded; the trip is where the stated filter of the logged commands first
+crosses the level (recomputed here from the series, through the vehicle's curve).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from pushsafe.guard import FILTER_HZ, LEVEL_CAP
+from pushsafe.outcomes import EpisodeOutcome, Outcome
+from pushsafe.platform import load_platform
+
+pytest.importorskip("mujoco")
+
+from pushsafe.sim.episode import nominal_plan, run_episode  # noqa: E402
+from pushsafe.sim.executor import run_truth_episode  # noqa: E402
+from pushsafe.sim.guard import Guard  # noqa: E402
+from pushsafe.sim.rollout import run_batch  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def belief():
+    return load_platform()
+
+
+@pytest.fixture(scope="module")
+def weak(belief):
+    """78 % of the believed ceiling and curve 0.3: (60, 15) saturates unguarded."""
+    return replace(belief, t_max=belief.t_max * 0.78, thrust_curve=0.3)
+
+
+def _filtered_trip(ep, vehicle, level, t_switch):
+    """First time the stated low-pass of the logged commands exceeds ``level`` (or None)."""
+    s = ep.series
+    u = np.clip(vehicle.command(np.clip(s.command, 0.0, None)), 0.0, 1.0)
+    dt = float(s.time[1] - s.time[0])
+    a = 1.0 - math.exp(-2.0 * math.pi * FILTER_HZ * dt)
+    y = u[0].copy()
+    t0 = s.time[0] - dt  # the command of a period is logged with the period's end
+    for k in range(1, len(u)):
+        y = y + a * (u[k] - y)
+        tk = t0 + (k + 1) * dt
+        if tk >= t_switch - 1e-9 and y.max() > level:
+            return tk, int(np.argmax(y)) + 1
+    return None
+
+
+def test_a_guard_that_never_trips_changes_nothing(belief):
+    plain = run_episode(belief, 60, 15)
+    guarded = run_episode(belief, 60, 15, guard=Guard(0.99))
+    assert guarded.outcome is plain.outcome is EpisodeOutcome.SUCCESS
+    np.testing.assert_array_equal(guarded.series.table(), plain.series.table())
+    assert guarded.details["guard_level"] == 0.99
+    assert guarded.details["aborted_at_phi_deg"] is None
+    assert guarded.details["guard_peak_command"] < 0.99
+
+
+def test_the_guard_stops_before_the_saturation_the_vehicle_flies_unguarded(belief, weak):
+    plain = run_truth_episode(weak, belief, 60, 15)
+    assert plain.outcome is EpisodeOutcome.ROTOR_SATURATION
+    ep = run_truth_episode(weak, belief, 60, 15, guard=Guard(LEVEL_CAP))
+    assert ep.outcome is EpisodeOutcome.ABORTED, ep.reason
+    assert ep.outcome.to_outcome() is Outcome.ABORTED
+    assert ep.saturated_rotors == []
+    d = ep.details
+    assert 0.0 < d["aborted_at_phi_deg"] < 15.0
+    assert d["abort_command"] > LEVEL_CAP
+    assert f"rotor {weak.rotor_labels()[d['abort_rotor'] - 1]} command" in ep.reason
+    # it backed off and left: level and off the surface at the end
+    s = ep.series
+    end = s.time >= s.time[-1] - 1.0
+    assert not s.contact[end].any()
+    assert np.max(np.abs(s.roll_deg[end])) < 2.0
+    assert np.all(s.roll_reference_deg[end] == 0.0)
+
+
+def test_the_trip_is_where_the_stated_filter_of_the_commands_crosses_the_level(belief, weak):
+    level = 0.9
+    ep = run_truth_episode(weak, belief, 30, 5, guard=Guard(level))
+    assert ep.outcome is EpisodeOutcome.ABORTED
+    plan, _ = nominal_plan(weak, 30, 5)
+    found = _filtered_trip(ep, weak, level, plan.config.t_switch)
+    assert found is not None
+    t_trip, rotor = found
+    # the watch sees the period's command at the period's start; the log has its end
+    assert abs(t_trip - ep.details["abort_time_s"]) <= 1.5 * plan.dt_c
+    assert rotor == ep.details["abort_rotor"]
+
+
+def test_a_lower_level_aborts_earlier(belief, weak):
+    hi = run_truth_episode(weak, belief, 60, 15, guard=Guard(0.93))
+    lo = run_truth_episode(weak, belief, 60, 15, guard=Guard(0.85))
+    assert hi.outcome is lo.outcome is EpisodeOutcome.ABORTED
+    assert lo.details["abort_time_s"] < hi.details["abort_time_s"]
+    assert lo.details["aborted_at_phi_deg"] < hi.details["aborted_at_phi_deg"]
+
+
+def test_the_batched_runner_refuses_a_guarded_plan(belief):
+    plan, _ = nominal_plan(belief, 60, 15, guard=Guard(0.9))
+    with pytest.raises(ValueError, match="one by one"):
+        run_batch(belief, [plan], {plan.key: plan.scene.compile()})
+
+
+def test_a_level_outside_0_1_is_refused():
+    for bad in (0.0, 1.0, 1.2, math.nan):
+        with pytest.raises(ValueError, match="guard"):
+            Guard(bad)
