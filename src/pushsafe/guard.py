@@ -5,9 +5,10 @@ every rotor: the roll reference is brought to ``phi0`` along the ramp
 (:data:`RAMP_DEG_S`, at least :data:`MIN_RAMP_S` long, smoothstep), every rotor's
 normalised command (0..1, what a flight controller sends its motors) is low-passed
 at :data:`FILTER_HZ`, and when any filtered command exceeds the case's *abort level*
-the push stops tilting and backs off: the roll reference goes back to 0 at
-:data:`BACKOFF_DEG_S` (smoothstep) and, once level, the position controller flies
-the vehicle back to the stand-off point, off the surface. The outcome is
+the push stops tilting and backs off: the roll reference starts from the roll the
+vehicle reads at that moment and goes back to 0 at :data:`BACKOFF_DEG_S`
+(smoothstep) and, once level, the position controller holds the vehicle where it is,
+5 cm off the surface. The outcome is
 ``aborted``; the simulator's mechanism is :mod:`pushsafe.sim.guard`.
 
 The level, by mode:
@@ -141,7 +142,7 @@ class GuardSettings:
         )
         return (
             f"guarded: {how}; commands low-passed at {FILTER_HZ:g} Hz; ramp {RAMP_DEG_S:g} "
-            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s, then back to the stand-off"
+            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s, then hold 5 cm off the surface"
         )
 
 

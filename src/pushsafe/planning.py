@@ -50,6 +50,7 @@ __all__ = [
     "CaseResult",
     "check_plan_path",
     "Executor",
+    "guard_levels",
     "hold_back",
     "make_plan",
     "paper_cases",
@@ -238,19 +239,24 @@ class Plan:
         return evaluation_figure(self, path, svg=svg)
 
     def to_table(self) -> str:
+        guarded = any(c.guard_level is not None for c in self.cases)
         rows = [("beta", "phi", "zone", "risk", "order", "status", "note")]
+        if guarded:  # the abort level: "abort if any motor command > level"
+            rows = [("beta", "phi", "zone", "risk", "order", "status", "abort >", "note")]
         for c in self.cases:
-            rows.append(
-                (
-                    f"{c.case.beta_deg:g}",
-                    f"{c.case.phi_deg:g}",
-                    c.zone.value,
-                    "" if c.risk is None else f"{c.risk:.3f}",
-                    "" if c.order is None else str(c.order),
-                    c.status_text,
-                    c.note,
-                )
+            row = (
+                f"{c.case.beta_deg:g}",
+                f"{c.case.phi_deg:g}",
+                c.zone.value,
+                "" if c.risk is None else f"{c.risk:.3f}",
+                "" if c.order is None else str(c.order),
+                c.status_text,
+                c.note,
             )
+            if guarded:
+                lv = "" if c.guard_level is None else f"{c.guard_level:.3f}"
+                row = (*row[:6], lv, row[6])
+            rows.append(row)
         widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
         lines = [
             "  ".join(v.ljust(w) for v, w in zip(r, widths, strict=True)).rstrip() for r in rows
@@ -468,6 +474,8 @@ def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
             if result.outcome is not Outcome.SUCCESS and result.reason:
                 note = "; ".join(x for x in (c.note, result.reason) if x)
             c = replace(c, status=Status.DONE, outcome=result.outcome, result=result, note=note)
+            if result.details.get("guard_level") is not None:  # the level it was flown with
+                c = replace(c, guard_level=float(result.details["guard_level"]))
         new.append(c)
     plan = replace(plan, cases=tuple(new))
     if result.outcome is Outcome.FAILED:
@@ -485,12 +493,27 @@ def record(plan: Plan, case: Case, result: CaseResult) -> Plan:
     return plan
 
 
+def guard_levels(plan: Plan, levels: dict[Case, float | None]) -> Plan:
+    """A new plan whose cases still to run carry their abort level (None: unguarded).
+
+    Cases not in ``levels`` keep theirs; cases done keep the level they were flown with.
+    """
+    new = []
+    for c in plan.cases:
+        if c.status is Status.TO_RUN:
+            lv = next((v for k, v in levels.items() if _same(k, c.case)), c.guard_level)
+            c = replace(c, guard_level=None if lv is None else float(lv))
+        new.append(c)
+    return replace(plan, cases=tuple(new))
+
+
 def hold_back(
     plan: Plan,
     p_failure: dict[Case, float],
     max_risk: float,
     source: str = "predicted",
     held: dict[Case, str] | None = None,
+    guarded: dict[Case, float] | None = None,
 ) -> Plan:
     """A new plan in which no case still to run has a predicted P(failure) above ``max_risk``.
 
@@ -510,6 +533,10 @@ def hold_back(
     held
         Cases held back whatever their P(failure), each with its reason (a learned
         model whose logs do not fit holds back what lies beyond the measured commands).
+    guarded
+        Per case flown under the run-time guard: P(a saturation before the guard acts)
+        (:mod:`pushsafe.guard`). A case above ``max_risk`` whose guarded risk is at most
+        ``max_risk`` stays to run, flown guarded, and its note says which rule let it fly.
 
     Raises
     ------
@@ -524,9 +551,20 @@ def hold_back(
     for c in plan.cases:
         p = next((v for k, v in p_failure.items() if _same(k, c.case)), None)
         why = next((v for k, v in (held or {}).items() if _same(k, c.case)), None)
-        if c.status is Status.TO_RUN and p is not None and p > max_risk:
-            note = f"P(failure) {p:.3f} > {max_risk:g} ({source})"
-            c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=note)
+        pg = next((v for k, v in (guarded or {}).items() if _same(k, c.case)), None)
+        if c.status is Status.TO_RUN and p is not None and p > max_risk and why is None:
+            if pg is not None and pg <= max_risk and c.guard_level is not None:
+                note = (
+                    f"flown guarded (abort if any motor command > {c.guard_level:.3f}): "
+                    f"P(failure) {p:.3f} > {max_risk:g} ({source}), but P(saturation before "
+                    f"the guard acts) {pg:.3f} <= {max_risk:g} (the guard rule)"
+                )
+                c = replace(c, note="; ".join(x for x in (c.note, note) if x))
+            else:
+                note = f"P(failure) {p:.3f} > {max_risk:g} ({source})"
+                if pg is not None:
+                    note += f"; guarded {pg:.3f} > {max_risk:g} too"
+                c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=note)
         elif c.status is Status.TO_RUN and why is not None:
             c = replace(c, status=Status.NOT_RUN_PREDICTED, order=None, note=f"{why} ({source})")
         new.append(c)

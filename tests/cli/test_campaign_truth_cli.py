@@ -36,6 +36,9 @@ ROW_KEYS = {
     "predicted_max_command_high",
     "measured_max_command",
     "p_saturation",
+    "guard_level",
+    "aborted_at_phi_deg",
+    "added_by",
 }
 
 

@@ -155,7 +155,7 @@ def simulate(
     from ..logs.writers import validate_command
     from ..sim.controllers import get_controller
     from ..sim.episode import EpisodeConfig, check_angles, run_episode, write_episode
-    from ..sim.guard import Guard
+    from ..sim.guard import Guard, check_guardable
 
     _check_duration(duration)
     _check_seed(seed)
@@ -168,6 +168,8 @@ def simulate(
         prepare_out_dir(out_dir)  # every input checked; now checked writable (made when written)
     _need_mujoco()
     level = guard.level_for()
+    if level is not None:
+        check_guardable(controller)
     ep = run_episode(
         platform, beta, phi, cfg, seed, controller, guard=None if level is None else Guard(level)
     )
@@ -267,6 +269,12 @@ def _emit_episode(d: dict, fmt: str) -> int:
     "(flight.ulg) with the F/T sensor's wrench.csv beside it.",
 )
 @controller_option
+@guard_option(
+    "Fly every case under the run-time guard: abort when any rotor's filtered command exceeds "
+    "LEVEL (in (0, 1)); auto: each case's level from its prediction (with --learn; else "
+    f"{LEVEL_CAP:g}). With --learn a case above --max-risk whose P(saturation before the "
+    "guard acts) is within it is flown guarded."
+)
 @format_option(("table", "json"))
 def campaign(
     cases_spec,
@@ -286,6 +294,7 @@ def campaign(
     headroom_text,
     log_format,
     controller,
+    guard,
     fmt,
 ):
     """Plan the cases by risk and fly them in the simulator, stopping at the first failure.
@@ -297,8 +306,9 @@ def campaign(
     a rehearsal of a campaign whose platform file is wrong. With --learn it
     learns after every flight and holds back what it then predicts will fail.
     """
-    from ..planning import make_plan
+    from ..planning import guard_levels, make_plan
     from ..sim.executor import CampaignInterrupted, SimulationExecutor, fly_campaign
+    from ..sim.guard import check_guardable
     from ..sweep.estimate import plan_failure_probabilities
     from ._interrupt import interrupted_exits
 
@@ -309,12 +319,17 @@ def campaign(
         platform, duration, seed, Path(out_dir), not no_render, truth, controller, (log_format,)
     )
     plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
+    if guard.on:
+        check_guardable(controller)
+        plan = guard_levels(plan, {pc.case: guard.level_for() for pc in plan.to_run()})
     executor.check(plan)  # every case's timing, then the folder, before any work
     prepare_out_dir(out_dir)  # checked writable now; made when the first file is written
     _need_mujoco()
     with interrupted_exits("no case flown yet"):
         probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
-        steps = _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt)
+        steps = _learning(
+            truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard
+        )
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
     try:
         plan = fly_campaign(plan, executor, steps=steps, on_case=bar.update)
@@ -371,9 +386,12 @@ def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text
         raise PushsafeError(f"truth: {exc}", param="truth") from None
 
 
-def _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt) -> tuple:
+def _learning(
+    truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard
+) -> tuple:
     """``--truth``'s step of the campaign (:class:`~pushsafe.learn.rehearse.Rehearsing`), its
-    ``--headroom`` measured for the belief at every case to run (cached) or given; or none."""
+    ``--headroom`` measured for the belief at every case to run (cached) or given; or none.
+    """
     if truth is None:
         return ()
     from ..learn.rehearse import Rehearsing
@@ -382,7 +400,7 @@ def _learning(truth, learn_each, headroom_text, platform, plan, max_risk, seed, 
     cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
     headroom = _headroom(headroom_text, platform, cases, fmt == "table")
     step = Rehearsing(platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk,
-                      seed=seed)  # fmt: skip
+                      seed=seed, guard=guard)  # fmt: skip
     return (step,)
 
 

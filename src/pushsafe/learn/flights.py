@@ -299,9 +299,7 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
                 continue  # a case not flown
             if word.startswith("not_run") or word == "":
                 continue
-            raise InputFileError(
-                f"{where}: outcome = {rec['outcome']!r}; allowed: {OUTCOME_WORDS}"
-            )
+            raise InputFileError(f"{where}: outcome = {rec['outcome']!r}; allowed: {OUTCOME_WORDS}")
         beta, phi = _angle(rec, "beta_deg", where), _angle(rec, "phi_deg", where)
         if phi != 0 and (beta < 0) != (phi < 0):
             raise InputFileError(
@@ -549,9 +547,7 @@ def read_windows(
     where = fw.sources.get("motors", str(logs.attitude)).split(" (")[0]  # file:topic.field
     _check_commands_carry(windows, platform, where)
     notes = () if fw.quasi_static else ("no quasi-static contact window: hover windows only",)
-    return replace(
-        flight, windows=tuple(windows), notes=flight.notes + notes, px4=_px4_of(src)
-    )
+    return replace(flight, windows=tuple(windows), notes=flight.notes + notes, px4=_px4_of(src))
 
 
 def _px4_of(src) -> dict[str, Any] | None:

@@ -23,6 +23,12 @@
   saturation (the paper's failure), and the output says so. The contact
   windows of a failed flight are not used (not the steady push the statics
   describe); its hover windows are.
+* Aborts: a guarded push the guard stopped (:mod:`pushsafe.guard`) is a censored
+  observation: at the roll it had reached, ``phi_a``, the critical rotor's command
+  with its headroom reached the abort level ``L``. It adds ``log Phi((u - u_lim) /
+  sigma_f)`` at ``(beta0, phi_a)`` with ``u_lim = g_k^-1(g_k(L) - o)``: the failure
+  term with full thrust replaced by the level's share ``g_k(L)``. Its windows up to
+  the abort (the hover before the push) are used as any flight's.
 
 The parameters live in an unconstrained space (:class:`_Space`, logistic in each bounded
 range, of the logarithm for the scales), where the sampler works.
@@ -137,8 +143,9 @@ class _Likelihood:
     groups: tuple[np.ndarray, ...]  # window indices of each kind (one shared offset each)
     cases: _Design  # one point per outcome term
     room: np.ndarray  # (C, n) the headroom, shares of t_max0
-    sign: np.ndarray  # (C,) +1 saturation, -1 success
+    sign: np.ndarray  # (C,) +1 saturation or abort, -1 success
     room_std: float
+    level: np.ndarray | None = None  # (C,) an abort's level (command), NaN: full thrust
 
     @cached_property
     def basis(self) -> np.ndarray:
@@ -174,7 +181,7 @@ class _Likelihood:
             out -= 0.5 * y.shape[1] * n * math.log(2 * np.pi)
         if self.sign.size:
             umax, ulim, sf, *_ = _limit_terms(
-                self.cases, self.t_max0, self.delta, x, self.room, self.room_std
+                self.cases, self.t_max0, self.delta, x, self.room, self.room_std, self.level
             )
             out += np.sum(special.log_ndtr(self.sign[None] * (umax - ulim) / sf), axis=1)
         return out
@@ -187,13 +194,15 @@ def _limit_terms(
     x: np.ndarray,
     room: np.ndarray,
     room_std: float,
+    level: np.ndarray | None = None,
 ):
     """At the cases of ``design``, for the critical rotor (the least margin ``1 - r_i - o_i``):
     its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the probit's ``sigma_f``,
     the predictive sd of its logged command and the rotor's index, each ``(N, C)``.
 
     ``room`` is ``(C, n)``, shares of ``t_max0``; shares of each rotor's ceiling are
-    ``room / ceiling_i`` (:func:`ceilings`).
+    ``room / ceiling_i`` (:func:`ceilings`). ``level`` (``(C,)``, NaN for none): a case
+    whose event is a guard's abort at that command, where ``u_lim = g_k^-1(g_k(L) - o)``.
     """
     s, k, c, sig, ta, td, te = x[:7]
     cap = ceilings(x, delta.size)[:, None, :]  # (N, 1, n) each rotor's ceiling
@@ -205,7 +214,11 @@ def _limit_terms(
     capj = np.take_along_axis(np.broadcast_to(cap, r.shape), j[..., None], axis=2)[..., 0]
     kk = k[:, None]
     u = curve_command(rj, kk)
-    ulim = curve_command(np.maximum(1.0 - oj, 0.0), kk)
+    top = 1.0
+    if level is not None and np.any(np.isfinite(level)):
+        lv = np.asarray(level, float)[None, :]
+        top = np.where(np.isfinite(lv), (1.0 - kk) * lv + kk * lv * lv, 1.0)
+    ulim = curve_command(np.maximum(top - oj, 0.0), kk)
     sd = np.sqrt(
         sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[j]) ** 2 + te[:, None] ** 2
     )

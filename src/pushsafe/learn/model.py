@@ -123,15 +123,24 @@ def learn(
                 wpts.append(_window_point(fl, w))
                 umeas.append(w.u)
                 kinds.append(w.kind)
-    cpts, hs, signs = [], [], []
+    cpts, hs, signs, levels = [], [], [], []
     for fl in flights:
         b, f = math.radians(fl.case.beta_deg), math.radians(fl.case.phi_deg)
         if not bool(domain(b, f)[3]):
             notes.append(f"{fl.label}: case outside the model's domain: its outcome is not used")
             continue
         sat = fl.saturation
-        if fl.aborted:
-            continue  # a censored observation: the guard's abort (below)
+        if fl.aborted:  # a censored observation: the level was reached at that roll
+            why = _abort_unusable(fl, b)
+            if why:
+                notes.append(f"{fl.label}: aborted, {why}: its abort is not used")
+                continue
+            fa = math.radians(fl.aborted_at_phi_deg)
+            cpts.append((fl.side * b, fl.side * fa))
+            hs.append(hr.at(fl.beta_deg, fl.aborted_at_phi_deg, platform.n_rotors)[0])
+            signs.append(1.0)
+            levels.append(float(fl.guard_level))
+            continue
         if fl.outcome is Outcome.FAILED and sat is False:
             notes.append(
                 f"{fl.label}: failed ({fl.reason}), not a saturation: says nothing of the ceiling"
@@ -142,6 +151,7 @@ def learn(
         cpts.append((fl.side * b, fl.side * f))
         hs.append(hr.at(fl.beta_deg, fl.phi_deg, platform.n_rotors)[0])
         signs.append(1.0 if fl.outcome is Outcome.FAILED else -1.0)
+        levels.append(math.nan)
     n = platform.n_rotors
     lik = _Likelihood(
         platform.t_max,
@@ -153,6 +163,7 @@ def learn(
         np.array(hs, float).reshape(-1, n),
         np.array(signs, float),
         hr.std,
+        np.array(levels, float),
     )
     lik = _with_px4_hover(lik, platform, flights, c_grid, model, notes)
     space = _Space(prior)
@@ -165,11 +176,28 @@ def learn(
         "statics forward model (u_i = g_k^-1(t_i / T_max,i), each rotor's own ceiling) against "
         "the median logged command of "
         f"each rotor in {len(wpts)} window(s) (Gaussian, noise learned) and {len(cpts)} outcome(s) "
-        "(probit on the critical rotor's command against g_k^-1(1 - o)); "
+        "(probit on the critical rotor's command against g_k^-1(1 - o); a guard's abort "
+        "censored at its roll, against g_k^-1(g_k(L) - o)); "
         f"{sampler}; effective sample size {ess:.0f}"
     )
     lv = LearnedVehicle(platform, prior, hr, model, flights, draws, ess, method, seconds, (), seed)
     return replace(lv, notes=tuple(notes + _what_not_told(lv)))
+
+
+def _abort_unusable(fl, beta: float) -> str:
+    """Why an aborted flight's abort cannot be used ('' when it can)."""
+    if fl.aborted_at_phi_deg is None:
+        return "the roll it reached is not recorded (aborted_at_phi_deg)"
+    if fl.guard_level is None:
+        return "its abort level is not recorded (guard_level)"
+    if fl.aborted_at_phi_deg > fl.case.phi_deg + 0.5:
+        return (
+            f"the roll it reached, {fl.aborted_at_phi_deg:g} deg, lies beyond the case's "
+            f"{fl.case.phi_deg:g} deg"
+        )
+    if not bool(domain(beta, math.radians(fl.aborted_at_phi_deg))[3]):
+        return "the roll it reached lies outside the model's domain"
+    return ""
 
 
 def prior_vehicle(

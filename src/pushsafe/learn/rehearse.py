@@ -25,6 +25,7 @@ has none.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -32,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from .._util import json_ready
+from ..guard import GuardSettings
 from ..planning import (
     CampaignStep,
     Case,
@@ -39,17 +41,28 @@ from ..planning import (
     Executor,
     Plan,
     PlannedCase,
+    guard_levels,
     hold_back,
     run_campaign,
 )
 from ..platform import Platform
+from ..sweep.estimate import FailureEstimate, estimate_failures
 from .flights import Flight, FlightLogs, WindowSettings, read_windows
 from .headroom import Headroom
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
 from .prior import Prior
 from .result import beyond_measured, prequential_fit
 
-__all__ = ["Rehearsal", "RehearsedCase", "Rehearsing", "flight_of", "measured_command", "rehearse"]
+__all__ = [
+    "GUARDED_SAMPLES",
+    "Rehearsal",
+    "RehearsedCase",
+    "Rehearsing",
+    "flight_of",
+    "guarded_risk",
+    "measured_command",
+    "rehearse",
+]
 
 
 @dataclass(frozen=True)
@@ -68,6 +81,12 @@ class RehearsedCase:
         Made before it flew (for a case not flown: the last made).
     measured : float or None
         The largest rotor's median command over its quasi-static window.
+    guard_level : float or None
+        The abort level it was (or would be) flown with; None: unguarded.
+    aborted_at_phi_deg : float or None
+        For an aborted push, the roll it reached when the guard acted, deg.
+    added_by : str or None
+        The rule that proposed the case (``explore``), None for the plan's own.
     """
 
     case: Case
@@ -76,6 +95,9 @@ class RehearsedCase:
     reason: str
     prediction: CasePrediction | None
     measured: float | None
+    guard_level: float | None = None
+    aborted_at_phi_deg: float | None = None
+    added_by: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The ``campaign --truth --format json`` row."""
@@ -92,6 +114,9 @@ class RehearsedCase:
                 "predicted_max_command_high": None if p is None else p.command_high,
                 "measured_max_command": self.measured,
                 "p_saturation": None if p is None else p.p_failure,
+                "guard_level": self.guard_level,
+                "aborted_at_phi_deg": self.aborted_at_phi_deg,
+                "added_by": self.added_by,
             }
         )
 
@@ -144,7 +169,7 @@ class Rehearsal:
         """The cases (predicted before flight, measured) and the learned quantities."""
         head = (
             f"{'case':>10}  {'flown':>5}  {'outcome':>8}  {'predicted [95 %]':>22}  "
-            f"{'measured':>8}  {'P(sat)':>6}  reason"
+            f"{'measured':>8}  {'P(sat)':>6}  {'guard':>5}  reason"
         )
         rows = [head]
         for c in self.cases:
@@ -156,9 +181,11 @@ class Rehearsal:
             )
             ps = "-" if p is None or p.p_failure is None else f"{p.p_failure:.3f}"
             meas = "-" if c.measured is None else f"{c.measured:.3f}"
+            gl = "-" if c.guard_level is None else f"{c.guard_level:.3f}"
+            why = c.reason + (f" [added by {c.added_by}]" if c.added_by else "")
             rows.append(
                 f"{c.case.label():>10}  {'yes' if c.flown else 'no':>5}  {c.outcome or '-':>8}  "
-                f"{pred:>22}  {meas:>8}  {ps:>6}  {c.reason}"
+                f"{pred:>22}  {meas:>8}  {ps:>6}  {gl:>5}  {why}"
             )
         if self.learned is not None:
             when = "after every flight" if self.learned_each else "once, after the campaign"
@@ -171,6 +198,8 @@ class Rehearsal:
 def flight_of(pc: PlannedCase, result: CaseResult, folder: str | Path | None) -> Flight:
     """The :class:`~.flights.Flight` of a flown case whose logs are in ``folder`` (or none)."""
     logs = None if folder is None else FlightLogs.in_folder(folder)
+    phi_a = result.details.get("aborted_at_phi_deg")
+    level = result.details.get("guard_level")
     return Flight(
         pc.case.beta_deg,
         pc.case.phi_deg,
@@ -178,7 +207,45 @@ def flight_of(pc: PlannedCase, result: CaseResult, folder: str | Path | None) ->
         result.reason,
         logs,
         str(folder) if folder is not None else pc.case.label(),
+        aborted_at_phi_deg=None if phi_a is None else abs(float(phi_a)),
+        guard_level=None if level is None else float(level),
     )
+
+
+#: Episodes of :func:`guarded_risk` per case: with none failed its Jeffreys mean is 0.029.
+GUARDED_SAMPLES = 16
+#: Cases above ``max_risk`` whose guarded risk is measured before each choice, at most (in
+#: the plan's order; the first within ``max_risk`` flies).
+GUARD_TRIES = 3
+
+
+def guarded_risk(
+    known: LearnedVehicle,
+    case: Case,
+    level: float,
+    *,
+    samples: int = GUARDED_SAMPLES,
+    seed: int = 0,
+) -> FailureEstimate:
+    """P(saturation before the guard acts) at ``case``, flown guarded at ``level``.
+
+    ``samples`` MuJoCo episodes of the learned vehicle (:meth:`~.model.LearnedVehicle.
+    to_platform`, its ceiling, curve and CoM offset; :meth:`~.model.LearnedVehicle.
+    to_uncertainty`, the posterior's spread and the default uncertainty of the rest)
+    under the guard, through the one estimator
+    (:func:`pushsafe.sweep.estimate.estimate_failures`: an abort is no failure). Its
+    Jeffreys mean ``(k + 1/2) / (n + 1)`` is the number the guard rule compares with
+    ``max_risk``; the estimate states the model behind it.
+    """
+    return estimate_failures(
+        known.to_platform(),
+        [(case.beta_deg, case.phi_deg)],
+        known.to_uncertainty(),
+        backend="sim",
+        samples=samples,
+        seed=seed,
+        guard_level=level,
+    )[0]
 
 
 def measured_command(flight: Flight, rotor: int | None = None) -> float | None:
@@ -217,6 +284,16 @@ class Rehearsing(CampaignStep):
     folder_of
         ``folder_of(case, result)``: the case's folder with its logs (default: the
         result's ``details["folder"]``, as the simulator's executor reports it).
+    guard
+        The run-time guard (:class:`pushsafe.guard.GuardSettings`; default off): each
+        case still to run gets its abort level (``auto``: from its prediction). With
+        ``learn_each``, a case whose P(failure) is above ``max_risk`` is flown guarded
+        when its P(saturation before the guard acts) is at most ``max_risk`` (the guard
+        rule of :func:`pushsafe.planning.hold_back`), that risk measured by
+        :func:`guarded_risk` for the first :data:`GUARD_TRIES` such cases in the order
+        before each choice (the first within ``max_risk`` flies).
+    guard_samples
+        Episodes of :func:`guarded_risk` per case considered.
     """
 
     def __init__(
@@ -231,9 +308,15 @@ class Rehearsing(CampaignStep):
         settings: WindowSettings | None = None,
         seed: int = 0,
         folder_of: Callable[[PlannedCase, CaseResult], str | Path | None] | None = None,
+        guard: GuardSettings | None = None,
+        guard_samples: int = GUARDED_SAMPLES,
     ) -> None:
         if learn_each:  # checked before any flight
             hold_back(Plan((), ""), {}, max_risk)
+        self.guard = guard or GuardSettings()
+        self.guard_samples, self.seed = guard_samples, seed
+        #: Every guarded-risk estimate made: ``(flights known, case, FailureEstimate)``.
+        self.guarded: list[tuple[int, Case, FailureEstimate]] = []
         self.platform, self.learn_each, self.max_risk = platform, learn_each, max_risk
         self.prior, self.settings, self.folder_of = prior, settings, folder_of
         self.known = prior_vehicle(platform, prior, headroom=headroom, model=model, seed=seed)
@@ -253,12 +336,49 @@ class Rehearsing(CampaignStep):
         preds = self.known.predict([pc.case for pc in todo])
         for pc, p in zip(todo, preds, strict=True):
             self.last[pc.case] = p
+        if self.guard.on:
+            levels = {pc.case: self._level(p) for pc, p in zip(todo, preds, strict=True)}
+            plan = guard_levels(plan, levels)
         if not self.learn_each:
             return plan
         risks = {pc.case: p.p_failure for pc, p in zip(todo, preds, strict=True)}
         risks = {c: v for c, v in risks.items() if v is not None}
         held = beyond_measured(self.known, preds)  # while the logs do not fit
-        return hold_back(plan, risks, self.max_risk, f"learned from {self.source}", held=held)
+        source = f"learned from {self.source}"
+        out = hold_back(plan, risks, self.max_risk, source, held=held)
+        if not self.guard.on:
+            return out
+        # the guard rule: the next case in the order above max_risk, if guarded it is not
+        nxt = out.to_run()[0].order if out.to_run() else math.inf
+        over = [
+            pc
+            for pc in todo
+            if risks.get(pc.case, 0.0) > self.max_risk
+            and pc.case not in held
+            and (pc.order or 0) < nxt
+        ]
+        guarded: dict[Case, float] = {}
+        for cand in sorted(over, key=lambda c: c.order or 0)[:GUARD_TRIES]:
+            pc = plan.find(cand.case.beta_deg, cand.case.phi_deg)
+            if pc.guard_level is None:
+                continue
+            est = guarded_risk(
+                self.known, pc.case, pc.guard_level, samples=self.guard_samples, seed=self.seed
+            )
+            self.guarded.append((len(self.flights), pc.case, est))
+            guarded[pc.case] = est.mean
+            if est.mean <= self.max_risk:
+                break  # the next case to fly, guarded
+        if not guarded:
+            return out
+        return hold_back(plan, risks, self.max_risk, source, held=held, guarded=guarded)
+
+    def _level(self, p: CasePrediction) -> float | None:
+        """A case's abort level: ``auto`` from what is known now (before any flight, the
+        prior's prediction; a learned vehicle's once flights are in)."""
+        if not self.learn_each and self.guard.mode == "auto":
+            return self.guard.level_for()  # the prior's spread is no prediction to set it by
+        return self.guard.level_for(p.command_high, p.command_limit)
 
     def after(self, case: PlannedCase, result: CaseResult, plan: Plan) -> None:
         """Read the flown case's logs; with ``learn_each`` learn from every flight so far."""
@@ -290,6 +410,8 @@ class Rehearsing(CampaignStep):
         rows = []
         for c in plan.cases:
             flown = c.case in self.measured or c.case in self.before_flight
+            d = c.result.details if c.result is not None else {}
+            phi_a = d.get("aborted_at_phi_deg")
             rows.append(
                 RehearsedCase(
                     c.case,
@@ -300,6 +422,9 @@ class Rehearsing(CampaignStep):
                     else (c.note or c.status.value),
                     self.before_flight.get(c.case, self.last.get(c.case)),
                     self.measured.get(c.case),
+                    c.guard_level,
+                    None if phi_a is None else abs(float(phi_a)),
+                    c.added_by,
                 )
             )
         return Rehearsal(

@@ -281,7 +281,7 @@ def write_px4_flight(
                     ("float", "accel_innov_test_ratio", 1),
                     ("float", "accel_noise_var", 1),
                     ("bool", "valid", 1),
-                    ],
+                ],
                 hus,
                 {
                     "timestamp_sample": hus,

@@ -43,8 +43,14 @@ _SECTION_KEYS = {
     "vehicle": {"mass", "lever_arm", "rotors", "com_offset"},
     "manipulator": {"mass", "b1", "b2"},
     "thrust": {
-        "max_per_rotor", "hover_ratio", "min_per_rotor", "curve", "curve_table",
-        "rotor_scale", "sag", "battery_s",
+        "max_per_rotor",
+        "hover_ratio",
+        "min_per_rotor",
+        "curve",
+        "curve_table",
+        "rotor_scale",
+        "sag",
+        "battery_s",
     },
     "simulation": {"inertia", "tip_distance", "motor_time_constant", "log_noise"},
 }

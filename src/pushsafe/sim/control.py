@@ -246,6 +246,9 @@ class InteractionGains:
 BACKOFF_MIN_S = 0.3
 #: Seconds level after the back-off before the position controller takes the vehicle back.
 LEVEL_HOLD = 0.25
+#: After the back-off the position controller holds the vehicle where it is, this far off
+#: the surface (along its normal), m: a small step, so no large command.
+LEAVE_DISTANCE = 0.05
 
 #: Points of the feed-forward table along the roll ramp.
 FEEDFORWARD_POINTS = 400
@@ -351,7 +354,7 @@ def interaction_law(ops, c, t: float, pos, quat, vel, omega, touch):
     x, y, zz = pos
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_entries(*quat)
     if t < c.t_switch or c.leaving:
-        tx, ty, tz = g.target
+        tx, ty, tz = c.leave_target if c.leaving else g.target
         fx = -g.kx * (x - tx) - g.kv * vel[0]
         fy = -g.kx * (y - ty) - g.kv * vel[1]
         fz = -g.kx * (zz - tz) - g.kv * vel[2] + g.weight
@@ -472,6 +475,9 @@ class InteractionController:
         #: Back at the stand-off under position control (after the back-off).
         self.leaving = False
         self._q_seen: list[float] | None = None
+        self._normal = tuple(scene.normal)
+        #: Where the position controller holds the vehicle after a back-off.
+        self.leave_target = tuple(self.g.target)
 
     def abort(self, t: float, backoff_deg_s: float = BACKOFF_DEG_S) -> None:
         """The guard's abort at time ``t``: stop tilting and back off (:mod:`pushsafe.guard`).
@@ -479,8 +485,8 @@ class InteractionController:
         The roll reference goes from where it is back to 0 at ``backoff_deg_s``
         (smoothstep, at least :data:`BACKOFF_MIN_S` long), and the roll integral (the
         torque the contact needed, found in the push) shrinks with it in proportion;
-        :data:`LEVEL_HOLD` s after it is level the position controller flies the vehicle
-        back to the stand-off point, off the surface. A second call changes nothing.
+        :data:`LEVEL_HOLD` s after it is level the position controller holds the vehicle
+        where it is, :data:`LEAVE_DISTANCE` off the surface. A second call changes nothing.
         """
         if self.t_abort is not None:
             return
@@ -553,6 +559,8 @@ class InteractionController:
             if t >= ta + self.t_back + LEVEL_HOLD:
                 self.leaving = True
                 self.phase = "leave"
+                n = self._normal  # hold where it is, LEAVE_DISTANCE off the surface
+                self.leave_target = tuple(float(qpos[i]) - LEAVE_DISTANCE * n[i] for i in range(3))
             elif self.phi_abort > 0.0:  # the contact's roll torque goes with the push
                 self.integral = self._i_abort * max(0.0, self.reference_roll(t) / self.phi_abort)
         w = interaction_law(
@@ -628,6 +636,7 @@ class BatchInteractionController:
         self.active: np.ndarray | None = None
         #: A batch is never guarded (the guard flies one by one): never leaving.
         self.leaving = False
+        self.leave_target = self.g.target
 
     def _take(self, i: int) -> None:
         tb = self.scalar[i].table

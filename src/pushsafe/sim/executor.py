@@ -218,11 +218,12 @@ class SimulationExecutor:
         ctrl = self.controller
         battery: dict[str, Any] = {}
         flown = self.truth
+        guard = None if case.guard_level is None else Guard(case.guard_level)
         if self.truth is None:
-            ep = run_episode(self.platform, b, f, cfg, self.seed, ctrl)
+            ep = run_episode(self.platform, b, f, cfg, self.seed, ctrl, guard=guard)
         else:
             flown, battery = self.battery.fly(self.truth, cfg.duration)
-            ep = run_truth_episode(flown, self.platform, b, f, cfg, self.seed, ctrl)
+            ep = run_truth_episode(flown, self.platform, b, f, cfg, self.seed, ctrl, guard)
         self.episodes.append(ep)
         details: dict[str, Any] = {
             k: v
@@ -238,10 +239,20 @@ class SimulationExecutor:
                 "realtime_factor",
             )
         }
-        outcome = Outcome.SUCCESS if ep.outcome.ok else Outcome.FAILED
+        outcome = ep.outcome.to_outcome()
         reason = ep.outcome.value
         if ep.saturated_rotor_labels:
             reason += f" ({', '.join(ep.saturated_rotor_labels)})"
+        if guard is not None:
+            d = ep.details
+            details["guard_level"] = guard.level
+            details["aborted_at_phi_deg"] = d.get("aborted_at_phi_deg")
+            if outcome is Outcome.ABORTED:
+                lab = self.platform.rotor_labels()[int(d["abort_rotor"]) - 1]
+                reason += (
+                    f" at roll {abs(d['aborted_at_phi_deg']):.1f} deg (rotor {lab} command "
+                    f"{d['abort_command']:.3f} > {guard.level:.3f})"
+                )
         details.update(battery)
         result = CaseResult(outcome, reason=reason, details=details)
         if self.out is not None:
@@ -303,26 +314,42 @@ class CampaignFiles(CampaignStep):
 
     def write(self, plan: Plan) -> None:
         """Replace ``campaign.csv`` with ``plan`` in one rename (with each flight's
-        ``battery`` and its ``charge`` at the start, where the truth has a battery)."""
+        ``battery`` and its ``charge`` at the start, where the truth has a battery, and
+        ``aborted_at_phi_deg``, the roll an aborted push reached, where pushes are guarded)."""
         text = plan.to_csv()
         got = {
             (c.case.beta_deg, c.case.phi_deg): c.result.details
             for c in plan.cases
-            if c.result is not None and "battery" in c.result.details
+            if c.result is not None
         }
-        if got:
+        extra = [
+            k
+            for k in ("aborted_at_phi_deg", "battery", "charge")
+            if any(k in d for d in got.values())
+            or (k == "aborted_at_phi_deg" and any(c.guard_level is not None for c in plan.cases))
+        ]
+        if extra:
             rows = list(csv.reader(io.StringIO(text)))
             head = rows[0]
             ib, ip = head.index("beta_deg"), head.index("phi_deg")
-            out = [head + ["battery", "charge"]]
+            out = [head + extra]
             for r in rows[1:]:
                 d = got.get((float(r[ib]), float(r[ip])), {})
-                out.append(r + [str(d.get("battery", "")), str(d.get("charge", ""))])
+                out.append(r + [_cell(k, d.get(k)) for k in extra])
             buf = io.StringIO()
             csv.writer(buf, lineterminator="\n").writerows(out)
             text = buf.getvalue()
         atomic_write(self.out / "campaign.csv", text)
         self.kept = plan
+
+
+def _cell(key: str, value: Any) -> str:
+    """One extra column's text: empty for none, an aborted roll to 0.001 deg."""
+    if value is None:
+        return ""
+    if key == "aborted_at_phi_deg":
+        return f"{abs(float(value)):.3f}"
+    return str(value)
 
 
 class _NothingFlown(Exception):

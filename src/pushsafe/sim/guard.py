@@ -30,7 +30,7 @@ from ..errors import PushsafeError
 from ..guard import BACKOFF_DEG_S, FILTER_HZ
 from ..platform import Platform
 
-__all__ = ["Guard", "GuardWatch"]
+__all__ = ["Guard", "GuardWatch", "check_guardable"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,23 @@ class Guard:
             )
         if not (math.isfinite(self.filter_hz) and self.filter_hz > 0):
             raise PushsafeError(f"filter_hz = {self.filter_hz!r}: must be > 0", param="guard")
+
+
+def check_guardable(controller) -> None:
+    """Refuse, before any flight, a controller that cannot be guarded (no ``abort(t)``).
+
+    ``controller``: a name or entry of :mod:`pushsafe.sim.controllers` (None: the default).
+    """
+    from .controllers import controller_factory
+    from .result import EpisodeConfig
+
+    made = controller_factory(controller, 0.0, EpisodeConfig())()
+    if not callable(getattr(made, "abort", None)):
+        raise PushsafeError(
+            f"guard: the controller {type(made).__name__} has no abort(t): it cannot be "
+            "guarded (the interaction controller can); use --guard off",
+            param="guard",
+        )
 
 
 class GuardWatch:

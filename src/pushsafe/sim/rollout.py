@@ -416,9 +416,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
                 "guarded (the interaction controller can)",
                 param="guard",
             )
-        watch = GuardWatch(
-            plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch
-        )
+        watch = GuardWatch(plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch)
         backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
     st = mujoco.mjtState

@@ -310,11 +310,17 @@ class GuardRisk:
 
     def describe(self) -> str:
         """The number and the model behind it, in words."""
-        model = self.estimates[0].model_text() if self.estimates else "no episodes"
+        e = self.estimates[0] if self.estimates else None
+        model = (
+            "no episodes"
+            if e is None
+            else f"sim backend (MuJoCo episodes), {e.samples} per case at {len(self.estimates)} "
+            f"case(s), seed {e.seed}, otherwise {e.uncertainty.split(' with ')[0]}"
+        )
         return (
             f"P(saturation despite the guard at {self.level:g} | it must act) <= "
             f"{self.high:.3f} (95 % {INTERVAL}: {self.failures}/{self.samples} guarded episodes "
-            f"failed, {self.aborts} aborted; ceiling drawn so the static share is "
+            f"failed, {self.aborts} aborted; each case's ceiling drawn so its static share is "
             f"{GUARD_STRESS[0]:g}-{GUARD_STRESS[1]:g}; {model})"
         )
 
@@ -371,8 +377,7 @@ def estimate_guard_risk(
         dist = Distribution("thrust_scale", "uniform", (("low", lo), ("high", hi)))
         stressed = replace(
             unc,
-            distributions=tuple(d for d in unc.distributions if d.name != "thrust_scale")
-            + (dist,),
+            distributions=tuple(d for d in unc.distributions if d.name != "thrust_scale") + (dist,),
             source=f"{unc.source} with thrust_scale uniform({lo:.3f}, {hi:.3f})",
         )
         out += estimate_failures(

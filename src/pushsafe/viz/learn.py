@@ -131,8 +131,10 @@ def learn_figure(lv, path: str | Path, predictions: Sequence = ()) -> list[Path]
         ax.text(0.5, 0.5, "no window with rotor commands", ha="center", transform=ax.transAxes)
     ax.set_ylabel("measured - predicted command (1)")
     fit = lv.fit()
-    verdict = "no window to check" if not fit.windows else (
-        f"fit {'holds' if fit.ok else 'DOES NOT HOLD'} ({fit.kind})"
+    verdict = (
+        "no window to check"
+        if not fit.windows
+        else (f"fit {'holds' if fit.ok else 'DOES NOT HOLD'} ({fit.kind})")
     )
     ax.set_title(
         f"flown windows (o contact, ^ hover; hollow: not used); {verdict}",

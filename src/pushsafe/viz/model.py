@@ -53,6 +53,7 @@ DEFAULT_BETAS_DEG = (10, 30, 60, 80, 90)
 #: Panel (b) of Fig. "evaluation": a critical case's state, in colours unlike the zones'.
 STATE_STYLES = {
     "flown: success": {"color": "#1e88e5"},
+    "aborted (guard)": {"color": "#8e24aa"},
     "failed": {"color": "#212121"},
     "to run": {"color": "#ffffff"},
     "not run (stopped)": {"color": "#d9d9d9", "hatch": "//"},
@@ -68,6 +69,8 @@ def case_state(pc) -> str:
     """Where a planned case stands, as panel (b) of Fig. "evaluation" says it (a
     :data:`STATE_STYLES` key)."""
     if pc.status is Status.DONE:
+        if pc.outcome is Outcome.ABORTED:
+            return "aborted (guard)"
         return "failed" if pc.outcome is Outcome.FAILED else "flown: success"
     if pc.status is Status.NOT_RUN_PREDICTED:
         return "held back (predicted P(failure))"
@@ -204,7 +207,7 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
         color = ZONE_COLORS[pc.zone]
         b, f = pc.case.beta_deg, pc.case.phi_deg
         if pc.status is Status.DONE:
-            marker = "o" if pc.outcome is Outcome.SUCCESS else "X"
+            marker = {Outcome.SUCCESS: "o", Outcome.ABORTED: "v"}.get(pc.outcome, "X")
             ax1.scatter(b, f, s=110, c=color, marker=marker, edgecolors="k", zorder=3)
         elif pc.status is Status.TO_RUN:
             ax1.scatter(b, f, s=90, c=color, marker="s", edgecolors="k", zorder=3)
@@ -222,6 +225,11 @@ def evaluation_figure(plan: Plan, path: str | Path, *, svg: bool = True) -> list
     ] + [
         Line2D([], [], ls="", marker="o", color="w", markeredgecolor="k", label="done: success"),
         Line2D([], [], ls="", marker="X", color="w", markeredgecolor="k", label="done: failed"),
+        *(
+            [Line2D([], [], ls="", marker="v", color="w", markeredgecolor="k", label="aborted")]
+            if any(pc.outcome is Outcome.ABORTED for pc in plan.cases)
+            else []
+        ),
         Line2D([], [], ls="", marker="o", color="w", markeredgecolor="grey", label="not run"),
     ]
     ax1.legend(

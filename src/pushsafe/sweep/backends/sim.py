@@ -153,9 +153,7 @@ class SimBackend:
     @property
     def flies_batched(self) -> bool:
         """Whether the batched path runs: asked for, and the controller has a batched form."""
-        return (
-            self.batched and self.guard_level is None and get_controller(self.controller).batched
-        )
+        return self.batched and self.guard_level is None and get_controller(self.controller).batched
 
     def options(self) -> dict:
         """Settings stored in ``sweep.json`` (``--resume`` refuses a change).
