@@ -627,7 +627,8 @@ class CampaignStep:
     """Something a campaign does around every case (:func:`run_campaign`'s ``steps``).
 
     The base class does nothing; a step overrides what it needs. Steps are asked in
-    the order given, only while a case is left to run.
+    the order given, while a case is left to run or, with none left, until a failure
+    (a step may then add a case: ``campaign --explore``).
     """
 
     def before(self, plan: Plan) -> Plan:
@@ -678,14 +679,17 @@ def run_campaign(
     recorded = plan
     while True:
         view = recorded
-        if recorded.to_run():
-            for step in steps:
+        if recorded.to_run() or not any(c.outcome is Outcome.FAILED for c in recorded.cases):
+            for step in steps:  # also with none left: a step may add a case (explore)
                 view = step.before(view)
         todo = view.to_run()
         if not todo:
             return view
         pc = todo[0]
         result = executor.execute(pc)
+        if pc.added_by is not None:  # a step added it (or re-planned a case not to be run)
+            rest = tuple(c for c in recorded.cases if not _same(c.case, pc.case))
+            recorded = replace(recorded, cases=(*rest, pc))
         recorded = record(recorded, pc.case, result)
         view = record(view, pc.case, result)
         done = view.find(pc.case.beta_deg, pc.case.phi_deg)

@@ -268,6 +268,14 @@ def _emit_episode(d: dict, fmt: str) -> int:
     help="With --truth: each case's logs as wrench/attitude/motors CSV, or as a PX4 ULog "
     "(flight.ulg) with the F/T sensor's wrench.csv beside it.",
 )
+@click.option(
+    "--explore",
+    is_flag=True,
+    help="With --learn and --guard: once the plan's cases are flown, fly guarded the cases "
+    "of the plan's surfaces (every 1 deg of roll) that the belief put in the failure zone or "
+    "outside the plan and the learned vehicle holds with P(failure) <= --max-risk, the most "
+    "information per risk first (at most 10).",
+)
 @controller_option
 @guard_option(
     "Fly every case under the run-time guard: abort when any rotor's filtered command exceeds "
@@ -293,6 +301,7 @@ def campaign(
     max_risk,
     headroom_text,
     log_format,
+    explore,
     controller,
     guard,
     fmt,
@@ -318,7 +327,14 @@ def campaign(
     executor = SimulationExecutor(
         platform, duration, seed, Path(out_dir), not no_render, truth, controller, (log_format,)
     )
-    plan = make_plan(load_cases(cases_spec), zone_source(platform, zones_spec, zone_settings))
+    if explore and not (learn_each and guard.on):
+        raise PushsafeError(
+            "explore: flies cases beyond the plan under the guard, as the learned vehicle holds "
+            "them; it needs --learn (with --truth) and --guard LEVEL|auto",
+            param="explore",
+        )
+    zones = zone_source(platform, zones_spec, zone_settings)
+    plan = make_plan(load_cases(cases_spec), zones)
     if guard.on:
         check_guardable(controller)
         plan = guard_levels(plan, {pc.case: guard.level_for() for pc in plan.to_run()})
@@ -328,8 +344,9 @@ def campaign(
     with interrupted_exits("no case flown yet"):
         probs = plan_failure_probabilities(platform, plan, unc_spec, samples=samples, seed=seed)
         steps = _learning(
-            truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard
-        )
+            truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard,
+            explore, zones,
+        )  # fmt: skip
     bar = _CaseBar(len(plan.to_run()), enabled=not no_progress and sys.stderr.isatty())
     try:
         plan = fly_campaign(plan, executor, steps=steps, on_case=bar.update)
@@ -387,7 +404,7 @@ def _truth(truth_spec, learn_each, max_risk, controller, unc_spec, headroom_text
 
 
 def _learning(
-    truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard
+    truth, learn_each, headroom_text, platform, plan, max_risk, seed, fmt, guard, explore, zones
 ) -> tuple:
     """``--truth``'s step of the campaign (:class:`~pushsafe.learn.rehearse.Rehearsing`), its
     ``--headroom`` measured for the belief at every case to run (cached) or given; or none.
@@ -400,7 +417,7 @@ def _learning(
     cases = [(pc.case.beta_deg, pc.case.phi_deg) for pc in plan.to_run()]
     headroom = _headroom(headroom_text, platform, cases, fmt == "table")
     step = Rehearsing(platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk,
-                      seed=seed, guard=guard)  # fmt: skip
+                      seed=seed, guard=guard, explore=explore, zones=zones)  # fmt: skip
     return (step,)
 
 

@@ -28,12 +28,17 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from scipy import special
+
 from .._util import json_ready
+from ..errors import PushsafeError
 from ..guard import GuardSettings
+from ..outcomes import Outcome
 from ..planning import (
     CampaignStep,
     Case,
@@ -41,12 +46,15 @@ from ..planning import (
     Executor,
     Plan,
     PlannedCase,
+    Status,
     guard_levels,
     hold_back,
     run_campaign,
 )
 from ..platform import Platform
+from ..statics import domain
 from ..sweep.estimate import FailureEstimate, estimate_failures
+from ..zones import Zone
 from .flights import Flight, FlightLogs, WindowSettings, read_windows
 from .headroom import Headroom
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
@@ -54,10 +62,16 @@ from .prior import Prior
 from .result import beyond_measured, prequential_fit
 
 __all__ = [
+    "EXPLORE_KNOWN_DEG",
+    "EXPLORE_MAX",
+    "EXPLORE_STEP_DEG",
     "GUARDED_SAMPLES",
     "Rehearsal",
     "RehearsedCase",
     "Rehearsing",
+    "critical_end",
+    "explore_grid",
+    "explore_score",
     "flight_of",
     "guarded_risk",
     "measured_command",
@@ -248,6 +262,82 @@ def guarded_risk(
     )[0]
 
 
+#: ``explore``'s grid: the plan's surfaces, roll every this many degrees.
+EXPLORE_STEP_DEG = 1.0
+#: ``explore``: a surface whose critical end is known within this is not explored further, deg.
+EXPLORE_KNOWN_DEG = 1.0
+#: ``explore``: at most this many flights beyond the plan, by default.
+EXPLORE_MAX = 10
+#: ``explore_score``'s floor on P(abort): a case sure to hold is not infinitely worth it.
+EXPLORE_ABORT_FLOOR = 0.01
+
+
+def explore_grid(plan: Plan, step: float = EXPLORE_STEP_DEG) -> list[Case]:
+    """The plan's surfaces (its betas), roll from ``step`` up to below beta every ``step``."""
+    out = []
+    for b in sorted({c.case.beta_deg for c in plan.cases}):
+        k = 1
+        while k * step < b - 1e-9:
+            f = round(k * step, 9)
+            if bool(domain(math.radians(b), math.radians(f))[3]):
+                out.append(Case(b, f))
+            k += 1
+    return out
+
+
+def explore_score(p: CasePrediction, level: float) -> tuple[float, float]:
+    """``explore``'s information per risk of a case: ``(score, P(abort))``.
+
+    The information is the entropy (bits) of the case's outcome under the learned
+    vehicle, ``H(p)`` of its P(failure) ``p``: nothing for a case sure to hold or to
+    fail, most for one at the critical end, where a flight moves what is known of the
+    end; the risk is P(abort), the chance that its command with the headroom passes the
+    abort level (a normal of the predicted mean and 95 % interval against
+    ``command_limit - (1 - level)``). Score: ``H(p) / (P(abort) + EXPLORE_ABORT_FLOOR)``.
+    """
+    width = max(p.command_high - p.command_low, 0.0)
+    sd = max(width / 3.92, 1e-6)
+    limit = p.command_limit - (1.0 - level)
+    p_abort = float(special.ndtr((p.command - limit) / sd))
+    q = min(max(float(p.p_failure or 0.0), 1e-12), 1.0 - 1e-12)
+    info = -(q * math.log2(q) + (1.0 - q) * math.log2(1.0 - q))
+    return info / (p_abort + EXPLORE_ABORT_FLOOR), p_abort
+
+
+def critical_end(
+    known: LearnedVehicle, beta_deg: float, step: float = EXPLORE_STEP_DEG
+) -> tuple[float, float] | None:
+    """The critical end at ``beta_deg``: the roll range (deg) over which the learned
+    P(failure) goes from 0.025 to 0.975 on a ``step`` grid (the largest roll at or below
+    0.025, the smallest at or above 0.975). Where every roll of the grid holds (all at
+    or below 0.025) the end is beyond it: ``(last, inf)``; where every roll fails, ``(0,
+    first)``; None where P(failure) stays between the two over the grid."""
+    phis = [float(f) for f in np.arange(step, beta_deg - 1e-9, step)]
+    preds = known.predict([Case(beta_deg, f) for f in phis])
+    pf = [(f, p.p_failure) for f, p in zip(phis, preds, strict=True) if p.p_failure is not None]
+    lo = max((f for f, v in pf if v <= 0.025), default=None)
+    hi = min((f for f, v in pf if v >= 0.975), default=None)
+    if pf and all(v <= 0.025 for _, v in pf):
+        return pf[-1][0], math.inf
+    if pf and all(v >= 0.975 for _, v in pf):
+        return 0.0, pf[0][0]
+    if lo is None or hi is None:
+        return None
+    return lo, hi
+
+
+def _known_within(known: LearnedVehicle, beta_deg: float) -> bool:
+    """The critical end known within :data:`EXPLORE_KNOWN_DEG`, or none on the grid."""
+    end = critical_end(known, beta_deg)
+    if end is None:
+        return False
+    return math.isinf(end[1]) or end[0] == 0.0 or end[1] - end[0] <= EXPLORE_KNOWN_DEG
+
+
+def _same_case(a: Case, b: Case) -> bool:
+    return math.isclose(a.beta_deg, b.beta_deg) and math.isclose(a.phi_deg, b.phi_deg)
+
+
 def measured_command(flight: Flight, rotor: int | None = None) -> float | None:
     """The median command over the flight's last quasi-static contact window: of ``rotor``
     (1-based; the one predicted critical, so that like is compared with like), or of the
@@ -294,6 +384,17 @@ class Rehearsing(CampaignStep):
         before each choice (the first within ``max_risk`` flies).
     guard_samples
         Episodes of :func:`guarded_risk` per case considered.
+    explore
+        Learning finds capability too (needs ``learn_each`` and a guard): once no case of
+        the plan is left to run, a case of the exploration grid (:func:`explore_grid`: the
+        plan's surfaces, roll every :data:`EXPLORE_STEP_DEG`) that the belief's zones put
+        in the failure zone, or that is not in the plan, and that the learned vehicle holds
+        with P(failure) <= ``max_risk`` becomes a candidate, flown guarded; the next is the
+        candidate with the most information per risk, :func:`explore_score`. At most
+        ``explore_max`` such flights; a surface whose critical end is known within
+        :data:`EXPLORE_KNOWN_DEG` (:func:`critical_end`) gets no more.
+    zones
+        The belief's zones (:class:`~pushsafe.zones.ZoneSource`), for ``explore``'s zone test.
     """
 
     def __init__(
@@ -310,11 +411,22 @@ class Rehearsing(CampaignStep):
         folder_of: Callable[[PlannedCase, CaseResult], str | Path | None] | None = None,
         guard: GuardSettings | None = None,
         guard_samples: int = GUARDED_SAMPLES,
+        explore: bool = False,
+        explore_max: int = EXPLORE_MAX,
+        zones: Any = None,
     ) -> None:
         if learn_each:  # checked before any flight
             hold_back(Plan((), ""), {}, max_risk)
         self.guard = guard or GuardSettings()
         self.guard_samples, self.seed = guard_samples, seed
+        if explore and not (learn_each and self.guard.on and zones is not None):
+            raise PushsafeError(
+                "explore: flies cases beyond the plan guarded, as the learned vehicle holds "
+                "them: needs learning after every flight and a guard (--learn --guard ...)",
+                param="explore",
+            )
+        self.explore, self.explore_max, self.zones = explore, int(explore_max), zones
+        self.explored = 0
         #: Every guarded-risk estimate made: ``(flights known, case, FailureEstimate)``.
         self.guarded: list[tuple[int, Case, FailureEstimate]] = []
         self.platform, self.learn_each, self.max_risk = platform, learn_each, max_risk
@@ -347,7 +459,7 @@ class Rehearsing(CampaignStep):
         source = f"learned from {self.source}"
         out = hold_back(plan, risks, self.max_risk, source, held=held)
         if not self.guard.on:
-            return out
+            return self._explore(out)
         # the guard rule: the next case in the order above max_risk, if guarded it is not
         nxt = out.to_run()[0].order if out.to_run() else math.inf
         over = [
@@ -357,6 +469,8 @@ class Rehearsing(CampaignStep):
             and pc.case not in held
             and (pc.order or 0) < nxt
         ]
+        if not over:
+            return self._explore(out)
         guarded: dict[Case, float] = {}
         for cand in sorted(over, key=lambda c: c.order or 0)[:GUARD_TRIES]:
             pc = plan.find(cand.case.beta_deg, cand.case.phi_deg)
@@ -370,8 +484,69 @@ class Rehearsing(CampaignStep):
             if est.mean <= self.max_risk:
                 break  # the next case to fly, guarded
         if not guarded:
-            return out
-        return hold_back(plan, risks, self.max_risk, source, held=held, guarded=guarded)
+            return self._explore(out)
+        return self._explore(
+            hold_back(plan, risks, self.max_risk, source, held=held, guarded=guarded)
+        )
+
+    def _explore(self, plan: Plan) -> Plan:
+        """``explore``: with nothing of the plan left to run, add the best candidate."""
+        if not self.explore or plan.to_run() or self.explored >= self.explore_max:
+            return plan
+        if not self.known.fit().ok:  # the logs do not fit: nothing beyond what is known
+            return plan
+        if any(c.outcome is Outcome.FAILED for c in plan.cases):
+            return plan  # the stop rule
+        grid = explore_grid(plan, EXPLORE_STEP_DEG)
+        known = {(c.case.beta_deg, c.case.phi_deg) for c in plan.cases}
+        flown = [d.case for d in plan.cases if d.outcome is not None]
+        cand = [
+            c
+            for c in grid
+            if not any(_same_case(c, f) for f in flown)
+            and (
+                (c.beta_deg, c.phi_deg) not in known
+                or self.zones.zone_of(c.beta_deg, c.phi_deg) is Zone.FAILURE
+            )
+        ]
+        if not cand:
+            return plan
+        settled = {b for b in {c.beta_deg for c in cand} if _known_within(self.known, b)}
+        cand = [c for c in cand if c.beta_deg not in settled]
+        if not cand:
+            return plan
+        preds = self.known.predict(cand)
+        best = None
+        best_score = -math.inf
+        for c, p in zip(cand, preds, strict=True):
+            if p.p_failure is None or p.p_failure > self.max_risk or p.command is None:
+                continue
+            level = self._level(p)
+            if level is None:
+                continue
+            score, p_abort = explore_score(p, level)
+            if score > best_score:
+                inplan = (c.beta_deg, c.phi_deg) in known
+                where = "the belief's failure zone" if inplan else "not in the plan"
+                why = (
+                    f"added by explore: {where}; learned P(failure) {p.p_failure:.3f} <= "
+                    f"{self.max_risk:g}; predicted command {p.command:.3f} [{p.command_low:.3f}, "
+                    f"{p.command_high:.3f}] per P(abort) {p_abort:.3f}: the most information "
+                    "per risk"
+                )
+                best, best_score, best_level, best_pred, best_why = c, score, level, p, why
+        if best is None:
+            return plan
+        self.explored += 1
+        self.last[best] = best_pred
+        order = 1 + max((c.order or 0) for c in plan.cases)
+        zone = self.zones.zone_of(best.beta_deg, best.phi_deg)
+        added = PlannedCase(
+            best, zone, None, order, Status.TO_RUN, note=best_why, guard_level=best_level,
+            added_by="explore",
+        )  # fmt: skip
+        kept = tuple(c for c in plan.cases if not _same_case(c.case, best))
+        return replace(plan, cases=(*kept, added))
 
     def _level(self, p: CasePrediction) -> float | None:
         """A case's abort level: ``auto`` from what is known now (before any flight, the
