@@ -39,6 +39,9 @@ def test_learning_options_are_checked_before_anything_listens(tmp_path, capsys):
         (["--headroom", "lots"], "headroom"),
         (["--headroom", "0.9"], "headroom"),
         (["--headroom", "0.05", "--max-risk", "2"], "max-risk"),
+        (["--guard", "1.5"], "--guard: 1.5: a level is a normalised motor command in (0, 1)"),
+        (["--guard", "lots"], "--guard: 'lots': allowed: off, auto or a level in (0, 1)"),
+        (["--guard", "0"], "--guard"),
     ):
         assert main(["rig", "--db", str(db), "--port", "0", *extra]) == 2
         err = capsys.readouterr().err

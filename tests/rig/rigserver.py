@@ -44,6 +44,20 @@ def call(
     return status, text, hdrs
 
 
+def settled(base: str, headers=None, within: float = 180) -> dict:
+    """The state once the console's background learning has caught up with its file
+    (``learning.running`` false): read again until then, for at most ``within`` s."""
+    deadline = time.monotonic() + within
+    while True:
+        status, doc, _ = call(base, "GET", "/api/state", headers=headers, timeout=within)
+        assert status == 200, (status, doc)
+        if not doc["learning"].get("running"):
+            return doc
+        if time.monotonic() > deadline:
+            raise AssertionError(f"still learning after {within:g} s: {doc['learning']}")
+        time.sleep(0.05)
+
+
 @contextmanager
 def thread_server(console):
     """Serve a :class:`pushsafe.rig.Console` with uvicorn in a thread; yields the base URL."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import http.client
 import ipaddress
 import os
 import socket
@@ -389,7 +390,7 @@ def test_kill_9_loses_no_acknowledged_record_and_restart_resumes(tmp_path):
             while st["next"] is not None:
                 try:
                     status, st, _ = record(rig.url, st["next"])
-                except OSError:
+                except (OSError, http.client.HTTPException):  # killed mid-answer: not acknowledged
                     return
                 assert status == 201
                 ok.append(st["last"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from datetime import datetime, timedelta
 from pathlib import Path
@@ -14,11 +15,26 @@ pytestmark = pytest.mark.browser
 pytest.importorskip("starlette", reason="the rig console needs pushsafe[rig]")
 sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
 
-from rigserver import RigProcess, call  # noqa: E402
+from rigserver import RigProcess, call, settled  # noqa: E402
 
 PHONE = {"width": 390, "height": 844}
 LAPTOP = {"width": 1366, "height": 900}
 LEARN = 180_000  # ms: a request that learns takes seconds (more on a loaded test machine)
+
+
+def watch_texts(page, element_id: str) -> None:
+    """Keep every text the element shows from now on in ``window.__texts[element_id]`` (a text
+    shown for a moment is seen, however briefly)."""
+    page.evaluate(
+        """(id) => {
+          window.__texts = window.__texts || {};
+          const seen = window.__texts[id] = [document.getElementById(id).textContent];
+          new MutationObserver(() => seen.push(document.getElementById(id).textContent))
+            .observe(document.getElementById(id), {childList: true, characterData: true,
+                                                   subtree: true});
+        }""",
+        element_id,
+    )
 
 
 def rows(page):
@@ -30,7 +46,7 @@ def done_cases(page) -> list[tuple[str, str, str]]:
     for i in range(rows(page).count()):
         r = rows(page).nth(i)
         outcome = r.get_attribute("data-outcome")
-        if outcome in ("success", "failed"):
+        if outcome in ("success", "failed", "aborted"):
             out.append((r.get_attribute("data-beta"), r.get_attribute("data-phi"), outcome))
     return out
 
@@ -291,14 +307,24 @@ def test_logs_uploaded_in_the_page_are_learned_and_fit_a_phone_and_a_laptop(brow
         )
         logs = ls.write_flight(tmp_path / "logs", truth, b, f)
         page.set_input_files("#log-files", [str(logs.wrench), str(logs.attitude), str(logs.motors)])
+        watch_texts(page, "learn-status")
         page.click("#btn-upload")
-        sync_api.expect(page.locator("#message")).to_contain_text("Kept 3 log", timeout=LEARN)
+        # answered once kept, before the learning: the page says it learns, then the update
+        sync_api.expect(page.locator("#message")).to_contain_text(
+            "Kept 3 log file(s)", timeout=LEARN
+        )
+        sync_api.expect(page.locator("#message")).to_contain_text("learning from them…")
+        first = page.locator(f'#predictions tr[data-beta="{b:g}"][data-phi="{f:g}"]')
+        sync_api.expect(first.locator("td.p-4")).to_have_text(re.compile(r"^\d"), timeout=LEARN)
+        seen = page.evaluate("window.__texts['learn-status']")
+        assert any(t.startswith("Learning from 1 flown case(s)…") for t in seen), seen
+        sync_api.expect(page.locator("#learn-status")).to_contain_text("Learned from 1 flown case")
+        sync_api.expect(page.locator("#next-learning")).to_be_hidden()
         sync_api.expect(page.locator("#learned")).to_contain_text("Thrust ceiling per rotor")
         sync_api.expect(page.locator("#learn-model")).to_contain_text("Predicted, not measured")
-        first = page.locator(f'#predictions tr[data-beta="{b:g}"][data-phi="{f:g}"]')
         measured = float(first.locator("td.p-4").text_content())
         assert measured == pytest.approx(ls.commands(truth, b, f).max(), abs=0.01)
-        q = call(rig.url, "GET", "/api/state", timeout=180)[1]["learned"]["max_per_rotor"]
+        q = settled(rig.url)["learned"]["max_per_rotor"]
         sync_api.expect(page.locator("#learned")).to_contain_text(f"{q['mean']:.2f} N")
         # the page's next case is the state's, which obeys the rule
         nxt = call(rig.url, "GET", "/api/state")[1]["next"]
@@ -399,6 +425,87 @@ def test_each_upload_in_one_open_page_goes_to_the_case_just_recorded(browser, tm
         page.screenshot(path=str(tmp_path / "phone-uploads.png"), full_page=True)
         fit = page.evaluate(_OVERFLOW)
         assert fit["page"] <= fit["width"] == PHONE["width"], fit
+    finally:
+        page.close()
+        rig.stop()
+
+
+def test_a_success_then_an_aborted_case_in_one_open_page(browser, tmp_path):
+    """--guard 0.93: the next case shows its abort level and ramp; record a success, then an
+    aborted case with the roll it reached (refused without it), in one open page; the file and
+    outcomes.csv hold both with their fields, and the page shows the next case's level."""
+    import csv
+    import io
+    import sqlite3
+
+    db = tmp_path / "c.sqlite"
+    rig = RigProcess("--db", str(db), "--guard", "0.93")
+    page = browser.new_page(viewport=PHONE)
+    try:
+        page.goto(rig.url + "/")
+        guard = page.locator("#guard-line")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 1")
+        sync_api.expect(guard).to_have_text(
+            "Guard: abort if any motor command > 0.93 · ramp 6 deg/s"
+        )
+        s = call(rig.url, "GET", "/api/state")[1]
+        first = s["next"]
+        page.fill("#note", "held")
+        page.click("#btn-success")
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 2")
+        second = call(rig.url, "GET", "/api/state")[1]["next"]
+        page.click("#btn-aborted")  # without the roll reached: the page says what it needs
+        sync_api.expect(page.locator("#message")).to_contain_text("Roll reached")
+        page.fill("#reached", str(second["phi_deg"] + 1))  # beyond phi0: refused
+        page.click("#btn-aborted")
+        sync_api.expect(page.locator("#message")).to_contain_text(
+            f"0 to φ₀ = {second['phi_deg']:g}°"
+        )
+        reached = round(second["phi_deg"] * 0.6, 2)
+        page.fill("#reached", str(reached))
+        page.click("#btn-aborted")
+        sync_api.expect(page.locator("#message")).to_contain_text(
+            f"Recorded aborted at φ = {reached:g}°"
+        )
+        sync_api.expect(page.locator("#next-case")).to_contain_text("Case 3")  # not stopped
+        sync_api.expect(page.locator("#campaign-status")).to_contain_text("running · 2 recorded")
+        sync_api.expect(guard).to_contain_text("abort if any motor command > 0.93")
+        row = page.locator(
+            f'#plan tr[data-beta="{second["beta_deg"]:g}"][data-phi="{second["phi_deg"]:g}"]'
+        )
+        sync_api.expect(row.locator("td.c-6")).to_have_text(f"done: aborted at φ = {reached:g}°")
+        sync_api.expect(row.locator("td.c-7")).to_have_text("0.93")
+        nxt = call(rig.url, "GET", "/api/state")[1]["next"]
+        next_row = page.locator(
+            f'#plan tr[data-beta="{nxt["beta_deg"]:g}"][data-phi="{nxt["phi_deg"]:g}"]'
+        )
+        sync_api.expect(next_row).to_have_class("is-next")
+        sync_api.expect(next_row.locator("td.c-7")).to_have_text("0.93")
+        with sqlite3.connect(db) as con:
+            got = con.execute(
+                "SELECT beta_deg, phi_deg, outcome, note, aborted_at_phi_deg, guard_level "
+                "FROM records ORDER BY id"
+            ).fetchall()
+        assert got == [
+            (first["beta_deg"], first["phi_deg"], "success", "held", None, 0.93),
+            (second["beta_deg"], second["phi_deg"], "aborted", "", reached, 0.93),
+        ]
+        text = call(rig.url, "GET", "/api/outcomes.csv")[1]
+        out = list(csv.DictReader(io.StringIO(text)))
+        assert [(r["outcome"], r["aborted_at_phi_deg"], r["guard_level"]) for r in out] == [
+            ("success", "", "0.93"),
+            ("aborted", f"{reached:g}", "0.93"),
+        ]
+        fit = page.evaluate(_OVERFLOW)
+        assert fit["page"] <= fit["width"] == PHONE["width"], fit
+        assert fit["outside"] == [], fit
+        page.screenshot(path=str(tmp_path / "rig-guard-390.png"), full_page=True)
+        page.set_viewport_size(LAPTOP)
+        page.screenshot(path=str(tmp_path / "rig-guard-1366.png"), full_page=True)
+        shots = os.environ.get("PUSHSAFE_SHOTS")
+        if shots:
+            for name in ("rig-guard-390.png", "rig-guard-1366.png"):
+                shutil.copy(tmp_path / name, Path(shots) / name)
     finally:
         page.close()
         rig.stop()

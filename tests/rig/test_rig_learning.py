@@ -15,7 +15,7 @@ pytest.importorskip("uvicorn", reason="the rig console needs pushsafe[rig]")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/learnsynth.py
 
 import learnsynth as ls  # noqa: E402
-from rigserver import RigProcess, call, thread_server  # noqa: E402
+from rigserver import RigProcess, call, settled, thread_server  # noqa: E402
 
 from pushsafe.planning import Status, paper_cases  # noqa: E402
 from pushsafe.rig import app as rig_app  # noqa: E402
@@ -66,6 +66,11 @@ def test_upload_learns_predicts_before_flying_holds_back_and_survives_kill_9(tmp
         assert status == 201 and row(s, b1, f1)["predicted_max_command"] is None
         status, s, _ = upload(rig.url, b1, f1, files, h)
         assert status == 201, s
+        # acknowledged before it is learned from: the answer says the learning runs
+        assert s["learning"]["running"] and s["learning"]["learning_from"] == 1
+        assert row(s, b1, f1)["uploads"] == 1 and row(s, b1, f1)["measured_max_command"] is None
+        s = settled(rig.url, h)  # then the update
+        assert s["learned"]["flights"] == 1
         flown = row(s, b1, f1)
         assert flown["logs"] == ["wrench.csv", "attitude.csv", "motors.csv"]
         # measured: the largest rotor's command of the truth at the case (logged with noise)
@@ -99,6 +104,7 @@ def test_upload_learns_predicts_before_flying_holds_back_and_survives_kill_9(tmp
 
         status, s, _ = record(rig.url, nxt, headers=h)
         assert status == 201
+        s = settled(rig.url, h)
         kept = row(s, nxt["beta_deg"], nxt["phi_deg"])
         for k in ("predicted_max_command", "p_saturation"):
             assert kept[k] == pytest.approx(shown[k], rel=1e-6, abs=1e-9)
@@ -118,7 +124,7 @@ def test_upload_learns_predicts_before_flying_holds_back_and_survives_kill_9(tmp
     ]
     rig = RigProcess("--db", str(db), "--headroom", "0.05", "--token", TOKEN)
     try:
-        s = call(rig.url, "GET", "/api/state", headers=rig.headers, timeout=LEARNS)[1]
+        s = settled(rig.url, rig.headers)  # learned again from the file, in the background
         assert s["records"] == 2
         assert row(s, b1, f1)["logs"] == ["wrench.csv", "attitude.csv", "motors.csv"]
         again = row(s, nxt["beta_deg"], nxt["phi_deg"])
@@ -172,9 +178,10 @@ def test_bad_uploads_are_refused_naming_the_file_and_keep_nothing(base, console,
     finally:
         rig_app.UPLOAD_MAX = was
     assert status == 413 and "MiB" in doc["error"] and console.store.uploads() == {}
-    # learning off: the logs are still kept, read and measured
+    # learning off: the logs are still kept, read and measured; nothing runs in the background
     status, s, _ = upload(base, b, f, good)
     assert status == 201 and row(s, b, f)["logs"] == [g["name"] for g in good]
+    assert s["learning"]["running"] is False and console.app.state.runs is None
     assert len(console.store.uploads()) == 1 and s["learned"] is None
     # a later upload of the same case supersedes it; both stay in the file
     status, s, _ = upload(base, b, f, good[:2])
@@ -226,7 +233,9 @@ def test_the_rig_judges_its_learning_by_what_it_predicted_before_each_flight():
 
     cases = [(90, 5), (80, 5), (60, 5), (90, 10), (80, 10)]
     flights = ls.flights(TRUTH, cases, seed=2)
-    records = [Record(i + 1, b, f, Outcome.SUCCESS, None, "", "now") for i, (b, f) in enumerate(cases)]
+    records = [
+        Record(i + 1, b, f, Outcome.SUCCESS, None, "", "now") for i, (b, f) in enumerate(cases)
+    ]
     learner = RigLearner(ls.BELIEF, Headroom.given(0.05))
     plain = learner._learn((), records, flights)
     assert plain.vehicle.fit().kind == "in-sample"
@@ -251,3 +260,68 @@ def test_the_rig_judges_its_learning_by_what_it_predicted_before_each_flight():
     assert wide.command_high - wide.command_low > narrow.command_high - narrow.command_low
     far = bad_state.vehicle.predict(list(paper_cases()))
     assert any(p.beyond_measured for p in far if p.command is not None)
+
+
+def test_an_upload_is_answered_before_it_is_learned_from_and_the_newest_state_wins(
+    tmp_path, monkeypatch
+):
+    """The learning runs in the background: with it held (it waits on an event), an upload is
+    answered 201 (learning.running true) and the state says it is learning; two uploads while
+    a run is under way make one more run, of the file as it is then (the newest wins: the
+    state in between is never learned). A record waits for that run, then is checked."""
+    import threading
+
+    from pushsafe.rig.learning import RigLearner
+
+    gate = threading.Event()
+    learned = []  # the keys learned, in order
+    real = RigLearner._learn
+
+    def held(self, key, *args, **kwargs):
+        learned.append(key)
+        assert gate.wait(LEARNS), "the test never let the learning go"
+        return real(self, key, *args, **kwargs)
+
+    monkeypatch.setattr(RigLearner, "_learn", held)
+    c = open_console(
+        ls.BELIEF, paper_cases(), ModelZones(ls.BELIEF), tmp_path / "c.sqlite", port=0,
+        headroom=0.05,
+    )  # fmt: skip
+    with thread_server(c) as base:
+        s = settled(base)  # nothing flown: learned at once (no run of the sampler)
+        assert learned == [] and s["learning"]["running"] is False
+        first = s["next"]
+        b, f = first["beta_deg"], first["phi_deg"]
+        status, s, _ = record(base, first)
+        assert status == 201 and s["learning"]["running"]  # the record's run: held
+        files = files_of(tmp_path / "one", TRUTH, b, f)
+        status, s, _ = upload(base, b, f, files)
+        assert status == 201, s  # answered while the learning is held: not in the request
+        assert s["learning"]["running"] and s["learning"]["learning_from"] == 1
+        assert s["learned"] is None and s["learning"]["why"] == "learning from 1 flown case(s)…"
+        assert row(s, b, f)["uploads"] == 1 and s["upload"]["used"]
+        status, s, _ = upload(base, b, f, files[:2])  # a second upload: supersedes the first
+        assert status == 201 and s["learning"]["running"]
+        s = call(base, "GET", "/api/state")[1]
+        assert s["learning"]["running"] and s["learned"] is None  # still held
+        nxt = s["next"]
+
+        answer = {}
+
+        def send():
+            answer["got"] = record(base, nxt)
+
+        t = threading.Thread(target=send)
+        t.start()  # waits for the learning (held), then is checked against it
+        gate.set()
+        t.join(LEARNS)
+        s = settled(base)
+    # the record's run (no upload yet), then one run of the file with the second upload
+    # (uploads 1 and 2 came during the first run: upload 1's state was never learned)
+    assert [k[0][3] for k in learned[:2]] == [None, 2]
+    assert answer["got"][0] in (201, 409), answer  # 409: the learning held that case back
+    if answer["got"][0] == 201:  # and one run after the second record
+        assert s["records"] == 2 and len(learned) == 3 and len(learned[2]) == 2
+    else:
+        assert "not to be run now" in answer["got"][1]["error"] and s["records"] == 1
+        assert len(learned) == 2

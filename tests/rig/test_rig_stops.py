@@ -1,6 +1,6 @@
-"""How ``pushsafe rig`` stops as a process: SIGTERM like Ctrl-C, Ctrl-C while an upload is
-learning, and the log copies a ``kill -9`` leaves (swept at the next start, never a live
-console's)."""
+"""How ``pushsafe rig`` stops as a process: SIGTERM like Ctrl-C, Ctrl-C while it learns from
+an upload, ``kill -9`` mid-learn (the next console learns again from the file), and the log
+copies a ``kill -9`` leaves (swept at the next start, never a live console's)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ pytest.importorskip("uvicorn", reason="the rig console needs pushsafe[rig]")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/learnsynth.py
 
 import learnsynth as ls  # noqa: E402
-from rigserver import RigProcess, call  # noqa: E402
+from rigserver import RigProcess, call, settled  # noqa: E402
 
 TRUTH = ls.truth(scale=0.85, k=0.3, c=0.008)
 LEARNS = 180  # s: one request that learns (seconds; more on a loaded test machine)
@@ -102,48 +102,107 @@ def test_kill_9_copies_are_swept_at_the_next_start_but_not_a_live_consoles(tmp_p
     assert copies(tmp) == [legacy.name]
 
 
+def upload_case(rig: RigProcess, folder: Path, outcome: str = "success"):
+    """Record the next case and upload its logs; ``(case, the upload's answer)``."""
+    s = call(rig.url, "GET", "/api/state", timeout=LEARNS)[1]
+    b, f = s["next"]["beta_deg"], s["next"]["phi_deg"]
+    body = {"beta_deg": b, "phi_deg": f, "outcome": outcome}
+    assert call(rig.url, "POST", "/api/outcomes", body, timeout=LEARNS)[0] == 201
+    logs = ls.write_flight(folder, TRUTH, b, f)
+    files = [
+        {"name": p.name, "data": base64.b64encode(p.read_bytes()).decode()}
+        for p in (logs.wrench, logs.attitude, logs.motors)
+    ]
+    body = {"beta_deg": b, "phi_deg": f, "files": files}
+    return (b, f), call(rig.url, "POST", "/api/logs", body, timeout=LEARNS)
+
+
 def test_ctrl_c_while_an_upload_learns_stops_at_once_and_loses_nothing(tmp_path):
-    """SIGINT during the learning after an upload: the console exited only after the learning
-    (seconds) and answered 201; now the upload, kept before the learning, is answered 503
-    saying so, and the process exits at once."""
+    """SIGINT while the console learns from an upload: the console exited only after the
+    learning (seconds); now the upload is answered 201 once kept, before the learning (which
+    runs in the background: the answer says so), and the process exits at once."""
     tmp, db = tmp_path / "tmp", tmp_path / "c.sqlite"
     tmp.mkdir()
     rig = RigProcess("--db", str(db), "--headroom", "0.05", tmp=tmp)
-    answer = {}
     try:
-        s = call(rig.url, "GET", "/api/state", timeout=LEARNS)[1]
-        first = s["next"]
-        b, f = first["beta_deg"], first["phi_deg"]
-        body = {"beta_deg": b, "phi_deg": f, "outcome": "success"}
-        assert call(rig.url, "POST", "/api/outcomes", body, timeout=LEARNS)[0] == 201
-        logs = ls.write_flight(tmp_path / "logs", TRUTH, b, f)
-        files = [
-            {"name": p.name, "data": base64.b64encode(p.read_bytes()).decode()}
-            for p in (logs.wrench, logs.attitude, logs.motors)
-        ]
-
-        def send():
-            body = {"beta_deg": b, "phi_deg": f, "files": files}
-            answer["got"] = call(rig.url, "POST", "/api/logs", body, timeout=LEARNS)
-
-        t = threading.Thread(target=send)
-        t.start()
-        deadline = time.monotonic() + LEARNS
-        while kept(db) == 0:  # committed: the learning from it starts now (seconds)
-            assert time.monotonic() < deadline and t.is_alive()
-            time.sleep(0.02)
-        time.sleep(0.3)
+        _, (status, doc, _) = upload_case(rig, tmp_path / "logs")
+        assert status == 201, doc
+        assert doc["learning"]["running"] and kept(db) == 1  # kept; the learning under way
     except BaseException:
         rig.kill()
         raise
     rc, err, took = rig.signal(signal.SIGINT, within=LEARNS)
-    t.join(timeout=30)
     assert rc == 130, (rc, err)
     assert took < 2.5, f"took {took:.1f} s to stop"
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(
         "pushsafe rig: stopped (Ctrl-C)"
     ), err
-    status, doc, _ = answer["got"]
-    assert status == 503, (status, doc)  # answered mid-learn, not after it
-    assert "are kept in" in doc["error"] and "stopping" in doc["error"], doc
     assert kept(db) == 1 and copies(tmp) == []
+
+
+def test_a_record_waiting_on_the_learning_is_503_at_once_when_stopped(tmp_path):
+    """A record waits for the learning under way (it is checked against it); SIGTERM then
+    answers it 503 at once, saying nothing was recorded, and the console exits 143."""
+    tmp, db = tmp_path / "tmp", tmp_path / "c.sqlite"
+    tmp.mkdir()
+    rig = RigProcess("--db", str(db), "--headroom", "0.05", tmp=tmp)
+    answer = {}
+    try:
+        _, (status, doc, _) = upload_case(rig, tmp_path / "logs")
+        assert status == 201 and doc["learning"]["running"], doc
+        nxt = doc["next"]  # as the page shows it while learning
+        body = {"beta_deg": nxt["beta_deg"], "phi_deg": nxt["phi_deg"], "outcome": "success"}
+
+        def send():
+            answer["got"] = call(rig.url, "POST", "/api/outcomes", body, timeout=LEARNS)
+
+        t = threading.Thread(target=send)
+        t.start()
+        time.sleep(0.2)  # the record is sent (it waits on the learning, about a second)
+    except BaseException:
+        rig.kill()
+        raise
+    rc, err, took = rig.signal(signal.SIGTERM, within=LEARNS)
+    t.join(timeout=30)
+    assert rc == 143, (rc, err)
+    assert took < 2.5, f"took {took:.1f} s to stop"
+    status, doc, _ = answer["got"]
+    with sqlite3.connect(db) as con:
+        n = con.execute("SELECT COUNT(*) FROM records").fetchone()[0]
+    if status == 201:  # the learning was done before the record came: it is recorded
+        assert n == 2
+    else:
+        assert status == 503 and doc["error"].startswith("not recorded: "), (status, doc)
+        assert "stopping" in doc["error"] and n == 1
+    assert kept(db) == 1 and copies(tmp) == []
+
+
+def test_kill_9_mid_learn_loses_no_upload_and_the_restart_learns_from_it(tmp_path):
+    """kill -9 while the console learns from an acknowledged upload: the next console lists
+    the upload and learns from it (in the background, from the file)."""
+    tmp, db = tmp_path / "tmp", tmp_path / "c.sqlite"
+    tmp.mkdir()
+    rig = RigProcess("--db", str(db), "--headroom", "0.05", tmp=tmp)
+    try:
+        (b, f), (status, doc, _) = upload_case(rig, tmp_path / "logs")
+        assert status == 201 and doc["learning"]["running"], doc
+        upload_id = doc["upload"]["id"]
+    finally:
+        rig.kill()  # kill -9 right after the acknowledgement: mid-learn, nothing flushed
+    again = RigProcess("--db", str(db), "--headroom", "0.05", tmp=tmp)
+    try:
+        s = call(again.url, "GET", "/api/state", timeout=LEARNS)[1]
+        p = next(p for p in s["predictions"] if p["flown"])
+        assert (p["beta_deg"], p["phi_deg"]) == (b, f)
+        assert p["uploads"] == 1 and p["upload_id"] == upload_id  # listed at once
+        assert p["logs"] == ["wrench.csv", "attitude.csv", "motors.csv"]
+        s = settled(again.url)
+        assert s["learned"] is not None and s["learned"]["flights"] == 1
+        p = next(p for p in s["predictions"] if p["flown"])
+        # learned from the upload's logs: the measured command is the truth's at the case
+        assert p["measured_max_command"] == pytest.approx(ls.commands(TRUTH, b, f).max(), abs=0.01)
+        q = s["learned"]["max_per_rotor"]
+        assert q["low"] <= TRUTH.t_max <= q["high"]
+    finally:
+        again.stop()
+    assert copies(tmp) == []

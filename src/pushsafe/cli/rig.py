@@ -94,24 +94,42 @@ def _sigterm_stops() -> Iterator[None]:
     help="With --headroom: a case whose learned P(failure) exceeds this is not run "
     f"(as plan --learned: {MAX_RISK:g} x 15 cases expects under one failure).",
 )
+@click.option(
+    "--guard",
+    "guard_text",
+    default="off",
+    show_default=True,
+    metavar="LEVEL|auto|off",
+    help="Fly guarded pushes: abort if any motor command exceeds LEVEL (normalised, e.g. "
+    "0.93), or a level per case from its learned prediction (auto; the cap without one). "
+    "Every case shows its level, and a case may be recorded aborted with the roll reached.",
+)
 @platform_option
 @model_options
 def rig(
     cases_spec, zones_spec, db, uncertainty, samples, host, port, token, headroom_text,
-    max_risk, platform_spec, zone_settings,
+    max_risk, guard_text, platform_spec, zone_settings,
 ):  # fmt: skip
     """A campaign console in the browser: plan, next case, set-points, record, undo.
 
     Every record is committed to --db before the page is answered; restart on
     the same --db to resume. After a record, the page takes that case's log files
     (kept in --db); with --headroom it learns from them and holds back a case whose
-    P(failure) exceeds --max-risk. Binds to loopback unless --host and --token say otherwise;
+    P(failure) exceeds --max-risk; the learning runs in the background and the page
+    says so. With --guard every case shows its abort level and ramp, and a case may
+    be recorded aborted with the roll it reached. Binds to loopback unless --host and --token say otherwise;
     with a token every API request carries it. For --host 0.0.0.0 the printed link
     names this machine's outward address. Ctrl-C or SIGTERM stops it at once (exit
     code 130 or 143), even while it learns.
     """
+    from ..errors import PushsafeError
+    from ..guard import parse_guard
     from ..rig import open_console
 
+    try:
+        guard = parse_guard(guard_text)
+    except PushsafeError as exc:
+        raise click.BadParameter(str(exc).removeprefix("guard = "), param_hint="--guard") from None
     platform = get_platform(platform_spec)
     console = None
     try:
@@ -136,6 +154,7 @@ def rig(
                     token=token,
                     headroom=headroom,
                     max_risk=max_risk,
+                    guard=guard,
                 )
             n = len(console.store.records())
             where = "" if console.address == console.host else f"listening on {host}; "

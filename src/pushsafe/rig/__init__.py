@@ -6,7 +6,8 @@ runs the page and its JSON API with uvicorn until Ctrl-C.
 
 * :mod:`.store`: the SQLite file (WAL, one committed transaction per record);
 * :mod:`.campaign`: plan, stop rule, set-points and record checks;
-* :mod:`.learning`: the uploaded logs, the learned vehicle and its predictions;
+* :mod:`.learning`: the uploaded logs, the learned vehicle and its predictions, learned
+  in the background (one run at a time, the newest state wins);
 * :mod:`.app`: the Starlette application and the server.
 
 Needs ``pip install 'pushsafe[rig]'`` (Starlette and uvicorn).
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PushsafeError
+from ..guard import parse_guard
 from ..planning import Case
 from ..platform import Platform
 from ..zones import ZoneSettings, ZoneSource, zone_settings
@@ -86,7 +88,12 @@ class Console:
             self.close()
 
     def close(self) -> None:
-        """Close the store and remove the learner's private copies of the logs."""
+        """Stop the learning, close the store and remove the learner's private copies of the
+        logs (a learning run still under way is abandoned: the file keeps what it learns from,
+        and the next console learns again)."""
+        runs = getattr(getattr(self.app, "state", None), "runs", None)
+        if runs is not None:
+            runs.stop()
         self.store.close()
         if self.campaign.learner is not None:
             self.campaign.learner.close()
@@ -107,6 +114,7 @@ def open_console(
     headroom=None,
     max_risk: float = 0.05,
     seed: int = 0,
+    guard=None,
 ) -> Console:
     """Check the inputs, open (or create) the campaign file and bind the socket.
 
@@ -136,6 +144,10 @@ def open_console(
         See ``headroom``.
     seed
         The learning sampler's seed.
+    guard
+        The run-time guard (:func:`pushsafe.guard.parse_guard`: ``"off"``, ``"auto"``, a
+        level in ``(0, 1)`` or :class:`~pushsafe.guard.GuardSettings`; None: off). With
+        one, every case carries its abort level and a case may be recorded ``aborted``.
 
     Raises
     ------
@@ -150,10 +162,12 @@ def open_console(
 
         headroom = Headroom.given(float(headroom))
     settings = zone_settings(settings)
+    guard = parse_guard(guard)
     sweep_stale_copies()  # the log copies of consoles killed before (kill -9, power cut)
     campaign = Campaign(platform, list(cases), zones, settings)
     campaign.learner = RigLearner(platform, headroom, settings.model, seed)
     campaign.max_risk = max_risk
+    campaign.guard = guard
     campaign.plan([])  # the cases and zones work before a file is made
     if uncertainty is not None:
         campaign.with_failure_probability(uncertainty, samples)
@@ -166,9 +180,9 @@ def open_console(
         raise
     try:
         campaign.plan(store.records())
-        if campaign.learning_on:  # learned once before listening; the page then answers at once
-            campaign.learner.learned(store, store.records())
         app = create_app(campaign, store, token=token, loopback=is_loopback(host))
+        if app.state.runs is not None:  # learned again from the file, in the background
+            app.state.runs.request()
     except BaseException:
         store.close()
         sock.close()

@@ -5,15 +5,20 @@ Routes:
 * ``GET /`` the page (``static/index.html``; every file of ``static/`` is served
   by its name: ``/app.js``, ``/style.css``, ...), shipped with pushsafe;
 * ``GET /api/state`` the plan, the next case and whether the campaign stopped;
-* ``POST /api/outcomes`` record the next case: 201 and the new state; 400 for a
-  malformed body, 409 for a case that is not to be run now;
+* ``POST /api/outcomes`` record the next case (``outcome`` success, failed or, with a
+  guard, aborted with ``aborted_at_phi_deg``; the record keeps the case's abort level):
+  201 and the new state; 400 for a malformed body, 409 for a case that is not to be run now;
 * ``DELETE /api/outcomes/last`` undo the last record: 200 and the new state (409 if none);
-* ``GET /api/outcomes.csv`` the records in the ``plan --outcomes`` format;
+* ``GET /api/outcomes.csv`` the records in the ``plan --outcomes`` format (with the
+  ``aborted_at_phi_deg`` of an aborted case and the ``guard_level`` each was flown with);
+* ``GET /api/plan.csv`` the plan as ``pushsafe plan`` writes it (``guard_level`` and
+  ``ramp_deg_s`` columns included);
 * ``POST /api/logs`` the log files of a recorded case (JSON: ``beta_deg``,
   ``phi_deg`` and ``files``, a list of ``{"name", "data"}`` with the bytes in
   base64; names as ``pushsafe learn`` sorts them: ``*wrench*.csv``,
   ``*attitude*.csv``, ``*motors*.csv``, a ``.ulg``, a ``.bag`` / ``.mcap``):
-  201 and the new state, learned again, with ``upload`` saying where the
+  201 and the new state at once, ``learning.running`` true (the learning from
+  the upload runs in the background), with ``upload`` saying where the
   files went (the case, the upload's number, which of the case's uploads it
   is; the latest is the one used); 413 for a body over :data:`UPLOAD_MAX`
   bytes, 400 for a file no log reader can parse (every file is read at
@@ -22,7 +27,11 @@ Routes:
   :func:`~.learning.roll_tolerance` from the case's ``phi0``). The files
   are kept in the ``--db`` file in one committed transaction, or not at all.
 
-Work that may take seconds (learning) runs in daemon threads
+The learning runs in the background (:class:`~.learning.LearningRuns`, one run at a
+time, the newest state wins): every answer carries the latest state learned, with
+``learning.running`` true while a run of the records and uploads now is under way; a
+record waits for that run (it is checked against the learning of every record and
+upload before it). Work of a request that may take seconds runs in daemon threads
 (:class:`Background`): when the console stops (Ctrl-C, SIGTERM), a request
 waiting on it is answered 503 at once, saying what was kept, and the
 process does not wait for the learning to end.
@@ -60,7 +69,15 @@ from typing import Any
 
 from ..errors import PushsafeError, require
 from .campaign import Campaign, RigConflict, RigInputError, _number, outcomes_csv, parse_record
-from .learning import LogCopyFailed, LogMisfiled, LogRefused, check_case, check_log_name
+from .learning import (
+    LearningRuns,
+    LearningStopped,
+    LogCopyFailed,
+    LogMisfiled,
+    LogRefused,
+    check_case,
+    check_log_name,
+)
 from .store import RigStore, RigStoreUnavailable
 
 __all__ = [
@@ -94,6 +111,9 @@ LOOPBACK_NAMES = ("localhost",)
 #: Longest a stopping console waits for its requests to be answered, s (those waiting on
 #: the learning are answered at once: :class:`Background`).
 GRACE_S = 3.0
+
+#: "the latest state learned" (a snapshot of None is "nothing learned yet")
+_LATEST = object()
 
 #: media type of each kind of file in ``static/`` (other files are not served)
 _MEDIA = {
@@ -203,7 +223,12 @@ class Background:
         self._idle = 0
         self._limit = limit
         self._pending: set[asyncio.Future] = set()
+        self._on_stop: list[Callable[[], None]] = []
         self.stopping = False
+
+    def on_stop(self, func: Callable[[], None]) -> None:
+        """Call ``func()`` when :meth:`stop` is (the learning runs stop with the requests)."""
+        self._on_stop.append(func)
 
     def _work(self) -> None:
         while True:
@@ -256,6 +281,8 @@ class Background:
     def stop(self) -> None:
         """From now on every wait raises :class:`ConsoleStopping` (call it in the loop)."""
         self.stopping = True
+        for func in self._on_stop:
+            func()
         for fut in list(self._pending):
             if not fut.done():
                 fut.set_exception(ConsoleStopping())
@@ -331,6 +358,9 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     learner = campaign.learner
     trials = itertools.count(1)
     background = Background()
+    runs = LearningRuns(learner, store) if campaign.learning_on else None
+    if runs is not None:
+        background.on_stop(runs.stop)
 
     def stopping(done: str = "") -> Response:
         """503 for a request whose work was abandoned because the console stops."""
@@ -340,24 +370,38 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             "rig on the same --db and reload the page",
         )
 
-    def learned_of(records):
-        """The learned state of these records (learns where not cached), or None."""
-        return learner.learned(store, records) if campaign.learning_on else None
+    def learned_now(snapshot=_LATEST) -> tuple[Any, bool]:
+        """``(learned state shown, whether a run of the file now is under way)``: the latest
+        state (or ``snapshot``, taken before a change), and a run asked for where none is."""
+        if runs is None:
+            return None, False
+        learned = runs.latest() if snapshot is _LATEST else snapshot
+        running = learned is None or learned.key != runs.key_now()
+        if running and snapshot is _LATEST:
+            runs.request(if_idle=True)  # the first read after a start, say
+        return learned, running
 
-    def state_now() -> dict:
+    def state_now(snapshot=_LATEST) -> dict:
         records = store.records()
+        learned, running = learned_now(snapshot)
         doc = campaign.state(
             records,
-            learned_of(records),
+            learned,
             store.predictions(),
             store.log_names(),
             store.upload_history(),
+            running=running,
         )
         doc["learning"]["upload_max_bytes"] = UPLOAD_MAX
         return doc
 
-    async def state() -> dict:
-        return await background.run(state_now)
+    async def state(snapshot=_LATEST) -> dict:
+        return await background.run(state_now, snapshot)
+
+    def changed() -> None:
+        """The file changed: learn from it in the background."""
+        if runs is not None:
+            runs.request()
 
     def refuse(request: Request, write: bool) -> Response | None:
         """The checks every API request passes first: origin (writes), then the token."""
@@ -429,9 +473,12 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         if refused is not None:
             return refused
         try:
-            rec = parse_record(doc)
-            # the state before it flew: its prediction is kept with the record
-            before = await background.run(learned_of, store.records())
+            rec = parse_record(doc, campaign.guard)
+            # the state before it flew, learned from every record and upload so far (waited
+            # for if a run is under way): the next case and its abort level are its, and its
+            # prediction is kept with the record
+            before = None if runs is None else await background.run(runs.current)
+            nxt = campaign.check_next(store.records(), rec, before)
             store.add(
                 rec.beta_deg,
                 rec.phi_deg,
@@ -440,6 +487,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
                 rec.note,
                 check=lambda records: campaign.check_next(records, rec, before),
                 prediction=campaign.prediction_for(before, rec.beta_deg, rec.phi_deg),
+                aborted_at_phi_deg=rec.aborted_at_phi_deg,
+                guard_level=nxt.guard_level,
             )
         except RigInputError as exc:
             return error(400, str(exc))
@@ -447,8 +496,9 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(409, str(exc))
         except RigStoreUnavailable as exc:  # nothing was recorded: say why
             return error(503, f"not recorded: {exc}")
-        except ConsoleStopping:
+        except (ConsoleStopping, LearningStopped):
             return stopping("not recorded: ")
+        changed()
         try:
             return respond(await state(), 201)
         except ConsoleStopping:
@@ -521,6 +571,8 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
                     f"case ({beta:g}, {phi:g}): its record was undone meanwhile; not kept"
                 )
 
+        # what was learned before this upload: the answer shows it, learning.running true
+        snapshot = runs.latest() if runs is not None else None
         try:
             upload = store.add_logs(rec.id, files, check=still_there)
         except RigConflict as exc:
@@ -528,9 +580,10 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         except RigStoreUnavailable as exc:
             return error(503, f"not kept: {exc}")
         learner.remember(upload, flight)
+        changed()  # learned from in the background; the answer does not wait for it
         kept = f"the logs of case ({beta:g}, {phi:g}) are kept in {store.path} (upload {upload}); "
         try:
-            doc = await state()
+            doc = await state(snapshot)
             ups = store.upload_history().get(rec.id, [])
         except ConsoleStopping:
             return stopping(kept + "nothing was learned from them yet: ")
@@ -555,6 +608,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
             return error(503, f"not undone: {exc}")
         if undone is None:
             return error(409, "nothing to undo: no outcome is recorded")
+        changed()
         try:
             return respond(await state())
         except ConsoleStopping:
@@ -566,6 +620,21 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         headers["content-disposition"] = 'attachment; filename="outcomes.csv"'
         return Response(outcomes_csv(store.records()), headers=headers, media_type="text/csv")
 
+    def plan_now() -> str:
+        learned, _ = learned_now()
+        return campaign.plan(store.records(), learned).to_csv()
+
+    async def get_plan_csv(request: Request) -> Response:
+        headers = dict(_SECURITY_HEADERS)
+        headers["content-disposition"] = 'attachment; filename="plan.csv"'
+        try:
+            text = await background.run(plan_now)
+        except RigStoreUnavailable as exc:
+            return error(503, str(exc))
+        except ConsoleStopping:
+            return stopping()
+        return Response(text, headers=headers, media_type="text/csv")
+
     async def on_error(request: Request, exc: Exception) -> Response:  # pragma: no cover
         return JSONResponse({"error": f"internal error: {type(exc).__name__}"}, 500)
 
@@ -575,6 +644,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         Route("/api/outcomes", api(post_outcome, write=True), methods=["POST"]),
         Route("/api/outcomes/last", api(undo_last, write=True), methods=["DELETE"]),
         Route("/api/outcomes.csv", api(get_csv), methods=["GET"]),
+        Route("/api/plan.csv", api(get_plan_csv), methods=["GET"]),
         Route("/api/logs", api(post_logs, write=True), methods=["POST"]),
     ]
     middleware = []
@@ -583,6 +653,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         middleware.append(Middleware(TrustedHostMiddleware, allowed_hosts=allowed))
     app = Starlette(routes=routes, middleware=middleware, exception_handlers={500: on_error})
     app.state.background = background  # serve() stops it first when the server shuts down
+    app.state.runs = runs  # the learning in the background (None: learning is off)
     return app
 
 

@@ -17,6 +17,17 @@ killed (``kill -9``, a power cut) is removed by the next console that starts:
 runs (the owner holds a lock on its ``.owner`` file while it runs, which the
 kernel releases when the process dies; never the folder of a live console).
 
+The learning runs in the background (:class:`LearningRuns`): one run at a time, in a
+daemon thread, and the newest state wins: a change (a record, an undo, an upload) while a
+run is under way asks for one more run, which learns from the file as it is when it starts,
+so the states in between are never learned. A request answers at once with the latest
+state learned (``learning.running`` saying a run is under way); what the learning reads is in
+the campaign file before the request is answered, so a console killed mid-learn loses
+nothing: the next one learns again from the file when it starts.
+
+An aborted record is a flight with ``aborted_at_phi_deg`` and ``guard_level`` (a censored
+observation for the learner); a record keeps the abort level it was flown with.
+
 Every file of an upload is read by its reader when it is uploaded (the
 wrench by :func:`~pushsafe.logs.wrench.read_wrench`, the attitude source by
 :func:`~pushsafe.logs.sources.open_source`, the motor commands by
@@ -49,6 +60,8 @@ __all__ = [
     "ROLL_TOLERANCE_DEG",
     "ROLL_TOLERANCE_SHARE",
     "LearnedState",
+    "LearningRuns",
+    "LearningStopped",
     "LogCopyFailed",
     "LogMisfiled",
     "LogRefused",
@@ -113,6 +126,9 @@ def check_case(flight, records: Sequence[Record] = ()) -> None:
     phi0 = abs(flight.phi_deg)
     if abs(roll - phi0) <= roll_tolerance(phi0):
         return
+    reached = getattr(flight, "aborted_at_phi_deg", None)
+    if flight.aborted and reached is not None and roll <= reached + roll_tolerance(phi0):
+        return  # an aborted push held short of phi0, at most at the roll it reached
     fits = [
         f"({r.beta_deg:g}, {r.phi_deg:g})"
         for r in records
@@ -271,12 +287,14 @@ class RigLearner:
         self.headroom = headroom
         self.model = model
         self.seed = seed
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the caches only (never held while learning)
         self._cache: dict[tuple, LearnedState] = {}
         self._flights: dict[int, Any] = {}  # upload -> Flight with its windows read
+        self._predicted: dict[tuple, dict] = {}  # (state's key, cases) -> predictions
         self._dir: Path | None = None  # private copies of the uploads, made at the first one
         self._owner = None  # the open, locked .owner file of that folder
         self._dir_lock = threading.Lock()
+        self._closed = False
 
     @property
     def on(self) -> bool:
@@ -286,6 +304,7 @@ class RigLearner:
     def close(self) -> None:
         """Remove the private copies of the uploaded logs (the campaign file keeps them)."""
         with self._dir_lock:
+            self._closed = True  # a learning still running makes no new folder
             if self._dir is not None:
                 shutil.rmtree(self._dir, ignore_errors=True)
                 self._dir = None
@@ -296,6 +315,8 @@ class RigLearner:
     def _folder(self) -> Path:
         """The private folder of copies (made at the first call), its owner file locked."""
         with self._dir_lock:
+            if self._closed:
+                raise OSError("the console is closing")
             if self._dir is None:
                 folder = Path(tempfile.mkdtemp(prefix=f"{COPIES_PREFIX}{os.getpid()}-"))
                 if os.name == "posix":
@@ -345,6 +366,8 @@ class RigLearner:
                 record.note,
                 logs,
                 f"record {record.id} {where}",
+                aborted_at_phi_deg=record.aborted_at_phi_deg,
+                guard_level=record.guard_level,
             )
             flight = read_windows(flight, self.platform)
         except LogRefused:
@@ -374,8 +397,11 @@ class RigLearner:
                 record.note,
                 None,
                 f"record {record.id} {where}",
+                aborted_at_phi_deg=record.aborted_at_phi_deg,
+                guard_level=record.guard_level,
             )
-        fl = self._flights.get(upload)
+        with self._lock:
+            fl = self._flights.get(upload)
         if fl is None:
             files = [(f.name, f.data) for f in store.log_files(upload)]
             try:
@@ -384,9 +410,16 @@ class RigLearner:
                 fl = replace(self._flight(store, record, None), notes=(str(exc),))
             except LogCopyFailed as exc:  # not read now (the temporary folder): read again later
                 return replace(self._flight(store, record, None), notes=(str(exc),))
-            self._flights[upload] = fl
-        # the outcome and note are the record's (an upload keeps its windows)
-        return replace(fl, outcome=record.outcome, reason=record.note)
+            with self._lock:
+                self._flights[upload] = fl
+        # the outcome, note and abort are the record's (an upload keeps its windows)
+        return replace(
+            fl,
+            outcome=record.outcome,
+            reason=record.note,
+            aborted_at_phi_deg=record.aborted_at_phi_deg,
+            guard_level=record.guard_level,
+        )
 
     def remember(self, upload: int, flight) -> None:
         """Keep the flight read at upload time (its windows are not read again)."""
@@ -396,27 +429,35 @@ class RigLearner:
     # -- learning ---------------------------------------------------------------
     @staticmethod
     def key(records: Sequence[Record], uploads: dict[int, int]) -> tuple:
-        return tuple((r.id, r.outcome.value, r.note, uploads.get(r.id)) for r in records)
+        """What a learned state is of: each record (its id first) and its latest upload."""
+        return tuple(
+            (r.id, r.outcome.value, r.note, uploads.get(r.id), r.aborted_at_phi_deg, r.guard_level)
+            for r in records
+        )
 
     def cached(self, key: tuple) -> LearnedState | None:
         with self._lock:
             return self._cache.get(key)
 
     def learned(self, store: RigStore, records: Sequence[Record]) -> LearnedState:
-        """The posterior from these records and the file's uploads (cached by what it used)."""
+        """The posterior from these records and the file's uploads (cached by what it used).
+
+        Takes seconds where not cached: :class:`LearningRuns` calls it, one run at a time.
+        """
         uploads = store.uploads()
         key = self.key(records, uploads)
         with self._lock:
             hit = self._cache.get(key)
-            if hit is not None:
-                return hit
-            if not records:
-                st = LearnedState(key, why="nothing flown yet: nothing to learn from")
-            else:
-                flights = [self._flight(store, r, uploads.get(r.id)) for r in records]
-                st = self._learn(key, records, flights, store)
+        if hit is not None:
+            return hit
+        if not records:
+            st = LearnedState(key, why="nothing flown yet: nothing to learn from")
+        else:
+            flights = [self._flight(store, r, uploads.get(r.id)) for r in records]
+            st = self._learn(key, records, flights, store)
+        with self._lock:
             self._cache = {key: st}  # only the latest: an undo relearns (a second or so)
-            return st
+        return st
 
     def _learn(
         self, key: tuple, records: Sequence[Record], flights: list, store: RigStore | None = None
@@ -459,5 +500,128 @@ class RigLearner:
         """``(beta, phi) -> CasePrediction`` of ``cases`` under ``st`` (none without a vehicle)."""
         if st is None or st.vehicle is None or not cases:
             return {}
+        memo = (st.key, tuple((c.beta_deg, c.phi_deg) for c in cases))
+        with self._lock:
+            hit = self._predicted.get(memo)
+        if hit is not None:
+            return dict(hit)
         preds = st.vehicle.predict(list(cases))
-        return {(p.beta_deg, p.phi_deg): p for p in preds}
+        out = {(p.beta_deg, p.phi_deg): p for p in preds}
+        with self._lock:
+            if len(self._predicted) > 16:  # of the latest states only
+                self._predicted.clear()
+            self._predicted[memo] = out
+        return dict(out)
+
+
+class LearningRuns:
+    """The learning of a console, in the background: one run at a time; the newest wins.
+
+    :meth:`request` (after every change to the file, and when the console starts) asks
+    for a run; a run learns from the records and uploads in the file when it starts
+    (:meth:`RigLearner.learned`) in a daemon thread. A request while a run is under way
+    asks for one more run after it, from the file as it is then: the states in between
+    are not learned. :meth:`latest` is the latest state learned (None before the first
+    run ends); :meth:`running` says whether it is not of the file as it is now.
+    :meth:`current` waits for the state of the file now (a record is checked against
+    it). After :meth:`stop` (the console stops) no run starts, and a wait ends at once
+    with :class:`LearningStopped`.
+    """
+
+    def __init__(self, learner: RigLearner, store: RigStore) -> None:
+        self.learner = learner
+        self.store = store
+        self._cond = threading.Condition()
+        self._latest: LearnedState | None = None
+        self._thread: threading.Thread | None = None
+        self._wanted = False
+        self._stopped = False
+        self._runs = 0  # runs ended, for the waits
+
+    def key_now(self) -> tuple:
+        """The key of what the file holds now (records and their latest uploads)."""
+        return self.learner.key(self.store.records(), self.store.uploads())
+
+    def latest(self) -> LearnedState | None:
+        with self._cond:
+            return self._latest
+
+    def running(self, key: tuple | None = None) -> bool:
+        """Whether the latest state learned is not of ``key`` (default: the file now)."""
+        key = self.key_now() if key is None else key
+        with self._cond:
+            return self._latest is None or self._latest.key != key
+
+    def request(self, *, if_idle: bool = False) -> None:
+        """Ask for a run (one more after the one under way, if any; with ``if_idle``, only
+        where none is under way: a page's read of a state not yet learned)."""
+        with self._cond:
+            if self._stopped or (if_idle and self._thread is not None):
+                return
+            self._wanted = True
+            if self._thread is None:
+                self._thread = threading.Thread(
+                    target=self._loop, name="pushsafe-rig-learn", daemon=True
+                )
+                self._thread.start()
+
+    def _loop(self) -> None:
+        while True:
+            with self._cond:
+                if self._stopped or not self._wanted:
+                    self._thread = None
+                    self._cond.notify_all()
+                    return
+                self._wanted = False
+            try:
+                records = self.store.records()
+                key = self.learner.key(records, self.store.uploads())
+            except Exception:  # noqa: BLE001 - the file cannot be read: the requests say why
+                with self._cond:
+                    self._thread = None
+                    self._runs += 1
+                    self._cond.notify_all()
+                return
+            try:
+                st = self.learner.learned(self.store, records)
+            except Exception as exc:  # noqa: BLE001 - say it, and keep the console up
+                st = LearnedState(key, why=f"not learned: {type(exc).__name__}: {exc}")
+            with self._cond:
+                if not self._stopped:
+                    self._latest = st
+                self._runs += 1
+                self._cond.notify_all()
+
+    def current(self) -> LearnedState:
+        """The state learned from the file as it is now, once learned (blocks meanwhile).
+
+        Raises
+        ------
+        LearningStopped
+            The console is stopping.
+        RigStoreUnavailable
+            The file cannot be read.
+        """
+        while True:
+            key = self.key_now()
+            with self._cond:
+                if self._stopped:
+                    raise LearningStopped()
+                if self._latest is not None and self._latest.key == key:
+                    return self._latest
+                runs = self._runs
+                idle = self._thread is None
+            if idle:
+                self.request()
+            with self._cond:
+                self._cond.wait_for(lambda r=runs: self._runs != r or self._stopped, timeout=1.0)
+
+    def stop(self) -> None:
+        """No run starts from now on; every wait in :meth:`current` ends."""
+        with self._cond:
+            self._stopped = True
+            self._cond.notify_all()
+
+
+class LearningStopped(Exception):
+    """The console is stopping: the learning waited on will not come."""

@@ -21,6 +21,12 @@ record (table ``predictions``), in the record's own transaction.
 
 The file remembers what it was made for (the platform's physics, the cases,
 the zone source): opening it for anything else is refused with one line.
+
+Schema 2 (this version) records ``aborted`` outcomes (a guarded push the run-time guard
+stopped, with the roll it had reached, ``aborted_at_phi_deg``) and the abort level every
+case was flown with (``guard_level``, None unguarded). A file of schema 1 (before aborts)
+is migrated when it is opened, in one transaction: its records table is rebuilt with the
+new columns and outcome check, every row (undone ones included) kept with its id.
 """
 
 from __future__ import annotations
@@ -47,20 +53,31 @@ __all__ = [
     "RigStoreUnavailable",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: The schemas an older pushsafe wrote that this one migrates when it opens the file.
+MIGRATES = ("1",)
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS records (
+_RECORDS = """
+CREATE TABLE IF NOT EXISTS {name} (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     beta_deg REAL NOT NULL,
     phi_deg REAL NOT NULL,
-    outcome TEXT NOT NULL CHECK (outcome IN ('success', 'failed')),
+    outcome TEXT NOT NULL CHECK (outcome IN ('success', 'failed', 'aborted')),
     f_measured_n REAL,
     note TEXT NOT NULL DEFAULT '',
     recorded_at TEXT NOT NULL,
-    undone_at TEXT
+    undone_at TEXT,
+    aborted_at_phi_deg REAL CHECK (aborted_at_phi_deg IS NULL OR outcome = 'aborted'),
+    guard_level REAL
 );
+"""
+
+_SCHEMA = (
+    """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+    + _RECORDS.format(name="records")
+    + """
 CREATE TABLE IF NOT EXISTS log_files (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     record_id INTEGER NOT NULL REFERENCES records (id),
@@ -74,6 +91,10 @@ CREATE TABLE IF NOT EXISTS predictions (
     prediction TEXT NOT NULL
 );
 """
+)
+#: the columns of schema 1's records table, copied into schema 2's
+_V1_COLUMNS = "id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at, undone_at"
+_COLUMNS = _V1_COLUMNS + ", aborted_at_phi_deg, guard_level"
 
 
 class RigStoreError(PushsafeError):
@@ -95,13 +116,17 @@ class Record:
     beta_deg, phi_deg : float
         The case, deg (magnitudes).
     outcome : Outcome
-        Success or failed.
+        Success, failed or aborted.
     f_measured_n : float or None
         Contact force measured at the rig, N.
     note : str
         The person's note.
     recorded_at : str
         UTC time, ISO 8601.
+    aborted_at_phi_deg : float or None
+        For an aborted case: the roll the push had reached when the guard acted, deg.
+    guard_level : float or None
+        The abort level the case was flown with (normalised motor command; None: unguarded).
     """
 
     id: int
@@ -111,6 +136,8 @@ class Record:
     f_measured_n: float | None
     note: str
     recorded_at: str
+    aborted_at_phi_deg: float | None = None
+    guard_level: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -121,6 +148,8 @@ class Record:
             "f_measured_n": self.f_measured_n,
             "note": self.note,
             "recorded_at": self.recorded_at,
+            "aborted_at_phi_deg": self.aborted_at_phi_deg,
+            "guard_level": self.guard_level,
         }
 
 
@@ -227,10 +256,11 @@ class RigStore:
                 raise
         if not have:
             return
-        if have.get("schema") != want["schema"]:
+        schema = have.get("schema")
+        if schema != want["schema"] and schema not in MIGRATES:
             raise RigStoreError(
-                f"db = {self.path}: schema {have.get('schema')!r}; this pushsafe writes "
-                f"{SCHEMA_VERSION}",
+                f"db = {self.path}: schema {schema!r}; this pushsafe writes "
+                f"{SCHEMA_VERSION} (and opens {', '.join(MIGRATES)})",
                 param="db",
             )
         for key, value in want.items():
@@ -242,6 +272,39 @@ class RigStore:
                     "use a new --db for this campaign",
                     param="db",
                 )
+        if schema != want["schema"]:
+            self._migrate(schema)
+
+    def _migrate(self, schema: str) -> None:
+        """Bring a file of an older schema to :data:`SCHEMA_VERSION`, in one transaction.
+
+        Schema 1 to 2: SQLite cannot change a table's CHECK, so the records table is made
+        anew (the outcome ``aborted``, the columns ``aborted_at_phi_deg`` and
+        ``guard_level``), every row copied with its id, the old table dropped and the new one
+        renamed (SQLite's documented way; the uploads and predictions keep their record ids).
+        """
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                now = self._db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
+                if now is not None and now[0] == schema:  # not migrated meanwhile by another
+                    self._db.execute(_RECORDS.format(name="records_v2"))
+                    self._db.execute(
+                        f"INSERT INTO records_v2 ({_V1_COLUMNS}) SELECT {_V1_COLUMNS} FROM records"
+                    )
+                    self._db.execute("DROP TABLE records")
+                    self._db.execute("ALTER TABLE records_v2 RENAME TO records")
+                    self._db.executemany(
+                        "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                        [
+                            ("schema", str(SCHEMA_VERSION)),
+                            (f"migrated_from_{schema}_at", _now()),
+                        ],
+                    )
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._rollback()
+                raise
 
     # -- reading ------------------------------------------------------------------
     def records(self) -> list[Record]:
@@ -260,20 +323,17 @@ class RigStore:
 
     def _records(self) -> list[Record]:
         rows = self._db.execute(
-            "SELECT id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at "
-            "FROM records WHERE undone_at IS NULL ORDER BY id"
+            "SELECT id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at, "
+            "aborted_at_phi_deg, guard_level FROM records WHERE undone_at IS NULL ORDER BY id"
         ).fetchall()
-        return [Record(r[0], r[1], r[2], Outcome(r[3]), r[4], r[5], r[6]) for r in rows]
+        return [Record(r[0], r[1], r[2], Outcome(r[3]), r[4], r[5], r[6], r[7], r[8]) for r in rows]
 
     def history(self) -> list[dict[str, Any]]:
         """Every record ever made, undone ones included (``undone_at`` set)."""
         with self._lock:
-            rows = self._db.execute(
-                "SELECT id, beta_deg, phi_deg, outcome, f_measured_n, note, recorded_at, "
-                "undone_at FROM records ORDER BY id"
-            ).fetchall()
-        keys = ("id", "beta_deg", "phi_deg", "outcome", "f_measured_n", "note")
-        return [dict(zip(keys + ("recorded_at", "undone_at"), r, strict=True)) for r in rows]
+            rows = self._db.execute(f"SELECT {_COLUMNS} FROM records ORDER BY id").fetchall()
+        keys = [k.strip() for k in _COLUMNS.split(",")]
+        return [dict(zip(keys, r, strict=True)) for r in rows]
 
     # -- writing ------------------------------------------------------------------
     @property
@@ -349,13 +409,16 @@ class RigStore:
         note: str = "",
         check: Callable[[list[Record]], None] | None = None,
         prediction: dict[str, Any] | None = None,
+        aborted_at_phi_deg: float | None = None,
+        guard_level: float | None = None,
     ) -> Record:
         """Record one outcome in one committed transaction.
 
         ``check(records)`` runs inside the transaction, on the records as they
         are on disk, and may raise to refuse the record (nothing is written).
         ``prediction`` (JSON-ready), made before the case flew, is kept with
-        the record in the same transaction.
+        the record in the same transaction. ``aborted_at_phi_deg``: the roll an
+        aborted push reached; ``guard_level``: the abort level it was flown with.
 
         Raises
         ------
@@ -369,8 +432,17 @@ class RigStore:
             at = _now()
             cur = self._db.execute(
                 "INSERT INTO records (beta_deg, phi_deg, outcome, f_measured_n, note, "
-                "recorded_at) VALUES (?, ?, ?, ?, ?, ?)",
-                (beta_deg, phi_deg, outcome.value, f_measured_n, note, at),
+                "recorded_at, aborted_at_phi_deg, guard_level) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    beta_deg,
+                    phi_deg,
+                    outcome.value,
+                    f_measured_n,
+                    note,
+                    at,
+                    aborted_at_phi_deg,
+                    guard_level,
+                ),
             )
             if prediction is not None:
                 self._db.execute(
@@ -380,7 +452,9 @@ class RigStore:
             return cur.lastrowid, at
 
         rid, at = self._write(body)
-        return Record(rid, beta_deg, phi_deg, outcome, f_measured_n, note, at)
+        return Record(
+            rid, beta_deg, phi_deg, outcome, f_measured_n, note, at, aborted_at_phi_deg, guard_level
+        )
 
     def undo_last(self) -> Record | None:
         """Mark the last record undone (one transaction); ``None`` if there is none.

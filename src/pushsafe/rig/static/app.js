@@ -11,13 +11,18 @@
 // draws a state the API answered; rig.say(text, kind) shows a message; rig.refresh()
 // re-reads the state; rig.el and rig.fmt build elements and numbers. upload.js (the log
 // upload and what was learned from it) is such a file.
+//
+// The learning runs in the server's background: while a state says learning.running, the
+// page reads the state again every LEARNING_POLL_MS until the run is done (else every 10 s).
 "use strict";
 
 window.pushsafeRig = (function () {
   const TOKEN_KEY = "pushsafe-rig-token";
+  const LEARNING_POLL_MS = 1000;
   const sections = [];
   let state = null;
   let busy = false;
+  let poll = null;  // the quick re-read while the server learns
 
   const $ = (id) => document.getElementById(id);
 
@@ -101,10 +106,12 @@ window.pushsafeRig = (function () {
     for (const e of document.querySelectorAll("[data-needs-state]")) e.hidden = false;
     for (const section of sections) section.render(s);
     setBusy(false);
+    clearTimeout(poll);
+    poll = s.learning && s.learning.running ? setTimeout(refresh, LEARNING_POLL_MS) : null;
   }
 
   async function refresh() {
-    if (busy) return;
+    if (busy) return;  // the request in flight renders its answer (and polls again if learning)
     try {
       const { status, doc } = await call("GET", "/api/state");
       if (status === 200) render(doc);
@@ -177,6 +184,18 @@ window.pushsafeRig.addSection({
     $("next-case").textContent =
       `Case ${n.order}: β₀ = ${n.beta_deg}°, φ₀ = ${n.phi_deg}° — ${n.zone.replace(/_/g, " ")} zone${risk}`;
     $("next-case").className = "case zone-" + n.zone;
+    const L = s.learning;
+    $("next-learning").hidden = !(L && L.running);
+    $("next-learning").textContent = L && L.running
+      ? `Learning from ${L.learning_from} flown case(s)… The next case and its abort level may ` +
+        "change when it is done: wait for it before flying." : "";
+    const g = s.guard;
+    $("guard-line").textContent = g.on
+      ? `Guard: ${n.guard_text} · ${n.ramp_text}` : `No guard (the paper's procedure) · ${n.ramp_text}`;
+    $("guard-line").className = g.on ? "guard" : "guard off";
+    $("btn-aborted").hidden = !g.on;
+    $("reached-label").hidden = !g.on;
+    $("reached").max = String(n.phi_deg);
     const dl = $("setpoints");
     dl.replaceChildren();
     const rows = [
@@ -209,7 +228,7 @@ window.pushsafeRig.addSection({
   }
 
   function setBusy(on, s) {
-    for (const id of ["btn-success", "btn-failed"]) $(id).disabled = on;
+    for (const id of ["btn-success", "btn-failed", "btn-aborted"]) $(id).disabled = on;
     $("btn-undo").disabled = on || !s || s.records === 0;
   }
 
@@ -231,15 +250,28 @@ window.pushsafeRig.addSection({
     }
     const note = $("note").value.replace(/[\r\n\t]+/g, " ").trim();
     if (note) body.note = note;
+    const r = $("reached").value.trim();
+    if (outcome === "aborted") {
+      const v = Number(r);
+      if (r === "" || !Number.isFinite(v) || v < 0 || v > n.phi_deg) {
+        rig.say(`Roll reached when the guard aborted: a number of degrees, 0 to φ₀ = ${n.phi_deg}°.`, "error");
+        return;
+      }
+      body.aborted_at_phi_deg = v;
+    }
     rig.setBusy(true);
-    if (s.learning && s.learning.on) rig.say("Recording and learning again… (a few seconds)");
+    if (s.learning && s.learning.running) {
+      rig.say("Recording: waiting for the learning under way, then checking the case against it…");
+    }
     try {
       const { status, doc } = await rig.call("POST", "/api/outcomes", body);
       rig.setBusy(false);
       if (status === 201) {
         $("force").value = "";
         $("note").value = "";
-        rig.say(`Recorded ${outcome} for ${label}.`, "ok");
+        $("reached").value = "";
+        const at = outcome === "aborted" ? ` at φ = ${body.aborted_at_phi_deg}°` : "";
+        rig.say(`Recorded ${outcome}${at} for ${label}.`, "ok");
         rig.render(doc);
       } else {
         rig.say(doc.error || `HTTP ${status}`, "error");
@@ -272,6 +304,7 @@ window.pushsafeRig.addSection({
 
   document.addEventListener("DOMContentLoaded", () => {
     $("btn-success").addEventListener("click", () => recordOutcome("success"));
+    $("btn-aborted").addEventListener("click", () => recordOutcome("aborted"));
     $("btn-failed").addEventListener("click", () => recordOutcome("failed"));
     $("btn-undo").addEventListener("click", undo);
     $("record").addEventListener("submit", (e) => e.preventDefault());
@@ -284,6 +317,9 @@ window.pushsafeRig.addSection({
   const $ = (id) => document.getElementById(id);
   const { el, fmt } = rig;
 
+  // an abort level as the server words it: 0.93, 0.874 (three decimals at most)
+  function levelText(v) { return String(Math.round(v * 1000) / 1000); }
+
   function render(s) {
     $("zones").textContent = `Zones: ${s.zones}. Set-points: model = ${s.settings.model}, ` +
       `rotors = ${s.settings.rotors}, eta = ${s.settings.eta}.`;
@@ -291,6 +327,7 @@ window.pushsafeRig.addSection({
       ? `P(failure) is simulated, not measured: ${s.p_failure_model}.` : "";
     // where rows stack (narrow screens) each value shows its column's short name
     const labels = Array.from($("plan").tHead.rows[0].cells, (th) => th.dataset.short ?? th.textContent);
+    $("plan").classList.toggle("no-guard", !s.guard.on);
     const body = $("plan").tBodies[0];
     body.replaceChildren();
     for (const c of s.cases) {
@@ -303,7 +340,9 @@ window.pushsafeRig.addSection({
       }
       const cells = [
         c.order ?? "", c.beta_deg, c.phi_deg, c.zone.replace(/_/g, " "), c.risk === null ? "" : fmt(c.risk, 2),
-        c.p_failure ? rig.pfailText(c.p_failure) : "", c.status,
+        c.p_failure ? rig.pfailText(c.p_failure) : "",
+        c.status + (c.aborted_at_phi_deg === null ? "" : ` at φ = ${c.aborted_at_phi_deg}°`),
+        c.guard_level === null ? "" : levelText(c.guard_level),
         c.f_measured_n === null ? "" : fmt(c.f_measured_n, 2), c.record_note || c.note || "",
       ];
       cells.forEach((v, i) => {
@@ -318,23 +357,28 @@ window.pushsafeRig.addSection({
   }
 
   // a plain link cannot carry the token header: fetch the file, then hand it to the browser
-  async function download(e) {
-    e.preventDefault();
-    try {
-      const { status, doc, blob } = await rig.call("GET", "/api/outcomes.csv", undefined, "text/csv");
-      if (!blob) { rig.say(doc.error || `HTTP ${status}`, "error"); return; }
-      const a = el("a");
-      a.href = URL.createObjectURL(blob);
-      a.download = "outcomes.csv";
-      document.body.append(a);
-      a.click();
-      a.remove();
-      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-    } catch (err) {
-      rig.say("outcomes.csv: the console server does not answer.", "error");
-    }
+  function download(name) {
+    return async (e) => {
+      e.preventDefault();
+      try {
+        const { status, doc, blob } = await rig.call("GET", `/api/${name}`, undefined, "text/csv");
+        if (!blob) { rig.say(doc.error || `HTTP ${status}`, "error"); return; }
+        const a = el("a");
+        a.href = URL.createObjectURL(blob);
+        a.download = name;
+        document.body.append(a);
+        a.click();
+        a.remove();
+        setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+      } catch (err) {
+        rig.say(`${name}: the console server does not answer.`, "error");
+      }
+    };
   }
 
-  document.addEventListener("DOMContentLoaded", () => $("csv").addEventListener("click", download));
+  document.addEventListener("DOMContentLoaded", () => {
+    $("csv").addEventListener("click", download("outcomes.csv"));
+    $("plan-csv").addEventListener("click", download("plan.csv"));
+  });
   rig.addSection({ render });
 })(window.pushsafeRig);

@@ -4,6 +4,10 @@
 // command (made before the case flew) against the measured one, and P(saturation).
 // A section of app.js's list (see its head comment); loaded after app.js (defer).
 //
+// The upload is answered once its files are read and kept; the learning from them runs in
+// the server's background, and the page says "Learning from N flown case(s)…" until the
+// update arrives (app.js reads the state again meanwhile).
+//
 // "Flown case" is set to the case just recorded whenever a new record appears (its logs are
 // the ones that come next); otherwise it keeps the person's choice. The server refuses logs
 // that are evidently another case's, and the page says which case each upload went to and
@@ -74,10 +78,14 @@
     }
     kept.hidden = !kept.children.length;
 
-    $("learn-status").textContent = L.on
-      ? (L.why || `Learned from ${s.learned.flights} flown case(s) in ${fmt(s.learned.seconds, 1)} s. ` +
-         `A case whose P(failure) exceeds ${L.max_risk} is not run.`)
-      : L.why;
+    // while the server learns (in the background), say so; the page reads the state again
+    const before = s.learned
+      ? ` Shown until it is done: what was learned from ${s.learned.flights} flown case(s) before.` : "";
+    $("learn-status").textContent = !L.on ? L.why
+      : L.running ? `Learning from ${L.learning_from} flown case(s)…${before}`
+      : (L.why || `Learned from ${s.learned.flights} flown case(s) in ${fmt(s.learned.seconds, 1)} s. ` +
+         `A case whose P(failure) exceeds ${L.max_risk} is not run.`);
+    $("learn-status").classList.toggle("notice", !!L.running);
     const dl = $("learned");
     dl.replaceChildren();
     if (s.learned) {
@@ -157,7 +165,7 @@
     }
     const [beta, phi] = $("log-case").value.split(",").map(Number);
     rig.setBusy(true);
-    rig.say(s.learning.on ? "Uploading and learning… (a few seconds)" : "Uploading…");
+    rig.say("Uploading…");
     try {
       const sent = [];
       for (const f of files) sent.push({ name: f.name, data: await readBase64(f) });
@@ -172,7 +180,7 @@
             (u.used ? "the latest, the one used" : "a later one is used")
           : "its first upload";
         rig.say(`Kept ${u.files.length} log file(s) for ${caseText(u)} (${which})` +
-          (doc.learning.on ? "; learned again." : "."), "ok");
+          (doc.learning.running ? "; learning from them…" : "."), "ok");
         rig.render(doc);
       } else {
         rig.say(doc.error || `HTTP ${status}`, "error");
