@@ -117,10 +117,10 @@ def rig(
     (kept in --db); with --headroom it learns from them and holds back a case whose
     P(failure) exceeds --max-risk; the learning runs in the background and the page
     says so. With --guard every case shows its abort level and ramp, and a case may
-    be recorded aborted with the roll it reached. Binds to loopback unless --host and --token say otherwise;
-    with a token every API request carries it. For --host 0.0.0.0 the printed link
-    names this machine's outward address. Ctrl-C or SIGTERM stops it at once (exit
-    code 130 or 143), even while it learns.
+    be recorded aborted with the roll it reached. Binds to loopback unless --host and
+    --token say otherwise; with a token every API request carries it. For --host
+    0.0.0.0 the printed link names this machine's outward address. Ctrl-C or SIGTERM
+    stops it at once (exit code 130 or 143), even while it learns.
     """
     from ..errors import PushsafeError
     from ..guard import parse_guard
