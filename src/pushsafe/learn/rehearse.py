@@ -56,7 +56,9 @@ from ..statics import domain
 from ..sweep.estimate import FailureEstimate, estimate_failures
 from ..zones import Zone
 from .flights import Flight, FlightLogs, WindowSettings, read_windows
+from .forward import _design, roll_direction
 from .headroom import Headroom
+from .likelihood import _limit_terms
 from .model import CasePrediction, LearnedVehicle, learn, prior_vehicle
 from .prior import Prior
 from .result import beyond_measured, prequential_fit
@@ -70,6 +72,7 @@ __all__ = [
     "RehearsedCase",
     "Rehearsing",
     "critical_end",
+    "end_known",
     "explore_grid",
     "explore_score",
     "flight_of",
@@ -307,31 +310,44 @@ def explore_score(p: CasePrediction, level: float) -> tuple[float, float]:
 def critical_end(
     known: LearnedVehicle, beta_deg: float, step: float = EXPLORE_STEP_DEG
 ) -> tuple[float, float] | None:
-    """The critical end at ``beta_deg``: the roll range (deg) over which the learned
-    P(failure) goes from 0.025 to 0.975 on a ``step`` grid (the largest roll at or below
-    0.025, the smallest at or above 0.975). Where every roll of the grid holds (all at
-    or below 0.025) the end is beyond it: ``(last, inf)``; where every roll fails, ``(0,
-    first)``; None where P(failure) stays between the two over the grid."""
+    """What the learned vehicle knows of the critical end at ``beta_deg``: a 95 % interval, deg.
+
+    For each posterior draw the end is the first roll of the ``step`` grid at which the
+    critical rotor's static command reaches its limit ``g_k^-1(1 - o)`` (the draw's
+    ceiling, curve, CoM offset and the headroom: what the learner knows, not the
+    outcome's noise); the interval is the 2.5 and 97.5 % quantiles over the draws. A draw
+    that holds the whole grid ends beyond it (``inf``); None where the grid is empty.
+    """
     phis = [float(f) for f in np.arange(step, beta_deg - 1e-9, step)]
-    preds = known.predict([Case(beta_deg, f) for f in phis])
-    pf = [(f, p.p_failure) for f, p in zip(phis, preds, strict=True) if p.p_failure is not None]
-    lo = max((f for f, v in pf if v <= 0.025), default=None)
-    hi = min((f for f, v in pf if v >= 0.975), default=None)
-    if pf and all(v <= 0.025 for _, v in pf):
-        return pf[-1][0], math.inf
-    if pf and all(v >= 0.975 for _, v in pf):
-        return 0.0, pf[0][0]
-    if lo is None or hi is None:
+    phis = [f for f in phis if bool(domain(math.radians(beta_deg), math.radians(f))[3])]
+    if not phis:
         return None
-    return lo, hi
+    n = known.platform.n_rotors
+    pts = [(math.radians(beta_deg), math.radians(f)) for f in phis]
+    design = _design(known.platform, pts, known._c_grid(), known.model)
+    room = np.array([known.headroom.at(beta_deg, f, n)[0] for f in phis]).reshape(-1, n)
+    u, ulim, *_ = _limit_terms(
+        design, known.platform.t_max, roll_direction(known.platform), known.draws, room,
+        known.headroom.std,
+    )  # fmt: skip
+    over = u >= ulim  # (draws, rolls)
+    first = np.where(over.any(axis=1), np.argmax(over, axis=1), len(phis))
+    grid = np.array([*phis, math.inf])
+    ends = grid[first]
+    lo, hi = (
+        np.quantile(ends, (0.025, 0.975), method="lower"),
+        np.quantile(ends, 0.975, method="higher"),
+    )
+    return float(lo if np.ndim(lo) == 0 else lo[0]), float(hi)
 
 
-def _known_within(known: LearnedVehicle, beta_deg: float) -> bool:
-    """The critical end known within :data:`EXPLORE_KNOWN_DEG`, or none on the grid."""
+def end_known(known: LearnedVehicle, beta_deg: float) -> bool:
+    """The critical end known within :data:`EXPLORE_KNOWN_DEG` (or beyond the grid)."""
     end = critical_end(known, beta_deg)
     if end is None:
-        return False
-    return math.isinf(end[1]) or end[0] == 0.0 or end[1] - end[0] <= EXPLORE_KNOWN_DEG
+        return True
+    lo, hi = end
+    return math.isinf(lo) or hi - lo <= EXPLORE_KNOWN_DEG
 
 
 def _same_case(a: Case, b: Case) -> bool:
@@ -511,7 +527,7 @@ class Rehearsing(CampaignStep):
         ]
         if not cand:
             return plan
-        settled = {b for b in {c.beta_deg for c in cand} if _known_within(self.known, b)}
+        settled = {b for b in {c.beta_deg for c in cand} if end_known(self.known, b)}
         cand = [c for c in cand if c.beta_deg not in settled]
         if not cand:
             return plan
@@ -627,6 +643,9 @@ def rehearse(
     folder_of: Callable[[PlannedCase, CaseResult], str | Path | None] | None = None,
     on_case: Callable[[PlannedCase, Plan], None] | None = None,
     steps: Sequence[CampaignStep] = (),
+    guard: GuardSettings | None = None,
+    explore: bool = False,
+    zones: Any = None,
 ) -> Rehearsal:
     """Fly ``plan`` with ``executor`` (the paper's order and stop rule), predicting each case first.
 
@@ -648,7 +667,8 @@ def rehearse(
     """
     step = Rehearsing(
         platform, learn_each=learn_each, headroom=headroom, max_risk=max_risk, prior=prior,
-        model=model, settings=settings, seed=seed, folder_of=folder_of,
+        model=model, settings=settings, seed=seed, folder_of=folder_of, guard=guard,
+        explore=explore, zones=zones,
     )  # fmt: skip
     done = run_campaign(plan, executor, on_case, steps=(*steps, step))
     return step.rehearsal(done)
