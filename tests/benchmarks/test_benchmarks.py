@@ -50,6 +50,12 @@ CLAIMS = {
     "reality_gap": [
         ("learning flies no more saturations than the paper's rule",
          lambda r: r["saturations_learning"] <= r["saturations_paper"]),
+        ("with the guard no saturation is flown",
+         lambda r: r["saturations_guard"] == 0),
+        ("with the guard at least 90 % of the allowed cases are flown",
+         lambda r: r["allowed_flown_share_guard"] >= 0.9),
+        ("with the guard no fewer allowed cases are flown than by learning alone",
+         lambda r: r["allowed_flown_share_guard"] >= r["allowed_flown_share_learning"]),
     ],
 }  # fmt: skip
 

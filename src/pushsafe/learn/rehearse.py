@@ -443,6 +443,8 @@ class Rehearsing(CampaignStep):
             )
         self.explore, self.explore_max, self.zones = explore, int(explore_max), zones
         self.explored = 0
+        #: Why each case explore added was added.
+        self.why: dict[Case, str] = {}
         #: Every guarded-risk estimate made: ``(flights known, case, FailureEstimate)``.
         self.guarded: list[tuple[int, Case, FailureEstimate]] = []
         self.platform, self.learn_each, self.max_risk = platform, learn_each, max_risk
@@ -555,6 +557,7 @@ class Rehearsing(CampaignStep):
             return plan
         self.explored += 1
         self.last[best] = best_pred
+        self.why[best] = best_why
         order = 1 + max((c.order or 0) for c in plan.cases)
         zone = self.zones.zone_of(best.beta_deg, best.phi_deg)
         added = PlannedCase(
@@ -603,12 +606,15 @@ class Rehearsing(CampaignStep):
             flown = c.case in self.measured or c.case in self.before_flight
             d = c.result.details if c.result is not None else {}
             phi_a = d.get("aborted_at_phi_deg")
+            why = self.why.get(c.case)
             rows.append(
                 RehearsedCase(
                     c.case,
                     flown,
                     None if c.outcome is None else c.outcome.value,
-                    (c.result.reason if c.result is not None else "")
+                    "; ".join(
+                        x for x in (c.result.reason if c.result is not None else "", why) if x
+                    )
                     if flown
                     else (c.note or c.status.value),
                     self.before_flight.get(c.case, self.last.get(c.case)),
