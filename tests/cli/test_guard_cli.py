@@ -121,3 +121,22 @@ def test_the_78_percent_vehicle_with_the_guard_flies_what_it_holds(tmp_path, cap
     for c in d["cases"]:
         if c["outcome"] == "aborted":
             assert c["aborted_at_phi_deg"] is not None
+
+
+def test_the_docs_guard_example_is_what_the_command_prints(capsys):
+    doc = (Path(__file__).resolve().parents[2] / "docs/simulation.md").read_text()
+    start = doc.index("$ pushsafe simulate --beta 60 --phi 15 --guard 0.8\n")
+    block = doc[start:].split("```", 1)[0].splitlines()[1:]
+    assert main(["simulate", "--beta", "60", "--phi", "15", "--guard", "0.8"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert block and all(line in printed for line in block if line.strip()), block
+
+
+def test_plan_guard_writes_the_abort_level(tmp_path, capsys):
+    out = tmp_path / "plan.csv"
+    assert main(["plan", "--guard", "0.9", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    for r in rows:
+        assert r["guard_level"] == ("0.900" if r["status"] == "to run" else "")
+        assert r["ramp_deg_s"] == "6"
+    assert "abort >" in capsys.readouterr().out

@@ -15,12 +15,21 @@ import numpy as np
 from ..assessment import assess as run_assessment
 from ..assessment import assess_point, zones_for
 from ..errors import PushsafeError
-from ..planning import Case, Plan, check_plan_path, make_plan, read_outcomes, write_plan
+from ..planning import (
+    Case,
+    Plan,
+    check_plan_path,
+    guard_levels,
+    make_plan,
+    read_outcomes,
+    write_plan,
+)
 from ._options import (
     cases_option,
     echo_json,
     format_option,
     get_platform,
+    guard_option,
     load_cases,
     model_options,
     parse_float_list,
@@ -164,6 +173,12 @@ MAX_RISK = 0.05
     help="Largest predicted P(failure) of a case run (with --learned): at 0.05 a campaign of the "
     "paper's 15 cases, each at the limit, expects under one failure (0.75).",
 )
+@guard_option(
+    "Plan every case to run under the run-time guard: its abort level in the plan (LEVEL in "
+    "(0, 1); auto: from its prediction with --learned, else the cap). With --learned a case "
+    "above --max-risk whose P(saturation before the guard acts), measured by guarded sim "
+    "episodes of the learned vehicle, is within it stays in the plan, guarded."
+)
 def plan(
     cases_spec,
     zones_spec,
@@ -177,6 +192,7 @@ def plan(
     seed,
     learned_dir,
     max_risk,
+    guard,
 ):
     """Classify cases, order them by risk, apply the stop rule to recorded outcomes."""
     from ..sweep.estimate import plan_failure_probabilities, probability_table
@@ -195,7 +211,10 @@ def plan(
             param="max_risk",
         )
     p = make_plan(load_cases(cases_spec), source, outcomes)
-    p, learned = _hold_back(p, learned_dir, max_risk, platform)
+    if guard.on and learned_dir is None:
+        p = guard_levels(p, {pc.case: guard.level_for() for pc in p.to_run()})
+    with interrupted_exits():
+        p, learned = _hold_back(p, learned_dir, max_risk, platform, guard, seed)
     with interrupted_exits():
         probs = plan_failure_probabilities(platform, p, unc_spec, samples=samples, seed=seed)
     if out_file:
@@ -213,7 +232,7 @@ def plan(
         click.echo(learned[1])
 
 
-def _hold_back(p: Plan, learned_dir: str | None, max_risk: float, platform):
+def _hold_back(p: Plan, learned_dir: str | None, max_risk: float, platform, guard, seed=0):
     """``--learned``: the plan without the cases predicted above ``--max-risk``; the predictions
     as JSON and as text (None without ``--learned``). A folder learned for another vehicle
     than ``--platform`` is refused."""
@@ -241,9 +260,22 @@ def _hold_back(p: Plan, learned_dir: str | None, max_risk: float, platform):
             "one it was learned for",
             param="learned",
         )
-    preds = lv.predict([pc.case for pc in p.to_run()])
+    todo = p.to_run()
+    preds = lv.predict([pc.case for pc in todo])
     risks = {Case(x.beta_deg, x.phi_deg): x.p_failure for x in preds if x.p_failure is not None}
-    p = hold_back(p, risks, max_risk, f"learned: {learned_dir}", held=beyond_measured(lv, preds))
+    guarded = None
+    if guard.on:
+        from ..learn.rehearse import GUARD_TRIES, guarded_risk
+
+        levels = {pc.case: guard.level_for(x.command_high, x.command_limit)
+                  for pc, x in zip(todo, preds, strict=True)}  # fmt: skip
+        p = guard_levels(p, levels)
+        over = [pc.case for pc in todo if (risks.get(pc.case) or 0.0) > max_risk]
+        guarded = {}
+        for c in over[:GUARD_TRIES]:  # in the plan's order
+            guarded[c] = guarded_risk(lv, c, levels[c], seed=seed).mean
+    p = hold_back(p, risks, max_risk, f"learned: {learned_dir}", held=beyond_measured(lv, preds),
+                  guarded=guarded)  # fmt: skip
     doc = {
         "predicted": [x.to_dict() for x in preds],
         "max_risk": max_risk,
