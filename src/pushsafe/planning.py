@@ -188,6 +188,9 @@ class PlannedCase:
             "guard_level": self.guard_level,
             "ramp_deg_s": self.ramp_deg_s,
             "added_by": self.added_by,
+            "aborted_at_phi_deg": None
+            if self.result is None or self.result.details.get("aborted_at_phi_deg") is None
+            else abs(float(self.result.details["aborted_at_phi_deg"])),
         }
 
 
