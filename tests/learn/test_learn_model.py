@@ -79,6 +79,7 @@ def test_likelihood_is_the_full_gaussian():
         _Design(np.array([0.0]), np.zeros((0, 1, n))),
         np.zeros((0, n)),
         np.zeros(0),
+        np.zeros(0),
         0.01,
     )
     s, k, c, sig, ta, td, te = 1.0, 0.0, 0.0, 0.004, 0.006, 0.003, 0.002

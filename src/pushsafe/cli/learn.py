@@ -126,6 +126,14 @@ def _cases(flights: str, cases_spec: str):
     "(needs the sim extra; slow).",
 )
 @click.option("--samples", type=int, default=50, show_default=True, help="Episodes per case.")
+@click.option(
+    "--charge",
+    type=float,
+    default=None,
+    metavar="C",
+    help="Battery charge (1 full, 0 empty) the predictions are for, where the flights carry "
+    "their charges (default: the lowest flown).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sampler.")
 @click.option(
     "--out",
@@ -149,6 +157,7 @@ def learn(
     normal_axis,
     simulate,
     samples,
+    charge,
     seed,
     out_dir,
     no_figure,
@@ -180,6 +189,8 @@ def learn(
     ]
     if samples < 1:
         raise PushsafeError(f"samples = {samples}: must be >= 1", param="samples")
+    if charge is not None and not 0.0 <= charge <= 1.0:
+        raise PushsafeError(f"charge = {charge:g}: must be in [0, 1] (1 full)", param="charge")
     if out_dir is not None:
         prepare_out_dir(out_dir)  # checked before any work
     show = sys.stderr.isatty()
@@ -189,7 +200,14 @@ def learn(
     lv: LearnedVehicle = run_learn(
         flown, platform, prior, headroom=headroom, model=model, settings=settings, seed=seed
     )
-    preds = lv.predict(remaining)
+    if charge is not None and lv.charge is None:
+        raise PushsafeError(
+            f"charge = {charge:g}: no flight carries its battery's charge (a campaign.csv or "
+            "manifest charge column), so the ceiling is the flights' own and --charge has "
+            "nothing to act on",
+            param="charge",
+        )
+    preds = lv.predict(remaining, charge=charge)
     simulated = None
     if simulate:
         from ._interrupt import interrupted_exits

@@ -55,10 +55,12 @@ from .prior import CEILING_MAX
 
 __all__ = [
     "CARRY_MARGIN",
+    "MAX_FLIGHTS",
     "Flight",
     "FlightLogs",
     "Window",
     "WindowSettings",
+    "flight_charges",
     "least_carrying_command",
     "read_flights",
     "read_windows",
@@ -177,6 +179,13 @@ class Flight:
         or when not recorded.
     guard_level : float or None
         The abort level the flight was guarded with (normalised command, 0..1), if any.
+    charge : float or None
+        The battery's charge at the start of the flight (1 full, 0 empty: the share of its
+        flight time left), where the record carries it (``campaign.csv``'s or the
+        manifest's ``charge`` column); None: not recorded.
+    battery : str or None
+        Which battery flew it (``battery`` column), where recorded: the flights of one
+        battery tell how much charge a flight uses (:func:`flight_charges`).
     """
 
     beta_deg: float
@@ -191,6 +200,8 @@ class Flight:
     px4: dict[str, Any] | None = None
     aborted_at_phi_deg: float | None = None
     guard_level: float | None = None
+    charge: float | None = None
+    battery: str | None = None
 
     @property
     def aborted(self) -> bool:
@@ -243,8 +254,56 @@ class Flight:
                 "px4": self.px4,
                 "aborted_at_phi_deg": self.aborted_at_phi_deg,
                 "guard_level": self.guard_level,
+                "offset": self.offset,
+                "charge": self.charge,
+                "battery": self.battery,
             }
         )
+
+
+def flight_charges(flights) -> tuple[np.ndarray, str]:
+    """Each flight's battery charge in the air (NaN where it carries none) and how it was had.
+
+    A record holds the charge at the start of a flight; the ceiling the flight met is the
+    one of the charge it flew at, about the middle. Where a battery flew several flights,
+    the drop from one flight's charge to the next (the same battery's next lower charge)
+    is the charge a flight uses: each flight is taken at its start charge less half of
+    it (the last flight of a battery: half the median drop of the others). Without a
+    battery that flew twice the start charge is taken for the whole flight.
+    """
+    c = np.array([math.nan if f.charge is None else f.charge for f in flights], float)
+    if not np.any(np.isfinite(c)):
+        return c, ""
+    by: dict[str, list[int]] = {}
+    for i, f in enumerate(flights):
+        if f.battery is not None and math.isfinite(c[i]):
+            by.setdefault(f.battery, []).append(i)
+    drop = np.full(c.size, math.nan)
+    for idx in by.values():
+        idx = sorted(idx, key=lambda i: -c[i])
+        for a, b in zip(idx, idx[1:], strict=False):
+            if c[a] > c[b]:
+                drop[a] = c[a] - c[b]
+    known = drop[np.isfinite(drop)]
+    if not known.size:
+        return c, (
+            "each flight taken at the charge it started with (no battery flew two flights "
+            "with their charges recorded, to tell the charge a flight uses)"
+        )
+    typical = float(np.median(known))
+    drop = np.where(np.isfinite(drop), drop, typical)
+    mid = np.where(np.isfinite(c), np.clip(c - 0.5 * drop, 0.0, 1.0), math.nan)
+    return mid, (
+        f"each flight taken at its start charge less half the charge a flight uses (from "
+        f"each battery's successive flights; median {typical:.3f})"
+    )
+
+
+#: The most flights one learning reads (a file's flown rows, :func:`.model.learn`'s
+#: flights): on this project's 2-core machine 100,000 outcome-only rows take about 11 s
+#: and 0.2 GB (0.5 GB for ``--format json``, whose ``flights`` lists each); time and
+#: memory grow linearly with them.
+MAX_FLIGHTS = 100_000
 
 
 # -- reading the records ---------------------------------------------------
@@ -320,6 +379,12 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
                 "it once"
             )
         seen.setdefault(key, where)
+        if len(out) >= MAX_FLIGHTS:
+            raise InputFileError(
+                f"{what} {path}: more than {MAX_FLIGHTS:,} flown rows (row {n} is one more); "
+                f"at most {MAX_FLIGHTS:,}: what learning keeps and writes grows with each "
+                "(learn.json holds every flight); split the file or merge repeated rows"
+            )
         out.append(
             Flight(
                 beta,
@@ -333,6 +398,8 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
                     rec, "aborted_at_phi_deg", where, 0.0, 90.0, "deg"
                 ),
                 guard_level=_optional_number(rec, "guard_level", where, 0.0, 1.0, ""),
+                charge=_optional_number(rec, "charge", where, 0.0, 1.0, "", magnitude=False),
+                battery=_battery(rec, where),
             )
         )
     if not out:
@@ -343,20 +410,39 @@ def _read_csv_flights(path: Path, *, campaign: bool) -> list[Flight]:
 
 
 def _optional_number(
-    rec: dict, key: str, where: str, lo: float, hi: float, unit: str
+    rec: dict, key: str, where: str, lo: float, hi: float, unit: str, magnitude: bool = True
 ) -> float | None:
-    """An optional numeric column in ``[lo, hi]`` (magnitude); None when absent or empty."""
+    """An optional numeric column in ``[lo, hi]`` (its magnitude, unless ``magnitude`` is
+    False); None when absent or empty."""
     text = (rec.get(key) or "").strip()
     if not text:
         return None
     try:
-        v = abs(float(text))
+        v = float(text)
+        v = abs(v) if magnitude else v
     except ValueError:
         v = math.nan
     if not (math.isfinite(v) and lo <= v <= hi):
         u = f" {unit}" if unit else ""
         raise InputFileError(f"{where}: {key} = {text!r}: must be a number in [{lo:g}, {hi:g}]{u}")
     return v
+
+
+#: The longest battery name a record may give (a label, not a text).
+BATTERY_NAME_MAX = 64
+
+
+def _battery(rec: dict, where: str) -> str | None:
+    """The optional ``battery`` column: which battery flew (a number or a short name)."""
+    text = (rec.get("battery") or "").strip()
+    if not text:
+        return None
+    if len(text) > BATTERY_NAME_MAX:
+        raise InputFileError(
+            f"{where}: battery = {text[:20]!r}...: a name of at most {BATTERY_NAME_MAX} "
+            "characters (the battery's number or label)"
+        )
+    return text
 
 
 def _offset(text: str | None, where: str) -> float | str | None:

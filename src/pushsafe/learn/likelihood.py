@@ -30,6 +30,16 @@
   term with full thrust replaced by the level's share ``g_k(L)``. Its windows up to
   the abort (the hover before the push) are used as any flight's.
 
+* Counts: outcomes at one point (the case or the roll an abort reached, its headroom,
+  level and battery charge) are one term, ``hits log Phi(z) + misses log Phi(-z)``: the
+  binomial's probit, exactly the sum of its rows, at the cost of one.
+* Battery: where a flight carries its charge ``c`` (:func:`.flights.flight_charges`),
+  every rotor's ceiling in its windows and outcome is :func:`battery_factor`,
+  ``1 - sag (1 - c)``, of the full battery's (``sag`` of :mod:`.prior`).
+
+Windows and outcome points are evaluated in chunks of at most
+:data:`.forward.CHUNK_VALUES` values per array: memory is flat in their number.
+
 The parameters live in an unconstrained space (:class:`_Space`, logistic in each bounded
 range, of the logarithm for the scales), where the sampler works.
 """
@@ -43,10 +53,11 @@ from functools import cached_property
 import numpy as np
 from scipy import special
 
-from .forward import _curve_slope, _Design, curve_command
+from .forward import _curve_slope, _Design, chunks, curve_command
 from .prior import PARAMETERS, SCALES, Prior
 
-__all__ = ["ceilings"]  # the likelihood and the parameter space are internal to .model
+# the likelihood and the parameter space are internal to .model
+__all__ = ["battery_factor", "ceilings"]
 
 
 def ceilings(x: np.ndarray, n: int) -> np.ndarray:
@@ -136,16 +147,27 @@ class _Space:
 
 @dataclass(frozen=True, eq=False)
 class _Likelihood:
+    """The log-likelihood of the flights at each particle (module docstring).
+
+    Outcomes at one point (case or abort roll, headroom, level and charge alike) are one
+    term with their counts, ``hits`` saturations or aborts and ``misses`` successes (a
+    binomial's probit, not one row each); windows and outcome points are evaluated in
+    chunks (:func:`.forward.chunks`), so that memory stays flat in their number.
+    """
+
     t_max0: float
     delta: np.ndarray  # (n,) roll_direction
     windows: _Design  # one point per used window
     u_meas: np.ndarray  # (W, n)
     groups: tuple[np.ndarray, ...]  # window indices of each kind (one shared offset each)
-    cases: _Design  # one point per outcome term
+    cases: _Design  # one point per distinct outcome term
     room: np.ndarray  # (C, n) the headroom, shares of t_max0
-    sign: np.ndarray  # (C,) +1 saturation or abort, -1 success
+    hits: np.ndarray  # (C,) saturations or aborts at the point
+    misses: np.ndarray  # (C,) successes at the point
     room_std: float
     level: np.ndarray | None = None  # (C,) an abort's level (command), NaN: full thrust
+    w_charge: np.ndarray | None = None  # (W,) each window's battery charge, NaN: full
+    c_charge: np.ndarray | None = None  # (C,) each outcome point's charge, NaN: full
 
     @cached_property
     def basis(self) -> np.ndarray:
@@ -154,37 +176,93 @@ class _Likelihood:
         q, _ = np.linalg.qr(np.column_stack([np.ones(n), self.delta, np.eye(n)]))
         return q[:, :n] * np.sign(q[0, 0])
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        s, k, c, sig, ta, td, te = x[:7]
-        out = np.zeros(s.shape)
-        if self.u_meas.size:
-            cap = ceilings(x, self.delta.size)
-            u = curve_command(
-                self.windows.at(c) / (cap * self.t_max0)[:, None, :], k[:, None, None]
-            )
-            y = (self.u_meas[None] - u) @ self.basis  # (N, W, n): residual per mode
-            n = y.shape[2]
-            v = np.repeat((sig**2)[:, None], n, axis=1)  # (N, n) per-window variance per mode
-            v[:, 0] += n * ta**2
-            v[:, 1] += float(self.delta @ self.delta) * td**2
-            g = (te**2)[:, None]  # the shared offset of a kind of window, every mode
-            for grp in self.groups:
-                yg = y[:, grp]
-                w = yg.shape[1]
-                s1 = yg.sum(axis=1)
-                s2 = np.sum(yg * yg, axis=1)
-                big = v + w * g
-                # W equicorrelated Gaussians per mode: variance v + g, covariance g
-                out += -0.5 * np.sum(
-                    (w - 1) * np.log(v) + np.log(big) + (s2 - g / big * s1 * s1) / v, axis=1
-                )
-            out -= 0.5 * y.shape[1] * n * math.log(2 * np.pi)
-        if self.sign.size:
-            umax, ulim, sf, *_ = _limit_terms(
-                self.cases, self.t_max0, self.delta, x, self.room, self.room_std, self.level
-            )
-            out += np.sum(special.log_ndtr(self.sign[None] * (umax - ulim) / sf), axis=1)
+    @cached_property
+    def _group_of(self) -> np.ndarray:
+        """Each window's group (its kind's index in :attr:`groups`)."""
+        out = np.full(self.u_meas.shape[0], -1)
+        for g, idx in enumerate(self.groups):
+            out[np.asarray(idx, int)] = g
         return out
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros(np.asarray(x[0]).shape)
+        if self.u_meas.size:
+            out += self._windows(x)
+        if self.cases.size:
+            out += self._outcomes(x)
+        return out
+
+    def _windows(self, x: np.ndarray) -> np.ndarray:
+        s, k, c, sig, ta, td, te = x[:7]
+        n = self.delta.size
+        cap = ceilings(x, n) * self.t_max0  # (N, n)
+        nw, g_of = self.u_meas.shape[0], self._group_of
+        s1 = np.zeros((len(self.groups), s.size, n))
+        s2 = np.zeros_like(s1)
+        for sl in chunks(nw, s.size, n):
+            f = battery_factor(x, None if self.w_charge is None else self.w_charge[sl])
+            capw = cap[:, None, :] if f is None else cap[:, None, :] * f[:, :, None]
+            u = curve_command(self.windows.at(c, sl) / capw, k[:, None, None])
+            y = (self.u_meas[None, sl] - u) @ self.basis  # (N, w, n): residual per mode
+            gs = g_of[sl]
+            for g in range(len(self.groups)):
+                m = gs == g
+                if m.any():
+                    yg = y[:, m]
+                    s1[g] += yg.sum(axis=1)
+                    s2[g] += np.sum(yg * yg, axis=1)
+        v = np.repeat((sig**2)[:, None], n, axis=1)  # (N, n) per-window variance per mode
+        v[:, 0] += n * ta**2
+        v[:, 1] += float(self.delta @ self.delta) * td**2
+        g2 = (te**2)[:, None]  # the shared offset of a kind of window, every mode
+        out = np.zeros(s.shape)
+        for g, idx in enumerate(self.groups):
+            w = len(idx)
+            if not w:
+                continue
+            big = v + w * g2
+            # W equicorrelated Gaussians per mode: variance v + g, covariance g
+            out += -0.5 * np.sum(
+                (w - 1) * np.log(v) + np.log(big) + (s2[g] - g2 / big * s1[g] * s1[g]) / v,
+                axis=1,
+            )
+        return out - 0.5 * nw * n * math.log(2 * np.pi)
+
+    def _outcomes(self, x: np.ndarray) -> np.ndarray:
+        n = self.delta.size
+        out = np.zeros(np.asarray(x[0]).shape)
+        for sl in chunks(self.cases.size, out.size, n):
+            umax, ulim, sf, *_ = _limit_terms(
+                self.cases,
+                self.t_max0,
+                self.delta,
+                x,
+                self.room,
+                self.room_std,
+                self.level,
+                rows=sl,
+                charge=self.c_charge,
+            )
+            z = (umax - ulim) / sf
+            hit, miss = self.hits[sl], self.misses[sl]
+            if np.any(hit):
+                out += special.log_ndtr(z) @ hit
+            if np.any(miss):
+                out += special.log_ndtr(-z) @ miss
+        return out
+
+
+def battery_factor(x: np.ndarray, charge: np.ndarray | None) -> np.ndarray | None:
+    """Each point's ceiling on its battery over the full battery's, ``1 - sag (1 - c)``,
+    ``(N, P)``; None where no point carries a charge (NaN: a full battery)."""
+    if charge is None:
+        return None
+    charge = np.asarray(charge, float)
+    i = PARAMETERS.index("sag")
+    if not np.any(np.isfinite(charge)) or x.shape[0] <= i:
+        return None
+    lost = np.where(np.isfinite(charge), 1.0 - charge, 0.0)
+    return 1.0 - x[i][:, None] * lost[None, :]
 
 
 def _limit_terms(
@@ -195,19 +273,28 @@ def _limit_terms(
     room: np.ndarray,
     room_std: float,
     level: np.ndarray | None = None,
+    *,
+    rows: slice = slice(None),
+    charge: np.ndarray | None = None,
 ):
-    """At the cases of ``design``, for the critical rotor (the least margin ``1 - r_i - o_i``):
-    its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the probit's ``sigma_f``,
-    the predictive sd of its logged command and the rotor's index, each ``(N, C)``.
+    """At the cases ``rows`` of ``design``, for the critical rotor (the least margin
+    ``1 - r_i - o_i``): its static command ``u``, its limit ``u_lim = g_k^-1(1 - o)``, the
+    probit's ``sigma_f``, the predictive sd of its logged command and the rotor's index,
+    each ``(N, C)``.
 
     ``room`` is ``(C, n)``, shares of ``t_max0``; shares of each rotor's ceiling are
     ``room / ceiling_i`` (:func:`ceilings`). ``level`` (``(C,)``, NaN for none): a case
     whose event is a guard's abort at that command, where ``u_lim = g_k^-1(g_k(L) - o)``.
+    ``charge`` (``(C,)``, NaN for none): the battery's charge at each case, whose ceilings
+    are :func:`battery_factor` of the full battery's.
     """
     s, k, c, sig, ta, td, te = x[:7]
     cap = ceilings(x, delta.size)[:, None, :]  # (N, 1, n) each rotor's ceiling
-    r = design.at(c) / (cap * t_max0)  # (N, C, n) static shares of each rotor's ceiling
-    o = room[None] / cap
+    f = battery_factor(x, None if charge is None else np.asarray(charge, float)[rows])
+    if f is not None:
+        cap = cap * f[:, :, None]  # (N, C, n)
+    r = design.at(c, rows) / (cap * t_max0)  # (N, C, n) static shares of each rotor's ceiling
+    o = room[rows][None] / cap
     j = np.argmin(1.0 - r - o, axis=2)
     rj = np.take_along_axis(r, j[..., None], axis=2)[..., 0]
     oj = np.take_along_axis(o, j[..., None], axis=2)[..., 0]
@@ -215,9 +302,10 @@ def _limit_terms(
     kk = k[:, None]
     u = curve_command(rj, kk)
     top = 1.0
-    if level is not None and np.any(np.isfinite(level)):
-        lv = np.asarray(level, float)[None, :]
-        top = np.where(np.isfinite(lv), (1.0 - kk) * lv + kk * lv * lv, 1.0)
+    if level is not None:
+        lv = np.asarray(level, float)[rows][None, :]
+        if np.any(np.isfinite(lv)):
+            top = np.where(np.isfinite(lv), (1.0 - kk) * lv + kk * lv * lv, 1.0)
     ulim = curve_command(np.maximum(top - oj, 0.0), kk)
     sd = np.sqrt(
         sig[:, None] ** 2 + ta[:, None] ** 2 + (td[:, None] * delta[j]) ** 2 + te[:, None] ** 2

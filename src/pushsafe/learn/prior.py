@@ -58,6 +58,18 @@ beyond that the statics are not what the logs measure).
     windows, where the rotors share the load the statics say, measure their
     ratios; pushes load them unevenly and tell them apart from the CoM offset.
     ``rotor_i`` past the platform's rotor count are fixed at 0.
+``sag``
+    The share of every rotor's ceiling a battery loses from full to empty (the
+    platform file's ``thrust.sag``): a flight at charge ``c`` (1 full, 0 empty, as
+    ``campaign.csv`` records it) has the ceiling ``thrust_scale (1 - sag (1 - c))``,
+    ``thrust_scale`` the full battery's. Learned only where some flight carries its
+    charge (else fixed at 0: the ceiling is the flights' own). Default ``truncnorm(mean
+    0.1, std 0.1, 0 .. 0.5)``: a LiPo pack loses roughly 5-15 % of a rotor's static
+    thrust at full command from full charge (4.2 V per cell) to storage voltage (about
+    3.8 V): the motor's speed at full command follows the voltage and static thrust its
+    square. Towards the landing voltage (about 3.5 V per cell, under load lower) it loses
+    more, up to about a third; 0 is a tethered or regulated supply; 0.5 is the platform
+    file's bound.
 
 A prior file (``--prior FILE.toml``) replaces any of them; each table names
 one quantity and its distribution (``uniform``: low, high; ``truncnorm``:
@@ -117,6 +129,7 @@ PARAMETERS = (
     "model_error",
     "rotor_spread",
     *ROTOR_FACTORS,
+    "sag",
 )
 #: The scale parameters (of the noise model and the rotors' spread), fitted in log space.
 SCALES = ("command_noise", "window_thrust", "window_torque", "model_error", "rotor_spread")
@@ -139,6 +152,7 @@ _LIMITS: dict[str, tuple[str, tuple[float, float], str]] = {
         name: ("1", (-10.0, 10.0), f"rotor {name[6:]}'s log-ceiling in units of rotor_spread")
         for name in ROTOR_FACTORS
     },
+    "sag": ("1", (0.0, 0.5), "share of the ceiling a battery loses from full to empty"),
 }
 
 _DIST_KEYS = {
@@ -372,8 +386,25 @@ def default_prior(platform: Platform) -> Prior:
             else PriorTerm(name, "fixed", (("value", 0.0),), "the platform has no such rotor")
             for i, name in enumerate(ROTOR_FACTORS, start=1)
         )
+        + (
+            PriorTerm(
+                "sag",
+                "truncnorm",
+                (("mean", 0.1), ("std", 0.1), ("low", 0.0), ("high", 0.5)),
+                SAG_REASON,
+            ),
+        )
     )
     return Prior(terms, "default")
+
+
+#: Why the default prior of ``sag`` is what it is (see the module docstring).
+SAG_REASON = (
+    "a LiPo pack loses roughly 5-15 % of a rotor's static thrust at full command from full "
+    "charge (4.2 V per cell) to storage voltage (about 3.8 V; speed follows the voltage, "
+    "static thrust its square), more towards the landing voltage (about 3.5 V: up to a "
+    "third); 0 a tethered or regulated supply; 0.5 the platform file's bound"
+)
 
 
 def _term(name: str, table, platform: Platform, source: str) -> PriorTerm:

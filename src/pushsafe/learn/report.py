@@ -36,6 +36,7 @@ from ..outcomes import Outcome
 from ..platform import Platform, load_platform
 from ..sampling import to_toml
 from .flights import Flight, FlightLogs, Window
+from .forward import flight_unused
 from .headroom import Headroom
 from .prior import PARAMETERS, Prior, PriorTerm
 
@@ -133,23 +134,40 @@ def learn_table(lv, predictions: Sequence = ()) -> str:
         for (fi, kind, _t), ws in by.items():
             fl = lv.flights[fi]
             w0 = ws[0]
-            tag = "" if w0.used else "  (not used: a failed flight's contact)"
+            tag = "" if w0.used else f"  (not used: {w0.why or 'see the notes'})"
             cmds = ", ".join(f"{w.measured:.3f}/{w.predicted:.3f}" for w in ws)
             lines.append(
                 f"  ({fl.beta_deg:g}, {fl.phi_deg:g}) {fl.outcome.value:<7} {kind:<7} "
                 f"{w0.t_start:6.2f}-{w0.t_end:6.2f} s roll {w0.phi0_deg:5.2f}: {cmds}{tag}"
             )
-    no_logs = [f for f in lv.flights if not f.windows]
-    for f in no_logs:
-        lines.append(
+    same: dict[str, int] = {}  # one line per kind of outcome-only flight, with its count
+    for f in lv.flights:
+        if f.windows:
+            continue
+        why = flight_unused(f)
+        text = (
             f"  ({f.beta_deg:g}, {f.phi_deg:g}) {f.outcome.value}"
             + (f" ({f.reason})" if f.reason else "")
-            + f": outcome only ({'; '.join(f.notes) or 'no windows'})"
+            + (
+                ": not used (see the notes)"
+                if why
+                else f": outcome only ({'; '.join(f.notes) or 'no windows'})"
+            )
         )
+        same[text] = same.get(text, 0) + 1
+    lines += [t + (f" x {k} flights" if k > 1 else "") for t, k in same.items()]
     lines += ["", lv.fit().describe()]
     if predictions:
         lines += ["", predictions_table(lv, predictions)]
     lines.append("")
+    at = next((p.charge for p in predictions if p.charge is not None), None)
+    if at is not None and "sag" in q:
+        lines.append(
+            f"battery: predicted for a flight at charge {at:.2f} "
+            f"({'the lowest flown' if at == lv.charge else 'as asked'}), where every ceiling "
+            f"is {1 - q['sag'].mean * (1 - at):.3f} of the full battery's (sag "
+            f"{q['sag'].mean:.3f}); the ceilings above are the full battery's"
+        )
     lines.append(f"update time {lv.seconds:.2f} s (statics speed; logs read before)")
     for n in lv.notes:
         lines.append(f"note: {n}")
@@ -312,6 +330,7 @@ def read_learned(folder) -> dict:
             "seconds": float(doc["seconds"]),
             "notes": tuple(doc["notes"]),
             "seed": int(doc["seed"]),
+            "charge": None if doc.get("charge") is None else float(doc["charge"]),
         }
     except (OSError, ValueError, KeyError, TypeError, IndexError, PushsafeError) as exc:
         raise InputFileError(
@@ -349,6 +368,11 @@ def _flight_from_dict(d: dict) -> Flight:
             )
             for w in d["windows"]
         )
+
+    def number(key):
+        v = d.get(key)
+        return None if v is None else float(v)
+
     return Flight(
         float(d["beta_deg"]),
         float(d["phi_deg"]),
@@ -358,4 +382,10 @@ def _flight_from_dict(d: dict) -> Flight:
         d.get("label", ""),
         windows,
         tuple(d.get("notes", ())),
+        offset=d.get("offset"),
+        px4=d.get("px4"),
+        aborted_at_phi_deg=number("aborted_at_phi_deg"),
+        guard_level=number("guard_level"),
+        charge=number("charge"),
+        battery=d.get("battery"),
     )

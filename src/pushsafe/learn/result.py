@@ -12,14 +12,24 @@ import numpy as np
 from scipy import special, stats
 
 from .._util import json_ready
+from ..errors import PushsafeError
 from ..planning import Case
 from ..platform import Platform, ThrustCurve
 from ..sampling import Distribution, Uncertainty, load_uncertainty
 from ..statics import domain
-from .flights import Flight
-from .forward import COM_GRID, _design, _window_point, _window_used, curve_command, roll_direction
+from .flights import Flight, flight_charges
+from .forward import (
+    COM_GRID,
+    _design,
+    _window_point,
+    _window_unused,
+    _window_used,
+    chunks,
+    curve_command,
+    roll_direction,
+)
 from .headroom import Headroom
-from .likelihood import _limit_terms, _Space, ceilings
+from .likelihood import _limit_terms, _Space, battery_factor, ceilings
 from .prior import PARAMETERS, Prior
 from .report import learn_table, read_learned, write_learned
 
@@ -94,6 +104,8 @@ class WindowFit:
         Posterior mean and 95 % interval of the model's command (without the noise).
     used : bool
         Whether the window entered the likelihood (not for a failed flight's contact).
+    why : str
+        Why it did not, in a few words ('' when it did).
     """
 
     flight: int
@@ -109,6 +121,7 @@ class WindowFit:
     low: float
     high: float
     used: bool
+    why: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -294,6 +307,9 @@ class CasePrediction:
     beyond_measured : bool
         The logs do not fit (:class:`FitCheck`) and ``command`` lies more than
         :data:`FIT_STEP` above the largest command measured: not to be flown.
+    charge : float or None
+        The battery charge the prediction is for (None: no battery model, the flights
+        carried no charge).
     """
 
     beta_deg: float
@@ -309,6 +325,7 @@ class CasePrediction:
     p_failure: float | None
     note: str = ""
     beyond_measured: bool = False
+    charge: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -317,7 +334,7 @@ class CasePrediction:
 
 _UNITS = {"max_per_rotor": "N", "thrust_scale": "ratio", "thrust_curve": "1"}
 _UNITS |= {"com_offset_y": "m", "command_noise": "1", "window_thrust": "1", "window_torque": "1"}
-_UNITS |= {"model_error": "1", "rotor_spread": "1"}
+_UNITS |= {"model_error": "1", "rotor_spread": "1", "sag": "1"}
 
 
 def shortest_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -364,6 +381,12 @@ class LearnedVehicle:
         Wall time of the update (windows already read), s.
     notes : tuple of str
         What the data could not tell, what was assumed, what was not used.
+    seed : int
+        The sampler's seed.
+    charge : float or None
+        The battery charge :meth:`predict` assumes where the flights carried their charges
+        (``sag`` learned): the lowest a flight flew at, the battery a campaign still flies
+        (1 is a full one); None: no battery model (the ceiling is the flights' own).
     """
 
     platform: Platform
@@ -377,6 +400,7 @@ class LearnedVehicle:
     seconds: float = 0.0
     notes: tuple[str, ...] = ()
     seed: int = 0
+    charge: float | None = None
 
     # -- summaries ----------------------------------------------------------
     def _column(self, name: str, draws: np.ndarray | None = None) -> np.ndarray:
@@ -393,7 +417,9 @@ class LearnedVehicle:
         rotors' standardised factors) and each rotor's own ceiling in N."""
         n = self.platform.n_rotors
         base = PARAMETERS[: PARAMETERS.index("rotor_1")]
-        return ("max_per_rotor", *base, *(f"max_rotor_{i}" for i in range(1, n + 1)))
+        sag = self.prior.term("sag")
+        battery = () if sag.fixed and sag.p("value") == 0.0 else ("sag",)
+        return ("max_per_rotor", *base, *battery, *(f"max_rotor_{i}" for i in range(1, n + 1)))
 
     @property
     def _prior_draws(self) -> np.ndarray:
@@ -458,14 +484,23 @@ class LearnedVehicle:
         return np.array([lo]) if lo == hi else np.linspace(lo, hi, COM_GRID)
 
     def predict(
-        self, cases: Iterable[Case | tuple[float, float]], *, seed: int | None = None
+        self,
+        cases: Iterable[Case | tuple[float, float]],
+        *,
+        seed: int | None = None,
+        charge: float | None = None,
     ) -> tuple[CasePrediction, ...]:
         """The critical rotor's command (95 % predictive interval) and P(failure) at each case.
 
         The critical rotor is the one with the least margin ``1 - t_i / T_max - o_i``
         (``o_i`` its headroom); ``P(failure) = P(its command > g_k^-1(1 - o_i))``
-        under the posterior (see the module docstring).
+        under the posterior (see the module docstring). ``charge``: the battery's charge
+        of the flight predicted, where ``sag`` was learned (default :attr:`charge`, the
+        lowest flown; 1 a full battery).
         """
+        if charge is not None and not 0.0 <= float(charge) <= 1.0:
+            raise PushsafeError(f"charge = {charge!r}: must be in [0, 1]", param="charge")
+        at = self.charge if charge is None else float(charge)
         rows: list[tuple[float, float]] = []
         for c in cases:
             b, f = (c.beta_deg, c.phi_deg) if isinstance(c, Case) else c
@@ -488,6 +523,7 @@ class LearnedVehicle:
                 x,
                 room,
                 self.headroom.std,
+                charge=None if at is None else np.full(len(keep), at),
             )
             fit = self.fit()
             if not fit.ok:  # the logs do not fit: the predictive spread widens
@@ -495,8 +531,10 @@ class LearnedVehicle:
             pf = np.mean(special.ndtr((u - ulim) / sf), axis=0)
             noisy = u + rng.standard_normal(u.shape) * sd
             lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
-            cap = ceilings(x, n) * self.platform.t_max
-            share = np.mean(np.max(design.at(x[2]) / cap[:, None, :], axis=2), axis=0)
+            cap = ceilings(x, n)[:, None, :] * self.platform.t_max
+            f = battery_factor(x, None if at is None else np.full(len(keep), at))
+            cap = cap if f is None else cap * f[:, :, None]
+            share = np.mean(np.max(design.at(x[2]) / cap, axis=2), axis=0)
             rotor = [int(np.bincount(j[:, i]).argmax()) + 1 for i in range(len(keep))]
         i = 0
         for (b, f), v in zip(rows, ok, strict=True):
@@ -515,6 +553,8 @@ class LearnedVehicle:
                         False,
                         None,
                         "outside the model's domain",
+                        False,
+                        at,
                     )
                 )
                 continue
@@ -541,6 +581,7 @@ class LearnedVehicle:
                     if measured or not self.headroom.cases
                     else "headroom not measured at this case: the largest measured",
                     beyond,
+                    at,
                 )
             )
             i += 1
@@ -564,6 +605,21 @@ class LearnedVehicle:
         object.__setattr__(new, "_fit_cache", check)
         return new
 
+    def _model_commands(self, items):
+        """The model's commands (no noise) at the windows ``items`` (``(index, flight,
+        window)``), each rotor on its flight's battery: ``(slice, (S, w, n))`` chunks."""
+        x = self.draws
+        n = self.platform.n_rotors
+        pts = [_window_point(fl, w) for _, fl, w in items]
+        design = _design(self.platform, pts, self._c_grid(), self.model)
+        charge, _ = flight_charges(self.flights)
+        wc = np.array([charge[fi] for fi, _, _ in items], float)
+        cap = ceilings(x, n)[:, None, :] * self.platform.t_max
+        for sl in chunks(len(items), x.shape[1], n):
+            f = battery_factor(x, wc[sl])
+            c = cap if f is None else cap * f[:, :, None]
+            yield sl, curve_command(design.at(x[2], sl) / c, x[1][:, None, None])
+
     def _fit(self) -> FitCheck:
         items = [
             (fi, fl, w)
@@ -575,10 +631,6 @@ class LearnedVehicle:
         if not items:
             return FitCheck("in-sample", True, 0.0, 0.0, 0)
         x = self.draws
-        pts = [_window_point(fl, w) for _, fl, w in items]
-        design = _design(self.platform, pts, self._c_grid(), self.model)
-        cap = ceilings(x, n) * self.platform.t_max
-        mu = curve_command(design.at(x[2]) / cap[:, None, :], x[1][:, None, None])  # (S, W, n)
         y = np.array([w.u for _, _, w in items], float)  # (W, n)
         delta = roll_direction(self.platform)
         q, _ = np.linalg.qr(np.column_stack([np.ones(n), delta, np.eye(n)]))
@@ -589,36 +641,38 @@ class LearnedVehicle:
         if n > 1:
             v[:, 1] += float(delta @ delta) * td**2
         cov_noise = basis @ np.diag(v.mean(axis=0)) @ basis.T
-        m_all = mu.mean(axis=0)  # (W, n) posterior mean of the model's commands
         stats_, rows = [], []
-        for j, (_fi, fl, w) in enumerate(items):
-            m = m_all[j]
-            dm = mu[:, j, :] - m
-            cov = dm.T @ dm / dm.shape[0] + cov_noise
-            res = y[j] - m
-            d = float(res @ np.linalg.solve(cov, res))
-            stats_.append(d)
-            sd = np.sqrt(np.diag(cov))
-            rows.append(
-                {
-                    "beta_deg": fl.beta_deg,
-                    "phi_deg": fl.phi_deg,
-                    "kind": w.kind,
-                    "t_start": w.t_start,
-                    "t_end": w.t_end,
-                    "distance": d,
-                    "rotors": [
-                        {
-                            "rotor": i + 1,
-                            "measured": float(y[j, i]),
-                            "predicted": float(m[i]),
-                            "low": float(m[i] - 1.96 * sd[i]),
-                            "high": float(m[i] + 1.96 * sd[i]),
-                        }
-                        for i in range(n)
-                    ],
-                }
-            )
+        for sl, mu in self._model_commands(items):  # mu (S, w, n)
+            m_all = mu.mean(axis=0)  # (w, n) posterior mean of the model's commands
+            for jj, (_fi, fl, w) in enumerate(items[sl]):
+                j = sl.start + jj
+                m = m_all[jj]
+                dm = mu[:, jj, :] - m
+                cov = dm.T @ dm / dm.shape[0] + cov_noise
+                res = y[j] - m
+                d = float(res @ np.linalg.solve(cov, res))
+                stats_.append(d)
+                sd = np.sqrt(np.diag(cov))
+                rows.append(
+                    {
+                        "beta_deg": fl.beta_deg,
+                        "phi_deg": fl.phi_deg,
+                        "kind": w.kind,
+                        "t_start": w.t_start,
+                        "t_end": w.t_end,
+                        "distance": d,
+                        "rotors": [
+                            {
+                                "rotor": i + 1,
+                                "measured": float(y[j, i]),
+                                "predicted": float(m[i]),
+                                "low": float(m[i] - 1.96 * sd[i]),
+                                "high": float(m[i] + 1.96 * sd[i]),
+                            }
+                            for i in range(n)
+                        ],
+                    }
+                )
         total = float(np.sum(stats_))
         dof = n * len(items)
         threshold = float(stats.chi2.ppf(1.0 - FIT_ALPHA, dof))
@@ -636,34 +690,31 @@ class LearnedVehicle:
                 items.append((fi, fl, w))
         if not items:
             return ()
-        pts = [_window_point(fl, w) for _, fl, w in items]
-        design = _design(self.platform, pts, self._c_grid(), self.model)
-        x = self.draws
-        cap = ceilings(x, self.platform.n_rotors) * self.platform.t_max
-        u = curve_command(design.at(x[2]) / cap[:, None, :], x[1][:, None, None])
-        mean = u.mean(axis=0)
-        lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
         out = []
-        for j, (fi, fl, w) in enumerate(items):
-            used = _window_used(fl, w)
-            for i, um in enumerate(w.u):
-                out.append(
-                    WindowFit(
-                        fi,
-                        fl.beta_deg,
-                        fl.phi_deg,
-                        w.kind,
-                        w.t_start,
-                        w.t_end,
-                        w.phi0_deg,
-                        i + 1,
-                        float(um),
-                        float(mean[j, i]),
-                        float(lo[j, i]),
-                        float(hi[j, i]),
-                        used,
+        for sl, u in self._model_commands(items):
+            mean = u.mean(axis=0)
+            lo, hi = np.quantile(u, (0.025, 0.975), axis=0)
+            for jj, (fi, fl, w) in enumerate(items[sl]):
+                why = _window_unused(fl, w)
+                for i, um in enumerate(w.u):
+                    out.append(
+                        WindowFit(
+                            fi,
+                            fl.beta_deg,
+                            fl.phi_deg,
+                            w.kind,
+                            w.t_start,
+                            w.t_end,
+                            w.phi0_deg,
+                            i + 1,
+                            float(um),
+                            float(mean[jj, i]),
+                            float(lo[jj, i]),
+                            float(hi[jj, i]),
+                            not why,
+                            why,
+                        )
                     )
-                )
         return tuple(out)
 
     # -- conversions -------------------------------------------------------------
@@ -719,6 +770,7 @@ class LearnedVehicle:
                     "max_per_rotor", "thrust_curve"
                 ),
                 "ess": self.ess,
+                "charge": self.charge,
                 "draws": int(self.draws.shape[1]),
                 "seconds": self.seconds,
                 "seed": self.seed,
