@@ -179,11 +179,11 @@ class Flying:
 
     def execute(self, pc) -> CaseResult:
         cfg = EpisodeConfig.for_case(pc.case.phi_deg, None)
-        vehicle, _ = self.battery.fly(self.truth, cfg.duration)
+        vehicle, battery = self.battery.fly(self.truth, cfg.duration)
         ep, _ = self.fly(pc.case, vehicle, pc.guard_level)
         folder = self.root / case_folder_name(pc)
         write_episode(ep, folder, render=False, logs=("csv",), vehicle=vehicle)
-        details = {"folder": str(folder)}
+        details = {"folder": str(folder), **battery}  # the charge at the start: the learner's
         if pc.guard_level is not None:
             details |= {
                 "guard_level": pc.guard_level,

@@ -226,6 +226,8 @@ def flight_of(pc: PlannedCase, result: CaseResult, folder: str | Path | None) ->
         str(folder) if folder is not None else pc.case.label(),
         aborted_at_phi_deg=None if phi_a is None else abs(float(phi_a)),
         guard_level=None if level is None else float(level),
+        charge=None if result.details.get("charge") is None else float(result.details["charge"]),
+        battery=None if result.details.get("battery") is None else str(result.details["battery"]),
     )
 
 
