@@ -565,16 +565,19 @@ def _thrust_model_signal(share: np.ndarray, f: float) -> np.ndarray:
     """The signal ``u >= 0`` with ``f u^2 + (1 - f) u = share`` (PX4's thrust model inverted).
 
     Written as ``2 s / ((1 - f) + sqrt((1 - f)^2 + 4 f s))``: exact at ``f = 0``. A
-    negative set-point (a reversible motor) keeps its sign; NaN (unused) stays NaN.
+    negative set-point (a reversible motor) keeps its sign; NaN (unused) stays NaN; a zero
+    set-point is a zero signal, also at ``f = 1`` (where the formula reads 0 / 0).
 
     >>> float(_thrust_model_signal(np.array(0.375), 0.5))
     0.5
+    >>> _thrust_model_signal(np.array([0.0, 0.25, np.nan]), 1.0).tolist()
+    [0.0, 0.5, nan]
     """
     s = np.asarray(share, dtype=float)
     a = np.abs(s)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         u = 2.0 * a / ((1.0 - f) + np.sqrt((1.0 - f) ** 2 + 4.0 * f * a))
-    return np.sign(s) * u
+    return np.sign(s) * np.where(a == 0.0, 0.0, u)
 
 
 def _field_names(data: dict) -> list[str]:
