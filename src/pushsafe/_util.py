@@ -511,7 +511,7 @@ def check_out_file(path: str | Path, *, force: bool = False, param: str = "out")
     if p.is_dir():
         raise OutputError(f"{param} {p}: is a folder, a file is wanted", param=param)
     if p.exists() and not force:
-        raise OutputError(f"{param} {p}: already exists; set force to replace it", param=param)
+        raise OutputError(f"{param} {p}: already exists; force=True replaces it", param=param)
     prepare_out_dir(p.parent if str(p.parent) else ".", param=param)
     return p
 

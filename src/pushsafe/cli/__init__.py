@@ -78,6 +78,46 @@ def with_flag(message: str, param: str, flag: str) -> str:
     return f"{flag}: {message}"
 
 
+def with_switches(message: str, switches: dict[str, str]) -> str:
+    """``message`` naming each library switch ``name=True`` by its flag in ``switches`` (this
+    command's flags by name).
+
+    A switch is named in a clause of its own, after ``"; "``; a clause naming a switch the
+    command does not have is left out (the command cannot do what it offers).
+
+    >>> with_switches("out p.toml: already exists; force=True replaces it", {"force": "--force"})
+    'out p.toml: already exists; --force replaces it'
+    >>> with_switches("cut.ulg: truncated; allow_damaged=True reads what could be read", {})
+    'cut.ulg: truncated'
+    """
+
+    def flag(m: re.Match) -> str:
+        return switches.get(m.group(1), m.group(0))
+
+    clauses = message.split("; ")
+    kept = [
+        c
+        for i, c in enumerate(clauses)
+        if i == 0 or all(n in switches for n in re.findall(_SWITCH, c))
+    ]
+    return re.sub(_SWITCH, flag, "; ".join(kept))
+
+
+#: A library switch as a message names it: ``force=True``.
+_SWITCH = r"\b([a-z][a-z0-9_]*)=True\b"
+
+
+def _switches(ctx: click.Context | None) -> dict[str, str]:
+    """The on/off flags of this command (``--force``, ``--allow-damaged``) by their names."""
+    if ctx is None:
+        return {}
+    return {
+        p.name: max(p.opts, key=len)
+        for p in ctx.command.params
+        if isinstance(p, click.Option) and p.is_flag and p.name and p.opts
+    }
+
+
 def _speak_flags(command: click.Command) -> click.Command:
     """Wrap a command (and a group's subcommands) so library errors name their option."""
     if isinstance(command, click.Group):
@@ -100,6 +140,7 @@ def _speak_flags(command: click.Command) -> click.Command:
             if exc.param:
                 exc.args = (with_flag(str(exc), exc.param, flag_for(ctx, exc.param)),)
                 exc.param = None
+            exc.args = (with_switches(str(exc), _switches(ctx)),)
             if ctx is not None:  # errors name the command, as click's usage errors do
                 exc.command_path = ctx.command_path
             raise

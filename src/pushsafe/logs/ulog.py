@@ -147,8 +147,7 @@ class FlightLog:
         damaged = self.file_corruption or self.cut_at is not None
         if damaged and not allow_damaged:
             raise InputFileError(
-                f"{self.path}: {self.health_note()}; allow damaged logs (allow_damaged) "
-                "to use what could be read"
+                f"{self.path}: {self.health_note()}; allow_damaged=True reads what could be read"
             )
         if damaged or self.ulog.dropouts:
             warnings.warn(f"{self.path}: {self.health_note()}", LogWarning, stacklevel=2)
