@@ -78,29 +78,33 @@ def with_flag(message: str, param: str, flag: str) -> str:
     return f"{flag}: {message}"
 
 
-def with_switches(message: str, switches: dict[str, str]) -> str:
+def with_switches(message: str, switches: dict[str, str], known: set[str]) -> str:
     """``message`` naming each library switch ``name=True`` by its flag in ``switches`` (this
-    command's flags by name).
+    command's flags by name); ``known`` are the names of every command's flags.
 
-    A switch is named in a clause of its own, after ``"; "``; a clause naming a switch the
-    command does not have is left out (the command cannot do what it offers).
+    A switch is named in a clause of its own, after ``"; "``; a clause naming a known switch
+    that this command does not have is left out (the command cannot do what it offers).
+    Anything else (a value a user typed, say) is left as it is.
 
-    >>> with_switches("out p.toml: already exists; force=True replaces it", {"force": "--force"})
-    'out p.toml: already exists; --force replaces it'
-    >>> with_switches("cut.ulg: truncated; allow_damaged=True reads what could be read", {})
+    >>> known = {"force", "allow_damaged"}
+    >>> with_switches("out p.toml: exists; force=True replaces it", {"force": "--force"}, known)
+    'out p.toml: exists; --force replaces it'
+    >>> with_switches("cut.ulg: truncated; allow_damaged=True reads what could be read", {}, known)
     'cut.ulg: truncated'
+    >>> with_switches("a.ulg: bad; names 'x=True': expected KEY=NAME", {}, known)
+    "a.ulg: bad; names 'x=True': expected KEY=NAME"
     """
 
-    def flag(m: re.Match) -> str:
-        return switches.get(m.group(1), m.group(0))
+    def named(clause: str) -> set[str]:
+        return {n for n in re.findall(_SWITCH, clause) if n in known}
 
     clauses = message.split("; ")
-    kept = [
-        c
-        for i, c in enumerate(clauses)
-        if i == 0 or all(n in switches for n in re.findall(_SWITCH, c))
-    ]
-    return re.sub(_SWITCH, flag, "; ".join(kept))
+    kept = [c for i, c in enumerate(clauses) if i == 0 or named(c) <= set(switches)]
+    return re.sub(
+        _SWITCH,
+        lambda m: switches.get(m.group(1), m.group(0)) if m.group(1) in known else m.group(0),
+        "; ".join(kept),
+    )
 
 
 #: A library switch as a message names it: ``force=True``.
@@ -116,6 +120,23 @@ def _switches(ctx: click.Context | None) -> dict[str, str]:
         for p in ctx.command.params
         if isinstance(p, click.Option) and p.is_flag and p.name and p.opts
     }
+
+
+@functools.cache
+def _all_switches() -> frozenset[str]:
+    """The names of every command's on/off flags."""
+    names: set[str] = set()
+
+    def walk(cmd: click.Command) -> None:
+        if isinstance(cmd, click.Group):
+            for sub in cmd.commands.values():
+                walk(sub)
+        names.update(
+            p.name for p in cmd.params if isinstance(p, click.Option) and p.is_flag and p.name
+        )
+
+    walk(cli)
+    return frozenset(names - {"help", "version"})
 
 
 def _speak_flags(command: click.Command) -> click.Command:
@@ -140,7 +161,7 @@ def _speak_flags(command: click.Command) -> click.Command:
             if exc.param:
                 exc.args = (with_flag(str(exc), exc.param, flag_for(ctx, exc.param)),)
                 exc.param = None
-            exc.args = (with_switches(str(exc), _switches(ctx)),)
+            exc.args = (with_switches(str(exc), _switches(ctx), _all_switches()),)
             if ctx is not None:  # errors name the command, as click's usage errors do
                 exc.command_path = ctx.command_path
             raise
