@@ -21,7 +21,7 @@ from .._version import __version__
 from ..errors import PushsafeError
 from . import assess, calibrate, design, learn, logs, optimize, rig, sim, sweep
 
-__all__ = ["cli", "flag_for", "main", "with_flag"]
+__all__ = ["cli", "flag_for", "main", "with_flag", "with_switches"]
 
 
 class _Group(click.Group):
