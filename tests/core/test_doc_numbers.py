@@ -324,8 +324,10 @@ def test_learning_from_two_logged_flights(run):
     assert re.search(r"^30\s+5\s+critical\s+\S+\s+\d+\s+to run", plan, re.M), plan
 
 
+#: A row of a rehearsal's table (a ``guard`` column, ``-`` or a level, may stand before the reason).
 REHEARSAL_ROW = re.compile(
-    r"^\s*\((\d+), (\d+)\)\s+(yes|no)\s+(\S+)\s+(\S+) \[(\S+), (\S+)\]\s+(\S+)\s+(\S+)\s+(.*)$",
+    r"^\s*\((\d+), (\d+)\)\s+(yes|no)\s+(\S+)\s+(\S+) \[(\S+), (\S+)\]\s+(\S+)\s+(\S+)"
+    r"\s+(?:(?:-|\d+(?:\.\d+)?)\s+)?(.*)$",
     re.M,
 )
 
