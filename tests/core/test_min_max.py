@@ -65,8 +65,10 @@ def check_against_lp(p: Platform, t_sum: np.ndarray, tau: np.ndarray) -> None:
     lo, hi = alloc.feasible_ratio()
     r = (tau - p.t_min * p.py.sum()) / (t_sum - p.n_rotors * p.t_min)
     inside = (r > lo + 1e-9) & (r < hi - 1e-9)
-    # the same largest thrust as the LP (the LP's own tolerance is ~1e-9)
-    np.testing.assert_allclose(t.max(-1)[inside], ref.max(-1)[inside], rtol=1e-9, atol=0)
+    # the same largest thrust as the LP, to the LP's own tolerance: scipy's HiGHS stops at a
+    # primal and dual feasibility of 1e-7 (its defaults); 1e-9 failed at 1.1e-9 on a
+    # hypothesis-drawn platform, the exact table the one within rounding
+    np.testing.assert_allclose(t.max(-1)[inside], ref.max(-1)[inside], rtol=1e-7, atol=0)
     # balance and the floor, to rounding
     res = np.abs(np.einsum("mn,...n->...m", alloc.matrix, t) - wrench(alloc, t_sum, tau))
     assert np.all(res[inside] <= 1e-12 * np.max(t_sum))

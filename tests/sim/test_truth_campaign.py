@@ -222,16 +222,21 @@ def test_study_quick_runs_and_its_counts_add_up():
     )
     assert res.returncode == 0, res.stderr
     rows = [ln for ln in res.stdout.splitlines() if re.match(r"\s+\d+\s+\d\.\d{3}\s", ln)]
-    assert len(rows) == 2
+    assert len(rows) == 1
     for ln in rows:
         right = ln.split("|")
         allowed = int(right[0].split()[-1])
-        a_flown, a_sat, a_ok = map(int, right[1].split())
-        b_flown, b_sat, b_ok, inside, fit = right[2].split()
-        b_flown, b_sat, b_ok = int(b_flown), int(b_sat), int(b_ok)
+        a_flown, a_sat = map(int, right[1].split())
+        b_flown, b_sat, inside, fit = right[2].split()
+        b_flown, b_sat = int(b_flown), int(b_sat)
         got, checked = map(int, inside.split("/"))
-        assert a_ok <= min(a_flown, allowed) and b_ok <= min(b_flown, allowed)
+        c_flown, c_sat, c_abt = map(int, right[3].split())
+        d_flown, d_sat, d_abt, d_known = map(int, right[4].split())
+        assert 0 <= allowed
         assert a_sat <= a_flown and b_sat <= b_flown and got <= checked <= b_flown
+        assert c_sat + c_abt <= c_flown and d_sat + d_abt <= d_flown
+        assert d_flown >= c_flown  # exploring flies the plan first, then more
         assert fit in ("holds", "misfit")
     assert "one learning update: median" in res.stdout
-    assert "learning with the guard: not built yet" in res.stdout
+    assert "learning with the guard" in res.stdout and "aborted" in res.stdout
+    assert "the guard's own risk for the belief: P(saturation despite the guard" in res.stdout
