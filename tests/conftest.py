@@ -173,3 +173,19 @@ def browser(chromium):
         b = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
         yield b
         b.close()
+
+
+@pytest.fixture(autouse=True)
+def _sigint_as_found(request):
+    """Each test starts with the SIGINT handler the one before it found: a test (or the code it
+    runs in this process) that leaves another behind is named on stderr and the handler put
+    back, so no later test depends on the order (a leaked handler made a Ctrl-C test fail)."""
+    import signal
+    import sys
+
+    before = signal.getsignal(signal.SIGINT)
+    yield
+    after = signal.getsignal(signal.SIGINT)
+    if after is not before:
+        print(f"\n{request.node.nodeid}: left SIGINT handler {after!r}", file=sys.stderr)
+        signal.signal(signal.SIGINT, before)

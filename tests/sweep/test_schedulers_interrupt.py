@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import time
 
@@ -16,9 +15,11 @@ def test_a_ctrl_c_while_waiting_is_noted_and_the_handler_restored():
     before = signal.getsignal(signal.SIGINT)
     with _interrupt_between_waits() as asked:
         assert not asked()
-        os.kill(os.getpid(), signal.SIGINT)  # no KeyboardInterrupt here (inside a wait)
+        # raise_signal: to this (the main) thread; os.kill may land on another of the process's
+        # threads, which leaves the main thread's sleep running (a flaky DID NOT RAISE in CI)
+        signal.raise_signal(signal.SIGINT)  # no KeyboardInterrupt here (inside a wait)
         assert asked()
     assert signal.getsignal(signal.SIGINT) is before
     with pytest.raises(KeyboardInterrupt):  # outside, Ctrl-C is a KeyboardInterrupt again
-        os.kill(os.getpid(), signal.SIGINT)
+        signal.raise_signal(signal.SIGINT)
         time.sleep(2)  # the handler runs at once; the sleep is cut short

@@ -60,6 +60,7 @@ import ipaddress
 import itertools
 import json
 import queue
+import signal
 import socket
 import threading
 from collections.abc import Callable
@@ -733,4 +734,11 @@ def serve(app, sock: socket.socket) -> None:
         lifespan="off",
         timeout_graceful_shutdown=GRACE_S,
     )
-    Server(config).run(sockets=[sock])
+    server = Server(config)
+    server.run(sockets=[sock])
+    # uvicorn raises a captured signal again once its handlers are back; where that raise is
+    # lost in the shutdown's cleanup (seen once in CI: Ctrl-C mid-learn, exit code 0), the run
+    # returns normally: the signal is raised once more here, so a stop is always a stop
+    for sig in getattr(server, "_captured_signals", ()):
+        if threading.current_thread() is threading.main_thread():
+            signal.raise_signal(sig)
