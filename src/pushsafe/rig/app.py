@@ -736,9 +736,12 @@ def serve(app, sock: socket.socket) -> None:
     )
     server = Server(config)
     server.run(sockets=[sock])
-    # uvicorn raises a captured signal again once its handlers are back; where that raise is
-    # lost in the shutdown's cleanup (seen once in CI: Ctrl-C mid-learn, exit code 0), the run
-    # returns normally: the signal is raised once more here, so a stop is always a stop
-    for sig in getattr(server, "_captured_signals", ()):
-        if threading.current_thread() is threading.main_thread():
-            signal.raise_signal(sig)
+    # uvicorn raises a captured signal again once the handlers it found are back. A console
+    # started with SIGINT ignored (a background job of a script: `pushsafe rig &`) is still
+    # stopped by uvicorn's own handler, but that raise then meets the ignored disposition and
+    # the run returned normally, exit code 0 and no word: it is a Ctrl-C stop like any other
+    captured = getattr(server, "_captured_signals", ())
+    if signal.SIGINT in captured:
+        raise KeyboardInterrupt
+    if signal.SIGTERM in captured and threading.current_thread() is threading.main_thread():
+        signal.raise_signal(signal.SIGTERM)
