@@ -8,8 +8,16 @@ at :data:`FILTER_HZ`, and when any filtered command exceeds the case's *abort le
 the push stops tilting and backs off: the roll reference starts from the roll the
 vehicle reads at that moment and goes back to 0 at :data:`BACKOFF_DEG_S`
 (smoothstep) and, once level, the position controller holds the vehicle where it is,
-5 cm off the surface. The outcome is
-``aborted``; the simulator's mechanism is :mod:`pushsafe.sim.guard`.
+5 cm off the surface. From the trip on, no rotor is commanded above
+:func:`desaturation_cap` (:data:`LEVEL_CAP`, or the level if higher): where the
+controller asks more, the excess is taken off the collective thrust (along the
+allocation's collective direction, which leaves the torques as they are; never below a
+rotor's ``T_min``), so backing off keeps its attitude at the cost of a little height.
+Backing off in contact needs more of the torque the push already loads the critical
+rotor with; without this the back-off itself saturated that rotor. It is what a flight
+controller's allocator does when a motor saturates (PX4's control allocator gives up
+thrust to keep the torque: its sequential desaturation). The outcome is ``aborted``;
+the simulator's mechanism is :mod:`pushsafe.sim.guard`.
 
 The level, by mode:
 
@@ -31,7 +39,7 @@ The level, by mode:
 
 :data:`GUARD_MARGIN` is a number of the guard's own, checked in the simulator: the
 guard's risk, a saturation before it acts, is measured there through the one
-P(failure) estimator (:func:`pushsafe.sim.guard.measure_guard_risk`) and stated
+P(failure) estimator (:func:`pushsafe.sweep.estimate.estimate_guard_risk`) and stated
 wherever a guarded case is let fly.
 """
 
@@ -53,6 +61,7 @@ __all__ = [
     "RAMP_DEG_S",
     "GuardSettings",
     "auto_level",
+    "desaturation_cap",
     "parse_guard",
     "ramp_seconds",
 ]
@@ -140,9 +149,11 @@ class GuardSettings:
                 f"headroom + {AUTO_ALLOWANCE:g})"
             )
         )
+        cap = desaturation_cap(self.level) if self.mode == "level" else LEVEL_CAP
         return (
             f"guarded: {how}; commands low-passed at {FILTER_HZ:g} Hz; ramp {RAMP_DEG_S:g} "
-            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s, then hold 5 cm off the surface"
+            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s with every command at most "
+            f"{cap:g} (collective thrust gives way), then hold 5 cm off the surface"
         )
 
 
@@ -179,3 +190,11 @@ def auto_level(command_high: float | None, command_limit: float | None = None) -
         return LEVEL_CAP
     room = 0.0 if command_limit is None else max(0.0, 1.0 - float(command_limit))
     return float(min(LEVEL_CAP, command_high + room + AUTO_ALLOWANCE))
+
+
+def desaturation_cap(level: float) -> float:
+    """The highest command any rotor is given after the guard trips (module docstring).
+
+    :data:`LEVEL_CAP`, or ``level`` where it is higher (a level set above the cap).
+    """
+    return float(max(LEVEL_CAP, level))

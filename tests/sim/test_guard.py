@@ -3,7 +3,10 @@
 Invariants, not re-typed formulas: an untripped guard leaves the flight bit for bit as
 the paper's procedure; a tripped one stops before the saturation the same vehicle
 flies unguarded; the trip is where the stated filter of the logged commands first
-crosses the level (recomputed here from the series, through the vehicle's curve).
+crosses the level (recomputed here from the series, through the vehicle's curve);
+after the trip the commands stay within the cap by giving up collective thrust alone
+(the allocation's torques unchanged), and that is what keeps the back-off of a vehicle
+whose back-off saturated from saturating.
 """
 
 from __future__ import annotations
@@ -14,15 +17,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pushsafe.guard import FILTER_HZ, LEVEL_CAP
+from pushsafe.guard import FILTER_HZ, LEVEL_CAP, desaturation_cap
 from pushsafe.outcomes import EpisodeOutcome, Outcome
-from pushsafe.platform import load_platform
+from pushsafe.platform import Rotor, load_platform
+from pushsafe.statics import Allocator
 
 pytest.importorskip("mujoco")
 
+from pushsafe.sim.control import Mixer  # noqa: E402
 from pushsafe.sim.episode import nominal_plan, run_episode  # noqa: E402
 from pushsafe.sim.executor import run_truth_episode  # noqa: E402
-from pushsafe.sim.guard import Guard  # noqa: E402
+from pushsafe.sim.guard import Guard, GuardWatch  # noqa: E402
 from pushsafe.sim.rollout import run_batch  # noqa: E402
 
 
@@ -113,3 +118,64 @@ def test_a_level_outside_0_1_is_refused():
     for bad in (0.0, 1.0, 1.2, math.nan):
         with pytest.raises(ValueError, match="guard"):
             Guard(bad)
+
+
+def _lopsided(belief):
+    """Rotor 2 at 0.80 of the others, arm 1 3 % long, CoM 15 mm off: its back-off at the
+    wall loads the rotor the push already loads (found in the reality-gap study)."""
+    rotors = list(belief.rotors)
+    r = rotors[0]
+    rotors[0] = Rotor(r.px * 1.03, r.py * 1.03, r.km)
+    return replace(
+        belief, name="lopsided", rotor_scale=(1.0, 0.8, 1.0, 1.0), rotors=tuple(rotors),
+        lever_arm=None, com_offset=-0.015,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("level", [0.8, 0.95, 0.97])
+def test_desaturate_gives_up_collective_thrust_only_and_keeps_every_rotor_in_range(belief, level):
+    a = Allocator(belief)
+    w = np.linalg.pinv(a.pinv)  # rotor thrusts -> body wrench (T, tau_x, tau_y, tau_z)
+    watch = GuardWatch(Guard(level), belief, belief.t_max, 0.004, 0.0, Mixer(belief).collective)
+    hi = belief.t_max * float(belief.thrust_curve.ratio(desaturation_cap(level)))
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        thrust = list(rng.uniform(belief.t_min, 1.3 * belief.t_max, belief.n_rotors))
+        out = np.array(watch.desaturate(thrust))
+        before, after = w @ np.array(thrust), w @ out
+        np.testing.assert_allclose(after[1:], before[1:], atol=1e-9)  # the torques kept
+        assert after[0] <= before[0] + 1e-9  # only collective given up
+        assert out.min() >= belief.t_min - 1e-9
+        if max(thrust) <= hi:
+            assert out.tolist() == thrust  # within the cap: untouched
+        elif (np.array(thrust) - belief.t_min).min() >= max(thrust) - hi:
+            assert out.max() == pytest.approx(hi)  # room below: exactly at the cap
+    assert watch.collective_given > 0.0 and watch.desaturated_periods > 0
+
+
+def test_desaturation_is_what_keeps_this_back_off_from_saturating(belief, monkeypatch):
+    vehicle = _lopsided(belief)
+    assert run_truth_episode(vehicle, belief, 90, 5).outcome is EpisodeOutcome.ROTOR_SATURATION
+    ep = run_truth_episode(vehicle, belief, 90, 5, guard=Guard(LEVEL_CAP))
+    assert ep.outcome is EpisodeOutcome.ABORTED, ep.reason
+    d = ep.details
+    assert d["guard_desaturated_s"] > 0.0 and d["guard_collective_given_N"] > 0.0
+    assert "collective thrust" in ep.reason and "height lost" in ep.reason
+    s = ep.series
+    after = s.time > d["abort_time_s"] + 0.01
+    hi = vehicle.rotor_t_max * float(vehicle.thrust_curve.ratio(desaturation_cap(LEVEL_CAP)))
+    assert np.all(s.command[after] <= hi + 1e-9)  # the commands sent stay within the cap
+    # the same flight without it: the back-off saturates the rotor the push loads
+    monkeypatch.setattr(GuardWatch, "desaturate", lambda self, thrust: thrust)
+    bare = run_truth_episode(vehicle, belief, 90, 5, guard=Guard(LEVEL_CAP))
+    assert bare.outcome is EpisodeOutcome.ROTOR_SATURATION, bare.reason
+    assert "too late" in bare.reason
+    assert bare.details["abort_time_s"] == d["abort_time_s"]  # the same trip
+
+
+def test_a_collective_column_not_positive_everywhere_splits_evenly(belief):
+    watch = GuardWatch(Guard(0.9), belief, belief.t_max, 0.004, 0.0, (0.5, 0.5, 0.0, 0.0))
+    out = watch.desaturate([belief.t_max, 1.0, 1.0, 1.0])
+    assert len(set(np.round(np.subtract([belief.t_max, 1.0, 1.0, 1.0], out), 12))) == 1
+    with pytest.raises(ValueError, match="collective"):
+        GuardWatch(Guard(0.9), belief, belief.t_max, 0.004, 0.0, (0.5, 0.5))

@@ -150,6 +150,11 @@ class Mixer:
         self._cols = [tuple(float(v) for v in p[:, j]) for j in range(p.shape[1])]
         self._rows = tuple(zip(*self._cols, strict=True))  # one tuple per rotor
 
+    @property
+    def collective(self) -> tuple[float, ...]:
+        """Rotor thrusts per newton of collective thrust with no torque (the first column)."""
+        return self._cols[0]
+
     def __call__(self, t: float, tx: float, ty: float, tz: float) -> list[float]:
         if self.has_yaw:
             return [t * a + tx * b + ty * c + tz * e for a, b, c, e in self._rows]

@@ -9,8 +9,12 @@ and its own ceiling, clamped to ``[0, 1]`` as a motor output is), low-passed at
 :data:`~pushsafe.guard.FILTER_HZ` (first order). After the switch to the push, the
 first period a filtered command exceeds the level trips it: the runner calls the
 controller's ``abort(t)`` (:meth:`pushsafe.sim.control.InteractionController.abort`),
-which stops tilting and backs off. The watch keeps when, which rotor and which
-filtered command tripped it; the judge (:func:`pushsafe.sim.judge.judge`) makes the
+which stops tilting and backs off. From the trip on, the runner passes every
+period's thrusts through :meth:`GuardWatch.desaturate`: no rotor above
+:func:`~pushsafe.guard.desaturation_cap`, the excess taken off the collective along
+the allocation's collective direction (the torques kept), never below ``T_min``.
+The watch keeps when, which rotor and which filtered command tripped it, and how
+much collective thrust the back-off gave up; the judge (:func:`pushsafe.sim.judge.judge`) makes the
 outcome ``aborted`` of it when no rotor saturated, else the saturation stands (the
 guard acted too late).
 
@@ -27,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PushsafeError
-from ..guard import BACKOFF_DEG_S, FILTER_HZ
+from ..guard import BACKOFF_DEG_S, FILTER_HZ, desaturation_cap
 from ..platform import Platform
 
 __all__ = ["Guard", "GuardWatch", "check_guardable"]
@@ -93,6 +97,10 @@ class GuardWatch:
         Control period, s.
     t_switch
         The switch to the push, s: the guard watches from then on.
+    collective
+        Rotor thrusts per newton of collective thrust with no torque (the allocation's
+        collective column, one per rotor); None, or a column not positive for every
+        rotor: the thrust split evenly.
     """
 
     def __init__(
@@ -102,10 +110,23 @@ class GuardWatch:
         t_max: float | np.ndarray,
         dt: float,
         t_switch: float,
+        collective=None,
     ) -> None:
         self.guard = guard
+        n = vehicle.n_rotors
         self._curve = vehicle.thrust_curve
-        self._t_max = np.broadcast_to(np.asarray(t_max, float), (vehicle.n_rotors,)).copy()
+        self._t_max = np.broadcast_to(np.asarray(t_max, float), (n,)).copy()
+        # after a trip: each rotor's thrust at the cap's command, N; the collective direction
+        cap = desaturation_cap(guard.level)
+        self._hi = [float(v) for v in self._t_max * float(self._curve.ratio(cap))]
+        a = [1.0 / n] * n if collective is None else [float(v) for v in collective]
+        if len(a) != n or not all(math.isfinite(v) for v in a):
+            raise PushsafeError(
+                f"guard: collective = {collective!r}: one thrust per rotor", param="guard"
+            )
+        # a layout whose collective column is not positive everywhere: split evenly instead
+        self._collective = a if min(a) > 0.0 else [1.0 / n] * n
+        self._t_min = float(vehicle.t_min)
         self._a = 1.0 - math.exp(-2.0 * math.pi * guard.filter_hz * dt)
         self._t_switch = float(t_switch)
         self.filtered: np.ndarray | None = None
@@ -115,6 +136,10 @@ class GuardWatch:
         self.command: float | None = None
         #: Largest filtered command seen after the switch (any rotor).
         self.peak = 0.0
+        #: After the trip: the most collective thrust given up in one period (N), and in
+        #: how many periods some was.
+        self.collective_given = 0.0
+        self.desaturated_periods = 0
 
     def commands(self, thrust: list[float] | np.ndarray) -> np.ndarray:
         """The normalised commands (0..1) the flight controller sends for these thrusts."""
@@ -138,6 +163,27 @@ class GuardWatch:
             return True
         return False
 
+    def desaturate(self, thrust: list[float]) -> list[float]:
+        """One period's thrusts (N) after the trip: no rotor above the cap (module docstring).
+
+        Takes ``s`` N of collective off, ``thrust - s * collective``, the smallest ``s``
+        that brings every rotor to its cap's thrust, limited so no rotor goes below
+        ``T_min``; thrusts already within the cap are returned as they are.
+        """
+        s = 0.0
+        for t, hi, a in zip(thrust, self._hi, self._collective, strict=True):
+            if t > hi:
+                s = max(s, (t - hi) / a)
+        if s <= 0.0:
+            return thrust
+        room = min((t - self._t_min) / a for t, a in zip(thrust, self._collective, strict=True))
+        s = min(s, max(room, 0.0))
+        if s <= 0.0:
+            return thrust
+        self.collective_given = max(self.collective_given, s)
+        self.desaturated_periods += 1
+        return [t - s * a for t, a in zip(thrust, self._collective, strict=True)]
+
     def report(self) -> dict[str, Any]:
         """What the judge needs: the level, and the trip (None values when it never tripped)."""
         return {
@@ -148,4 +194,6 @@ class GuardWatch:
             "rotor": self.rotor,
             "command": self.command,
             "peak": self.peak,
+            "collective_given": self.collective_given,
+            "desaturated_periods": self.desaturated_periods,
         }

@@ -18,8 +18,9 @@ same function in both runners):
    ``attitude_lost_deg``).
    A guarded push (:mod:`pushsafe.sim.guard`) whose guard tripped and no rotor
    saturated is ``aborted`` (after the stops of 1-3, which still name a crash in
-   the back-off), with the roll and the filtered command where it stopped; the
-   steady-state rules 5-7 do not apply to it (it never held).
+   the back-off), with the roll and the filtered command where it stopped, and how
+   much collective thrust the back-off gave up to keep every command within its cap;
+   the steady-state rules 5-7 do not apply to it (it never held).
 5. ``contact lost``: the tip is off the board for more than
    ``contact_gap_share`` of the hold window.
 6. ``tip slip``: the tip moves along the board by more than
@@ -397,6 +398,9 @@ def judge(
                 abort_reference_deg=sign * float(s.roll_reference_deg[k]),
                 abort_rotor=int(guard["rotor"]),
                 abort_command=float(guard["command"]),
+                guard_collective_given_N=float(guard.get("collective_given", 0.0)),
+                guard_desaturated_s=float(guard.get("desaturated_periods", 0) * dt),
+                guard_height_lost_m=float(max(0.0, s.position[k, 2] - np.min(s.position[k:, 2]))),
             )
     complete = stop is None and hold.any() and not tripped
     outcome = EpisodeOutcome.SUCCESS
@@ -427,6 +431,12 @@ def judge(
             f"at roll {abs(details['aborted_at_phi_deg']):.1f} deg of {abs(phi_deg):g}: rotor "
             f"{labels[r - 1]} command {guard['command']:.4f} > {guard['level']:g}"
         )
+        if details["guard_desaturated_s"] > 0.0:
+            extra += (
+                f"; backing off gave up up to {details['guard_collective_given_N']:.2f} N of "
+                f"collective thrust for {details['guard_desaturated_s']:.2f} s (height lost "
+                f"{100 * details['guard_height_lost_m']:.0f} cm)"
+            )
     elif not hold.any():  # pragma: no cover - guarded by EpisodeConfig
         outcome = EpisodeOutcome.NOT_SETTLED
 

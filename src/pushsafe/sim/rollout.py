@@ -416,7 +416,11 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
                 "guarded (the interaction controller can)",
                 param="guard",
             )
-        watch = GuardWatch(plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch)
+        mix = getattr(ctrl, "mix", None)  # the allocation's collective direction, if it has one
+        watch = GuardWatch(
+            plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch,
+            collective=getattr(mix, "collective", None),
+        )  # fmt: skip
         backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
     st = mujoco.mjtState
@@ -471,8 +475,11 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
             a * qz + b * qy,
         )
         u = update(t, qp, qv, sd)
-        if watch is not None and watch.step(t, u):
-            abort(t, backoff)
+        if watch is not None:
+            if watch.step(t, u):
+                abort(t, backoff)
+            if watch.t_trip is not None:  # from the trip on: no rotor above the cap
+                u = watch.desaturate(u)
         dctrl[:] = u
         if gust[k] != g_now:  # piecewise constant: written when it changes
             g_now = gust[k]
