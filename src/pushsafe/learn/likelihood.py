@@ -105,25 +105,42 @@ class _Space:
                 out.append((i, lo, hi, log, False))
         return out
 
+    @cached_property
+    def _arrays(self) -> tuple:
+        """:attr:`_rows` as arrays: the free rows' indices, lows, spans and log flags, the
+        fixed rows' indices and values, and the Jacobian's constant ``sum log(span)``."""
+        free = [r for r in self._rows if not r[4]]
+        fixed = [r for r in self._rows if r[4]]
+        lo = np.array([r[1] for r in free], float).reshape(-1, 1)
+        span = np.array([r[2] - r[1] for r in free], float).reshape(-1, 1)
+        return (
+            np.array([r[0] for r in free], int),
+            lo,
+            span,
+            np.array([r[3] for r in free], bool),
+            np.array([r[0] for r in fixed], int),
+            np.array([r[1] for r in fixed], float).reshape(-1, 1),
+            float(np.sum(np.log(span))),
+        )
+
     def to_x(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Natural parameters ``(P, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,)."""
-        z = np.atleast_2d(z)
+        """Natural parameters ``(P, N)`` (:data:`PARAMETERS` order) and ``log |dx/dz|`` (N,).
+
+        Each free row ``lo + span * expit(z)`` (then ``exp`` for a log-scaled one), all rows
+        at once: the sampler's every step calls it for every particle.
+        """
+        z = np.atleast_2d(np.asarray(z, float))
+        idx, lo, span, log, fixed_idx, fixed_val, const = self._arrays
         x = np.empty((len(PARAMETERS), z.shape[1]))
-        logj = np.zeros(z.shape[1])
-        fi = 0
-        for i, lo, hi, log, fixed in self._rows:
-            if fixed:
-                x[i] = lo
-                continue
-            zi = z[fi]
-            v = lo + (hi - lo) * special.expit(zi)
-            # log(e (1 - e)) written stably: -softplus(-z) - softplus(z)
-            logj += math.log(hi - lo) - np.logaddexp(0, -zi) - np.logaddexp(0, zi)
-            if log:
-                logj += v
-                v = np.exp(v)
-            x[i] = v
-            fi += 1
+        x[fixed_idx] = fixed_val
+        v = lo + span * special.expit(z)
+        # log(e (1 - e)) = -softplus(-z) - softplus(z) = -|z| - 2 log1p(exp(-|z|)), stably
+        a = np.abs(z)
+        logj = const - np.sum(a + 2.0 * np.log1p(np.exp(-a)), axis=0)
+        if log.any():
+            logj = logj + np.sum(v[log], axis=0)
+            v[log] = np.exp(v[log])
+        x[idx] = v
         return x, logj
 
     def to_z(self, x: np.ndarray) -> np.ndarray:

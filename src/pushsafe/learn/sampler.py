@@ -42,19 +42,16 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
     the sampler used, in words (module docstring)."""
     d = len(space.free)
 
-    def logprior_z(z: np.ndarray) -> np.ndarray:
+    def both_z(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The log-likelihood and the log-prior (with the Jacobian) at particles ``z``."""
         x, logj = space.to_x(np.asarray(z, float).reshape(d, -1))
-        return space.log_prior(x) + logj
-
-    def loglik_z(z: np.ndarray) -> np.ndarray:
-        x, _ = space.to_x(np.asarray(z, float).reshape(d, -1))
-        return lik(x)
+        return lik(x), space.log_prior(x) + logj
 
     if d == 0:
         x, _ = space.to_x(np.zeros((0, POSTERIOR_DRAWS)))
         return x, float(POSTERIOR_DRAWS), "nothing to sample (every quantity fixed)"
     z0 = space.to_z(space.prior_draws(POSTERIOR_DRAWS, rng))
-    zs, ess, steps = _smc(logprior_z, loglik_z, z0, rng)
+    zs, ess, steps = _smc(both_z, z0, rng)
     method = (
         f"sequential Monte Carlo: {POSTERIOR_DRAWS} particles tempered from the prior to the "
         f"posterior in {steps} steps"
@@ -63,12 +60,13 @@ def _posterior(lik: _Likelihood, space: _Space, rng: np.random.Generator):
     return x, ess, method
 
 
-def _smc(logprior_z, loglik_z, z: np.ndarray, rng):
+def _smc(both_z, z: np.ndarray, rng):
     """Sequential Monte Carlo from the prior to the posterior by likelihood tempering.
 
-    Particles ``z`` ``(d, N)`` drawn from the prior (in the unconstrained space) are
-    moved through ``pi_b(z) ~ prior(z) L(z)^b``, ``b`` from 0 to 1: each step takes the
-    largest ``b`` that keeps the weights' effective sample size at half the particles
+    Particles ``z`` ``(d, N)`` drawn from the prior (in the unconstrained space;
+    ``both_z(z)`` their log-likelihood and log-prior) are moved through
+    ``pi_b(z) ~ prior(z) L(z)^b``, ``b`` from 0 to 1: each step takes the largest
+    ``b`` that keeps the weights' effective sample size at half the particles
     (bisection; Jasra et al. 2011), resamples (systematic) and moves every particle by
     random-walk Metropolis on ``pi_b`` with the particles' covariance scaled by
     ``2.38 / sqrt(d)`` (adapted to the acceptance), as many times as it takes for the
@@ -79,7 +77,7 @@ def _smc(logprior_z, loglik_z, z: np.ndarray, rng):
     during the last step's moves, at most N) and the number of steps.
     """
     d, n = z.shape
-    ll, lp = loglik_z(z), logprior_z(z)
+    ll, lp = both_z(z)
     beta, steps, scale = 0.0, 0, 2.38 / math.sqrt(d)
     moved_share = 1.0
     while beta < 1.0:
@@ -106,7 +104,7 @@ def _smc(logprior_z, loglik_z, z: np.ndarray, rng):
         never = np.ones(n, bool)
         for _ in range(SMC_MOVES):
             prop = z + scale * (chol @ rng.standard_normal((d, n)))
-            llp, lpp = loglik_z(prop), logprior_z(prop)
+            llp, lpp = both_z(prop)
             with np.errstate(invalid="ignore"):
                 a = np.log(rng.uniform(size=n)) < (lpp + beta * llp) - (lp + beta * ll)
             a &= np.isfinite(lpp) & np.isfinite(llp)
