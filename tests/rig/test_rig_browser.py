@@ -501,6 +501,10 @@ def test_a_success_then_an_aborted_case_in_one_open_page(browser, tmp_path):
         assert fit["outside"] == [], fit
         page.screenshot(path=str(tmp_path / "rig-guard-390.png"), full_page=True)
         page.set_viewport_size(LAPTOP)
+        fit = page.evaluate(_OVERFLOW)  # the guard's column too fits a laptop's plan
+        assert fit["page"] <= fit["width"] == LAPTOP["width"], fit
+        assert fit["outside"] == [], fit
+        assert fit["plan"] <= fit["wrap"], fit
         page.screenshot(path=str(tmp_path / "rig-guard-1366.png"), full_page=True)
         shots = os.environ.get("PUSHSAFE_SHOTS")
         if shots:
