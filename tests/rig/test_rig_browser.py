@@ -249,6 +249,24 @@ _OVERFLOW = """() => {
 }"""
 
 
+def assert_fits(page, width: int, *, plan: bool = False) -> None:
+    """No sideways scrolling at ``width``: the page, and no element outside it; with
+    ``plan``, the plan's table does not scroll inside its card either."""
+    fit = page.evaluate(_OVERFLOW)
+    assert fit["page"] <= fit["width"] == width, fit
+    assert fit["outside"] == [], fit
+    if plan:
+        assert fit["plan"] <= fit["wrap"], fit
+
+
+def keep_shots(tmp_path, *names: str) -> None:
+    """Copy the screenshots ``names`` to ``$PUSHSAFE_SHOTS``, where it is set (to look at)."""
+    shots = os.environ.get("PUSHSAFE_SHOTS")
+    if shots:
+        for name in names:
+            shutil.copy(tmp_path / name, Path(shots) / name)
+
+
 def test_the_page_fits_a_phone_and_a_laptop(browser, tmp_path):
     """No sideways scrolling at 390 px (the plan's rows stack) nor at 1366 px; screenshots."""
     rig = RigProcess("--db", str(tmp_path / "c.sqlite"), "--uncertainty", "default")
@@ -268,10 +286,7 @@ def test_the_page_fits_a_phone_and_a_laptop(browser, tmp_path):
                 page.goto(rig.url + "/")
                 sync_api.expect(page.locator("#campaign-status")).to_contain_text("7 recorded")
                 sync_api.expect(page.locator("#next-case")).to_contain_text("critical")
-                fit = page.evaluate(_OVERFLOW)
-                assert fit["page"] <= fit["width"] == viewport["width"], fit
-                assert fit["outside"] == [], fit
-                assert fit["plan"] <= fit["wrap"], fit  # the plan itself does not scroll
+                assert_fits(page, viewport["width"], plan=True)
                 head = page.locator("#plan th").first.bounding_box()
                 if viewport is LAPTOP:  # a table with its header row where there is room
                     assert head["height"] > 10
@@ -339,9 +354,7 @@ def test_logs_uploaded_in_the_page_are_learned_and_fit_a_phone_and_a_laptop(brow
         sync_api.expect(page.locator("#message")).to_contain_text("wrench.csv", timeout=LEARN)
         for viewport, name in ((PHONE, "rig-learn-390.png"), (LAPTOP, "rig-learn-1366.png")):
             page.set_viewport_size(viewport)
-            fit = page.evaluate(_OVERFLOW)
-            assert fit["page"] <= fit["width"] == viewport["width"], fit
-            assert fit["outside"] == [], fit
+            assert_fits(page, viewport["width"])
             wrap = page.evaluate(
                 "() => { const w = document.querySelector('#predictions-wrap');"
                 " return [w.scrollWidth, w.clientWidth]; }"
@@ -349,10 +362,7 @@ def test_logs_uploaded_in_the_page_are_learned_and_fit_a_phone_and_a_laptop(brow
             assert wrap[0] <= wrap[1], wrap
             page.screenshot(path=str(tmp_path / name), full_page=True)
             assert (tmp_path / name).stat().st_size > 20_000
-        shots = os.environ.get("PUSHSAFE_SHOTS")
-        if shots:
-            for name in ("rig-learn-390.png", "rig-learn-1366.png"):
-                shutil.copy(tmp_path / name, Path(shots) / name)
+        keep_shots(tmp_path, "rig-learn-390.png", "rig-learn-1366.png")
     finally:
         page.close()
         rig.stop()
@@ -496,20 +506,12 @@ def test_a_success_then_an_aborted_case_in_one_open_page(browser, tmp_path):
             ("success", "", "0.93"),
             ("aborted", f"{reached:g}", "0.93"),
         ]
-        fit = page.evaluate(_OVERFLOW)
-        assert fit["page"] <= fit["width"] == PHONE["width"], fit
-        assert fit["outside"] == [], fit
+        assert_fits(page, PHONE["width"])
         page.screenshot(path=str(tmp_path / "rig-guard-390.png"), full_page=True)
         page.set_viewport_size(LAPTOP)
-        fit = page.evaluate(_OVERFLOW)  # the guard's column too fits a laptop's plan
-        assert fit["page"] <= fit["width"] == LAPTOP["width"], fit
-        assert fit["outside"] == [], fit
-        assert fit["plan"] <= fit["wrap"], fit
+        assert_fits(page, LAPTOP["width"], plan=True)  # the guard's column too fits a laptop
         page.screenshot(path=str(tmp_path / "rig-guard-1366.png"), full_page=True)
-        shots = os.environ.get("PUSHSAFE_SHOTS")
-        if shots:
-            for name in ("rig-guard-390.png", "rig-guard-1366.png"):
-                shutil.copy(tmp_path / name, Path(shots) / name)
+        keep_shots(tmp_path, "rig-guard-390.png", "rig-guard-1366.png")
     finally:
         page.close()
         rig.stop()
