@@ -12,6 +12,8 @@ from scipy import stats
 
 from pushsafe.errors import PushsafeError
 from pushsafe.learn import Flight, Headroom, Window, default_prior, learn, load_prior
+from pushsafe.learn.forward import _design
+from pushsafe.learn.likelihood import _Space
 from pushsafe.learn.model import (
     _Design,
     _Likelihood,
@@ -19,7 +21,7 @@ from pushsafe.learn.model import (
     roll_direction,
     shortest_interval,
 )
-from pushsafe.learn.prior import PriorError
+from pushsafe.learn.prior import PARAMETERS, PriorError
 from pushsafe.outcomes import Outcome
 from pushsafe.platform import ThrustCurve
 from pushsafe.statics import equilibrium
@@ -59,6 +61,33 @@ def test_prior_densities_are_scipys():
         assert np.array_equal(np.isfinite(ours), np.isfinite(theirs)), t.name
         fin = np.isfinite(ours)
         assert np.allclose(ours[fin], theirs[fin], atol=1e-12), t.name
+
+
+def test_designs_are_the_statics_of_each_offset_and_the_log_prior_the_terms_sum():
+    """The design tables (their platforms built once per grid and kept) are the statics of
+    the platform at each CoM offset, built anew; the log prior is every term's density
+    summed, a fixed term's 0 included, and -inf outside a support."""
+    p = ls.BELIEF
+    grid = np.linspace(-0.01, 0.02, 7)
+    pts = [(math.radians(80), math.radians(15)), (math.radians(-60), math.radians(-10))]
+    b, f = np.array([q[0] for q in pts]), np.array([q[1] for q in pts])
+    for _ in range(2):  # the second call is served by the kept platforms
+        d = _design(p, pts, grid, "consistent")
+        for j, c in enumerate(grid):
+            anew = equilibrium(replace(p, com_offset=float(c)), b, f, "consistent").thrust
+            assert np.array_equal(d.thrust[:, j, :], anew)
+    other = replace(p, mass=p.mass * 1.1)  # another platform is another table
+    assert not np.array_equal(_design(other, pts, grid, "consistent").thrust, d.thrust)
+
+    prior = default_prior(p)
+    space = _Space(prior)
+    assert any(t.fixed for t in prior.terms) and any(not t.fixed for t in prior.terms)
+    x = np.array([prior.term(n).rvs(50, np.random.default_rng(i)) for i, n in enumerate(PARAMETERS)])
+    whole = sum(prior.term(n).logpdf(x[i]) for i, n in enumerate(PARAMETERS))
+    assert np.array_equal(space.log_prior(x), whole)
+    free = PARAMETERS.index(prior.free[0])
+    x[free, 0] = prior.term(prior.free[0]).support[1] + 1.0
+    assert space.log_prior(x)[0] == -np.inf and np.all(np.isfinite(space.log_prior(x)[1:]))
 
 
 def test_likelihood_is_the_full_gaussian():

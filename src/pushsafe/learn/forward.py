@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -82,6 +82,21 @@ def _with_offset(platform: Platform, c: float) -> Platform:
     return platform
 
 
+@lru_cache(maxsize=16)
+def _offset_platforms(platform: Platform, c_grid: tuple[float, ...]) -> tuple[Platform, ...]:
+    """The platform at each offset of ``c_grid`` (built once: every learning update tabulates
+    its designs on the same grid, and building a checked platform is most of a design's time)."""
+    return tuple(_with_offset(platform, c) for c in c_grid)
+
+
+def _grid_platforms(platform: Platform, c_grid: np.ndarray) -> tuple[Platform, ...]:
+    grid = tuple(float(c) for c in c_grid)
+    try:
+        return _offset_platforms(platform, grid)
+    except TypeError:  # a platform that cannot be hashed: built anew
+        return tuple(_with_offset(platform, c) for c in grid)
+
+
 # -- the design: every prediction the likelihood needs, tabulated over c ------------
 @dataclass(frozen=True, eq=False)
 class _Design:
@@ -133,8 +148,8 @@ def _design(platform: Platform, points: list[tuple[float, float]], c_grid, model
     if points:
         b = np.array([p[0] for p in points])
         f = np.array([p[1] for p in points])
-        for j, c in enumerate(c_grid):
-            out[:, j, :] = equilibrium(_with_offset(platform, c), b, f, model).thrust
+        for j, p in enumerate(_grid_platforms(platform, c_grid)):
+            out[:, j, :] = equilibrium(p, b, f, model).thrust
     return _Design(np.asarray(c_grid, float), out)
 
 

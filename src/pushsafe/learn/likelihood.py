@@ -155,8 +155,17 @@ class _Space:
             rows.append(special.logit(p))
         return np.array(rows)
 
+    @cached_property
+    def _free_terms(self) -> tuple:
+        """``(row, term)`` of each free parameter (a fixed one's log density is 0)."""
+        terms = ((i, self.prior.term(n)) for i, n in enumerate(PARAMETERS))
+        return tuple((i, t) for i, t in terms if not t.fixed)
+
     def log_prior(self, x: np.ndarray) -> np.ndarray:
-        return sum(self.prior.term(n).logpdf(x[i]) for i, n in enumerate(PARAMETERS))
+        out = np.zeros(np.asarray(x[0]).shape)
+        for i, term in self._free_terms:
+            out = out + term.logpdf(x[i])
+        return out
 
     def prior_draws(self, size: int, rng: np.random.Generator) -> np.ndarray:
         return np.array([self.prior.term(n).rvs(size, rng) for n in PARAMETERS])
