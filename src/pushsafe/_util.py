@@ -517,27 +517,90 @@ def check_out_file(path: str | Path, *, force: bool = False, param: str = "out")
 
 
 def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
-    """Write several files together, each atomically: all are replaced, or none is.
+    """Write several files together: all are replaced, or none is.
 
-    Every file's content goes to a temporary file beside it first (:func:`atomic_path`);
-    the renames happen only once all were written. Unlike :func:`staged_dir`, the files
-    may lie in different folders and an error names the file, not a staging folder.
+    Every file's content goes to a temporary file beside it first; the renames happen
+    only once all were written. Each file it replaces is kept aside (a second link to it,
+    else a copy) until the last rename: a rename that fails puts back the files the
+    earlier renames replaced and removes those they created. Unlike :func:`staged_dir`,
+    the files may lie in different folders and an error names the file, not a staging
+    folder.
 
     Raises
     ------
     OutputError
         One line naming the file that could not be written and the reason.
     """
-    with contextlib.ExitStack() as stack:
-        tmps = {Path(p): stack.enter_context(atomic_path(p)) for p in files}
-        for (path, data), tmp in zip(files.items(), tmps.values(), strict=True):
+    paths = [Path(p) for p in files]
+    tmps: dict[Path, Path] = {}
+    kept: dict[Path, Path | None] = {}  # each replaced target's old file (None: there was none)
+    created: list[Path] = []
+    done: list[Path] = []
+
+    def fail(path: Path, exc: OSError, what: str) -> OutputError:
+        return OutputError(f"{path}: {what} ({exc.strerror})", param=param)
+
+    try:
+        for path, data in zip(paths, files.values(), strict=True):
+            check_path_name(path, param=param)
+            if path.is_dir():
+                raise OutputError(f"{path}: is a folder, a file is wanted", param=param)
             try:
-                with open(tmp, "wb") as fh:
+                created += make_dirs(path.parent)
+                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            except OSError as exc:
+                raise fail(path, exc, "cannot write there") from None
+            tmps[path] = Path(tmp)
+            try:
+                with os.fdopen(fd, "wb") as fh:
                     fh.write(data)
                     fh.flush()
                     os.fsync(fh.fileno())
+                os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result is a normal file
             except OSError as exc:
-                raise OutputError(
-                    f"{path}: cannot be written ({exc.strerror})", param=param
-                ) from None
-    return list(tmps)
+                raise fail(path, exc, "cannot be written") from None
+        for path, tmp in tmps.items():
+            try:
+                kept[path] = _keep_aside(path)
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise fail(path, exc, "cannot be written") from None
+            done.append(path)
+    except BaseException:
+        for path in reversed(done):  # put back what the renames before the failure replaced
+            with contextlib.suppress(OSError):
+                old = kept.pop(path)
+                if old is None:
+                    path.unlink()
+                else:
+                    os.replace(old, path)
+        for q in (*tmps.values(), *(k for k in kept.values() if k is not None)):
+            with contextlib.suppress(OSError):
+                q.unlink()
+        remove_dirs(created)
+        raise
+    for old in kept.values():
+        if old is not None:
+            with contextlib.suppress(OSError):
+                old.unlink()
+    return paths
+
+
+def _keep_aside(path: Path) -> Path | None:
+    """A second name for ``path``'s current file beside it (a hard link, else a copy), so that
+    a rename onto ``path`` can be undone; None where there is no file."""
+    if not path.exists():
+        return None
+    fd, aside = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent)
+    os.close(fd)
+    os.unlink(aside)
+    try:
+        os.link(path, aside)
+    except OSError:  # a file system without hard links
+        try:
+            shutil.copy2(path, aside)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(aside)
+            raise
+    return Path(aside)

@@ -16,6 +16,7 @@ pushsafe or of ``os`` replaced:
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -215,3 +216,61 @@ def test_a_folder_made_read_only_after_staging_keeps_its_files(tmpfs_mounts):
     assert (out / "a.csv").read_text() == "old a"
     assert (out / "mine.txt").read_text() == "the user's own"
     assert not (out / "b.png").exists()
+
+
+# -- a rename fails after another has been done -------------------------------------------------
+def test_write_files_a_rename_failing_puts_back_what_the_earlier_ones_replaced(
+    tmp_path, monkeypatch
+):
+    """The second rename meets a folder another program made where its file was (a real
+    ``EISDIR`` from the kernel; only the moment is arranged): the file the first rename
+    replaced is put back (or removed, where the write created it), and nothing is left
+    beside them."""
+    import pushsafe._util as util
+
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    (one / "a.csv").write_bytes(b"old a")
+    (two / "b.png").write_bytes(b"old b")
+    new = tmp_path / "new" / "deep" / "c.txt"
+    real = os.replace
+    renamed = []
+
+    def second_meets_a_folder(src, dst):
+        if Path(src).suffix == ".tmp":  # a staged file going into place
+            renamed.append(Path(dst))
+            if len(renamed) == 2:  # another program: a folder where this file was
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(dst)
+                os.mkdir(dst)
+                (Path(dst) / "theirs").write_bytes(b"x")
+        return real(src, dst)
+
+    monkeypatch.setattr(util.os, "replace", second_meets_a_folder)
+    files = {one / "a.csv": b"new a", new: b"c", two / "b.png": b"new b"}
+    for first in files:  # each file renamed first in its turn
+        order = {first: files[first], **{k: v for k, v in files.items() if k != first}}
+        renamed.clear()
+        with pytest.raises(OutputError) as err:
+            write_files(order)
+        hit = renamed[1]
+        assert str(hit) in str(err.value) and "\n" not in str(err.value)
+        assert renamed[0] != hit and renamed[0] in files  # one rename was done before it
+        olds = {one / "a.csv": b"old a", two / "b.png": b"old b"}
+        for path, old in olds.items():
+            if path != hit:  # put back, no temporary or kept file beside it
+                assert snapshot(path.parent) == {path.name: old}
+        if new != hit:
+            assert not (tmp_path / "new").exists()  # created by the write: gone, its folders too
+        assert sorted(hit.iterdir()) == [hit / "theirs"]  # the other program's folder, untouched
+        for q in (hit / "theirs", hit):  # clear the obstacle for the next turn
+            q.unlink() if q.is_file() else q.rmdir()
+        if hit in olds:
+            hit.write_bytes(olds[hit])
+        else:
+            for q in (new.parent, new.parent.parent):
+                q.rmdir()
+    monkeypatch.setattr(util.os, "replace", real)
+    write_files(files)  # unhindered, it writes them all
+    assert {p: p.read_bytes() for p in files} == files
