@@ -7,7 +7,10 @@ one line on stderr with exit code 2.
 
 from __future__ import annotations
 
+import re
+
 __all__ = [
+    "SWITCH",
     "DomainError",
     "InputFileError",
     "MissingExtraError",
@@ -15,7 +18,11 @@ __all__ = [
     "PlatformError",
     "PushsafeError",
     "require",
+    "without_switches",
 ]
+
+#: A library switch as a message offers it: ``force=True`` (the CLI names its flag instead).
+SWITCH = r"\b([a-z][a-z0-9_]*)=True\b"
 
 
 class PushsafeError(ValueError):
@@ -79,3 +86,14 @@ def require(module: str, extra: str):
         raise MissingExtraError(
             f"{module} is not installed: install it with pip install 'pushsafe[{extra}]'"
         ) from exc
+
+
+def without_switches(message: str) -> str:
+    """``message`` without the clauses (after ``"; "``) that offer a library switch
+    (:data:`SWITCH`), for a surface that has no such switch (the rig's page).
+
+    >>> without_switches("cut.ulg: truncated; allow_damaged=True reads what could be read")
+    'cut.ulg: truncated'
+    """
+    clauses = message.split("; ")
+    return "; ".join(c for i, c in enumerate(clauses) if i == 0 or not re.search(SWITCH, c))

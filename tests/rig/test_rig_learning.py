@@ -15,6 +15,7 @@ pytest.importorskip("uvicorn", reason="the rig console needs pushsafe[rig]")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/learnsynth.py
 
 import learnsynth as ls  # noqa: E402
+from logsynth import damaged  # noqa: E402
 from rigserver import RigProcess, call, settled, thread_server  # noqa: E402
 
 from pushsafe.planning import Status, paper_cases  # noqa: E402
@@ -187,6 +188,23 @@ def test_bad_uploads_are_refused_naming_the_file_and_keep_nothing(base, console,
     status, s, _ = upload(base, b, f, good[:2])
     assert status == 201 and row(s, b, f)["logs"] == ["wrench.csv", "attitude.csv"]
     assert len(console.store.log_files(1)) == 3 and len(console.store.log_files(2)) == 2
+
+
+def test_a_cut_off_ulog_is_refused_without_offering_a_library_switch(base, shared, tmp_path):
+    """A ULog cut off in a message (a crash often ends one so) is refused naming the file and
+    why; the page offers no ``allow_damaged=True``, which it cannot do (the CLI's message
+    names its flag instead)."""
+    cut = damaged(tmp_path, shared / "data" / "ulog" / "sample_px4_events.ulg", "truncated")
+    s = call(base, "GET", "/api/state")[1]
+    first = s["next"]
+    b, f = first["beta_deg"], first["phi_deg"]
+    assert record(base, first)[0] == 201
+    files = [{"name": "flight.ulg", "data": base64.b64encode(cut.read_bytes()).decode()}]
+    status, doc, _ = upload(base, b, f, files)
+    assert status == 400, doc
+    err = doc["error"]
+    assert "flight.ulg" in err and "cut off" in err and "\n" not in err, err
+    assert "=True" not in err and "allow_damaged" not in err, err
 
 
 def test_private_copies_of_the_logs_exist_only_while_needed(paper, tmp_path, monkeypatch):

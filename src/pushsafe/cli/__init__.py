@@ -18,7 +18,7 @@ import sys
 import click
 
 from .._version import __version__
-from ..errors import PushsafeError
+from ..errors import SWITCH, PushsafeError
 from . import assess, calibrate, design, learn, logs, optimize, rig, sim, sweep
 
 __all__ = ["cli", "flag_for", "main", "with_flag", "with_switches"]
@@ -107,8 +107,7 @@ def with_switches(message: str, switches: dict[str, str], known: set[str]) -> st
     )
 
 
-#: A library switch as a message names it: ``force=True``.
-_SWITCH = r"\b([a-z][a-z0-9_]*)=True\b"
+_SWITCH = SWITCH
 
 
 def _switches(ctx: click.Context | None) -> dict[str, str]:

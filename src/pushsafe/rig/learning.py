@@ -50,7 +50,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..errors import PushsafeError
+from ..errors import PushsafeError, without_switches
 from ..planning import Case
 from ..platform import Platform
 from .store import Record, RigStore
@@ -224,8 +224,8 @@ def _read_each(logs, prefix: str) -> None:
     def read(path, how) -> None:
         try:
             how(path)
-        except PushsafeError as exc:
-            raise LogRefused(str(exc).replace(prefix, "")) from None
+        except PushsafeError as exc:  # the page has no library switches to offer
+            raise LogRefused(without_switches(str(exc).replace(prefix, ""))) from None
         except Exception as exc:  # a reader's own error on a damaged file: name the file
             detail = str(exc).replace(prefix, "")
             raise LogRefused(
@@ -373,7 +373,7 @@ class RigLearner:
         except LogRefused:
             raise
         except PushsafeError as exc:
-            raise LogRefused(str(exc).replace(prefix, "")) from None
+            raise LogRefused(without_switches(str(exc).replace(prefix, ""))) from None
         except Exception as exc:  # a reader's own error on a damaged file: say which files
             names = ", ".join(n for n, _ in files)
             raise LogRefused(
