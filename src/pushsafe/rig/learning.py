@@ -42,7 +42,6 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import statistics
 import tempfile
 import threading
 from collections.abc import Sequence
@@ -51,6 +50,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import PushsafeError, without_switches
+from ..learn.forward import ROLL_TOLERANCE_DEG_CASE as ROLL_TOLERANCE_DEG
+from ..learn.forward import ROLL_TOLERANCE_SHARE, contact_roll, roll_tolerance
 from ..planning import Case
 from ..platform import Platform
 from .store import Record, RigStore
@@ -80,13 +81,6 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
 COPIES_PREFIX = "pushsafe-rig-logs-"
 _COPIES = re.compile(rf"^{re.escape(COPIES_PREFIX)}(\d+)-[A-Za-z0-9_]+$")
 _OWNER = ".owner"
-#: Logs whose roll in contact is further than ``max(ROLL_TOLERANCE_DEG, ROLL_TOLERANCE_SHARE
-#: * phi0)`` from the case's planned ``phi0`` are another case's (a flight that held its case
-#: is within a few tenths of a degree; the paper's cases are 5 deg apart).
-ROLL_TOLERANCE_DEG = 3.0
-ROLL_TOLERANCE_SHARE = 0.2
-
-
 class LogRefused(PushsafeError):
     """An uploaded file that the readers refuse (HTTP 400), naming it."""
 
@@ -97,18 +91,6 @@ class LogCopyFailed(PushsafeError):
 
 class LogMisfiled(PushsafeError):
     """Logs that evidently belong to another case than the one named (HTTP 409)."""
-
-
-def roll_tolerance(phi0_deg: float) -> float:
-    """How far, deg, the roll in contact may be from ``phi0`` for logs of that case."""
-    return max(ROLL_TOLERANCE_DEG, ROLL_TOLERANCE_SHARE * abs(phi0_deg))
-
-
-def contact_roll(flight) -> tuple[float, int] | None:
-    """The median ``|roll|`` over the flight's quasi-static contact windows, deg, and their
-    number; None without such a window."""
-    rolls = [w.phi0_deg for w in flight.windows or () if w.kind == "contact"]
-    return (float(statistics.median(rolls)), len(rolls)) if rolls else None
 
 
 def check_case(flight, records: Sequence[Record] = ()) -> None:
