@@ -231,6 +231,21 @@ def test_same_seed_same_posterior_and_the_seed_matters(learned):
     assert not np.array_equal(other.draws, lv.draws)
 
 
+def test_a_cases_prediction_is_its_own_whatever_is_predicted_with_it(learned):
+    """The same case, alone, among others or in another order: the same prediction (the
+    rig predicts the cases to run, which change as the plan does)."""
+    _, lv = learned
+    alone = lv.predict([(60, 10)])[0]
+    for others in ([(60, 10), (80, 15)], [(30, 5), (90, 10), (60, 10)], [(10, 10), (60, 10)]):
+        got = {(p.beta_deg, p.phi_deg): p for p in lv.predict(others)}[(60, 10)]
+        for name, want in vars(alone).items():  # to rounding (means over other shapes)
+            have = vars(got)[name]
+            if isinstance(want, float):
+                assert have == pytest.approx(want, rel=1e-12, abs=1e-15), (others, name)
+            else:
+                assert have == want, (others, name)
+
+
 def test_shortest_interval_reaches_a_bound():
     x = np.abs(np.random.default_rng(0).normal(0, 1, 20000))
     lo, hi = shortest_interval(x)

@@ -56,10 +56,15 @@ def guarded(paper, tmp_path):
 
 
 def test_every_case_carries_the_fixed_level_and_ramp_and_plan_csv_says_so(guarded):
+    """Each case to run carries the level, each carries the ramp; a case not run (failure
+    zone, outside the domain) has no level, as ``pushsafe plan`` writes it."""
     base, _ = guarded
     s = call(base, "GET", "/api/state")[1]
     assert s["guard"]["on"] and s["guard"]["mode"] == "level" and s["guard"]["level"] == 0.93
-    assert {c["guard_level"] for c in s["cases"]} == {0.93}
+    to_run = [c["status"] == "to run" for c in s["cases"]]
+    assert any(to_run) and not all(to_run)
+    assert {c["guard_level"] for c, t in zip(s["cases"], to_run, strict=True) if t} == {0.93}
+    assert {c["guard_level"] for c, t in zip(s["cases"], to_run, strict=True) if not t} == {None}
     assert {c["ramp_deg_s"] for c in s["cases"]} == {RAMP_DEG_S}
     assert s["next"]["guard_text"] == "abort if any motor command > 0.93"
     assert s["next"]["ramp_text"] == "ramp 6 deg/s"
@@ -67,7 +72,12 @@ def test_every_case_carries_the_fixed_level_and_ramp_and_plan_csv_says_so(guarde
     assert status == 200 and headers["content-type"].startswith("text/csv")
     rows = list(csv.DictReader(io.StringIO(text)))
     assert len(rows) == len(s["cases"])
-    assert {(r["guard_level"], r["ramp_deg_s"]) for r in rows} == {("0.930", "6")}
+    assert {
+        (r["guard_level"], r["ramp_deg_s"]) for r, t in zip(rows, to_run, strict=True) if t
+    } == {("0.930", "6")}
+    assert {
+        (r["guard_level"], r["ramp_deg_s"]) for r, t in zip(rows, to_run, strict=True) if not t
+    } == {("", "6")}
 
 
 def test_an_aborted_case_is_kept_with_its_roll_and_level_and_the_campaign_goes_on(
@@ -160,7 +170,9 @@ def test_auto_levels_come_from_each_cases_learned_prediction(tmp_path):
     )  # fmt: skip
     with thread_server(c) as base:
         s = settled(base)
-        assert {x["guard_level"] for x in s["cases"]} == {LEVEL_CAP}  # nothing learned yet
+        # nothing learned yet: the cap on each case to run, no level on a case not run
+        assert {x["guard_level"] for x in s["cases"] if x["status"] == "to run"} == {LEVEL_CAP}
+        assert {x["guard_level"] for x in s["cases"] if x["status"] != "to run"} == {None}
         first = s["next"]
         b, f = first["beta_deg"], first["phi_deg"]
         assert post(base, first)[0] == 201
@@ -182,6 +194,9 @@ def test_auto_levels_come_from_each_cases_learned_prediction(tmp_path):
             p = preds.get((x["beta_deg"], x["phi_deg"]))
             if x["outcome"] == "success":
                 assert x["guard_level"] == LEVEL_CAP  # as it was flown
+                continue
+            if x["status"] != "to run":
+                assert x["guard_level"] is None
                 continue
             want = guard.level_for(p.command_high if p else None, p.command_limit if p else None)
             assert x["guard_level"] == math.floor(want * 1000 + 1e-6) / 1000

@@ -529,7 +529,9 @@ class LearnedVehicle:
             if not fit.ok:  # the logs do not fit: the predictive spread widens
                 sd, sf = sd * fit.widen, sf * fit.widen
             pf = np.mean(special.ndtr((u - ulim) / sf), axis=0)
-            noisy = u + rng.standard_normal(u.shape) * sd
+            # one draw of the logged noise per particle, the same for every case: a case's
+            # interval depends on the case alone, not on the others predicted with it
+            noisy = u + rng.standard_normal(u.shape[0])[:, None] * sd
             lo, hi = np.quantile(noisy, (0.025, 0.975), axis=0)
             cap = ceilings(x, n)[:, None, :] * self.platform.t_max
             f = battery_factor(x, None if at is None else np.full(len(keep), at))

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .._util import json_ready
@@ -40,6 +40,7 @@ from ..planning import (
     Outcome,
     Plan,
     PlannedCase,
+    Status,
     hold_back,
     make_plan,
     record,
@@ -275,22 +276,22 @@ class Campaign:
         return self._with_guard(plan, learned if learned_on else None)
 
     def _with_guard(self, plan: Plan, learned) -> Plan:
-        """Every case with its abort level and ramp: a flown one's as recorded, the others'
-        by the guard (``auto``: from the learned prediction of the case, as the page shows
-        it, the cap without one)."""
-        from dataclasses import replace
-
-        todo = [pc.case for pc in plan.cases if pc.outcome is None]
+        """Every case with its ramp, and its abort level: a flown one's as recorded, a case
+        to run by the guard (``auto``: from the learned prediction of the case, as the page
+        shows it, the cap without one); a case not run has none (as ``pushsafe plan``)."""
+        todo = [pc.case for pc in plan.cases if pc.status is Status.TO_RUN]
         preds = {}
-        if self.guard.mode == "auto" and learned is not None:
+        if self.guard.mode == "auto" and learned is not None and todo:
             preds = self.learner.predict(learned, todo)
         out = []
         for pc in plan.cases:
             if pc.outcome is not None:
                 level = (pc.result.details if pc.result else {}).get("guard_level")
-            else:
+            elif pc.status is Status.TO_RUN:
                 p = preds.get((pc.case.beta_deg, pc.case.phi_deg))
                 level = self.guard_level(p)
+            else:
+                level = None
             out.append(replace(pc, guard_level=level, ramp_deg_s=RAMP_DEG_S))
         return replace(plan, cases=tuple(out))
 
