@@ -7,8 +7,11 @@ normalised command (0..1, what a flight controller sends its motors) is low-pass
 at :data:`FILTER_HZ`, and when any filtered command exceeds the case's *abort level*
 the push stops tilting and backs off: the roll reference starts from the roll the
 vehicle reads at that moment and goes back to 0 at :data:`BACKOFF_DEG_S`
-(smoothstep) and, once level, the position controller holds the vehicle where it is,
-5 cm off the surface. From the trip on, no rotor is commanded above
+(smoothstep; where the roll falls faster, the contact rolling the vehicle back or letting
+it go, the back-off starts again from the roll read, so the reference never lies more
+than :data:`pushsafe.sim.control.BACKOFF_FOLLOW`, 0.5 deg, above it and never asks to roll
+back up towards the surface) and, once level, the position controller holds the vehicle
+where it is, 5 cm off the surface. From the trip on, no rotor is commanded above
 :func:`desaturation_cap` (:data:`LEVEL_CAP`, or the level if higher): where the
 controller asks more, the excess is taken off the collective thrust (along the
 allocation's collective direction, which leaves the torques as they are; never below a
@@ -152,7 +155,8 @@ class GuardSettings:
         cap = desaturation_cap(self.level) if self.mode == "level" else LEVEL_CAP
         return (
             f"guarded: {how}; commands low-passed at {FILTER_HZ:g} Hz; ramp {RAMP_DEG_S:g} "
-            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s with every command at most "
+            f"deg/s; back-off: roll to 0 at {BACKOFF_DEG_S:g} deg/s (or faster, following the "
+            f"roll) with every command at most "
             f"{cap:g} (collective thrust gives way), then hold 5 cm off the surface"
         )
 

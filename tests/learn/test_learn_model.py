@@ -82,7 +82,9 @@ def test_designs_are_the_statics_of_each_offset_and_the_log_prior_the_terms_sum(
     prior = default_prior(p)
     space = _Space(prior)
     assert any(t.fixed for t in prior.terms) and any(not t.fixed for t in prior.terms)
-    x = np.array([prior.term(n).rvs(50, np.random.default_rng(i)) for i, n in enumerate(PARAMETERS)])
+    x = np.array(
+        [prior.term(n).rvs(50, np.random.default_rng(i)) for i, n in enumerate(PARAMETERS)]
+    )
     whole = sum(prior.term(n).logpdf(x[i]) for i, n in enumerate(PARAMETERS))
     assert np.array_equal(space.log_prior(x), whole)
     free = PARAMETERS.index(prior.free[0])

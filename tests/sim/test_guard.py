@@ -179,3 +179,55 @@ def test_a_collective_column_not_positive_everywhere_splits_evenly(belief):
     assert len(set(np.round(np.subtract([belief.t_max, 1.0, 1.0, 1.0], out), 12))) == 1
     with pytest.raises(ValueError, match="collective"):
         GuardWatch(Guard(0.9), belief, belief.t_max, 0.004, 0.0, (0.5, 0.5))
+
+
+def test_the_back_off_reference_follows_a_roll_that_falls_faster(paper):
+    """Backing off, the reference never lies more than BACKOFF_FOLLOW above the roll read:
+    where the roll falls faster than the back-off the ramp starts again from it, the integral
+    shrinks with it, and the references logged after the flight are those flown; a roll
+    that follows the back-off leaves it the smoothstep from the roll at the abort."""
+    from pushsafe.sim.control import BACKOFF_FOLLOW, InteractionController
+    from pushsafe.sim.scene import build_scene
+
+    scene = build_scene(paper, math.radians(90.0), math.radians(20.0))
+    dt, t_ab = 0.008, 4.0
+
+    def fly(roll_of_t):
+        c = InteractionController(math.radians(20.0), t_switch=2.0, t_ramp=3.0)
+        c.reset(scene, paper, dt)
+        times, used, integ = [], [], []
+        for k in range(int(8.0 / dt)):
+            t = k * dt
+            r = roll_of_t(t, c)  # rad, towards the surface: a turn about -x
+            q = [math.cos(0.5 * r), -math.sin(0.5 * r), 0.0, 0.0]
+            c.update(t, [0.0, 0.0, 1.0, *q], [0.0] * 6, [0.0] * 12)
+            if c.t_abort is not None and t >= c.t_abort and not c.leaving:
+                times.append(t)
+                used.append(c.reference_roll(t))
+                integ.append(c.integral)
+            if t >= t_ab and c.t_abort is None:
+                c.integral = 0.05
+                c.abort(t)
+        return c, np.array(times), np.array(used), np.array(integ)
+
+    def ramp(t, c):  # the roll follows the reference to the abort, then holds
+        return c.reference_roll(min(t, t_ab)) if t < t_ab + dt else c.reference_roll(t)
+
+    c, t, used, _ = fly(ramp)
+    phi_a = c.phi_abort
+    u = np.clip((t - c.t_abort) / c.t_back, 0.0, 1.0)
+    assert np.array_equal(used, phi_a * (1.0 - u * u * (3.0 - 2.0 * u)))  # the smoothstep
+    assert c.t_back0 == c.t_abort
+
+    def falls(t, c):  # after the abort the roll falls to level at 40 deg/s
+        if c.t_abort is None:
+            return c.reference_roll(t)
+        return max(0.0, c.phi_abort - math.radians(40.0) * (t - c.t_abort))
+
+    c, t, used, integ = fly(falls)
+    seen = np.array([falls(x, c) for x in t])
+    assert np.all(used <= seen + BACKOFF_FOLLOW + 1e-12)
+    assert used[-1] == 0.0 and c.leaving  # level, then it leaves
+    # shrinks with it (then the period's own roll error, at most BACKOFF_FOLLOW, is added)
+    assert np.allclose(integ, 0.05 * used / c.phi_abort, rtol=0, atol=1.01 * BACKOFF_FOLLOW * dt)
+    assert np.array_equal(c.reference_rolls(t), used)  # the log is what was flown

@@ -81,6 +81,8 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
 COPIES_PREFIX = "pushsafe-rig-logs-"
 _COPIES = re.compile(rf"^{re.escape(COPIES_PREFIX)}(\d+)-[A-Za-z0-9_]+$")
 _OWNER = ".owner"
+
+
 class LogRefused(PushsafeError):
     """An uploaded file that the readers refuse (HTTP 400), naming it."""
 

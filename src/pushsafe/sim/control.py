@@ -255,6 +255,14 @@ LEVEL_HOLD = 0.25
 #: the surface (along its normal), m: a small step, so no large command.
 LEAVE_DISTANCE = 0.05
 
+#: The back-off's reference never lies more than this above the roll the vehicle reads, rad:
+#: where the roll falls below it by more (the contact rolls the vehicle back faster than the
+#: back-off, or lets it go), the back-off starts again from that roll, as at the abort
+#: (:meth:`InteractionController.abort`), so the attitude loop is not asked to roll the
+#: vehicle back up towards the surface. 2.5 times the shipped default's attitude noise (0.2
+#: deg, std), so that noise alone does not restart it.
+BACKOFF_FOLLOW = math.radians(0.5)
+
 #: Points of the feed-forward table along the roll ramp.
 FEEDFORWARD_POINTS = 400
 
@@ -477,6 +485,11 @@ class InteractionController:
         self.t_abort: float | None = None
         self.phi_abort = 0.0
         self.t_back = 0.0
+        #: The back-off's ramp now: when it (last) started, from which roll (rad).
+        self.t_back0 = math.inf
+        self.phi_back = 0.0
+        #: The reference of each period of the back-off, by its time (rad).
+        self._back_refs: dict[float, float] = {}
         #: Back at the stand-off under position control (after the back-off).
         self.leaving = False
         self._q_seen: list[float] | None = None
@@ -492,6 +505,10 @@ class InteractionController:
         torque the contact needed, found in the push) shrinks with it in proportion;
         :data:`LEVEL_HOLD` s after it is level the position controller holds the vehicle
         where it is, :data:`LEAVE_DISTANCE` off the surface. A second call changes nothing.
+        While it backs off, the reference never lies more than :data:`BACKOFF_FOLLOW` above
+        the roll read: where the roll falls further below it, the back-off starts again from
+        that roll (:meth:`update`), and the integral shrinks with it; the references used are
+        kept, so :meth:`reference_rolls` logs what was flown.
         """
         if self.t_abort is not None:
             return
@@ -502,8 +519,18 @@ class InteractionController:
         self.phi_abort = min(max(phi_now, 0.0), self.reference_roll(t))
         self._i_abort = self.integral
         self.t_abort = float(t)
-        self.t_back = max(BACKOFF_MIN_S, math.degrees(abs(self.phi_abort)) / backoff_deg_s)
+        self._backoff_deg_s = backoff_deg_s
+        self._start_back(float(t), self.phi_abort)
+        self._back_refs[self.t_abort] = self.phi_abort  # logged from the abort's period on
         self.phase = "back-off"
+
+    def _start_back(self, t: float, phi: float) -> None:
+        """The back-off's ramp from roll ``phi`` (rad) at time ``t`` to level."""
+        self.t_back0, self.phi_back = t, phi
+        if phi <= 0.0 and t > self.t_abort:  # level already: the back-off is over
+            self.t_back = 0.0
+            return
+        self.t_back = max(BACKOFF_MIN_S, math.degrees(abs(phi)) / self._backoff_deg_s)
 
     def start_ramp(self, r12: float, r22: float) -> None:
         """At the first attitude step: the ramp starts from the roll now, kept in [0, phi_ref]."""
@@ -531,9 +558,14 @@ class InteractionController:
             return 0.0
         ta = self.t_abort
         if ta is not None and t >= ta:  # the back-off: from the roll at the abort to level
-            u = (t - ta) / self.t_back
+            tb = self.t_back0
+            if t < tb:  # before the back-off last started again: what was flown then
+                return self._back_refs.get(t, self.phi_back)
+            if self.t_back <= 0.0:
+                return self.phi_back
+            u = (t - tb) / self.t_back
             u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-            return self.phi_abort * (1.0 - u * u * (3.0 - 2.0 * u))
+            return self.phi_back * (1.0 - u * u * (3.0 - 2.0 * u))
         u = (t - self.t_switch) / self.t_ramp
         u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)  # _Scalar.clip, inlined
         return ps + (self.phi_ref - ps) * (u * u * (3.0 - 2.0 * u))
@@ -561,7 +593,14 @@ class InteractionController:
         self._q_seen = qpos[3:7]
         ta = self.t_abort
         if ta is not None and not self.leaving:
-            if t >= ta + self.t_back + LEVEL_HOLD:
+            if t > ta:  # never above the roll read by more than BACKOFF_FOLLOW (abort)
+                r = rotation_entries(*qpos[3:7])
+                phi_now = math.atan2(r[5], r[8])  # as start_ramp and abort read it
+                ref = self.reference_roll(t)
+                if ref > 0.0 and phi_now + BACKOFF_FOLLOW < ref:
+                    self._start_back(t, max(phi_now + BACKOFF_FOLLOW, 0.0))
+            self._back_refs[t] = self.reference_roll(t)
+            if t >= self.t_back0 + self.t_back + LEVEL_HOLD:
                 self.leaving = True
                 self.phase = "leave"
                 n = self._normal  # hold where it is, LEAVE_DISTANCE off the surface
