@@ -20,7 +20,7 @@ test says which sentence it no longer finds).
 
 Not covered (too slow for the suite: each takes minutes): the agreement tables
 (``docs/agreement.md``, 100 episodes per case), the sweep's numbers (``docs/sweep.md``) and the
-reality-gap study (``benchmarks/reality_gap.py --truths 24``, about 5 minutes).
+reality-gap study (``benchmarks/reality_gap.py --truths 24``, about 20 minutes on two cores).
 """
 
 from __future__ import annotations
