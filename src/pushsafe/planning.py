@@ -100,6 +100,13 @@ class Case:
     def label(self) -> str:
         return f"({self.beta_deg:g}, {self.phi_deg:g})"
 
+    def same_as(self, other: Case) -> bool:
+        """Whether ``other`` is this operating point: each angle within 1e-9 deg (a case read
+        back from a file, a record or the rig's page is the case planned)."""
+        return (
+            abs(self.beta_deg - other.beta_deg) < 1e-9 and abs(self.phi_deg - other.phi_deg) < 1e-9
+        )
+
 
 @dataclass(frozen=True)
 class CaseResult:
@@ -209,7 +216,7 @@ class Plan:
 
     def find(self, beta_deg: float, phi_deg: float) -> PlannedCase:
         for c in self.cases:
-            if _same(c.case, Case(beta_deg, phi_deg)):
+            if c.case.same_as(Case(beta_deg, phi_deg)):
                 return c
         raise KeyError((beta_deg, phi_deg))
 
@@ -272,10 +279,6 @@ def _fmt(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:g}"
     return "" if v is None else str(v)
-
-
-def _same(a: Case, b: Case) -> bool:
-    return abs(a.beta_deg - b.beta_deg) < 1e-9 and abs(a.phi_deg - b.phi_deg) < 1e-9
 
 
 # -- cases and outcomes -------------------------------------------------------
@@ -394,7 +397,7 @@ def make_plan(
     """
     uniq: list[Case] = []
     for c in cases:
-        if not any(_same(c, u) for u in uniq):
+        if not any(u.same_as(c) for u in uniq):
             uniq.append(c)
 
     rows = []
@@ -504,7 +507,7 @@ def guard_levels(plan: Plan, levels: dict[Case, float | None]) -> Plan:
     new = []
     for c in plan.cases:
         if c.status is Status.TO_RUN:
-            lv = next((v for k, v in levels.items() if _same(k, c.case)), c.guard_level)
+            lv = next((v for k, v in levels.items() if c.case.same_as(k)), c.guard_level)
             c = replace(c, guard_level=None if lv is None else float(lv))
         new.append(c)
     return replace(plan, cases=tuple(new))
@@ -552,9 +555,9 @@ def hold_back(
         raise PushsafeError(f"max_risk = {max_risk!r}: must be in [0, 1]", param="max_risk")
     new = []
     for c in plan.cases:
-        p = next((v for k, v in p_failure.items() if _same(k, c.case)), None)
-        why = next((v for k, v in (held or {}).items() if _same(k, c.case)), None)
-        pg = next((v for k, v in (guarded or {}).items() if _same(k, c.case)), None)
+        p = next((v for k, v in p_failure.items() if c.case.same_as(k)), None)
+        why = next((v for k, v in (held or {}).items() if c.case.same_as(k)), None)
+        pg = next((v for k, v in (guarded or {}).items() if c.case.same_as(k)), None)
         if c.status is Status.TO_RUN and p is not None and p > max_risk and why is None:
             if pg is not None and pg <= max_risk and c.guard_level is not None:
                 note = (
@@ -595,7 +598,7 @@ class RecordedExecutor:
 
     def execute(self, case: PlannedCase) -> CaseResult:
         for c, o in self.outcomes.items():
-            if _same(c, case.case):
+            if case.case.same_as(c):
                 return CaseResult(o, reason="recorded")
         raise InputFileError(f"no recorded outcome for case {case.case.label()}")
 
@@ -691,7 +694,7 @@ def run_campaign(
         pc = todo[0]
         result = executor.execute(pc)
         if pc.added_by is not None:  # a step added it (or re-planned a case not to be run)
-            rest = tuple(c for c in recorded.cases if not _same(c.case, pc.case))
+            rest = tuple(c for c in recorded.cases if not c.case.same_as(pc.case))
             recorded = replace(recorded, cases=(*rest, pc))
         recorded = record(recorded, pc.case, result)
         view = record(view, pc.case, result)

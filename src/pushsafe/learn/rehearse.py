@@ -352,10 +352,6 @@ def end_known(known: LearnedVehicle, beta_deg: float) -> bool:
     return math.isinf(lo) or hi - lo <= EXPLORE_KNOWN_DEG
 
 
-def _same_case(a: Case, b: Case) -> bool:
-    return math.isclose(a.beta_deg, b.beta_deg) and math.isclose(a.phi_deg, b.phi_deg)
-
-
 def measured_command(flight: Flight, rotor: int | None = None) -> float | None:
     """The median command over the flight's last quasi-static contact window: of ``rotor``
     (1-based; the one predicted critical, so that like is compared with like), or of the
@@ -523,7 +519,7 @@ class Rehearsing(CampaignStep):
         cand = [
             c
             for c in grid
-            if not any(_same_case(c, f) for f in flown)
+            if not any(c.same_as(f) for f in flown)
             and (
                 (c.beta_deg, c.phi_deg) not in known
                 or self.zones.zone_of(c.beta_deg, c.phi_deg) is Zone.FAILURE
@@ -566,7 +562,7 @@ class Rehearsing(CampaignStep):
             best, zone, None, order, Status.TO_RUN, note=best_why, guard_level=best_level,
             added_by="explore",
         )  # fmt: skip
-        kept = tuple(c for c in plan.cases if not _same_case(c.case, best))
+        kept = tuple(c for c in plan.cases if not c.case.same_as(best))
         return replace(plan, cases=(*kept, added))
 
     def _level(self, p: CasePrediction) -> float | None:

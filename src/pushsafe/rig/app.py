@@ -69,6 +69,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import PushsafeError, require
+from ..planning import Case
 from .campaign import Campaign, RigConflict, RigInputError, _number, outcomes_csv, parse_record
 from .learning import (
     LearningRuns,
@@ -545,7 +546,7 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
         except RigStoreUnavailable as exc:
             return error(503, f"not kept: {exc}")
         rec = next(
-            (r for r in reversed(records) if _same(r.beta_deg, beta) and _same(r.phi_deg, phi)),
+            (r for r in reversed(records) if Case(r.beta_deg, r.phi_deg).same_as(Case(beta, phi))),
             None,
         )
         if rec is None:
@@ -656,10 +657,6 @@ def create_app(campaign: Campaign, store: RigStore, *, token: str | None = None,
     app.state.background = background  # serve() stops it first when the server shuts down
     app.state.runs = runs  # the learning in the background (None: learning is off)
     return app
-
-
-def _same(a: float, b: float) -> bool:
-    return abs(a - b) < 1e-9
 
 
 def _parse_logs(doc: Any) -> tuple[float, float, list[tuple[str, bytes]]]:

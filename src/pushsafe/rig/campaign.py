@@ -167,10 +167,6 @@ def parse_record(doc: Any, guard: GuardSettings | None = None) -> NewRecord:
     return NewRecord(abs(beta), abs(phi), Outcome(word), force, note, reached)
 
 
-def _same(a: float, b: float) -> bool:
-    return abs(a - b) < 1e-9
-
-
 @dataclass
 class Campaign:
     """The cases of one campaign, where their zones come from, and the vehicle.
@@ -322,7 +318,7 @@ class Campaign:
             why = "the campaign is stopped" if _stopped(plan) else "every case is done"
             raise RigConflict(f"case {label} is not to be run now: {why}")
         nxt = todo[0]
-        if not (_same(nxt.case.beta_deg, rec.beta_deg) and _same(nxt.case.phi_deg, rec.phi_deg)):
+        if not nxt.case.same_as(Case(rec.beta_deg, rec.phi_deg)):
             try:
                 pc = plan.find(rec.beta_deg, rec.phi_deg)
                 where = pc.status_text
