@@ -251,18 +251,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     raised as :class:`~pushsafe.errors.OutputError`, one line naming ``path``.
     """
     path = Path(path)
-    check_path_name(path)
-    if path.is_dir():
-        raise OutputError(f"{path}: is a folder, a file is wanted")
-    created: list[Path] = []
-    try:
-        created = make_dirs(path.parent)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-    except OSError as exc:
-        remove_dirs(created)
-        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
-    tmp_path = Path(tmp)
+    tmp_path, created = _stage(path)
     done = False
     try:
         yield tmp_path
@@ -276,6 +265,24 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             tmp_path.unlink()
         if not done:
             remove_dirs(created)
+
+
+def _stage(path: Path, param: str | None = None) -> tuple[Path, list[Path]]:
+    """An empty temporary file beside ``path`` and the folders made for it (outermost
+    first), after the checks every write makes: a name the file system can hold, not a
+    folder. One line naming ``path`` (:class:`~pushsafe.errors.OutputError`) otherwise."""
+    check_path_name(path, param=param)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, a file is wanted", param=param)
+    created: list[Path] = []
+    try:
+        created = make_dirs(path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        remove_dirs(created)
+        raise OutputError(f"{path}: cannot write there ({exc.strerror})", param=param) from None
+    return Path(tmp), created
 
 
 def _umask() -> int:
@@ -542,17 +549,11 @@ def write_files(files: dict[Path, bytes], *, param: str = "out") -> list[Path]:
 
     try:
         for path, data in zip(paths, files.values(), strict=True):
-            check_path_name(path, param=param)
-            if path.is_dir():
-                raise OutputError(f"{path}: is a folder, a file is wanted", param=param)
+            tmp, made = _stage(path, param)
+            created += made
+            tmps[path] = tmp
             try:
-                created += make_dirs(path.parent)
-                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            except OSError as exc:
-                raise fail(path, exc, "cannot write there") from None
-            tmps[path] = Path(tmp)
-            try:
-                with os.fdopen(fd, "wb") as fh:
+                with open(tmp, "wb") as fh:
                     fh.write(data)
                     fh.flush()
                     os.fsync(fh.fileno())

@@ -89,14 +89,6 @@ def _offset_platforms(platform: Platform, c_grid: tuple[float, ...]) -> tuple[Pl
     return tuple(_with_offset(platform, c) for c in c_grid)
 
 
-def _grid_platforms(platform: Platform, c_grid: np.ndarray) -> tuple[Platform, ...]:
-    grid = tuple(float(c) for c in c_grid)
-    try:
-        return _offset_platforms(platform, grid)
-    except TypeError:  # a platform that cannot be hashed: built anew
-        return tuple(_with_offset(platform, c) for c in grid)
-
-
 # -- the design: every prediction the likelihood needs, tabulated over c ------------
 @dataclass(frozen=True, eq=False)
 class _Design:
@@ -148,7 +140,7 @@ def _design(platform: Platform, points: list[tuple[float, float]], c_grid, model
     if points:
         b = np.array([p[0] for p in points])
         f = np.array([p[1] for p in points])
-        for j, p in enumerate(_grid_platforms(platform, c_grid)):
+        for j, p in enumerate(_offset_platforms(platform, tuple(map(float, c_grid)))):
             out[:, j, :] = equilibrium(p, b, f, model).thrust
     return _Design(np.asarray(c_grid, float), out)
 
