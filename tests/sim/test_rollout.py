@@ -111,6 +111,17 @@ def test_paths_agree_when_episodes_end_early(paper):
     assert all(e.sim_seconds < 2.0 for e in one)  # stopped in the approach
 
 
+def test_paths_agree_when_free_flight_desaturates(paper, wide):
+    """A weak rotor beyond its ceiling in the approach: both paths take off the same collective."""
+    from dataclasses import replace
+
+    weak = replace(paper, rotor_scale=(0.64, 1.0, 1.0, 1.0))
+    tasks = [Task(60.0, 5.0, s) for s in (0, 1, 2)]
+    one, many, _ = fly_both(weak, wide, tasks, 5, batch_size=2)
+    assert all(same(numbers(a), numbers(b)) for a, b in zip(one, many, strict=True))
+    assert all(e.details["free_flight_desaturated_s"] > 0.0 for e in one)
+
+
 def test_batch_controller_equals_scalar_controller(paper):
     """The vectorised law gives the scalar controller's commands, bit for bit."""
     cases = [(60.0, 5.0), (90.0, 10.0), (45.0, 30.0)]

@@ -26,7 +26,10 @@ the roll-rate gain is raised, blended over ``Gains.contact_blend``: in
 contact the body pivots about the tip, a pendulum some 40 times heavier in
 roll than the free vehicle, which the free-flight gain leaves lightly damped.
 The wrench is turned into rotor commands by the platform's allocation
-(:class:`Mixer`); the engine clips every command to ``[T_min, T_max]``.
+(:class:`Mixer`); the engine clips every command to ``[T_min, T_max]``. In free
+flight (before the switch) the runner first passes the thrusts through
+:func:`desaturate` at the rotors' ceilings, as a flight controller's allocation trades
+collective thrust for attitude (:mod:`pushsafe.sim.rollout`).
 
 The law is written once (:func:`interaction_law`) over a small namespace of
 operations: :class:`InteractionController` runs it on plain floats (a NumPy
@@ -60,6 +63,9 @@ __all__ = [
     "InteractionController",
     "InteractionGains",
     "Mixer",
+    "collective_direction",
+    "desaturate",
+    "desaturate_batch",
     "interaction_law",
     "smoothstep",
 ]
@@ -159,6 +165,63 @@ class Mixer:
         if self.has_yaw:
             return [t * a + tx * b + ty * c + tz * e for a, b, c, e in self._rows]
         return [t * a + tx * b + ty * c for a, b, c in self._rows]
+
+
+def desaturate(
+    thrust: list[float], hi: list[float], lo: float, collective: list[float]
+) -> tuple[list[float], float]:
+    """Trade collective thrust for attitude: no rotor above ``hi`` (N), the torques kept.
+
+    Takes ``s`` N of collective off, ``thrust - s * collective`` along the allocation's
+    collective direction (rotor thrusts per newton of collective, every one positive), the
+    smallest ``s`` that brings every rotor to its ``hi``, limited so no rotor goes below
+    ``lo``. Returns the thrusts and ``s`` (0.0, and the thrusts as given, when none is
+    above its ``hi`` or there is no room). PX4's allocation does this by default: it
+    "trade altitude (z-thrust) for attitude automatically" (PX4's description of its
+    parameter ``MC_REDUCE_THRUST``; with ``MC_AIRMODE`` 0, the default, collective is only
+    reduced, never raised).
+
+    >>> desaturate([5.0, 7.0, 5.0, 3.0], [6.0] * 4, 0.0, [0.25] * 4)
+    ([4.0, 6.0, 4.0, 2.0], 4.0)
+    """
+    s = 0.0
+    for t, h, a in zip(thrust, hi, collective, strict=True):
+        if t > h:
+            s = max(s, (t - h) / a)
+    if s <= 0.0:
+        return thrust, 0.0
+    room = min((t - lo) / a for t, a in zip(thrust, collective, strict=True))
+    s = min(s, max(room, 0.0))
+    if s <= 0.0:
+        return thrust, 0.0
+    return [t - s * a for t, a in zip(thrust, collective, strict=True)], s
+
+
+def desaturate_batch(
+    thrust: np.ndarray, hi: np.ndarray, lo: float, collective: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`desaturate` on many episodes' thrusts at once (rows), the same operations.
+
+    ``thrust`` and ``hi`` are ``(N, n_rotors)``, ``collective`` ``(n_rotors,)``; returns the
+    thrusts and each row's ``s``. Rows with nothing to take off come back as they are.
+    """
+    over = np.where(thrust > hi, (thrust - hi) / collective, 0.0)
+    s = over.max(axis=1)
+    room = ((thrust - lo) / collective).min(axis=1)
+    s = np.minimum(s, np.maximum(room, 0.0))
+    s = np.where(s > 0.0, s, 0.0)
+    return np.where((s > 0.0)[:, None], thrust - s[:, None] * collective, thrust), s
+
+
+def collective_direction(platform: Platform) -> list[float]:
+    """The allocation's collective column (rotor thrusts per newton of collective, no torque).
+
+    A layout whose column is not positive for every rotor gets the thrust split evenly (a
+    collective that lowers some rotor cannot desaturate it).
+    """
+    a = [float(v) for v in Allocator(platform).pinv[:, 0]]
+    n = platform.n_rotors
+    return a if min(a) > 0.0 else [1.0 / n] * n
 
 
 def smoothstep(u: float) -> float:

@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import PushsafeError
 from ..guard import BACKOFF_DEG_S, FILTER_HZ, desaturation_cap
 from ..platform import Platform
+from .control import desaturate
 
 __all__ = ["Guard", "GuardWatch", "check_guardable"]
 
@@ -170,19 +171,11 @@ class GuardWatch:
         that brings every rotor to its cap's thrust, limited so no rotor goes below
         ``T_min``; thrusts already within the cap are returned as they are.
         """
-        s = 0.0
-        for t, hi, a in zip(thrust, self._hi, self._collective, strict=True):
-            if t > hi:
-                s = max(s, (t - hi) / a)
-        if s <= 0.0:
-            return thrust
-        room = min((t - self._t_min) / a for t, a in zip(thrust, self._collective, strict=True))
-        s = min(s, max(room, 0.0))
-        if s <= 0.0:
-            return thrust
-        self.collective_given = max(self.collective_given, s)
-        self.desaturated_periods += 1
-        return [t - s * a for t, a in zip(thrust, self._collective, strict=True)]
+        out, s = desaturate(thrust, self._hi, self._t_min, self._collective)
+        if s > 0.0:
+            self.collective_given = max(self.collective_given, s)
+            self.desaturated_periods += 1
+        return out
 
     def report(self) -> dict[str, Any]:
         """What the judge needs: the level, and the trip (None values when it never tripped)."""

@@ -23,7 +23,11 @@ the position controller flies it to the stand-off point, ``standoff`` in
 front of the board; at ``t_switch`` the controller switches to attitude
 control with the roll reference (ramped) and the locked joint, and the tilted
 thrust carries the vehicle into contact. No approach speed is imposed: the
-impact speed is a result (``details["impact_speed_m_s"]``).
+impact speed is a result (``details["impact_speed_m_s"]``). Before the switch the
+runner stands in for the flight controller's allocation: a rotor asked for more than its
+ceiling gets collective thrust taken off, the torques kept
+(:func:`~pushsafe.sim.control.desaturate`, ``details["free_flight_desaturated_s"]``); from
+the switch on the commands reach the engine as asked (it clips them, and the judge reads them).
 
 What each sampled quantity does to the physics (the controller keeps the
 nominal platform and the planned ``beta0``; it does not know):
@@ -62,7 +66,14 @@ from ..errors import PushsafeError, require
 from ..outcomes import EpisodeOutcome
 from ..platform import Platform
 from ..sampling import Sample
-from .control import BatchInteractionController, Controller, InteractionController
+from .control import (
+    BatchInteractionController,
+    Controller,
+    InteractionController,
+    collective_direction,
+    desaturate,
+    desaturate_batch,
+)
 from .controllers import ControllerEntry, controller_factory
 from .guard import Guard, GuardWatch
 from .judge import (
@@ -322,7 +333,19 @@ def _mj():
 
 
 def _episode(
-    platform, plan, states, commands, sensors, refs, tare, stop, nq, nv, wall, guard=None
+    platform,
+    plan,
+    states,
+    commands,
+    sensors,
+    refs,
+    tare,
+    stop,
+    nq,
+    nv,
+    wall,
+    guard=None,
+    desaturated=0,
 ) -> Episode:
     lim = plan.limits
     series = series_from_log(
@@ -360,7 +383,12 @@ def _episode(
         seed=plan.seed,
         platform_name=platform.name,
         series=series,
-        details=v.details | {"standoff_m": plan.scene.standoff, "duration_s": cfg.duration},
+        details=v.details
+        | {
+            "standoff_m": plan.scene.standoff,
+            "duration_s": cfg.duration,
+            "free_flight_desaturated_s": desaturated * plan.dt_c,
+        },
         scene_xml=plan.scene.xml,
         final_qpos=states[-1, 1 : 1 + nq].copy(),
     )
@@ -423,6 +451,13 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
         )  # fmt: skip
         backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
+    # free flight (before the switch): the allocation trades collective for attitude at the
+    # rotors' ceilings (desaturate), as the flight controller's does; the allocation is the
+    # platform's the controller is told
+    t_sw, lo = plan.config.t_switch, platform.t_min
+    hi = np.broadcast_to(np.asarray(plan.t_max_true, float), (platform.n_rotors,)).tolist()
+    along = collective_direction(platform if belief is None else belief[1])
+    desat = np.zeros(plan.n_ctrl, bool)  # the periods it took collective off
     st = mujoco.mjtState
     # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
     # then the period's command, which the step leaves in d.ctrl
@@ -475,6 +510,10 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
             a * qz + b * qy,
         )
         u = update(t, qp, qv, sd)
+        if t < t_sw:
+            u, given = desaturate(u, hi, lo, along)
+            if given > 0.0:
+                desat[k] = True
         if watch is not None:
             if watch.step(t, u):
                 abort(t, backoff)
@@ -525,6 +564,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
         nv,
         wall,
         None if watch is None else watch.report(),
+        int(desat[:kk].sum()),
     )
 
 
@@ -572,6 +612,14 @@ def run_batch(
         tares.append(tare)
         scalars.append(ctrl)
     bc = BatchInteractionController(scalars)
+    t_sw, lo = plans[0].config.t_switch, platform.t_min
+    if any(p.config.t_switch != t_sw for p in plans):
+        raise PushsafeError("a batch needs one switch time", param="t_switch")
+    hi_all = np.array(
+        [np.broadcast_to(np.asarray(p.t_max_true, float), (platform.n_rotors,)) for p in plans]
+    )
+    along = np.array(collective_direction(platform))
+    desat = np.zeros((N, kmax), bool)
     logs_s = np.empty((N, kmax, size))
     logs_c = np.empty((N, kmax, platform.n_rotors))
     logs_d = np.empty((N, kmax, ns))
@@ -609,6 +657,9 @@ def run_batch(
             qvel = state[:, 1 + nq : 1 + nq + nv]
             q = seen_attitude_batch(qpos, aw_all[:, k], ax_all[:, k])
             u = bc.update(t, q, qvel, sens[:, SENSOR_TOUCH_TIP], active)
+            if t < t_sw:  # free flight: as run_one
+                u, given = desaturate_batch(u, hi_all, lo, along)
+                desat[:, k] = given > 0.0
             logs_c[:, k] = u
             logs_r[:, k] = bc.reference_roll(t) - bias
             control[:, :, 0:nu] = u[:, None, :]
@@ -664,6 +715,8 @@ def run_batch(
                 nq,
                 nv,
                 0.0,
+                None,
+                int(desat[i, :kk].sum()),
             )
         )
     return out

@@ -193,6 +193,7 @@ class _LocalPool:
         # shutdown(wait=True) would run every queued chunk: cancel them and end the
         # workers now (the pool has no public way to end a running worker).
         procs = list((getattr(self.pool, "_processes", None) or {}).values())
+        manager = getattr(self.pool, "_executor_manager_thread", None)  # shutdown drops it
         self.pool.shutdown(wait=False, cancel_futures=True)
         for p in procs:
             with contextlib.suppress(Exception):
@@ -200,6 +201,13 @@ class _LocalPool:
         for p in procs:
             with contextlib.suppress(Exception):
                 p.join(timeout=5)
+        # The pool's manager thread sees its workers gone and ends; until it has, the
+        # interpreter's exit hook for process pools may write to the wake-up pipe that thread
+        # is closing, and prints "Exception ignored ... Bad file descriptor" after the one
+        # line (seen under load). Joined here, the hook finds the pipe closed and is quiet.
+        if manager is not None:
+            with contextlib.suppress(Exception):
+                manager.join(timeout=5)
 
     def close(self) -> None:
         self.pool.shutdown(wait=True)
