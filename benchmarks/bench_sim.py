@@ -16,7 +16,12 @@ beside it); the real-time factors are the best of each side.
 
     python benchmarks/bench_sim.py [--repeat 9] [--quick]
 
-The last lines are ``ratio_episode_engine=<median pair ratio>`` and
+Guarded: the same episode flown under the run-time guard (``--guard 0.95``, which this
+push never trips, so the flight is the plain one's, bit for bit), timed right after the
+plain one: what watching every rotor's command costs the loop.
+
+The last lines are ``ratio_episode_engine=<median pair ratio>``,
+``ratio_guarded_plain=<median pair ratio of the loops' wall times>`` and
 ``realtime_factor=<best episode loop>``. ``--quick`` times two pairs (a few seconds).
 """
 
@@ -31,15 +36,16 @@ import numpy as np
 
 from pushsafe.platform import load_platform
 from pushsafe.sim.episode import run_episode
+from pushsafe.sim.guard import Guard
 from pushsafe.sim.scene import build_scene
 
 BETA, PHI = 90.0, 10.0
 
 
-def episode_rtf(platform):
+def episode_rtf(platform, guard=None):
     """The episode, its loop's real-time factor and the whole call's wall time."""
     t0 = time.perf_counter()
-    ep = run_episode(platform, BETA, PHI)
+    ep = run_episode(platform, BETA, PHI, guard=guard)
     call = time.perf_counter() - t0
     if not ep.outcome.ok:
         raise SystemExit(f"the benchmark's push did not succeed: {ep.reason}")
@@ -70,10 +76,13 @@ def main(argv=None) -> None:
     p = load_platform("x500-paper")
     run_episode(p, BETA, PHI)  # warm up (imports, first compile)
     # episode and engine alternate, so both see the same load on the shared machine
-    eps, eng = [], []
+    eps, eng, guarded = [], [], []
     for _ in range(repeat):
         eps.append(episode_rtf(p))
         eng.append(engine_rtf(p, eps[-1][2]))
+        guarded.append(episode_rtf(p, Guard(0.95)))
+        if guarded[-1][2].details.get("abort_time_s") is not None:
+            raise SystemExit("the benchmark's guarded push tripped: it is not the plain flight")
     best = max(eps, key=lambda e: e[0])
     ep = best[2]
     best_eng = max(eng, key=lambda e: e[0])
@@ -94,7 +103,14 @@ def main(argv=None) -> None:
         f"ratio episode / engine: {ratio:.2f}, the median of {repeat} pairs "
         f"({min(pairs):.2f}-{max(pairs):.2f}); best / best {best[0] / best_eng[0]:.2f}"
     )
+    g_pairs = [a[2].wall_seconds / b[2].wall_seconds for a, b in zip(guarded, eps, strict=True)]
+    g_ratio = float(np.median(g_pairs))
+    print(
+        f"guarded (--guard 0.95, never tripped) / plain, the runner loop's wall time: "
+        f"{g_ratio:.2f}, the median of {repeat} pairs ({min(g_pairs):.2f}-{max(g_pairs):.2f})"
+    )
     print(f"ratio_episode_engine={ratio:.3f}")
+    print(f"ratio_guarded_plain={g_ratio:.3f}")
     print(f"realtime_factor={best[0]:.1f}")
 
 

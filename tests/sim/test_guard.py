@@ -231,3 +231,30 @@ def test_the_back_off_reference_follows_a_roll_that_falls_faster(paper):
     # shrinks with it (then the period's own roll error, at most BACKOFF_FOLLOW, is added)
     assert np.allclose(integ, 0.05 * used / c.phi_abort, rtol=0, atol=1.01 * BACKOFF_FOLLOW * dt)
     assert np.array_equal(c.reference_rolls(t), used)  # the log is what was flown
+
+
+@pytest.mark.parametrize("curve", ["quadratic", "table"])
+def test_the_watch_on_floats_is_its_numpy_form_to_the_last_bit(belief, curve):
+    """GuardWatch.step (plain floats, every period) against commands() and the filter in NumPy."""
+    from pushsafe.platform.vehicle import ThrustTable
+
+    v = belief
+    if curve == "table":
+        pts = tuple((u / 10, (u / 10) ** 1.7) for u in range(11))
+        v = replace(belief, thrust_curve=ThrustTable(pts))
+    t_max = v.t_max * np.array([1.0, 0.9, 1.05, 0.97])
+    dt = 0.008
+    w = GuardWatch(Guard(0.9), v, t_max, dt, t_switch=0.5)
+    a = 1.0 - math.exp(-2.0 * math.pi * FILTER_HZ * dt)
+    rng = np.random.default_rng(3)
+    thrusts = rng.uniform(-1.0, 1.3, (400, 4)) * v.t_max  # beyond both ends of [0, 1] too
+    thrusts[200:] += 0.6 * v.t_max  # then high enough for the filtered command to cross 0.9
+    ref = None
+    for k, th in enumerate(thrusts):
+        tripped = w.step(k * dt, th.tolist())
+        u = w.commands(th)
+        ref = u if ref is None else ref + a * (u - ref)
+        assert w.filtered == ref.tolist()
+        if tripped:
+            assert w.command == float(np.max(ref)) and w.rotor == int(np.argmax(ref)) + 1
+    assert w.t_trip is not None  # the sequence crosses 0.9: the trip was checked

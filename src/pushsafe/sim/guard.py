@@ -83,6 +83,11 @@ def check_guardable(controller) -> None:
         )
 
 
+def _unit(x: float) -> float:
+    """``x`` clamped to ``[0, 1]`` (``np.clip``'s result on a float, NaN kept)."""
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
 class GuardWatch:
     """One flight's watch: filtered commands, and the trip (module docstring).
 
@@ -117,6 +122,7 @@ class GuardWatch:
         n = vehicle.n_rotors
         self._curve = vehicle.thrust_curve
         self._t_max = np.broadcast_to(np.asarray(t_max, float), (n,)).copy()
+        self._t_max_list = self._t_max.tolist()
         # after a trip: each rotor's thrust at the cap's command, N; the collective direction
         cap = desaturation_cap(guard.level)
         self._hi = [float(v) for v in self._t_max * float(self._curve.ratio(cap))]
@@ -130,7 +136,8 @@ class GuardWatch:
         self._t_min = float(vehicle.t_min)
         self._a = 1.0 - math.exp(-2.0 * math.pi * guard.filter_hz * dt)
         self._t_switch = float(t_switch)
-        self.filtered: np.ndarray | None = None
+        #: Each rotor's filtered command (the last period's); None before the first.
+        self.filtered: list[float] | None = None
         #: When the guard tripped (s), which rotor (1-based), its filtered command; None before.
         self.t_trip: float | None = None
         self.rotor: int | None = None
@@ -148,16 +155,24 @@ class GuardWatch:
         return np.clip(self._curve.command(r), 0.0, 1.0)
 
     def step(self, t: float, thrust: list[float]) -> bool:
-        """Watch one period's commands (thrusts, N) at time ``t``; True the period it trips."""
-        u = self.commands(thrust)
-        if self.filtered is None:
-            self.filtered = u
+        """Watch one period's commands (thrusts, N) at time ``t``; True the period it trips.
+
+        :meth:`commands` and the filter on plain floats, every period of a guarded flight
+        (NumPy on four values cost more than the physics step: the controller's reason,
+        :mod:`pushsafe.sim.control`); the same operations, so the same numbers.
+        """
+        r = [_unit(x / m) for x, m in zip(thrust, self._t_max_list, strict=True)]
+        u = [_unit(v) for v in self._curve.command(r).tolist()]
+        f = self.filtered
+        if f is None:
+            self.filtered = f = u
         else:
-            self.filtered = self.filtered + self._a * (u - self.filtered)
+            a = self._a
+            self.filtered = f = [y + a * (v - y) for y, v in zip(f, u, strict=True)]
         if t < self._t_switch or self.t_trip is not None:
             return False
-        top = int(np.argmax(self.filtered))
-        v = float(self.filtered[top])
+        v = max(f)
+        top = f.index(v)  # the first rotor at the largest, as argmax
         self.peak = max(self.peak, v)
         if v > self.guard.level:
             self.t_trip, self.rotor, self.command = float(t), top + 1, v
