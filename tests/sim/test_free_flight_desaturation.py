@@ -120,6 +120,9 @@ def test_a_weak_rotor_in_free_flight_is_desaturated_not_clipped(paper):
             assert c.tolist() == u
     assert n_desat > 0.5 * n_free  # the weak rotor is beyond its ceiling most of the approach
     assert ep.details["free_flight_desaturated_s"] == pytest.approx(n_desat * plan.dt_c)
+    assert (
+        f"on the approach a rotor was at its ceiling for {n_desat * plan.dt_c:.2f} s" in ep.reason
+    )
 
 
 def test_without_it_the_weak_rotor_is_clipped_and_the_torque_lost(paper, monkeypatch):
@@ -130,6 +133,7 @@ def test_without_it_the_weak_rotor_is_clipped_and_the_torque_lost(paper, monkeyp
     over = [t for t, u in asked if t < plan.config.t_switch and np.any(np.asarray(u) > hi)]
     assert over  # asked beyond the ceiling; the engine clips it, the roll torque lost
     assert ep.details["free_flight_desaturated_s"] == 0.0
+    assert "on the approach" not in ep.reason
 
 
 def test_the_paper_s_platform_never_needs_it_in_its_planned_cases(paper):

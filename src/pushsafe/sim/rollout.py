@@ -365,7 +365,13 @@ def _episode(
     sim_s = float(states[-1, 0])
     return Episode(
         outcome=v.outcome,
-        reason=v.reason,
+        reason=v.reason
+        + (
+            f" (on the approach a rotor was at its ceiling for {desaturated * plan.dt_c:.2f} s: "
+            "collective thrust given up to keep the attitude)"
+            if desaturated
+            else ""
+        ),
         beta_deg=plan.beta_deg,
         phi_deg=plan.phi_deg,
         f_e_measured=v.f_e_measured,
