@@ -26,6 +26,7 @@ from pushsafe.sim.control import (  # noqa: E402
     collective_direction,
     desaturate,
     desaturate_batch,
+    yaw_axis,
 )
 from pushsafe.sim.episode import nominal_plan  # noqa: E402
 from pushsafe.statics import Allocator  # noqa: E402
@@ -35,39 +36,51 @@ ceilings = st.lists(st.floats(4.0, 10.0, allow_nan=False), min_size=4, max_size=
 
 
 @settings(max_examples=200, deadline=None)
-@given(thrusts, ceilings)
-def test_desaturation_keeps_the_torques_and_the_ceilings(paper, u, hi):
-    """No rotor above its ceiling where there is room; torques equal; collective only lower."""
+@given(thrusts, ceilings, st.booleans())
+def test_desaturation_keeps_roll_and_pitch_and_gives_collective_then_yaw(paper, u, hi, with_yaw):
+    """Roll and pitch always as asked; s N of collective given up first; yaw only where
+    collective could not do it, never turned round, never making the worst excursion worse."""
     a = collective_direction(paper)
+    yaw = yaw_axis(paper) if with_yaw else None
     b = Allocator(paper).matrix  # wrench of rotor thrusts: [T, tau_x, tau_y, tau_z]
-    out, s = desaturate(u, hi, paper.t_min, a)
+    lo = paper.t_min
+    out, s, y = desaturate(u, hi, lo, a, yaw)
     w0, w1 = b @ np.asarray(u), b @ np.asarray(out)
-    assert s >= 0.0
-    np.testing.assert_allclose(w1[1:], w0[1:], atol=1e-9)  # the torques kept
+    assert s >= 0.0 and y >= 0.0
+    np.testing.assert_allclose(w1[1:3], w0[1:3], atol=1e-9)  # roll and pitch kept
     np.testing.assert_allclose(w0[0] - w1[0], s, atol=1e-9)  # s N of collective given up
-    if s == 0.0:
-        assert out == u  # nothing to do, or no room: as given
-    room = min((x - paper.t_min) / c for x, c in zip(u, a, strict=True))
-    if max(x - h for x, h in zip(u, hi, strict=True)) > 0 and room > 0:
-        over = max((x - h) / c for x, h, c in zip(u, hi, a, strict=True))
-        if over <= room:  # enough room: every rotor at or below its ceiling
-            assert max(x - h for x, h in zip(out, hi, strict=True)) <= 1e-9
-        else:  # not enough: the lowest rotor at T_min, none below
-            assert min(out) == pytest.approx(paper.t_min, abs=1e-9)
-    assert min(out) >= min(min(u), paper.t_min) - 1e-9
+    np.testing.assert_allclose(abs(w0[3] - w1[3]), y, atol=1e-9)  # y N*m of yaw given up
+    assert abs(w1[3]) <= abs(w0[3]) + 1e-9  # yaw only reduced, never turned round
+    if s == 0.0 and y == 0.0:
+        assert out == u  # nothing to do, or nothing that helps: as given
+    room = min((x - lo) / c for x, c in zip(u, a, strict=True))
+    over = max((x - h) / c for x, h, c in zip(u, hi, a, strict=True))
+    if over > 0 and over <= room:  # collective enough: yaw untouched, none above its ceiling
+        assert y == 0.0
+        assert max(x - h for x, h in zip(out, hi, strict=True)) <= 1e-9
+    if not with_yaw:
+        assert y == 0.0
+
+    def worst(v):  # the largest excursion out of [lo, hi], N
+        return max(max(x - h, lo - x, 0.0) for x, h in zip(v, hi, strict=True))
+
+    first, s_only, _ = desaturate(u, hi, lo, a)  # collective alone
+    assert s_only == s
+    assert worst(out) <= worst(first) + 1e-9  # yaw given up never makes it worse
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.tuples(thrusts, ceilings), min_size=1, max_size=6))
-def test_batch_desaturation_is_the_scalar_one_bit_for_bit(paper, rows):
+@given(st.lists(st.tuples(thrusts, ceilings), min_size=1, max_size=6), st.booleans())
+def test_batch_desaturation_is_the_scalar_one_bit_for_bit(paper, rows, with_yaw):
     a = collective_direction(paper)
+    yaw = yaw_axis(paper) if with_yaw else None
     u = np.array([r[0] for r in rows], float)
     hi = np.array([r[1] for r in rows], float)
-    got, s = desaturate_batch(u, hi, paper.t_min, np.array(a))
+    got, s, y = desaturate_batch(u, hi, paper.t_min, np.array(a), yaw)
     for i in range(len(rows)):
-        one, s_one = desaturate(u[i].tolist(), hi[i].tolist(), paper.t_min, a)
+        one, s_one, y_one = desaturate(u[i].tolist(), hi[i].tolist(), paper.t_min, a, yaw)
         assert got[i].tolist() == one
-        assert float(s[i]) == s_one
+        assert float(s[i]) == s_one and float(y[i]) == y_one
 
 
 class Recording:
@@ -113,7 +126,7 @@ def test_a_weak_rotor_in_free_flight_is_desaturated_not_clipped(paper):
         if t < t_sw:
             n_free += 1
             assert np.all(c <= hi + 1e-9)  # never beyond a ceiling: nothing for the engine to clip
-            np.testing.assert_allclose(w_fly[1:], w_ask[1:], atol=1e-9)  # the torques asked
+            np.testing.assert_allclose(w_fly[1:3], w_ask[1:3], atol=1e-9)  # roll, pitch asked
             assert w_fly[0] <= w_ask[0] + 1e-12
             n_desat += bool(np.any(np.asarray(u) > hi))
         else:  # the push: flown as asked (the engine clips; the judge reads the command)
@@ -127,7 +140,7 @@ def test_a_weak_rotor_in_free_flight_is_desaturated_not_clipped(paper):
 
 def test_without_it_the_weak_rotor_is_clipped_and_the_torque_lost(paper, monkeypatch):
     """The test above can fail: with the desaturation taken out, torque asked is not flown."""
-    monkeypatch.setattr(rollout, "desaturate", lambda u, hi, lo, a: (u, 0.0))
+    monkeypatch.setattr(rollout, "desaturate", lambda u, hi, lo, a, yaw: (u, 0.0, 0.0))
     ep, asked, plan = weak_rotor_flight(paper)
     hi = np.asarray(plan.t_max_true, float)
     over = [t for t, u in asked if t < plan.config.t_switch and np.any(np.asarray(u) > hi)]

@@ -258,3 +258,26 @@ def test_the_watch_on_floats_is_its_numpy_form_to_the_last_bit(belief, curve):
         if tripped:
             assert w.command == float(np.max(ref)) and w.rotor == int(np.argmax(ref)) + 1
     assert w.t_trip is not None  # the sequence crosses 0.9: the trip was checked
+
+
+def test_after_the_trip_yaw_gives_way_where_collective_has_no_room(belief):
+    """A rotor above the cap while another is at T_min (a push holding a yaw torque): collective
+    cannot help; part of the yaw torque goes, roll and pitch as asked, every rotor in range."""
+    from pushsafe.sim.control import collective_direction, yaw_axis
+
+    w = GuardWatch(
+        Guard(0.9), belief, belief.t_max, 0.008, 0.5,
+        collective=collective_direction(belief), yaw=yaw_axis(belief),
+    )  # fmt: skip
+    cap = w._hi[0]
+    alloc = Allocator(belief)
+    # rotor 1 above the cap, rotor 3 at T_min: no room for collective; the yaw torque
+    # (rotors 1 and 2 against 3 and 4) is what loads both
+    thrust = np.array([cap + 0.5, 2.0, belief.t_min, 1.0])
+    assert (alloc.matrix @ thrust)[3] != 0.0
+    out = np.array(w.desaturate(thrust.tolist()))
+    b = alloc.matrix
+    np.testing.assert_allclose((b @ out)[1:3], (b @ thrust)[1:3], atol=1e-9)  # roll, pitch kept
+    assert abs((b @ out)[3]) < abs((b @ thrust)[3])  # yaw given up
+    assert out.max() <= cap + 1e-9 and out.min() >= belief.t_min - 1e-9
+    assert w.yaw_given > 0.0 and w.report()["yaw_given"] == w.yaw_given

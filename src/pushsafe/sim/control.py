@@ -68,6 +68,7 @@ __all__ = [
     "desaturate_batch",
     "interaction_law",
     "smoothstep",
+    "yaw_axis",
 ]
 
 
@@ -168,49 +169,129 @@ class Mixer:
 
 
 def desaturate(
-    thrust: list[float], hi: list[float], lo: float, collective: list[float]
-) -> tuple[list[float], float]:
-    """Trade collective thrust for attitude: no rotor above ``hi`` (N), the torques kept.
+    thrust: list[float],
+    hi: list[float],
+    lo: float,
+    collective: list[float],
+    yaw: tuple[list[float], list[float]] | None = None,
+) -> tuple[list[float], float, float]:
+    """Trade collective thrust, then yaw, for roll and pitch: no rotor above ``hi`` (N).
 
-    Takes ``s`` N of collective off, ``thrust - s * collective`` along the allocation's
-    collective direction (rotor thrusts per newton of collective, every one positive), the
-    smallest ``s`` that brings every rotor to its ``hi``, limited so no rotor goes below
-    ``lo``. Returns the thrusts and ``s`` (0.0, and the thrusts as given, when none is
-    above its ``hi`` or there is no room). PX4's allocation does this by default: it
-    "trade altitude (z-thrust) for attitude automatically" (PX4's description of its
-    parameter ``MC_REDUCE_THRUST``; with ``MC_AIRMODE`` 0, the default, collective is only
-    reduced, never raised).
+    First takes ``s`` N of collective off, ``thrust - s * collective`` along the
+    allocation's collective direction (rotor thrusts per newton of collective, every one
+    positive), the smallest ``s`` that brings every rotor to its ``hi``, limited so no
+    rotor goes below ``lo``. Where that is not enough (the room to ``lo`` ran out, or a
+    rotor was asked for less than ``lo``) and ``yaw`` is given (:func:`yaw_axis`: the
+    allocation's yaw row and column), it then gives up a share ``lam`` of the thrusts' yaw
+    torque ``tau_z``, ``thrust - lam * tau_z * yaw_column``: for each rotor out of range,
+    the multiple ``k`` of that move that brings it onto its bound; ``lam = min(k) + max(k)``
+    (each taken with 0), which balances rotors pulled the two ways, as PX4's desaturation
+    gain does, limited to ``[0, 1]`` (yaw only reduced, never turned round). Roll and pitch
+    torques are always kept.
+    Returns the thrusts, ``s`` and the yaw torque given up, ``|lam * tau_z|`` (N*m); the
+    thrusts as given, 0.0 and 0.0 when nothing needed doing.
+
+    This is a flight controller's order: PX4's allocation trades collective thrust for
+    attitude by default ("trade altitude (z-thrust) for attitude automatically", its
+    description of ``MC_REDUCE_THRUST``; with ``MC_AIRMODE`` 0, the default, collective is
+    only reduced, never raised), and its sequential desaturation treats yaw as the axis of
+    lowest priority (``ControlAllocationSequentialDesaturation``: the axes are desaturated
+    from the lowest priority up). Here collective goes before yaw: the push's yaw torque is
+    kept while lowering the thrust can keep it.
 
     >>> desaturate([5.0, 7.0, 5.0, 3.0], [6.0] * 4, 0.0, [0.25] * 4)
-    ([4.0, 6.0, 4.0, 2.0], 4.0)
+    ([4.0, 6.0, 4.0, 2.0], 4.0, 0.0)
+    >>> out, s, y = desaturate([9.0, 0.0, 9.0, 0.0], [8.0] * 4, 0.0, [0.25] * 4,
+    ...                        ([1.0, -1.0, 1.0, -1.0], [0.25, -0.25, 0.25, -0.25]))
+    >>> out, s, y  # no room for collective: 4 of the 18 N*m of yaw torque given up
+    ([8.0, 1.0, 8.0, 1.0], 0.0, 4.0)
     """
     s = 0.0
     for t, h, a in zip(thrust, hi, collective, strict=True):
         if t > h:
             s = max(s, (t - h) / a)
-    if s <= 0.0:
-        return thrust, 0.0
-    room = min((t - lo) / a for t, a in zip(thrust, collective, strict=True))
-    s = min(s, max(room, 0.0))
-    if s <= 0.0:
-        return thrust, 0.0
-    return [t - s * a for t, a in zip(thrust, collective, strict=True)], s
+    out = thrust
+    if s > 0.0:
+        room = min((t - lo) / a for t, a in zip(thrust, collective, strict=True))
+        s = min(s, max(room, 0.0))
+        if s > 0.0:
+            out = [t - s * a for t, a in zip(thrust, collective, strict=True)]
+        else:
+            s = 0.0
+    if yaw is None:
+        return out, s, 0.0
+    row, col = yaw
+    tz = 0.0
+    for r, x in zip(row, out, strict=True):
+        tz = tz + r * x
+    k_min = k_max = 0.0  # the multiples of d that bring each rotor out of range onto its bound
+    for x, h, c in zip(out, hi, col, strict=True):
+        d = -tz * c
+        if d == 0.0:
+            continue
+        if x < lo:
+            k = (lo - x) / d
+            k_min, k_max = min(k_min, k), max(k_max, k)
+        if x > h:
+            k = (h - x) / d
+            k_min, k_max = min(k_min, k), max(k_max, k)
+    lam = k_min + k_max  # balanced between the two sides, as PX4's desaturation gain
+    if lam <= 0.0:
+        return out, s, 0.0
+    lam = min(lam, 1.0)
+    return [x + lam * (-tz * c) for x, c in zip(out, col, strict=True)], s, abs(lam * tz)
 
 
 def desaturate_batch(
-    thrust: np.ndarray, hi: np.ndarray, lo: float, collective: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    thrust: np.ndarray,
+    hi: np.ndarray,
+    lo: float,
+    collective: np.ndarray,
+    yaw: tuple[list[float], list[float]] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`desaturate` on many episodes' thrusts at once (rows), the same operations.
 
     ``thrust`` and ``hi`` are ``(N, n_rotors)``, ``collective`` ``(n_rotors,)``; returns the
-    thrusts and each row's ``s``. Rows with nothing to take off come back as they are.
+    thrusts and each row's ``s`` and yaw torque given up. Rows with nothing to do come back
+    as they are.
     """
     over = np.where(thrust > hi, (thrust - hi) / collective, 0.0)
     s = over.max(axis=1)
     room = ((thrust - lo) / collective).min(axis=1)
     s = np.minimum(s, np.maximum(room, 0.0))
     s = np.where(s > 0.0, s, 0.0)
-    return np.where((s > 0.0)[:, None], thrust - s[:, None] * collective, thrust), s
+    out = np.where((s > 0.0)[:, None], thrust - s[:, None] * collective, thrust)
+    zero = np.zeros(thrust.shape[0])
+    if yaw is None:
+        return out, s, zero
+    row, col = yaw
+    tz = zero
+    for i, r in enumerate(row):  # summed in the scalar's order
+        tz = tz + r * out[:, i]
+    k_min = k_max = zero
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i, c in enumerate(col):
+            d = -tz * c
+            x, h = out[:, i], hi[:, i]
+            k = np.where((d != 0.0) & (x < lo), (lo - x) / d, 0.0)
+            k_min, k_max = np.minimum(k_min, k), np.maximum(k_max, k)
+            k = np.where((d != 0.0) & (x > h), (h - x) / d, 0.0)
+            k_min, k_max = np.minimum(k_min, k), np.maximum(k_max, k)
+    lam = k_min + k_max
+    lam = np.where(lam > 0.0, np.minimum(lam, 1.0), 0.0)
+    moved = np.column_stack([out[:, i] + lam * (-tz * c) for i, c in enumerate(col)])
+    out = np.where((lam > 0.0)[:, None], moved, out)
+    return out, s, np.where(lam > 0.0, np.abs(lam * tz), 0.0)
+
+
+def yaw_axis(platform: Platform) -> tuple[list[float], list[float]] | None:
+    """The allocation's yaw row (N*m of ``tau_z`` per N of each rotor) and yaw column (rotor
+    thrusts per N*m of ``tau_z``), for :func:`desaturate`; None for a layout without yaw
+    authority (every ``km`` zero)."""
+    alloc = Allocator(platform)
+    if alloc.pinv.shape[1] < 4:
+        return None
+    return [float(v) for v in alloc.matrix[3]], [float(v) for v in alloc.pinv[:, 3]]
 
 
 def collective_direction(platform: Platform) -> list[float]:

@@ -12,7 +12,9 @@ controller's ``abort(t)`` (:meth:`pushsafe.sim.control.InteractionController.abo
 which stops tilting and backs off. From the trip on, the runner passes every
 period's thrusts through :meth:`GuardWatch.desaturate`: no rotor above
 :func:`~pushsafe.guard.desaturation_cap`, the excess taken off the collective along
-the allocation's collective direction (the torques kept), never below ``T_min``.
+the allocation's collective direction (the torques kept), never below ``T_min``, and
+where the collective has no room left, part of the yaw torque
+(:func:`~pushsafe.sim.control.desaturate`; roll and pitch always kept).
 The watch keeps when, which rotor and which filtered command tripped it, and how
 much collective thrust the back-off gave up; the judge (:func:`pushsafe.sim.judge.judge`) makes the
 outcome ``aborted`` of it when no rotor saturated, else the saturation stands (the
@@ -117,6 +119,7 @@ class GuardWatch:
         dt: float,
         t_switch: float,
         collective=None,
+        yaw=None,
     ) -> None:
         self.guard = guard
         n = vehicle.n_rotors
@@ -134,6 +137,7 @@ class GuardWatch:
         # a layout whose collective column is not positive everywhere: split evenly instead
         self._collective = a if min(a) > 0.0 else [1.0 / n] * n
         self._t_min = float(vehicle.t_min)
+        self._yaw = yaw
         self._a = 1.0 - math.exp(-2.0 * math.pi * guard.filter_hz * dt)
         self._t_switch = float(t_switch)
         #: Each rotor's filtered command (the last period's); None before the first.
@@ -148,6 +152,8 @@ class GuardWatch:
         #: how many periods some was.
         self.collective_given = 0.0
         self.desaturated_periods = 0
+        #: After the trip: the most yaw torque given up in one period, N*m.
+        self.yaw_given = 0.0
 
     def commands(self, thrust: list[float] | np.ndarray) -> np.ndarray:
         """The normalised commands (0..1) the flight controller sends for these thrusts."""
@@ -182,13 +188,14 @@ class GuardWatch:
     def desaturate(self, thrust: list[float]) -> list[float]:
         """One period's thrusts (N) after the trip: no rotor above the cap (module docstring).
 
-        Takes ``s`` N of collective off, ``thrust - s * collective``, the smallest ``s``
-        that brings every rotor to its cap's thrust, limited so no rotor goes below
-        ``T_min``; thrusts already within the cap are returned as they are.
+        :func:`~pushsafe.sim.control.desaturate` at the cap's thrusts: collective first,
+        then yaw where the collective has no room; thrusts already within the cap and above
+        ``T_min`` are returned as they are.
         """
-        out, s = desaturate(thrust, self._hi, self._t_min, self._collective)
-        if s > 0.0:
+        out, s, y = desaturate(thrust, self._hi, self._t_min, self._collective, self._yaw)
+        if s > 0.0 or y > 0.0:
             self.collective_given = max(self.collective_given, s)
+            self.yaw_given = max(self.yaw_given, y)
             self.desaturated_periods += 1
         return out
 
@@ -203,5 +210,6 @@ class GuardWatch:
             "command": self.command,
             "peak": self.peak,
             "collective_given": self.collective_given,
+            "yaw_given": self.yaw_given,
             "desaturated_periods": self.desaturated_periods,
         }

@@ -399,6 +399,7 @@ def judge(
                 abort_rotor=int(guard["rotor"]),
                 abort_command=float(guard["command"]),
                 guard_collective_given_N=float(guard.get("collective_given", 0.0)),
+                guard_yaw_given_Nm=float(guard.get("yaw_given", 0.0)),
                 guard_desaturated_s=float(guard.get("desaturated_periods", 0) * dt),
                 guard_height_lost_m=float(max(0.0, s.position[k, 2] - np.min(s.position[k:, 2]))),
             )
@@ -434,7 +435,13 @@ def judge(
         if details["guard_desaturated_s"] > 0.0:
             extra += (
                 f"; backing off gave up up to {details['guard_collective_given_N']:.2f} N of "
-                f"collective thrust for {details['guard_desaturated_s']:.2f} s (height lost "
+                f"collective thrust"
+                + (
+                    f" and up to {details['guard_yaw_given_Nm']:.2f} N*m of yaw torque"
+                    if details["guard_yaw_given_Nm"] > 0.0
+                    else ""
+                )
+                + f" for {details['guard_desaturated_s']:.2f} s (height lost "
                 f"{100 * details['guard_height_lost_m']:.0f} cm)"
             )
     elif not hold.any():  # pragma: no cover - guarded by EpisodeConfig

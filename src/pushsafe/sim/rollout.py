@@ -25,9 +25,10 @@ control with the roll reference (ramped) and the locked joint, and the tilted
 thrust carries the vehicle into contact. No approach speed is imposed: the
 impact speed is a result (``details["impact_speed_m_s"]``). Before the switch the
 runner stands in for the flight controller's allocation: a rotor asked for more than its
-ceiling gets collective thrust taken off, the torques kept
-(:func:`~pushsafe.sim.control.desaturate`, ``details["free_flight_desaturated_s"]``); from
-the switch on the commands reach the engine as asked (it clips them, and the judge reads them).
+ceiling gets collective thrust taken off, the torques kept, then yaw where collective
+cannot do it (:func:`~pushsafe.sim.control.desaturate`,
+``details["free_flight_desaturated_s"]``); from the switch on the commands reach the
+engine as asked (it clips them, and the judge reads them).
 
 What each sampled quantity does to the physics (the controller keeps the
 nominal platform and the planned ``beta0``; it does not know):
@@ -73,6 +74,7 @@ from .control import (
     collective_direction,
     desaturate,
     desaturate_batch,
+    yaw_axis,
 )
 from .controllers import ControllerEntry, controller_factory
 from .guard import Guard, GuardWatch
@@ -454,6 +456,7 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
         watch = GuardWatch(
             plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch,
             collective=getattr(mix, "collective", None),
+            yaw=yaw_axis(platform if belief is None else belief[1]),
         )  # fmt: skip
         backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
@@ -462,8 +465,9 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
     # platform's the controller is told
     t_sw, lo = plan.config.t_switch, platform.t_min
     hi = np.broadcast_to(np.asarray(plan.t_max_true, float), (platform.n_rotors,)).tolist()
-    along = collective_direction(platform if belief is None else belief[1])
-    desat = np.zeros(plan.n_ctrl, bool)  # the periods it took collective off
+    told = platform if belief is None else belief[1]
+    along, yaw = collective_direction(told), yaw_axis(told)
+    desat = np.zeros(plan.n_ctrl, bool)  # the periods it gave collective or yaw up
     st = mujoco.mjtState
     # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
     # then the period's command, which the step leaves in d.ctrl
@@ -517,8 +521,8 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
         )
         u = update(t, qp, qv, sd)
         if t < t_sw:
-            u, given = desaturate(u, hi, lo, along)
-            if given > 0.0:
+            u, given, yaw_given = desaturate(u, hi, lo, along, yaw)
+            if given > 0.0 or yaw_given > 0.0:
                 desat[k] = True
         if watch is not None:
             if watch.step(t, u):
@@ -624,7 +628,7 @@ def run_batch(
     hi_all = np.array(
         [np.broadcast_to(np.asarray(p.t_max_true, float), (platform.n_rotors,)) for p in plans]
     )
-    along = np.array(collective_direction(platform))
+    along, yaw = np.array(collective_direction(platform)), yaw_axis(platform)
     desat = np.zeros((N, kmax), bool)
     logs_s = np.empty((N, kmax, size))
     logs_c = np.empty((N, kmax, platform.n_rotors))
@@ -664,8 +668,8 @@ def run_batch(
             q = seen_attitude_batch(qpos, aw_all[:, k], ax_all[:, k])
             u = bc.update(t, q, qvel, sens[:, SENSOR_TOUCH_TIP], active)
             if t < t_sw:  # free flight: as run_one
-                u, given = desaturate_batch(u, hi_all, lo, along)
-                desat[:, k] = given > 0.0
+                u, given, yaw_given = desaturate_batch(u, hi_all, lo, along, yaw)
+                desat[:, k] = (given > 0.0) | (yaw_given > 0.0)
             logs_c[:, k] = u
             logs_r[:, k] = bc.reference_roll(t) - bias
             control[:, :, 0:nu] = u[:, None, :]
