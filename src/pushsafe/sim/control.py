@@ -64,6 +64,7 @@ __all__ = [
     "InteractionGains",
     "Mixer",
     "collective_direction",
+    "positive_or_even",
     "desaturate",
     "desaturate_batch",
     "interaction_law",
@@ -300,9 +301,13 @@ def collective_direction(platform: Platform) -> list[float]:
     A layout whose column is not positive for every rotor gets the thrust split evenly (a
     collective that lowers some rotor cannot desaturate it).
     """
-    a = [float(v) for v in Allocator(platform).pinv[:, 0]]
-    n = platform.n_rotors
-    return a if min(a) > 0.0 else [1.0 / n] * n
+    return positive_or_even([float(v) for v in Allocator(platform).pinv[:, 0]])
+
+
+def positive_or_even(collective: list[float]) -> list[float]:
+    """``collective`` where every rotor's share is positive, else the thrust split evenly."""
+    n = len(collective)
+    return collective if min(collective) > 0.0 else [1.0 / n] * n
 
 
 def smoothstep(u: float) -> float:

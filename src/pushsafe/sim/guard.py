@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import PushsafeError
 from ..guard import BACKOFF_DEG_S, FILTER_HZ, desaturation_cap
 from ..platform import Platform
-from .control import desaturate
+from .control import desaturate, positive_or_even
 
 __all__ = ["Guard", "GuardWatch", "check_guardable"]
 
@@ -135,7 +135,7 @@ class GuardWatch:
                 f"guard: collective = {collective!r}: one thrust per rotor", param="guard"
             )
         # a layout whose collective column is not positive everywhere: split evenly instead
-        self._collective = a if min(a) > 0.0 else [1.0 / n] * n
+        self._collective = positive_or_even(a)
         self._t_min = float(vehicle.t_min)
         self._yaw = yaw
         self._a = 1.0 - math.exp(-2.0 * math.pi * guard.filter_hz * dt)

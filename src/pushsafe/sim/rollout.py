@@ -443,6 +443,10 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
     m = perturb_model(base_model, plan)
     d = mujoco.MjData(m)
     tare, ctrl = initial_state(mujoco, m, d, plan, platform, belief)
+    # the flight controller's allocation (free flight's and the guard's desaturation): the
+    # platform's the controller is told
+    told = platform if belief is None else belief[1]
+    along, yaw = collective_direction(told), yaw_axis(told)
     watch = abort = None
     if plan.guard is not None:
         abort = getattr(ctrl, "abort", None)
@@ -452,21 +456,16 @@ def run_one(platform: Platform, plan: EpisodePlan, base_model=None, *, belief=No
                 "guarded (the interaction controller can)",
                 param="guard",
             )
-        mix = getattr(ctrl, "mix", None)  # the allocation's collective direction, if it has one
         watch = GuardWatch(
             plan.guard, platform, plan.t_max_true, plan.dt_c, plan.config.t_switch,
-            collective=getattr(mix, "collective", None),
-            yaw=yaw_axis(platform if belief is None else belief[1]),
+            collective=along, yaw=yaw,
         )  # fmt: skip
         backoff = plan.guard.backoff_deg_s
     nq, nv, nsub = m.nq, m.nv, plan.nsub
     # free flight (before the switch): the allocation trades collective for attitude at the
-    # rotors' ceilings (desaturate), as the flight controller's does; the allocation is the
-    # platform's the controller is told
+    # rotors' ceilings (desaturate), as the flight controller's does
     t_sw, lo = plan.config.t_switch, platform.t_min
     hi = np.broadcast_to(np.asarray(plan.t_max_true, float), (platform.n_rotors,)).tolist()
-    told = platform if belief is None else belief[1]
-    along, yaw = collective_direction(told), yaw_axis(told)
     desat = np.zeros(plan.n_ctrl, bool)  # the periods it gave collective or yaw up
     st = mujoco.mjtState
     # the logged state: time, qpos, qvel, act (the leading columns of mjSTATE_FULLPHYSICS),
